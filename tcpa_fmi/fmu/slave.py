@@ -1,0 +1,189 @@
+"""Shared pythonfmu slave base class: a variable table in, FMI plumbing out.
+
+A concrete slave (``fmus/<Name>/<Name>.py``) declares ``variables`` and the
+preset it takes its parameter start values from, and implements four hooks
+that call the model code of :mod:`tcpa_fmi`:
+
+``configure()``
+    Build the model's parameter object from the parameter variables and
+    return the list of problems (empty if valid).  Called at the end of
+    initialisation and whenever a parameter is set afterwards.
+``restart()``
+    Put the model in its initial state (after the first ``configure``).
+``outputs()``
+    Compute the outputs from the state and the current inputs (direct
+    feedthrough is visible right after ``fmi2SetReal``).
+``advance(t, h)``
+    Move the state from t to t + h with the inputs held.
+
+Invalid parameters are logged with status error, each message naming the
+parameter, and then raised as :class:`~tcpa_fmi.errors.ParameterError`;
+pythonfmu turns the exception into an error return of the FMI call (status
+fatal: pythonfmu has no other error path), so an importer sees the failure at
+initialisation instead of a NaN.  Non-finite inputs are rejected the same way
+when they are set.
+
+The value getters and setters go through one list of names indexed by value
+reference instead of pythonfmu's per-variable closures, which keeps the cost
+of a call small in a 1 ms co-simulation.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, ClassVar
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.fmu.variables import Variable
+from tcpa_fmi.presets import load_preset
+
+PARAMETERS_FILE = "parameters.toml"
+"""Resource file holding the parameter start values an FMU was built with."""
+
+STEP_SIZE = 0.001
+"""Default communication step [s]: the thesis's 1 ms controller sample time."""
+
+_PYTHONFMU_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+
+
+def read_start_values(resources: str | None, preset: str, table: str) -> dict[str, Any]:
+    """Parameter start values: the FMU's ``parameters.toml`` if present, else the named preset.
+
+    Parameters
+    ----------
+    resources : str or None
+        The FMU's resources folder (pythonfmu's ``resources`` argument).
+    preset, table : str
+        Default preset name and table, used when no ``parameters.toml`` exists
+        (a slave instantiated from source, e.g. in tests).
+    """
+    if resources:
+        path = Path(resources) / PARAMETERS_FILE
+        if path.is_file():
+            return tomllib.loads(path.read_text(encoding="utf-8")).get(table, {})
+    return load_preset(preset, table)
+
+
+class ModelSlave(Fmi2Slave):
+    """Base class of every tcpa-fmi FMU slave (see the module docstring)."""
+
+    variables: ClassVar[tuple[Variable, ...]] = ()
+    preset: ClassVar[tuple[str, str]] = ("ch3_2", "plant")
+    """(preset name, table) the parameter start values come from."""
+    stop_time: ClassVar[float] = 20.0
+    """DefaultExperiment stop time [s]."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=self.stop_time, step_size=STEP_SIZE)
+        starts = read_start_values(kwargs.get("resources"), *self.preset)
+        self._names = [var.name for var in self.variables]
+        self._kinds = [var.causality for var in self.variables]
+        self._fixed = [var.causality == "parameter" and not var.tunable for var in self.variables]
+        self._live = False
+        for var in self.variables:
+            value = starts.get(var.name, var.start) if var.causality == "parameter" else var.start
+            setattr(self, var.name, _CONVERT[var.type](value))
+            self.register_variable(self._pythonfmu_variable(var), nested=False)
+
+    @staticmethod
+    def _pythonfmu_variable(var: Variable):
+        causality = getattr(Fmi2Causality, var.causality)
+        options: dict[str, Any] = {"causality": causality, "description": var.full_description}
+        if var.causality == "parameter":
+            options["variability"] = Fmi2Variability.tunable if var.tunable else Fmi2Variability.fixed
+            options["initial"] = Fmi2Initial.exact
+        elif var.type != "Real":
+            options["variability"] = Fmi2Variability.discrete
+        return _PYTHONFMU_TYPES[var.type](var.name, **options)
+
+    # -- hooks for the concrete slave -------------------------------------------------
+
+    def configure(self) -> list[str]:
+        """Rebuild the model parameters from the parameter variables; return the problems."""
+        return []
+
+    def restart(self) -> None:
+        """Set the initial state."""
+
+    def outputs(self) -> None:
+        """Compute the outputs from the state and the inputs."""
+
+    def advance(self, current_time: float, step_size: float) -> None:
+        """Advance the state over one communication step."""
+
+    # -- FMI plumbing -----------------------------------------------------------------
+
+    def _apply_parameters(self) -> None:
+        problems = self.configure()
+        if problems:
+            for problem in problems:
+                self.log(f"{self.instance_name}: invalid parameter: {problem}", Fmi2Status.error)
+            raise ParameterError(problems)
+
+    def exit_initialization_mode(self):
+        self._apply_parameters()
+        self.restart()
+        self.outputs()
+        self._live = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        self.advance(current_time, step_size)
+        self.outputs()
+        return True
+
+    def _set(self, vrs, values) -> None:
+        names, kinds = self._names, self._kinds
+        parameters_changed = False
+        for vr, value in zip(vrs, values):
+            kind = kinds[vr]
+            if self._live and self._fixed[vr]:
+                message = f"parameter {names[vr]} is fixed: it cannot change after initialisation"
+                self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
+                raise ParameterError([message])
+            if kind == "input" and isinstance(value, float) and not math.isfinite(value):
+                message = f"input {names[vr]} = {value!r} is not finite"
+                self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
+                raise ParameterError([message])
+            setattr(self, names[vr], value)
+            if kind == "parameter":
+                parameters_changed = True
+        if self._live:
+            if parameters_changed:
+                self._apply_parameters()
+            self.outputs()
+
+    def set_real(self, vrs, values):
+        self._set(vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._set(vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set(vrs, [bool(v) for v in values])
+
+    def set_string(self, vrs, values):
+        self._set(vrs, values)
+
+    def get_real(self, vrs):
+        names = self._names
+        return [getattr(self, names[vr]) for vr in vrs]
+
+    def get_integer(self, vrs):
+        names = self._names
+        return [int(getattr(self, names[vr])) for vr in vrs]
+
+    def get_boolean(self, vrs):
+        names = self._names
+        return [bool(getattr(self, names[vr])) for vr in vrs]
+
+    def get_string(self, vrs):
+        names = self._names
+        return [str(getattr(self, names[vr])) for vr in vrs]

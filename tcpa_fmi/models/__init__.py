@@ -1,0 +1,1 @@
+"""Plant models: pure step functions of (state, input, parameters)."""
