@@ -1,0 +1,56 @@
+"""Drive one FMU step by step through FMPy's FMU2Slave API (test support)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+
+class FmuStepper:
+    """Instantiate an FMU, set start values, and step it with given inputs.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.fmu`` file.
+    start_values : dict, optional
+        Parameter name -> value, set before initialisation.
+    instance_name : str
+    """
+
+    def __init__(self, path: Path, start_values: dict[str, Any] | None = None, instance_name: str = "test"):
+        self.md = read_model_description(str(path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.unzipdir = extract(str(path))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.set(start_values or {})
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.time = 0.0
+
+    def set(self, values: dict[str, Any]) -> None:
+        """Set variables by name with the setter of their type."""
+        for name, value in values.items():
+            var = self.vars[name]
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+                      "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type]
+            setter([var.valueReference], [value.encode() if var.type == "String" else value])
+
+    def get(self, *names: str) -> list[float]:
+        """Real values by name."""
+        return self.fmu.getReal([self.vars[n].valueReference for n in names])
+
+    def step(self, h: float = 0.001) -> None:
+        """One communication step from the current time."""
+        self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
