@@ -46,6 +46,11 @@ BASE_UNITS: dict[str, dict[str, str]] = {
     "N/m": {"kg": "1", "s": "-2"},
     "N.s/m": {"kg": "1", "s": "-1"},
     "N/K": {"kg": "1", "m": "1", "s": "-2", "K": "-1"},
+    "1/s2": {"s": "-2"},
+    "1/s3": {"s": "-3"},
+    "%/s": {"s": "-1", "factor": "0.01"},
+    "%/(V2.s)": {"kg": "-2", "m": "-4", "s": "5", "A": "2", "factor": "0.01"},
+    "%/(V2.s3)": {"kg": "-2", "m": "-4", "s": "3", "A": "2", "factor": "0.01"},
 }
 """SI decomposition of every unit symbol the variable tables use."""
 

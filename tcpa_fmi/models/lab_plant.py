@@ -339,3 +339,14 @@ def voltage_for(params: LabPlantParams, y: float, wind: float = 0.0, load: float
     dT = (y * params.k / 1000.0 + load) / params.c
     u = resistance(params, dT) * heat_transfer(params, dT, wind) * params.Sc * dT
     return math.sqrt(u)
+
+
+def params_from_preset(name_or_path: str, table: str = "lab_plant") -> LabPlantParams:
+    """:class:`LabPlantParams` from a preset table; keys that are not fields (``v_op`` ...) are ignored."""
+    from dataclasses import fields
+
+    from tcpa_fmi.presets import load_preset
+
+    values = load_preset(name_or_path, table)
+    names = {f.name for f in fields(LabPlantParams)}
+    return LabPlantParams(**{key: value for key, value in values.items() if key in names})
