@@ -1,0 +1,198 @@
+"""Internal model control and feedforward-only control (SPEC 2.3, 2.4; thesis eqs. 33-39).
+
+Model G_D = b0/(s^3 + a2 s^2 + a1 s + a0), reference model F = 1/(lambda s + 1)^3,
+controller G_C = F G_D^-1 (:mod:`tcpa_fmi.design.imc`); both ZOH-discretised
+with :func:`tcpa_fmi.models.lti.zoh_discretize` (subscript d).  At each sample:
+
+    e_M = y - G_D,d u        model error (eq. 38); 0 with feedforward = True (SPEC 2.4)
+    u_c = G_C,d (r - e_M)    (eq. 39); G_C is biproper: feedthrough from r and y
+    u   = sat(u_c)           (eq. 35)
+    v   = sqrt(u)            (eq. 34)
+
+G_D is strictly proper, so the internal model's output depends on past u only:
+there is no algebraic loop through y -> e_M -> u_c -> u.
+
+Desired output ``y_desired``: the output of the discrete reference model
+realised as the cascade G_D,d G_C,d driven by r (a feedforward copy of G_C,d
+followed by a copy of G_D,d, both unsaturated).  On the nominal plant without
+saturation the loop reproduces it exactly: e_M = 0, u = G_C,d r, y = G_D,d u,
+so y == y_desired to machine precision.  The product of the two ZOH
+discretisations is not the ZOH discretisation F_d of F (the ZOH does not
+commute with the cascade: G_C's output is not piecewise constant), so
+y_desired equals F_d r only to within the sampling error, about 1e-4 of the
+step height at 1 ms and lambda = 0.5 s (measured in the tests).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
+from tcpa_fmi.design import imc as imc_design
+from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
+
+
+class ImcOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    e_M: float
+    """Model error y - G_D u [%] (0 in feedforward mode)."""
+    u_c: float
+    """Computed control signal before saturation [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply, sqrt(u) [V]."""
+    y_desired: float
+    """Desired displacement G_D,d G_C,d r [%]."""
+
+
+class ImcState(NamedTuple):
+    """Controller state at one sample."""
+
+    x_c: State
+    """G_C,d driven by r - e_M."""
+    x_m: State
+    """Internal model G_D,d driven by the applied u."""
+    x_ff: State
+    """Reference-model copy of G_C,d driven by r."""
+    x_yd: State
+    """Reference-model copy of G_D,d driven by G_C,d r."""
+
+
+@dataclass(frozen=True)
+class ImcParams:
+    """Parameters of the IMC / feedforward controller (defaults: preset ``ch3_4``).
+
+    Attributes
+    ----------
+    lam : float
+        Time constant lambda of F = 1/(lambda s + 1)^3 [s], > 0 (FMU variable ``lambda``).
+    a0, a1, a2 : float
+        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane.
+    b0 : float
+        Numerator of G_D [%/(V^2 s^3)], != 0.
+    u_min, u_max : float
+        Saturation limits of u [V^2], 0 <= u_min < u_max.
+    feedforward : bool
+        Cut the feedback path (e_M := 0): u_c = G_C r (SPEC 2.4).
+    """
+
+    lam: float = 0.5
+    a0: float = 44.09
+    a1: float = 1003.0
+    a2: float = 371.1
+    b0: float = 42.09
+    u_min: float = 0.0
+    u_max: float = 100.0
+    feedforward: bool = False
+
+    @property
+    def numerator(self) -> tuple[float, ...]:
+        """Numerator of G_D, descending powers of s."""
+        return (self.b0,)
+
+    @property
+    def denominator(self) -> tuple[float, ...]:
+        """Denominator of G_D, descending powers of s (monic)."""
+        return (1.0, self.a2, self.a1, self.a0)
+
+    def problems(self) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid)."""
+        found = []
+        for name in ("lam", "a0", "a1", "a2", "b0", "u_min", "u_max"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                label = "lambda" if name == "lam" else name
+                found.append(f"{label} = {value!r} must be finite")
+        if found:
+            return found
+        if self.lam <= 0:
+            found.append(f"lambda = {self.lam!r} must be > 0 (time constant of F = 1/(lambda s + 1)^3)")
+        if self.b0 == 0:
+            found.append("b0 = 0: the model G_D has no input")
+        else:
+            found += imc_design.model_problems(self.numerator, self.denominator, label="a0, a1, a2")
+        if not self.u_max > self.u_min:
+            found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
+        if self.u_min < 0:
+            found.append(f"u_min = {self.u_min!r} must be >= 0 (v = sqrt(u))")
+        return found
+
+    def validated(self) -> "ImcParams":
+        """Return self, or raise :class:`ParameterError` listing every problem."""
+        found = self.problems()
+        if found:
+            raise ParameterError(found)
+        return self
+
+
+@dataclass(frozen=True)
+class ImcFilters:
+    """The design and its ZOH-discretised blocks."""
+
+    design: imc_design.ImcDesign
+    g_c: DiscreteStateSpace
+    """G_C = F G_D^-1, input [%], output [V^2] (biproper)."""
+    g_d: DiscreteStateSpace
+    """G_D, input [V^2], output [%] (strictly proper)."""
+
+
+def discretize(params: ImcParams, dt: float) -> ImcFilters:
+    """Design G_C for ``params`` and ZOH-discretise G_C and G_D for the sample time ``dt`` [s]."""
+    design = imc_design.design_imc(params.numerator, params.denominator, params.lam, label="a0, a1, a2")
+    return ImcFilters(
+        design=design,
+        g_c=zoh_discretize(design.controller_num, design.controller_den, dt),
+        g_d=zoh_discretize(design.plant_num, design.plant_den, dt),
+    )
+
+
+def initial_state(filters: ImcFilters) -> ImcState:
+    """At rest (r = y = u = 0)."""
+    zc, zd = filters.g_c.zero_state(), filters.g_d.zero_state()
+    return ImcState(zc, zd, zc, zd)
+
+
+def imc_output(params: ImcParams, filters: ImcFilters, state: ImcState, r: float, y: float) -> ImcOutput:
+    """Outputs at the current sample.
+
+    Parameters
+    ----------
+    params : ImcParams
+    filters : ImcFilters
+        From :func:`discretize`.
+    state : ImcState
+    r, y : float
+        Reference and measured displacement [%].
+    """
+    e_m = 0.0 if params.feedforward else y - filters.g_d.output(state.x_m)
+    u_c = filters.g_c.output(state.x_c, r - e_m)
+    u = saturate(u_c, params.u_min, params.u_max)
+    return ImcOutput(e_m, u_c, u, voltage_from_power(u), filters.g_d.output(state.x_yd))
+
+
+def imc_update(params: ImcParams, filters: ImcFilters, state: ImcState, out: ImcOutput, r: float) -> ImcState:
+    """State at the next sample.
+
+    Parameters
+    ----------
+    params : ImcParams
+    filters : ImcFilters
+    state : ImcState
+    out : ImcOutput
+        This sample's outputs, from :func:`imc_output`.
+    r : float
+        Reference [%] at this sample.
+    """
+    g_c, g_d = filters.g_c, filters.g_d
+    u_ff = g_c.output(state.x_ff, r)
+    return ImcState(
+        x_c=g_c.step(state.x_c, r - out.e_M),
+        x_m=g_d.step(state.x_m, out.u),
+        x_ff=g_c.step(state.x_ff, r),
+        x_yd=g_d.step(state.x_yd, u_ff),
+    )
