@@ -1,0 +1,79 @@
+"""Check a scenario's thesis claims against the metrics of its cases."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from orchestration.scenario import Claim, Scenario
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """A claim with what this run measured and whether it agrees."""
+
+    claim: Claim
+    measured: str
+    agrees: bool
+
+
+def _matches(entry: dict[str, Any], where: dict[str, Any]) -> bool:
+    return all(entry.get(axis) == value for axis, value in where.items())
+
+
+def _fmt(value: float) -> str:
+    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.4g}"
+
+
+def _label(entry: dict[str, Any], skip: set[str]) -> str:
+    parts = [f"{k}={v}" for k, v in entry.items() if k not in ("case", "metrics") and k not in skip]
+    return ", ".join(parts) or entry["case"]
+
+
+def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
+    """Evaluate one claim on metrics.json-style entries (see :func:`orchestration.results.metrics_entry`)."""
+    selected = [e for e in entries if _matches(e, claim.where)]
+    value = lambda e: e["metrics"].get(claim.metric, math.nan)  # noqa: E731
+    if not selected:
+        return ClaimResult(claim, "no matching case", False)
+    if claim.check in ("increasing", "decreasing"):
+        values = [value(e) for e in selected]
+        pairs = list(zip(values, values[1:]))
+        ok = all(b > a for a, b in pairs) if claim.check == "increasing" else all(b < a for a, b in pairs)
+        ok = ok and len(values) > 1 and not any(math.isnan(v) for v in values)
+        measured = " -> ".join(_fmt(v) for v in values)
+        return ClaimResult(claim, f"{measured} ({', '.join(_label(e, set(claim.where)) for e in selected)})", ok)
+    if claim.check in ("below", "above"):
+        values = [value(e) for e in selected]
+        if claim.check == "below":
+            ok = all(v < claim.bound for v in values)
+        else:
+            ok = all(v > claim.bound for v in values)
+        shown = ", ".join(f"{_fmt(v)}" + (f" ({_label(e, set(claim.where))})" if len(selected) > 1 else "")
+                          for v, e in zip(values, selected))
+        return ClaimResult(claim, f"{shown} vs bound {claim.bound:g}", ok)
+    # ratio checks: pair each selected case with the case equal to it on every other axis
+    ratios = []
+    for e in selected:
+        target = {k: v for k, v in e.items() if k not in ("case", "metrics")}
+        target.update(claim.versus)
+        partner = [p for p in entries if _matches(p, target)]
+        if len(partner) != 1:
+            continue
+        denominator = value(partner[0])
+        ratios.append((value(e) / denominator if denominator else math.inf, e))
+    if not ratios:
+        return ClaimResult(claim, "no matching pair of cases", False)
+    if claim.check == "ratio_below":
+        ok = all(r < claim.bound for r, _ in ratios)
+    else:
+        ok = all(r > claim.bound for r, _ in ratios)
+    skip = set(claim.where) | set(claim.versus)
+    shown = ", ".join(f"{_fmt(r)}" + (f" ({_label(e, skip)})" if len(ratios) > 1 else "") for r, e in ratios)
+    return ClaimResult(claim, f"ratio {shown} vs bound {claim.bound:g}", ok)
+
+
+def evaluate_claims(scenario: Scenario, entries: list[dict[str, Any]]) -> list[ClaimResult]:
+    """Evaluate every claim of a scenario."""
+    return [evaluate_claim(claim, entries) for claim in scenario.claims]

@@ -1,0 +1,58 @@
+"""The reproduction report: each scenario's figures and claim table beside the thesis."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from orchestration.results import atomic_path
+from orchestration.runner import ScenarioRun
+
+
+def _fmt(value) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "n/a"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def render_report(runs: list[ScenarioRun], out_dir: Path) -> str:
+    """Markdown text of the report for ``runs`` whose results lie under ``out_dir``."""
+    agreed = sum(c.agrees for run in runs for c in run.claims)
+    total = sum(len(run.claims) for run in runs)
+    lines = [
+        "# tcpa-fmi reproduction report",
+        "",
+        f"{len(runs)} scenario(s), {agreed} of {total} thesis claims reproduced.",
+        "Every run co-simulates the FMUs of `fmus/build/` with FMPy at the scenario's step (1 ms).",
+        "",
+    ]
+    for run in runs:
+        s = run.scenario
+        lines += [f"## {s.id}: {s.title}", "", f"Thesis: {s.thesis}", ""]
+        if s.notes.strip():
+            lines += [s.notes.strip(), ""]
+        lines += ["| metric | thesis claim | this run | agrees? |", "|---|---|---|---|"]
+        for c in run.claims:
+            lines.append(f"| {c.claim.metric} | {c.claim.thesis} | {c.measured} | {'yes' if c.agrees else '**no**'} |")
+        lines += ["", "| case | " + " | ".join(_metric_names(run)) + " |",
+                  "|---|" + "---|" * len(_metric_names(run))]
+        for entry in run.entries:
+            lines.append(f"| {entry['case']} | " + " | ".join(_fmt(entry["metrics"][m]) for m in _metric_names(run)) + " |")
+        lines.append("")
+        for png in run.figures:
+            rel = png.relative_to(out_dir)
+            lines += [f"![{s.id} {png.stem}]({rel.as_posix()})", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _metric_names(run: ScenarioRun) -> list[str]:
+    return [m.name for m in run.scenario.metrics]
+
+
+def write_report(runs: list[ScenarioRun], out_dir: Path) -> Path:
+    """Write ``out_dir/report.md`` atomically and return its path."""
+    path = Path(out_dir) / "report.md"
+    text = render_report(runs, Path(out_dir))
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return path

@@ -1,0 +1,204 @@
+"""2-DOF PID control of the antagonistic actuator (SPEC 2.6; thesis eqs. 44-53, Fig. 56).
+
+At each sample k (step h), with r the reference and y the measured displacement [%]:
+
+    y_ref = G_r r                       reference model 1/(Ts_r s + 1)^2 (eq. 44)
+    u_FF  = G_FF r                      feedforward G_OL^-1 G_r (eqs. 46-47), biproper
+    e     = y_ref - y                   (eq. 52)
+    u_FB  = Kp e + Ki I + D             PID (eq. 48); D = Kd s/(Tf s + 1) [e], filtered derivative
+    u_c   = u_FF + u_FB                 (eq. 53), or u_FF alone with ``feedback = false``
+    u     = sat(u_c) in [-v_max, v_max],  v1 = clamp(u, 0, v_max),  v2 = clamp(-u, 0, v_max)  (eq. 40)
+    I    <- I + h e                     forward Euler, as in the PI of chapter 3
+
+G_r, G_FF and the derivative filter are discretised exactly for inputs held
+over the step (ZOH), like the plants.  G_r is strictly proper, so y_ref
+depends on r up to the previous sample; u_FF and D have direct feedthrough
+from r and from y.  The gains come from :func:`tcpa_fmi.design.pole_placement.pid_gains`.
+
+Derivative filter time constant: Tf = 5 ms (preset ``ch4_2``).  Its pole at
+-1/Tf = -200 1/s is about 20 times the magnitude of the placed poles
+(10.5 1/s), so with the thesis's gains the closed-loop poles stay within
+15 % of the design ((-7.60 +/- 6.77 j) and -12.1 instead of
+(-7.42 +/- 7.42 j) and -10.5) while the derivative's high-frequency gain
+Kd/Tf = 806 V/% stays bounded (with Tf = 2 ms the poles would be within 5 %,
+but sensor noise of 0.001 % would already move u by a few volts).
+No anti-windup: with the thesis's 0..3 % references the pair needs at most
+about 7 V and the output stays inside [-10, 10] V after the first samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from tcpa_fmi.controllers.antagonistic_p import split
+from tcpa_fmi.design import pole_placement
+from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
+
+
+class Pid2DofState(NamedTuple):
+    """Controller state at one sample."""
+
+    x_ref: State
+    """State of the reference model G_r."""
+    x_ff: State
+    """State of the feedforward G_FF."""
+    integral: float
+    """Integral of e [% s]."""
+    x_d: State
+    """State of the derivative filter."""
+
+
+class Pid2DofOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    y_ref: float
+    """Reference model output G_r r [%]."""
+    u_ff: float
+    """Feedforward voltage [V]."""
+    u_fb: float
+    """Feedback (PID) voltage [V], 0 with feedback off."""
+    u: float
+    """Saturated control signal [V], u = v1 - v2."""
+    v1: float
+    """Voltage of element 1 [V]."""
+    v2: float
+    """Voltage of element 2 [V]."""
+    e: float
+    """Tracking error y_ref - y [%]."""
+
+
+@dataclass(frozen=True)
+class Pid2DofParams:
+    """Parameters of the 2-DOF PID controller.
+
+    Attributes
+    ----------
+    b0, a1, a0 : float
+        Design model G_OL = b0/(s^2 + a1 s + a0) (eq. 45) [%/(V s^2)], [1/s], [1/s^2].
+    poles : tuple of 3 complex
+        Desired closed-loop poles [1/s] (eqs. 49-51).
+    Ts_r : float
+        Time constant of G_r [s], > 0.
+    Tf : float
+        Derivative filter time constant [s], > 0.
+    v_max : float
+        Voltage limit of each element [V], > 0.
+    feedback : bool
+        Add the PID; false = feedforward alone (Fig. 57).
+    """
+
+    b0: float = pole_placement.OpenLoopModel().b0
+    a1: float = pole_placement.OpenLoopModel().a1
+    a0: float = pole_placement.OpenLoopModel().a0
+    poles: tuple[complex, complex, complex] = pole_placement.THESIS_POLES
+    Ts_r: float = pole_placement.THESIS_TS_R
+    Tf: float = 0.005
+    v_max: float = 10.0
+    feedback: bool = True
+
+    def problems(self) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid)."""
+        model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
+        found = model.problems() + pole_placement.pole_problems(self.poles)
+        for name in ("Ts_r", "Tf", "v_max"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                found.append(f"{name} = {value!r} must be a finite number > 0")
+        return found
+
+    def validated(self) -> "Pid2DofParams":
+        """Return self, or raise :class:`ParameterError` listing every problem."""
+        found = self.problems()
+        if found:
+            raise ParameterError(found)
+        return self
+
+    @property
+    def model(self) -> pole_placement.OpenLoopModel:
+        """The design model G_OL."""
+        return pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
+
+
+@dataclass(frozen=True)
+class Pid2Dof:
+    """Designed controller: gains and the discretised filters for one sample time.
+
+    Attributes
+    ----------
+    params : Pid2DofParams
+    gains : PidGains
+        Gains from pole placement.
+    ref_model, ff, deriv : DiscreteStateSpace
+        ZOH discretisations of G_r, G_FF and Kd s/(Tf s + 1).
+    """
+
+    params: Pid2DofParams
+    gains: pole_placement.PidGains
+    ref_model: DiscreteStateSpace = field(repr=False)
+    ff: DiscreteStateSpace = field(repr=False)
+    deriv: DiscreteStateSpace = field(repr=False)
+
+    @property
+    def dt(self) -> float:
+        """Sample time [s]."""
+        return self.ff.dt
+
+
+def design(params: Pid2DofParams, dt: float) -> Pid2Dof:
+    """Compute the gains (eqs. 49-51) and discretise G_r, G_FF and the D filter for ``dt`` [s]."""
+    params.validated()
+    gains = pole_placement.pid_gains(params.model, params.poles)
+    gr_num, gr_den = pole_placement.reference_model(params.Ts_r)
+    ff_num, ff_den = pole_placement.feedforward(params.model, params.Ts_r)
+    return Pid2Dof(
+        params=params,
+        gains=gains,
+        ref_model=zoh_discretize(gr_num, gr_den, dt),
+        ff=zoh_discretize(ff_num, ff_den, dt),
+        deriv=zoh_discretize((gains.Kd, 0.0), (params.Tf, 1.0), dt),
+    )
+
+
+def initial_state(ctrl: Pid2Dof) -> Pid2DofState:
+    """All filters and the integral at rest."""
+    return Pid2DofState(ctrl.ref_model.zero_state(), ctrl.ff.zero_state(), 0.0, ctrl.deriv.zero_state())
+
+
+def pid2dof_output(ctrl: Pid2Dof, state: Pid2DofState, r: float, y: float) -> Pid2DofOutput:
+    """Outputs at the current sample for reference ``r`` and measured displacement ``y`` [%]."""
+    y_ref = ctrl.ref_model.output(state.x_ref)
+    u_ff = ctrl.ff.output(state.x_ff, r)
+    e = y_ref - y
+    if ctrl.params.feedback:
+        g = ctrl.gains
+        u_fb = g.Kp * e + g.Ki * state.integral + ctrl.deriv.output(state.x_d, e)
+    else:
+        u_fb = 0.0
+    u, v1, v2 = split(u_ff + u_fb, ctrl.params.v_max)
+    return Pid2DofOutput(y_ref, u_ff, u_fb, u, v1, v2, e)
+
+
+def pid2dof_update(ctrl: Pid2Dof, state: Pid2DofState, out: Pid2DofOutput, r: float, dt: float) -> Pid2DofState:
+    """State at the next sample.
+
+    Parameters
+    ----------
+    ctrl : Pid2Dof
+    state : Pid2DofState
+        State at this sample.
+    out : Pid2DofOutput
+        This sample's outputs, from :func:`pid2dof_output`.
+    r : float
+        Reference [%] at this sample.
+    dt : float
+        Sample time [s] (the integral's step; the filters are discretised for ``ctrl.dt``).
+    """
+    return Pid2DofState(
+        ctrl.ref_model.step(state.x_ref, r),
+        ctrl.ff.step(state.x_ff, r),
+        state.integral + dt * out.e,
+        ctrl.deriv.step(state.x_d, out.e),
+    )

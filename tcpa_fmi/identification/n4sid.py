@@ -1,0 +1,347 @@
+"""Subspace identification (N4SID) of the Hammerstein model's G(s) from u = v^2 to y.
+
+The thesis (sections 3.3.2, 3.4.2) identified a discrete-time state-space
+model with MATLAB's ``n4sid`` and converted it to continuous time assuming a
+zero-order hold.  This module does the same, in three steps:
+
+1. **Subspace step (A, C).**  Block Hankel matrices of past/future inputs and
+   outputs (``block_rows`` = i block rows each), the LQ decomposition of
+   [U_f; W_p; Y_f] with W_p = [U_p; Y_p], and the SVD of the part of the future
+   outputs that the past data W_p explains once the future inputs U_f are
+   projected out: that is the N4SID oblique projection Y_f /_{U_f} W_p with the
+   MOESP weighting W_1 = I, W_2 = Pi_{U_f^perp} (Van Overschee & De Moor,
+   *Subspace Identification for Linear Systems*, 1996, Theorem 2 and sec. 4.3.1;
+   it is also PO-MOESP, Verhaegen 1994).  The past outputs act as
+   instruments, so white measurement noise does not bias the estimate.  The
+   n leading left singular vectors span the extended observability matrix
+   Gamma_i; C is its first row and A solves the shift equation
+   Gamma_i[1:] = Gamma_i[:-1] A in least squares.
+2. **B with D = 0.**  G is strictly proper (SPEC 1.1), so D = 0; with A, C
+   fixed the output is linear in B, y = sum_q B_q y_q, where y_q is the response of
+   (A, e_q, C) to u.  B is the least-squares solution over the whole record,
+   which minimises the simulation error (the quantity the fit ratio measures).
+   The record must start at rest (a pulse response of an unheated actuator).
+3. **ZOH to continuous time.**  The matrix logarithm of the augmented
+   ZOH matrix, logm([[A, B], [0, 1]]) / dt = [[A_c, B_c], [0, 0]]
+   (:func:`scipy.linalg.logm`), the exact inverse of the ZOH discretisation;
+   then the transfer function.  python-control 0.10 has no ``d2c``.
+
+Why this is implemented here rather than taken from PyPI: python-control has
+no N4SID; ``nfoursid`` (maintained) always estimates a feedthrough D, wants
+pandas data frames and a Kalman noise model; ``sippy-unipi`` pulls in casadi
+and sympy.  Neither enforces D = 0, and both would be new dependencies for a
+~100-line algorithm that is tested here against known systems.
+
+**Decimation.**  The record (1 ms) is decimated by ``decimation`` (default 10,
+i.e. 10 ms) before the subspace step: with 1 ms the thermal pole of ``ch3_2``
+(-0.3745 1/s) sits at z = 0.99963, so close to 1 that the shift equation is
+ill-conditioned and a Hankel horizon of tens of rows covers a few hundredths
+of its time constant.  At 10 ms it is at z = 0.9963 and the fastest model
+dynamics in the thesis (the mechanical pair of ``ch3_2``, |s| = 47 rad/s,
+7.5 Hz) is still at |z| = 0.63, well inside the 50 Hz Nyquist band.  Each
+decimated input sample is the mean of u over its block (exact for an input
+piecewise constant on the blocks, as the pulses are) and each output sample
+is y at the block start, so the decimated data obeys the 10 ms ZOH model.
+The fit ratio is computed on the original 1 ms record.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, optimize, signal
+
+from tcpa_fmi.identification.data import IdentificationDataError, PulseResponse, check_length
+from tcpa_fmi.identification.fit import model_fit, simulate_u
+from tcpa_fmi.models.hammerstein import HammersteinParams
+
+logger = logging.getLogger(__name__)
+
+#: Default decimation of 1 ms records (10 ms identification sample time, see module docstring).
+DEFAULT_DECIMATION = 10
+#: Default number of block rows i: several times the largest order (3) and a
+#: horizon of i * 10 ms = 0.2 s, several mechanical time constants of ch3_2.
+DEFAULT_BLOCK_ROWS = 20
+
+
+class IdentificationError(ValueError):
+    """The identification failed numerically (no valid model of the requested order)."""
+
+
+@dataclass(frozen=True)
+class DiscreteModel:
+    """x[k+1] = A x[k] + B u[k], y[k] = C x[k] (D = 0), sample time ``dt`` [s]."""
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    dt: float
+    singular_values: np.ndarray
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Result of :func:`identify`.
+
+    Attributes
+    ----------
+    params : HammersteinParams
+        Identified G(s) (y0 = 0).
+    fit_pct : float
+        Fit ratio [%] of ``params`` on the full-rate record.
+    discrete : DiscreteModel
+        The discrete-time model at the identification sample time.
+    source : str
+        Record the model was identified from.
+    n4sid_params : HammersteinParams
+        The N4SID + ZOH model before the output-error refinement.
+    """
+
+    params: HammersteinParams
+    fit_pct: float
+    discrete: DiscreteModel
+    source: str
+    n4sid_params: HammersteinParams
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Continuous poles of G(s) [1/s]."""
+        return np.roots(self.params.denominator)
+
+
+def block_hankel(x: np.ndarray, rows: int, columns: int, start: int = 0) -> np.ndarray:
+    """Hankel matrix H[r, c] = x[start + r + c] of a scalar signal."""
+    return np.lib.stride_tricks.sliding_window_view(x[start : start + rows + columns - 1], columns)[:rows]
+
+
+def decimate_record(u: np.ndarray, y: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """Block-mean input and block-start output for a ZOH model at ``factor`` times the sample time."""
+    n = (len(u) // factor) * factor
+    return u[:n].reshape(-1, factor).mean(axis=1), y[:n:factor].copy()
+
+
+def subspace_ac(u: np.ndarray, y: np.ndarray, order: int, block_rows: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A, C of order ``order`` from scalar input/output data (step 1 of the module docstring).
+
+    Returns
+    -------
+    a, c : numpy.ndarray
+        State matrix (order x order) and output row (1 x order).
+    singular_values : numpy.ndarray
+        All singular values of the weighted projection, largest first (an order test).
+    """
+    i = block_rows
+    j = len(u) - 2 * i + 1
+    # Scaling does not change A; it only balances the LQ decomposition.
+    u = u / (np.std(u) or 1.0)
+    y = y / (np.std(y) or 1.0)
+    up, uf = block_hankel(u, i, j), block_hankel(u, i, j, i)
+    yp, yf = block_hankel(y, i, j), block_hankel(y, i, j, i)
+    stacked = np.vstack([uf, up, yp, yf]) / np.sqrt(j)
+    r = linalg.qr(stacked.T, mode="r")[0]
+    lower = r[: 4 * i].T  # L of the LQ decomposition
+    l32 = lower[3 * i :, i : 3 * i]
+    left, sv, _ = linalg.svd(l32)
+    gamma = left[:, :order] * np.sqrt(sv[:order])
+    a = linalg.lstsq(gamma[:-1], gamma[1:])[0]
+    c = gamma[:1, :]
+    return a, c, sv
+
+
+def least_squares_b(a: np.ndarray, c: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """B minimising ||y - y_hat(B)|| with D = 0 and zero initial state (step 2)."""
+    n = a.shape[0]
+    columns = []
+    for q in range(n):
+        e = np.zeros((n, 1))
+        e[q, 0] = 1.0
+        num, den = signal.ss2tf(a, e, c, [[0.0]])
+        columns.append(signal.lfilter(num[0], den, u))
+    return linalg.lstsq(np.column_stack(columns), y)[0][:, None]
+
+
+def d2c_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous (A_c, B_c) whose ZOH discretisation at ``dt`` [s] is (A, B) (step 3).
+
+    Raises
+    ------
+    IdentificationError
+        If A has an eigenvalue on the closed negative real axis (no real
+        continuous equivalent exists: use less decimation or a lower order).
+    """
+    eig = linalg.eigvals(a)
+    if np.any((np.abs(eig.imag) < 1e-12 * np.maximum(1.0, np.abs(eig))) & (eig.real <= 0.0)):
+        raise IdentificationError(
+            f"discrete pole(s) {np.round(eig, 6)} on the negative real axis: no continuous "
+            "ZOH equivalent; reduce the decimation or the order"
+        )
+    n = a.shape[0]
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n], aug[:n, n:] = a, b
+    aug[n, n] = 1.0
+    log = linalg.logm(aug) / dt
+    if np.iscomplexobj(log):
+        if np.max(np.abs(log.imag)) > 1e-8 * max(1.0, np.max(np.abs(log.real))):
+            raise IdentificationError("the matrix logarithm is complex: no real continuous ZOH equivalent")
+        log = log.real
+    return log[:n, :n], log[:n, n:]
+
+
+def n4sid(u, y, order: int, dt: float, block_rows: int = DEFAULT_BLOCK_ROWS) -> DiscreteModel:
+    """Discrete-time N4SID (MOESP weighting) with D = 0.
+
+    Parameters
+    ----------
+    u : array_like
+        Input samples (held over each step).
+    y : array_like
+        Output samples; the system is at rest at the first sample.
+    order : int
+        State dimension n >= 1, < ``block_rows``.
+    dt : float
+        Sample time [s].
+    block_rows : int
+        Number i of block rows of the past and future Hankel matrices.
+
+    Returns
+    -------
+    DiscreteModel
+    """
+    u = np.asarray(u, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if not 1 <= order < block_rows:
+        raise ValueError(f"order = {order} must be >= 1 and < block_rows = {block_rows}")
+    if len(u) - 2 * block_rows + 1 < 4 * block_rows:
+        raise ValueError(f"{len(u)} samples are too few for {block_rows} block rows")
+    a, c, sv = subspace_ac(u, y, order, block_rows)
+    b = least_squares_b(a, c, u, y)
+    return DiscreteModel(a=a, b=b, c=c, dt=float(dt), singular_values=sv)
+
+
+def continuous_params(model: DiscreteModel) -> HammersteinParams:
+    """G(s) of the ZOH-equivalent continuous model as :class:`HammersteinParams` (order 1..3)."""
+    n = model.a.shape[0]
+    if not 1 <= n <= 3:
+        raise IdentificationError(f"order {n}: the Hammerstein model supports 1..3")
+    ac, bc = d2c_zoh(model.a, model.b, model.dt)
+    num, den = signal.ss2tf(ac, bc, model.c, [[0.0]])
+    den = den / den[0]
+    b_desc = num[0][1:] / 1.0  # drop the s^n term (D = 0: it is zero to rounding)
+    a = [0.0, 0.0, 0.0]
+    b = [0.0, 0.0, 0.0]
+    for k in range(n):  # coefficient of s^k
+        a[k] = float(den[n - k].real)
+        b[k] = float(b_desc[n - 1 - k].real)
+    return HammersteinParams(order=n, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
+
+
+def _coefficients(params: HammersteinParams) -> np.ndarray:
+    n = params.order
+    return np.array([params.a0, params.a1, params.a2][:n] + [params.b0, params.b1, params.b2][:n])
+
+
+def _with_coefficients(order: int, x: np.ndarray) -> HammersteinParams:
+    a = list(x[:order]) + [0.0] * (3 - order)
+    b = list(x[order:]) + [0.0] * (3 - order)
+    return HammersteinParams(order=order, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
+
+
+def refine(params: HammersteinParams, dt: float, u, y) -> HammersteinParams:
+    """Output-error refinement of G(s): minimise ||y - G[u]|| over a_0..a_{n-1}, b_0..b_{n-1}.
+
+    Gauss-Newton / trust region (:func:`scipy.optimize.least_squares`, finite
+    differences, ``x_scale="jac"`` for coefficients of very different size)
+    started from ``params``; the model is simulated exactly as the fit ratio
+    does it (ZOH at ``dt`` [s], at rest at the start).  For white measurement
+    noise this is the maximum-likelihood estimate; the subspace estimate is
+    consistent but not efficient, and weakly excited fast modes (the
+    mechanical pair of ``ch3_2``) need this step to come within a few percent.
+
+    Parameters
+    ----------
+    params : HammersteinParams
+        Starting model (the N4SID estimate).
+    dt : float
+        Sample time of ``u`` and ``y`` [s].
+    u : array_like
+        Squared-voltage input [V^2].
+    y : array_like
+        Measured output [%].
+    """
+    u = np.asarray(u, dtype=float)
+    y = np.asarray(y, dtype=float)
+    order = params.order
+    scale = np.linalg.norm(y - y.mean()) or 1.0
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            r = (simulate_u(_with_coefficients(order, x), dt, u) - y) / scale
+        return np.where(np.isfinite(r), r, 1e3)
+
+    start = _coefficients(params)
+    result = optimize.least_squares(residual, start, x_scale="jac", method="trf", xtol=1e-10, ftol=1e-12)
+    best = _with_coefficients(order, result.x)
+    stable = np.all(np.roots(best.denominator).real < 0.0)
+    if not stable or np.sum(residual(result.x) ** 2) > np.sum(residual(start) ** 2):
+        logger.warning("output-error refinement did not improve the N4SID model; keeping it")
+        return params
+    return best
+
+
+def identify(
+    data: PulseResponse,
+    order: int,
+    decimation: int = DEFAULT_DECIMATION,
+    block_rows: int = DEFAULT_BLOCK_ROWS,
+    refine_output_error: bool = True,
+) -> Identification:
+    """Identify G(s) of the Hammerstein model y = G[v^2] from a pulse response.
+
+    Parameters
+    ----------
+    data : PulseResponse
+        Validated record (see :mod:`tcpa_fmi.identification.data`), at rest at its start.
+    order : int
+        Order n of G(s), 1..3 (chosen by the caller, as the thesis did).
+    decimation : int
+        Integer decimation of the record before the subspace step (see module docstring).
+    block_rows : int
+        Block rows of the Hankel matrices.
+    refine_output_error : bool
+        Refine the N4SID model by :func:`refine` on the full-rate record
+        (default).  False gives the plain N4SID + ZOH model, as the thesis's
+        MATLAB ``n4sid`` did.
+
+    Returns
+    -------
+    Identification
+        G(s) as HammersteinParams, its fit ratio on the full-rate record, the discrete model.
+
+    Raises
+    ------
+    IdentificationDataError
+        If the record is too short for the order.
+    IdentificationError
+        If no real continuous model of that order results.
+    """
+    if order not in (1, 2, 3):
+        raise ValueError(f"order = {order!r} must be 1, 2 or 3")
+    if decimation < 1:
+        raise ValueError(f"decimation = {decimation!r} must be >= 1")
+    check_length(data, order, block_rows, decimation)
+    u_d, y_d = decimate_record(data.u, data.y, decimation)
+    if np.ptp(u_d) == 0.0:
+        raise IdentificationDataError(f"{data.source}: column 'v' is constant after decimation by {decimation}")
+    model = n4sid(u_d, y_d, order, data.dt * decimation, block_rows)
+    n4sid_params = continuous_params(model)
+    params = n4sid_params
+    if refine_output_error:
+        params = refine(n4sid_params, data.dt, data.u, data.y)
+    problems = params.problems()
+    if problems:
+        raise IdentificationError(f"{data.source}: identified model is invalid: {'; '.join(problems)}")
+    fit = model_fit(params, data.time, data.v, data.y)
+    logger.info("%s: order %d, poles %s, fit %.2f %%", data.source, order, np.roots(params.denominator), fit)
+    return Identification(params=params, fit_pct=fit, discrete=model, source=data.source, n4sid_params=n4sid_params)
