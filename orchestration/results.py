@@ -40,7 +40,7 @@ def write_case_csv(path: Path, result: np.ndarray) -> None:
     The header quotes the names (``"time"`` first, then ``"component.variable"``)
     and values carry 17 significant digits, as :func:`fmpy.util.write_csv` does;
     :func:`numpy.savetxt` writes the rows in one call instead of FMPy's
-    per-element loop (20x faster on a 60 000-row result), and
+    per-element loop (3x faster on a 60 000-row, 6-column result), and
     :func:`fmpy.util.read_csv` reads the file back unchanged.
     """
     header = ",".join(f'"{name}"' for name in result.dtype.names)
