@@ -1,0 +1,53 @@
+"""The README's two quickstart commands stay true, and CI runs the README's test command."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from orchestration.scenario import available_scenarios
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def quickstart_commands() -> list[str]:
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Quickstart", 1)[1]
+    block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
+    return [line for line in block.splitlines() if line.strip()]
+
+
+def test_quickstart_is_two_commands_install_and_main_job_then_tests():
+    install_and_run, tests = quickstart_commands()
+    assert install_and_run == 'pip install -e ".[test]" && tcpa-fmi reproduce'
+    assert tests == "python -m pytest"
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    commands = [line.strip() for line in ci if line.strip() and not line.strip().startswith("#")]
+    assert commands[-1] == quickstart_commands()[1]
+    assert any('pip install --quiet -e ".[test]"' in line for line in commands)
+
+
+def test_main_job_builds_runs_every_scenario_and_writes_the_report(tmp_path):
+    """The quickstart's main job, `tcpa-fmi reproduce`, run as the console script."""
+    main_job = quickstart_commands()[0].split("&&")[1].strip()
+    script = Path(sys.executable).with_name(shlex.split(main_job)[0])
+    args = shlex.split(main_job)[1:] + ["--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")]
+    done = subprocess.run([str(script), *args], cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    for name in ("TcpaPlant", "Reference", "PiController"):
+        assert (tmp_path / "fmus" / f"{name}.fmu").is_file()
+    report = (tmp_path / "results" / "report.md").read_text(encoding="utf-8")
+    assert "| metric | thesis claim | this run | agrees? |" in report
+    for scenario in available_scenarios():
+        assert f"## {scenario}:" in report
+        entries = json.loads((tmp_path / "results" / scenario / "metrics.json").read_text())
+        assert entries and all((tmp_path / "results" / scenario / f"{e['case']}.csv").is_file() for e in entries)
+        assert list((tmp_path / "results" / scenario).glob("*.png"))
+    assert "**no**" not in report, "a thesis claim was not reproduced"
