@@ -93,7 +93,7 @@ class ArmParams:
     J: float = 1.7e-5
     m: float = 0.02
     l: float = 0.05
-    c: float = 5.0e-4
+    c: float = 1.0e-3
     g: float = 9.81
     r_p: float = 0.005
     m_a: float = 0.001
@@ -226,7 +226,7 @@ class ActuatorParams:
     """
 
     K_f: float = 0.01
-    tau_th: float = 1.5
+    tau_th: float = 2.67
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
