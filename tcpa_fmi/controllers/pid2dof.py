@@ -10,8 +10,10 @@ At each sample k (step h), with r the reference and y the measured displacement 
     u     = sat(u_c) in [-v_max, v_max],  v1 = clamp(u, 0, v_max),  v2 = clamp(-u, 0, v_max)  (eq. 40)
     I    <- I + h e                     forward Euler, as in the PI of chapter 3
 
-G_r, G_FF and the derivative filter are discretised exactly for inputs held
-over the step (ZOH), like the plants.  G_r is strictly proper, so y_ref
+G_r and the derivative filter are discretised exactly for inputs held over
+the step (ZOH), like the plants; G_FF advances the same way but outputs the
+mean of its continuous output over the step (:func:`step_average_discretize`,
+which explains why).  G_r is strictly proper, so y_ref
 depends on r up to the previous sample; u_FF and D have direct feedthrough
 from r and from y.  The gains come from :func:`tcpa_fmi.design.pole_placement.pid_gains`.
 
@@ -31,6 +33,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
+
+import numpy as np
+from scipy import linalg, signal
 
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.design import pole_placement
@@ -157,8 +162,50 @@ def design(params: Pid2DofParams, dt: float) -> Pid2Dof:
         params=params,
         gains=gains,
         ref_model=zoh_discretize(gr_num, gr_den, dt),
-        ff=zoh_discretize(ff_num, ff_den, dt),
+        ff=step_average_discretize(ff_num, ff_den, dt),
         deriv=zoh_discretize((gains.Kd, 0.0), (params.Tf, 1.0), dt),
+    )
+
+
+def step_average_discretize(num, den, dt: float) -> DiscreteStateSpace:
+    """Discretise a proper G(s) so that the output is the mean of the continuous output over the step.
+
+    The state advances exactly as with :func:`zoh_discretize` (input held), but
+    the output at sample k is (1/h) integral over [t_k, t_k + h] of C x(t) + D u
+    instead of its value at t_k.  Used for the feedforward G_FF, whose
+    high-frequency gain 1/(b0 Ts_r^2) = 3134 V/% turns every held step of r
+    into a 10 ms spike: holding the spike's starting value over the step would
+    feed the plant too much area (about D dr/dt h/2, 1.5 V on the thesis's
+    sine, 0.5 % of error), holding its mean feeds the right impulse, so the
+    nominal plant then follows G_r r to O(h^2).
+
+    Parameters
+    ----------
+    num, den : sequence of float
+        G(s), descending powers of s, proper.
+    dt : float
+        Sample time [s], > 0.
+    """
+    zoh = zoh_discretize(num, den, dt)
+    n = zoh.order
+    # Observable canonical form, as zoh_discretize builds it.
+    num_t = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    ac, bc, cc, d = signal.tf2ss(num_t, den)
+    a, b, c = ac.T, cc.T, bc.T
+    block = np.zeros((3 * n, 3 * n))
+    block[:n, :n] = a
+    block[:n, n:2 * n] = np.eye(n)
+    block[n:2 * n, 2 * n:] = np.eye(n)
+    e = linalg.expm(block * dt)
+    int1 = e[:n, n:2 * n]        # integral_0^h e^{A t} dt
+    int2 = e[:n, 2 * n:]         # integral_0^h integral_0^t e^{A s} ds dt
+    c_avg = (c @ int1) / dt
+    d_avg = d + (c @ int2 @ b) / dt
+    return DiscreteStateSpace(
+        a=zoh.a, b=zoh.b,
+        c=tuple(float(v) for v in c_avg[0, :]),
+        d=float(d_avg[0, 0]),
+        dt=float(dt),
     )
 
 
