@@ -1,0 +1,136 @@
+"""Robot arm (SPEC 1.4) and its PI-AW closed loop (SPEC 2.7)."""
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from tcpa_fmi.controllers import arm_pi_aw
+from tcpa_fmi.models import arm
+from tcpa_fmi.presets import load_preset
+
+H = 0.001
+PARAMS = arm.ArmParams(**load_preset("ch4_3_arm", "arm"))
+ACTUATOR = arm.ActuatorParams(**load_preset("ch4_3_arm", "actuator"))
+
+
+def test_small_angle_step_matches_the_linear_model():
+    force = 1e-4  # N: theta ~ 4e-5 rad, sin(theta) - theta ~ 1e-14
+    t = np.arange(0, 3001) * H
+    _, want = control.step_response(control.tf(*arm.linearized(PARAMS)) * force, t)
+    state, got = arm.initial_state(PARAMS), [0.0]
+    for _ in range(3000):
+        state = arm.arm_step(PARAMS, state, force, 0.0, H)
+        got.append(state.theta)
+    np.testing.assert_allclose(got, want, atol=1e-8 * np.max(np.abs(want)))
+
+
+def test_energy_is_conserved_without_damping():
+    params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "c": 0.0, "d": 0.0, "theta0": 0.8})
+    state = arm.initial_state(params)
+    e0 = arm.energy(params, state)
+    for _ in range(10000):
+        state = arm.arm_step(params, state, 0.0, 0.0, H)
+    assert abs(arm.energy(params, state) - e0) < 1e-8 * e0
+
+
+def test_damping_dissipates_energy():
+    params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "theta0": 0.5})
+    state = arm.initial_state(params)
+    energies = []
+    for _ in range(2000):
+        state = arm.arm_step(params, state, 0.0, 0.0, H)
+        energies.append(arm.energy(params, state))
+    assert all(b <= a + 1e-15 for a, b in zip(energies, energies[1:]))
+
+
+@pytest.mark.parametrize("force", [0.2, 0.9, -0.5], ids=["small", "large", "negative"])
+def test_settles_at_the_static_equilibrium(force):
+    state = arm.initial_state(PARAMS)
+    for _ in range(20000):
+        state = arm.arm_step(PARAMS, state, max(force, 0.0), max(-force, 0.0), H)
+    want = arm.equilibrium(PARAMS, force)
+    assert state.theta == pytest.approx(want, rel=1e-6)
+    assert PARAMS.r_p * force == pytest.approx(PARAMS.stiffness * want + PARAMS.gravity_torque * math.sin(want))
+
+
+def test_displacements_follow_the_constraint():
+    y1, y2 = arm.displacements(PARAMS, 0.2)
+    assert y1 == pytest.approx(1000 * PARAMS.r_p * 0.2) and y2 == -y1
+
+
+@pytest.mark.parametrize("field, value", [("J", -1e-5), ("l", -0.05), ("r_p", 0.0), ("r_p", -0.005),
+                                           ("m", float("inf"))],
+                         ids=["J_negative", "l_negative", "r_p_zero", "r_p_negative", "m_inf"])
+def test_invalid_arm_parameters_are_named(field, value):
+    problems = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), field: value}).problems()
+    assert problems and field in problems[0]
+
+
+def test_zero_inertia_is_rejected():
+    problems = arm.ArmParams(J=0.0, m=0.0, m_a=0.0).problems()
+    assert problems and "inertia" in problems[0]
+
+
+def test_actuator_force_is_a_first_order_lag_of_v_squared():
+    system = arm.actuator_system(ACTUATOR, H)
+    x = system.zero_state()
+    for _ in range(int(ACTUATOR.tau_th / H)):
+        x = system.step(x, 10.0 ** 2)
+    assert system.output(x) == pytest.approx(ACTUATOR.K_f * 100 * (1 - math.exp(-1)), rel=1e-9)
+
+
+def closed_loop(amplitude: float, anti_windup: bool, T: float = 60.0):
+    """PI-AW + two ArmActuator force models + the arm; angle step at t = 1 s."""
+    ctrl = arm_pi_aw.ArmPiAwParams(**{**load_preset("ch4_3_arm", "arm_pi_aw"), "anti_windup": anti_windup})
+    actuator = arm.actuator_system(ACTUATOR, H)
+    state, integral = arm.initial_state(PARAMS), 0.0
+    x1, x2 = actuator.zero_state(), actuator.zero_state()
+    theta, u = [], []
+    for k in range(int(T / H)):
+        r = amplitude if k * H >= 1.0 else 0.0
+        f1, f2 = actuator.output(x1), actuator.output(x2)
+        out = arm_pi_aw.arm_pi_aw_output(ctrl, integral, r, state.theta)
+        integral = arm_pi_aw.arm_pi_aw_update(ctrl, integral, out, r, state.theta, H)
+        x1, x2 = actuator.step(x1, out.v1 ** 2), actuator.step(x2, out.v2 ** 2)
+        state = arm.arm_step(PARAMS, state, f1, f2, H)
+        theta.append(state.theta)
+        u.append(out.u)
+    return np.array(theta), np.array(u)
+
+
+@pytest.fixture(scope="module")
+def step_runs():
+    return {aw: closed_loop(0.2, aw) for aw in (True, False)}
+
+
+def test_pi_aw_saturates_at_the_step_edge(step_runs):
+    _, u = step_runs[True]
+    assert np.all(u[1000:1500] == 10.0)
+
+
+def test_pi_aw_settles_with_zero_steady_state_error_and_small_overshoot(step_runs):
+    theta, _ = step_runs[True]
+    overshoot = (theta.max() - 0.2) / 0.2
+    assert overshoot < 0.05
+    assert abs(theta[-1] - 0.2) < 1e-3 * 0.2
+    assert abs(theta[-1] - 0.2) < 0.2 * abs(theta[30000] - 0.2)  # the error keeps shrinking
+
+
+def test_without_anti_windup_the_arm_overshoots_more(step_runs):
+    with_aw = step_runs[True][0].max()
+    without = step_runs[False][0].max()
+    assert without - 0.2 > 0.03 * 0.2
+    assert without > with_aw + 0.02 * 0.2
+
+
+@pytest.mark.parametrize("params, name", [
+    (arm_pi_aw.ArmPiAwParams(Kp=-1.0), "Kp"),
+    (arm_pi_aw.ArmPiAwParams(Ki=float("nan")), "Ki"),
+    (arm_pi_aw.ArmPiAwParams(v_max=0.0), "v_max"),
+    (arm_pi_aw.ArmPiAwParams(Kp=0.0), "Kp"),
+], ids=["Kp_negative", "Ki_nan", "v_max_zero", "Kp_zero_aw"])
+def test_invalid_controller_parameters_are_named(params, name):
+    problems = params.problems()
+    assert problems and name in problems[0]
