@@ -32,12 +32,14 @@ class DobPiController(Fmi2Slave):
         parameter("u_min", "Real", "V2", "lower saturation limit of u"),
         parameter("u_max", "Real", "V2", "upper saturation limit of u"),
         parameter("anti_windup", "Boolean", "", "anti-windup feedback on the total signal z = e - (u_c - u)/Kp"),
+        parameter("observer", "Boolean", "", "use the disturbance observer (false: plain PI, d_hat = 0)"),
     )
 
     def configure(self):
         params = dob.DobParams(
             a=self.a, b=self.b, Tc=self.Tc, Kp=self.Kp, Ki=self.Ki,
             u_min=self.u_min, u_max=self.u_max, anti_windup=self.anti_windup,
+            observer=self.observer,
         )
         problems = params.problems()
         if not problems:

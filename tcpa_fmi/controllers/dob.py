@@ -83,6 +83,9 @@ class DobParams:
         Saturation limits of u [V^2], 0 <= u_min < u_max.
     anti_windup : bool
         Apply the eq. 16 feedback to the total control signal.
+    observer : bool
+        Use the disturbance observer; off, d_hat = 0 and the controller is the
+        plain PI of :mod:`tcpa_fmi.controllers.pi` it is compared with (Fig. 27).
     """
 
     a: float = 0.1399
@@ -93,6 +96,7 @@ class DobParams:
     u_min: float = 0.0
     u_max: float = 100.0
     anti_windup: bool = False
+    observer: bool = True
     pi: pi.PiParams = field(init=False, repr=False, compare=False)
     """The feedback PI's parameters (with the sqrt compensator), derived from the above."""
 
@@ -160,7 +164,7 @@ def dob_output(params: DobParams, filters: DobFilters, state: DobState, r: float
         Reference and measured displacement [%].
     """
     u_fb = pi.pi_output(params.pi, state.integral, r, y).u_c
-    d_hat = filters.q_ginv.output(state.x_y, y) - filters.q.output(state.x_u)
+    d_hat = filters.q_ginv.output(state.x_y, y) - filters.q.output(state.x_u) if params.observer else 0.0
     u_c = u_fb - d_hat
     u = saturate(u_c, params.u_min, params.u_max)
     return DobOutput(u_fb, d_hat, u_c, u, voltage_from_power(u))
