@@ -40,7 +40,12 @@ def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
     if claim.check in ("increasing", "decreasing"):
         values = [value(e) for e in selected]
         pairs = list(zip(values, values[1:]))
-        ok = all(b > a for a, b in pairs) if claim.check == "increasing" else all(b < a for a, b in pairs)
+        # "grows with": never falls from one case to the next and ends higher than it starts
+        # (an overshoot of 0 at the two smallest steps still grows with the amplitude)
+        if claim.check == "increasing":
+            ok = all(b >= a for a, b in pairs) and values[-1] > values[0]
+        else:
+            ok = all(b <= a for a, b in pairs) and values[-1] < values[0]
         ok = ok and len(values) > 1 and not any(math.isnan(v) for v in values)
         measured = " -> ".join(_fmt(v) for v in values)
         return ClaimResult(claim, f"{measured} ({', '.join(_label(e, set(claim.where)) for e in selected)})", ok)

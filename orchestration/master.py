@@ -107,10 +107,13 @@ class Master:
         self.presets = {name: c.preset for name, c in scenario.components.items()}
         self.presets.update(presets or {})
         fmus = {c.fmu for c in scenario.components.values()}
-        missing = sorted(f for f in fmus if not (self.fmu_dir / f"{f}.fmu").is_file())
+        missing = [f"components.{name}.fmu = {c.fmu!r}" for name, c in scenario.components.items()
+                   if not (self.fmu_dir / f"{c.fmu}.fmu").is_file()]
         if missing:
+            built = sorted(p.stem for p in self.fmu_dir.glob("*.fmu"))
             raise MissingFmuError(
-                f"{scenario.path}: FMU(s) {', '.join(missing)} not built in {self.fmu_dir} (run `tcpa-fmi build`)")
+                f"{scenario.path}: {'; '.join(missing)}: no such FMU in {self.fmu_dir} "
+                f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
         interfaces = interfaces_of(self.fmu_dir, fmus)
         problems = check_interfaces(scenario, interfaces)
         for key in self.overrides:

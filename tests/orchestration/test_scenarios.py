@@ -31,9 +31,13 @@ def overshoots(run, controller: str) -> list[float]:
     return [by_amplitude[a] for a in AMPLITUDES]
 
 
-def test_pi_overshoot_grows_strictly_with_amplitude_and_exceeds_5pct_at_6pct(step_run):
+def test_pi_overshoot_grows_with_amplitude_and_exceeds_5pct_at_6pct(step_run):
+    """At 1 and 2 % the loop never saturates (u_c <= 100 V^2), so PI has no windup and no
+    overshoot; from 3 % on, where it saturates, the overshoot grows strictly."""
     values = overshoots(step_run, "PI")
-    assert all(b > a for a, b in zip(values, values[1:])), values
+    assert all(b >= a for a, b in zip(values, values[1:])), values
+    positive = [v for v in values if v > 0]
+    assert len(positive) >= 4 and all(b > a for a, b in zip(positive, positive[1:])), values
     assert values[-1] > 5.0, values
 
 
