@@ -6,9 +6,15 @@ For each FMU source folder ``fmus/<Name>/`` holding the thin slave
 1. resolves the parameter start values (the slave's thesis preset, or a
    user preset such as one written by ``tcpa-fmi identify``) and writes them
    to ``parameters.toml``, which the slave reads at instantiation;
-2. calls :meth:`pythonfmu.builder.FmuBuilder.build_FMU`, bundling the
-   :mod:`tcpa_fmi` package and ``parameters.toml`` as resources, so the FMU
-   runs wherever Python with NumPy and SciPy runs, without tcpa-fmi installed;
+2. calls :meth:`pythonfmu.builder.FmuBuilder.build_FMU`, bundling a copy of
+   the :mod:`tcpa_fmi` package and ``parameters.toml`` as resources, so the
+   FMU runs wherever Python with NumPy and SciPy runs, without tcpa-fmi
+   installed.  The copy is renamed ``_tcpa_fmi_<Name>_<hash>`` (its import
+   statements and the slave's rewritten to match): FMUs share the host's
+   Python interpreter, and pythonfmu puts each FMU's resources on
+   ``sys.path``, so a plain ``tcpa_fmi`` would be imported once from the
+   first FMU loaded and shadow every later FMU's copy (and break once the
+   importer deletes the first FMU's extracted folder);
 3. completes the model description (units, output dependencies, see
    :mod:`tcpa_fmi.fmu.model_description`) and moves the finished FMU into
    place atomically, so an interrupted build never leaves a broken ``.fmu``.
@@ -16,9 +22,11 @@ For each FMU source folder ``fmus/<Name>/`` holding the thin slave
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import logging
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -79,6 +87,30 @@ def resolve_parameters(slave: type[ModelSlave], preset: str | Path | None = None
     return values
 
 
+_IMPORT = re.compile(r"(?m)^(\s*)(from|import)\s+tcpa_fmi(?=[\s.]|$)")
+
+
+def bundled_package_name(fmu_name: str, package_dir: Path) -> str:
+    """Private name of the package copy inside an FMU: FMU name plus a hash of the sources."""
+    digest = hashlib.sha256()
+    for path in sorted(package_dir.rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts:
+            digest.update(path.relative_to(package_dir).as_posix().encode())
+            digest.update(path.read_bytes())
+    return f"_tcpa_fmi_{fmu_name}_{digest.hexdigest()[:10]}"
+
+
+def _rename_imports(text: str, name: str) -> str:
+    return _IMPORT.sub(lambda m: f"{m.group(1)}{m.group(2)} {name}", text)
+
+
+def _copy_package(package_dir: Path, dest: Path, name: str) -> None:
+    """Copy the package to ``dest`` with its imports of itself renamed to ``name``."""
+    shutil.copytree(package_dir, dest, ignore=shutil.ignore_patterns("__pycache__"))
+    for path in dest.rglob("*.py"):
+        path.write_text(_rename_imports(path.read_text(encoding="utf-8"), name), encoding="utf-8")
+
+
 def _toml_table(table: str, values: dict[str, Any]) -> str:
     lines = [f"[{table}]"]
     for key, value in values.items():
@@ -118,7 +150,10 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_build_") as tmp:
         stage = Path(tmp)
         (stage / "src").mkdir()
-        shutil.copy2(source / f"{source.name}.py", stage / "src")
+        bundle = bundled_package_name(source.name, package_dir)
+        _copy_package(package_dir, stage / "src" / bundle, bundle)
+        script = (source / f"{source.name}.py").read_text(encoding="utf-8")
+        (stage / "src" / f"{source.name}.py").write_text(_rename_imports(script, bundle), encoding="utf-8")
         (stage / "src" / PARAMETERS_FILE).write_text(_toml_table(slave.preset[1], values), encoding="utf-8")
         docs = stage / "documentation"
         docs.mkdir()
@@ -127,10 +162,12 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
         raw = FmuBuilder.build_FMU(
             stage / "src" / f"{source.name}.py",
             dest=stage / "out",
-            project_files=[package_dir, stage / "src" / PARAMETERS_FILE],
+            project_files=[stage / "src" / bundle, stage / "src" / PARAMETERS_FILE],
             documentation_folder=docs,
         )
         sys.modules.pop(source.name, None)
+        for module in [m for m in sys.modules if m == bundle or m.startswith(bundle + ".")]:
+            del sys.modules[module]
         staged = stage / f"{source.name}.fmu"
         with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():

@@ -40,7 +40,7 @@ class FmuStepper:
             var = self.vars[name]
             setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
                       "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type]
-            setter([var.valueReference], [value.encode() if var.type == "String" else value])
+            setter([var.valueReference], [value])
 
     def get(self, *names: str) -> list[float]:
         """Real values by name."""

@@ -497,7 +497,9 @@ ISOLATED_SCRIPT = textwrap.dedent('''
                                     start_values={"kind": "pulse", "start_time": 0.0, "period": 1.0,
                                                   "amplitude": 3.0, "offset": 1.0}, output=["r"])
             results[name] = [res["time"].tolist(), res["r"].tolist()]
-        results["tcpa_fmi_files"].append(getattr(sys.modules.get("tcpa_fmi"), "__file__", None))
+        # the FMU's private copy of the package (tcpa_fmi renamed _tcpa_fmi_<Name>_<hash>)
+        bundled = [m.__file__ for k, m in sys.modules.items() if k.startswith(f"_tcpa_fmi_{name}_") and "." not in k]
+        results["tcpa_fmi_files"].append(bundled[0] if len(bundled) == 1 else None)
     results["sys_path"] = sys.path
     with open(out, "w") as f:
         json.dump(results, f)
