@@ -10,8 +10,8 @@ worse.  The model is simulated exactly as the plant FMU steps it: u = v^2 held
 over each sample (ZOH), G(s) discretised by :func:`tcpa_fmi.models.lti.zoh_discretize`,
 y[k] = C x[k] (strictly proper, so y[k] depends on v[0..k-1] only).  The
 stepping is done with :func:`scipy.signal.lfilter` on the discrete transfer
-function of that same realisation, which is the same numbers (to rounding)
-and thousands of times faster than a Python loop over a long record.
+modes of the same ZOH model (see :func:`simulate_u`), which is the same numbers
+(to rounding) and thousands of times faster than a Python loop over a long record.
 """
 
 from __future__ import annotations
@@ -60,19 +60,59 @@ def discrete_filter(system: DiscreteStateSpace) -> tuple[np.ndarray, np.ndarray]
     return num[0], den
 
 
+def _modal_response(params: HammersteinParams, dt: float, u: np.ndarray) -> np.ndarray | None:
+    """ZOH response as a sum of first-order modes, or None if poles (nearly) repeat.
+
+    G(s) = sum r_i / (s - p_i) has the exact ZOH equivalent
+    sum r_i (exp(p_i dt) - 1) / p_i / (z - exp(p_i dt)).  Each mode is a
+    well-conditioned first-order recursion, whereas the expanded z-polynomial of a
+    3rd-order model at 1 ms has its roots within 4e-4 of 1 and loses ~6 digits,
+    too many for the finite differences of the output-error refinement.
+    """
+    residues, poles, _ = signal.residue(params.numerator, params.denominator)
+    if len(poles) != params.order or np.any(poles == 0.0):
+        return None
+    gaps = np.abs(poles[:, None] - poles[None, :]) + np.diag(np.full(len(poles), np.inf))
+    if np.min(gaps) < 1e-6 * np.max(np.abs(poles)):
+        return None
+    y = np.zeros(len(u))
+    done = set()
+    for i, (r, p) in enumerate(zip(residues, poles)):
+        if i in done:
+            continue
+        z = np.exp(p * dt)
+        mode = signal.lfilter([0.0, r * np.expm1(p * dt) / p], [1.0, -z], u.astype(complex if p.imag else float))
+        if p.imag != 0.0:  # a complex pair contributes twice the real part of one mode
+            partner = int(np.argmin(np.abs(poles - np.conj(p))))
+            done.add(partner)
+            y += 2.0 * mode.real
+        else:
+            y += np.real(mode)
+    return y
+
+
+def _response(params: HammersteinParams, dt: float, u: np.ndarray) -> np.ndarray:
+    y = _modal_response(params, dt, u)
+    if y is None:  # repeated poles: expanded transfer function of the zoh_discretize realisation
+        num, den = discrete_filter(discretize(params, dt))
+        y = signal.lfilter(num, den, u)
+    return y
+
+
 def simulate_u(params: HammersteinParams, dt: float, u) -> np.ndarray:
     """Output [%] of G(s) for a squared-voltage record ``u`` [V^2] held over steps of ``dt`` [s].
 
+    Exact ZOH: the same numbers as stepping :func:`tcpa_fmi.models.hammerstein.discretize`
+    sample by sample (to rounding), computed mode by mode (see :func:`_modal_response`).
     The model starts at rest at the equilibrium producing ``params.y0``:
     by linearity y = y0 + G[u - u0] with u0 = y0 / G(0).
     """
     params = params.validated()
     u = np.asarray(u, dtype=float)
-    num, den = discrete_filter(discretize(params, dt))
     if params.y0 == 0.0:
-        return signal.lfilter(num, den, u)
+        return _response(params, dt, u)
     u0 = params.y0 / params.dc_gain
-    return params.y0 + signal.lfilter(num, den, u - u0)
+    return params.y0 + _response(params, dt, u - u0)
 
 
 def simulate(params: HammersteinParams, time, v) -> np.ndarray:

@@ -237,57 +237,99 @@ def continuous_params(model: DiscreteModel) -> HammersteinParams:
     return HammersteinParams(order=n, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
 
 
-def _coefficients(params: HammersteinParams) -> np.ndarray:
+def _factors(params: HammersteinParams, numerator_degree: int) -> tuple[np.ndarray, float]:
+    """Refinement parameters: log factor coefficients of the denominator, scaled numerator.
+
+    The denominator is written as (s + p) (s^2 + c1 s + c0) for order 3,
+    (s^2 + c1 s + c0) for order 2 and (s + p) for order 1, each coefficient as its
+    logarithm: a stable denominator is then unconstrained, a real pair can turn
+    into a complex one continuously, and the coefficients, which differ by
+    orders of magnitude (a0 = 837 vs a2 = 92.5 for ch3_2), are equally scaled.
+    """
     n = params.order
-    return np.array([params.a0, params.a1, params.a2][:n] + [params.b0, params.b1, params.b2][:n])
+    roots = np.roots(params.denominator)
+    if np.any(roots.real >= 0.0):
+        raise IdentificationError(f"unstable or marginal pole(s) {np.round(roots, 6)}: cannot refine")
+    x = []
+    if n in (1, 3):
+        real = roots[np.abs(roots.imag) <= 1e-12 * np.abs(roots)].real
+        slow = real[np.argmax(real)]  # the slowest real pole is the thermal one
+        x.append(np.log(-slow))
+        roots = np.delete(roots, np.flatnonzero(roots == slow)[0])
+    if n >= 2:
+        quad = np.real(np.poly(roots))
+        x.extend([np.log(quad[1]), np.log(quad[2])])
+    scale = abs(params.b0) or max(abs(params.b0), abs(params.b1), abs(params.b2))
+    b = [params.b0, params.b1, params.b2][: numerator_degree + 1]
+    return np.concatenate([x, np.asarray(b) / scale]), scale
 
 
-def _with_coefficients(order: int, x: np.ndarray) -> HammersteinParams:
-    a = list(x[:order]) + [0.0] * (3 - order)
-    b = list(x[order:]) + [0.0] * (3 - order)
+def _from_factors(order: int, x: np.ndarray, scale: float) -> HammersteinParams:
+    den = np.array([1.0])
+    k = 0
+    if order in (1, 3):
+        den = np.polymul(den, [1.0, np.exp(x[0])])
+        k = 1
+    if order >= 2:
+        den = np.polymul(den, [1.0, np.exp(x[k]), np.exp(x[k + 1])])
+    a = list(den[::-1][:order]) + [0.0] * (3 - order)
+    b = list(x[order:] * scale) + [0.0] * (3 - len(x[order:]))
     return HammersteinParams(order=order, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
 
 
-def refine(params: HammersteinParams, dt: float, u, y) -> HammersteinParams:
-    """Output-error refinement of G(s): minimise ||y - G[u]|| over a_0..a_{n-1}, b_0..b_{n-1}.
+def refine(params: HammersteinParams, dt: float, u, y, numerator_degree: int | None = None) -> HammersteinParams:
+    """Output-error refinement of G(s): minimise ||y - G[u]|| over the poles and numerator.
 
-    Gauss-Newton / trust region (:func:`scipy.optimize.least_squares`, finite
-    differences, ``x_scale="jac"`` for coefficients of very different size)
-    started from ``params``; the model is simulated exactly as the fit ratio
-    does it (ZOH at ``dt`` [s], at rest at the start).  For white measurement
-    noise this is the maximum-likelihood estimate; the subspace estimate is
-    consistent but not efficient, and weakly excited fast modes (the
-    mechanical pair of ``ch3_2``) need this step to come within a few percent.
+    Levenberg-Marquardt (:func:`scipy.optimize.least_squares`, finite
+    differences) over log factor coefficients of the denominator and the
+    numerator coefficients (see :func:`_factors`), started from ``params``; the
+    model is simulated exactly as the fit ratio does it (ZOH at ``dt`` [s], at
+    rest at the start).  For white measurement noise this is the
+    maximum-likelihood estimate (what MATLAB's ``ssest``/``tfest`` do after an
+    ``n4sid`` start); the subspace estimate is consistent but not efficient,
+    and weakly excited fast modes (the mechanical pair of ``ch3_2``, about
+    0.02 % of y) need this step to come within a few percent.
 
     Parameters
     ----------
     params : HammersteinParams
-        Starting model (the N4SID estimate).
+        Starting model (the N4SID estimate), stable.
     dt : float
         Sample time of ``u`` and ``y`` [s].
     u : array_like
         Squared-voltage input [V^2].
     y : array_like
         Measured output [%].
+    numerator_degree : int, optional
+        Degree m of the numerator, 0..order-1 (default order-1, all zeros free);
+        0 is the thesis's structure b0 / (s^n + ...), which also removes two
+        weakly determined parameters that trade off against the fast poles.
+
+    Returns
+    -------
+    HammersteinParams
+        The refined model, or ``params`` if refinement did not lower the error.
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     order = params.order
-    scale = np.linalg.norm(y - y.mean()) or 1.0
+    m = order - 1 if numerator_degree is None else numerator_degree
+    if not 0 <= m < order:
+        raise ValueError(f"numerator_degree = {numerator_degree!r} must be in 0..{order - 1}")
+    norm = np.linalg.norm(y - y.mean()) or 1.0
+    start, scale = _factors(params, m)
 
     def residual(x: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
-            r = (simulate_u(_with_coefficients(order, x), dt, u) - y) / scale
+            r = (simulate_u(_from_factors(order, x, scale), dt, u) - y) / norm
         return np.where(np.isfinite(r), r, 1e3)
 
-    start = _coefficients(params)
-    result = optimize.least_squares(residual, start, x_scale="jac", method="trf", xtol=1e-10, ftol=1e-12)
-    best = _with_coefficients(order, result.x)
-    stable = np.all(np.roots(best.denominator).real < 0.0)
-    if not stable or np.sum(residual(result.x) ** 2) > np.sum(residual(start) ** 2):
-        logger.warning("output-error refinement did not improve the N4SID model; keeping it")
+    result = optimize.least_squares(residual, start, method="lm", xtol=1e-10, ftol=1e-10)
+    if m == order - 1 and np.sum(result.fun**2) > np.sum(residual(start) ** 2):
+        logger.warning("output-error refinement did not lower the error; keeping the N4SID model")
         return params
-    return best
+    logger.debug("refinement: %d evaluations, %s", result.nfev, result.message)
+    return _from_factors(order, result.x, scale)
 
 
 def identify(
@@ -296,6 +338,7 @@ def identify(
     decimation: int = DEFAULT_DECIMATION,
     block_rows: int = DEFAULT_BLOCK_ROWS,
     refine_output_error: bool = True,
+    numerator_degree: int | None = None,
 ) -> Identification:
     """Identify G(s) of the Hammerstein model y = G[v^2] from a pulse response.
 
@@ -313,6 +356,9 @@ def identify(
         Refine the N4SID model by :func:`refine` on the full-rate record
         (default).  False gives the plain N4SID + ZOH model, as the thesis's
         MATLAB ``n4sid`` did.
+    numerator_degree : int, optional
+        Numerator degree for the refinement (see :func:`refine`); 0 is the
+        thesis's b0 / (s^n + ...).  Needs ``refine_output_error``.
 
     Returns
     -------
@@ -338,7 +384,9 @@ def identify(
     n4sid_params = continuous_params(model)
     params = n4sid_params
     if refine_output_error:
-        params = refine(n4sid_params, data.dt, data.u, data.y)
+        params = refine(n4sid_params, data.dt, data.u, data.y, numerator_degree)
+    elif numerator_degree not in (None, order - 1):
+        raise ValueError("numerator_degree < order - 1 needs refine_output_error=True")
     problems = params.problems()
     if problems:
         raise IdentificationError(f"{data.source}: identified model is invalid: {'; '.join(problems)}")
