@@ -1,0 +1,94 @@
+"""Write an identified plant as a preset TOML file (format of ``tcpa_fmi/presets/*.toml``).
+
+The ``[plant]`` table holds ``order``, ``a0..a2``, ``b0..b2``, ``y0``, ``fit_pct`` and
+``data`` (the source record), each as ``{ value = ..., source = "..." }``, so the
+file loads with ``tcpa_fmi.presets.load_preset(path, "plant")``.  The file is
+written atomically: to a temporary file in the same folder, flushed to disk,
+then moved over the target with :func:`os.replace`, so an interrupted write
+never leaves a half-written preset.  Strings are TOML basic strings produced by
+:func:`json.dumps` (its escapes \\" \\\\ \\n \\t \\uXXXX are all valid TOML).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from tcpa_fmi.models.hammerstein import HammersteinParams
+
+
+def _entry(value, source: str) -> str:
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, int):
+        text = str(value)
+    elif isinstance(value, float):
+        text = repr(value)  # shortest round-trip repr; finite (validated params)
+    else:
+        text = json.dumps(str(value))
+    return f"{{ value = {text}, source = {json.dumps(source)} }}"
+
+
+def preset_text(params: HammersteinParams, fit_pct: float, data: str, method: str = "N4SID + ZOH d2c") -> str:
+    """TOML text of a preset with one ``[plant]`` table for ``params``."""
+    params = params.validated()
+    n = params.order
+    ident = f"identified from {data} ({method}, order {n})"
+    lines = [
+        f"# Plant identified by tcpa_fmi.identification from {data}.",
+        f"# G(s) = ({' + '.join(f'{b!r} s^{n - 1 - i}' for i, b in enumerate(params.numerator))}) / "
+        f"(s^{n} + ...), fit {fit_pct:.2f} %.",
+        "",
+        "[plant]",
+        f"order = {_entry(int(n), ident)}",
+    ]
+    for k, name in enumerate(("a0", "a1", "a2")):
+        src = ident if k < n else f"unused for order {n}"
+        lines.append(f"{name} = {_entry(float(getattr(params, name)) if k < n else 0.0, src)}")
+    for k, name in enumerate(("b0", "b1", "b2")):
+        src = ident if k < n else f"unused for order {n}"
+        lines.append(f"{name} = {_entry(float(getattr(params, name)) if k < n else 0.0, src)}")
+    lines.append(f"y0 = {_entry(float(params.y0), 'actuator starts at rest')}")
+    lines.append(f"fit_pct = {_entry(float(fit_pct), 'fit ratio 100 (1 - |y - y_hat| / |y - mean y|) on ' + data)}")
+    lines.append(f"data = {_entry(str(data), 'record the model was identified from')}")
+    return "\n".join(lines) + "\n"
+
+
+def write_plant_preset(path: str | Path, params: HammersteinParams, fit_pct: float, data: str | Path,
+                       method: str = "N4SID + ZOH d2c") -> Path:
+    """Write ``params`` as a preset TOML file at ``path``, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target ``.toml`` file; its folder must exist.
+    params : HammersteinParams
+        Identified model.
+    fit_pct : float
+        Its fit ratio [%].
+    data : str or Path
+        The record it was identified from (stored as ``data``).
+    method : str
+        Identification method, recorded in the sources.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    path = Path(path)
+    text = preset_text(params, fit_pct, str(data), method)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
