@@ -49,6 +49,9 @@ PARAMETERS_FILE = "parameters.toml"
 STEP_SIZE = 0.001
 """Default communication step [s]: the thesis's 1 ms controller sample time."""
 
+_RELEASED_BY_PYTHONFMU: list[tuple] = []
+"""Extra references handed to pythonfmu's error path (see :meth:`ModelSlave._fail`)."""
+
 _PYTHONFMU_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
@@ -121,12 +124,27 @@ class ModelSlave(Fmi2Slave):
 
     # -- FMI plumbing -----------------------------------------------------------------
 
+    def _fail(self, problems: list[str], prefix: str) -> None:
+        """Log each problem with status error and raise :class:`ParameterError`.
+
+        pythonfmu (0.6, 0.7) releases its references to the slave instance,
+        its class and its log queue when a call raises, and releases them
+        again when the instance is freed.  Each raise therefore first hands
+        pythonfmu one extra reference to each of the three, kept for the life
+        of the process, so the second release cannot free live objects (a
+        use-after-free that otherwise crashes the importer's garbage
+        collector after ``fmi2FreeInstance``).  The cost is one leaked
+        instance per failed FMU.
+        """
+        for problem in problems:
+            self.log(f"{self.instance_name}: {prefix}{problem}", Fmi2Status.error)
+        _RELEASED_BY_PYTHONFMU.append((type(self), self, self.log_queue))
+        raise ParameterError(problems)
+
     def _apply_parameters(self) -> None:
         problems = self.configure()
         if problems:
-            for problem in problems:
-                self.log(f"{self.instance_name}: invalid parameter: {problem}", Fmi2Status.error)
-            raise ParameterError(problems)
+            self._fail(problems, "invalid parameter: ")
 
     def exit_initialization_mode(self):
         self._apply_parameters()
@@ -145,13 +163,9 @@ class ModelSlave(Fmi2Slave):
         for vr, value in zip(vrs, values):
             kind = kinds[vr]
             if self._live and self._fixed[vr]:
-                message = f"parameter {names[vr]} is fixed: it cannot change after initialisation"
-                self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
-                raise ParameterError([message])
+                self._fail([f"parameter {names[vr]} is fixed: it cannot change after initialisation"], "")
             if kind == "input" and isinstance(value, float) and not math.isfinite(value):
-                message = f"input {names[vr]} = {value!r} is not finite"
-                self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
-                raise ParameterError([message])
+                self._fail([f"input {names[vr]} = {value!r} is not finite"], "")
             setattr(self, names[vr], value)
             if kind == "parameter":
                 parameters_changed = True
