@@ -108,7 +108,7 @@ def from_arrays(time, v, y, source: str = "<array>") -> PulseResponse:
     lengths = {name: len(a) for name, a in arrays.items()}
     if len(set(lengths.values())) != 1:
         raise IdentificationDataError(f"{source}: columns have different lengths {lengths}")
-    _check(arrays, source, first_row=0, row_word="index")
+    _check(arrays, source, lines=range(len(arrays["time"])), row_word="index")
     return PulseResponse(arrays["time"], arrays["v"], arrays["y"], source)
 
 
@@ -158,9 +158,9 @@ def read_pulse_response(path: str | Path, columns: Mapping[str, str] | None = No
             f"{label}: line 1 (header): missing column {', '.join(missing)}; found {header}"
         )
     index = {role: header.index(name) for role, name in mapping.items()}
-    values = {role: np.empty(len(rows) - 1) for role in mapping}
-    for k, row in enumerate(rows[1:]):
-        line = k + 2
+    body = [(line, row) for line, row in enumerate(rows[1:], start=2) if row]  # blank lines skipped
+    values = {role: np.empty(len(body)) for role in mapping}
+    for k, (line, row) in enumerate(body):
         if len(row) != len(header):
             raise IdentificationDataError(
                 f"{label}: line {line}: {len(row)} fields, the header has {len(header)}"
@@ -178,7 +178,7 @@ def read_pulse_response(path: str | Path, columns: Mapping[str, str] | None = No
                 )
             values[role][k] = number
     named = {"time": values["time"], "v": values["v"], "y": values["y"]}
-    _check(named, label, first_row=2, row_word="line", names=mapping)
+    _check(named, label, lines=[line for line, _ in body], row_word="line", names=mapping)
     return PulseResponse(named["time"], named["v"], named["y"], label)
 
 
@@ -203,7 +203,7 @@ def check_length(data: PulseResponse, order: int, block_rows: int, decimation: i
         )
 
 
-def _check(arrays, label: str, first_row: int, row_word: str, names: Mapping[str, str] | None = None) -> None:
+def _check(arrays, label: str, lines, row_word: str, names: Mapping[str, str] | None = None) -> None:
     names = names or DEFAULT_COLUMNS
     t = arrays["time"]
     if len(t) < 3:
@@ -213,7 +213,7 @@ def _check(arrays, label: str, first_row: int, row_word: str, names: Mapping[str
     if bad.size:
         k = bad[0] + 1
         raise IdentificationDataError(
-            f"{label}: {row_word} {k + first_row}, column '{names['time']}': time {t[k]!r} does not "
+            f"{label}: {row_word} {lines[k]}, column '{names['time']}': time {t[k]!r} does not "
             f"increase (previous {t[k - 1]!r})"
         )
     dt = (t[-1] - t[0]) / (len(t) - 1)
@@ -221,7 +221,7 @@ def _check(arrays, label: str, first_row: int, row_word: str, names: Mapping[str
     if bad.size:
         k = bad[0] + 1
         raise IdentificationDataError(
-            f"{label}: {row_word} {k + first_row}, column '{names['time']}': time step "
+            f"{label}: {row_word} {lines[k]}, column '{names['time']}': time step "
             f"{steps[k - 1]!r} s differs from the mean step {dt!r} s by more than "
             f"{TIME_TOLERANCE:.0%}: time must be uniform"
         )

@@ -1,0 +1,202 @@
+"""Identification: fit ratio, record validation, N4SID round trips and the preset writer (SPEC ch2_ident)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tcpa_fmi.identification.data import IdentificationDataError, from_arrays, read_pulse_response
+from tcpa_fmi.identification.fit import fit_ratio, simulate
+from tcpa_fmi.identification.n4sid import identify
+from tcpa_fmi.identification.preset_file import write_plant_preset
+from tcpa_fmi.models.hammerstein import HammersteinParams, discretize
+from tcpa_fmi.presets import load_preset
+
+PLANT_KEYS = ("order", "a0", "a1", "a2", "b0", "b1", "b2", "y0")
+DT = 0.001
+
+
+def preset_params(name):
+    values = load_preset(name, "plant")
+    return HammersteinParams(**{k: values[k] for k in PLANT_KEYS})
+
+
+def multilevel_pulses(duration, hold_min, hold_max, levels, seed):
+    """Voltage pulses [V]: random levels held 10 ms-aligned random times, after 1 s at rest."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(duration / DT))) * DT
+    v = np.zeros_like(t)
+    k = 1000
+    while k < t.size:
+        hold = int(rng.uniform(hold_min, hold_max) / 0.01) * 10
+        v[k : k + hold] = rng.choice(levels)
+        k += hold
+    return t, v
+
+
+def noisy_record(params, t, v, sigma, seed):
+    y = simulate(params, t, v) + np.random.default_rng(seed).normal(0.0, sigma, t.size)
+    return from_arrays(t, v, y, source="synthetic")
+
+
+def matched_pole_errors(identified, true):
+    est = list(np.roots(identified.denominator))
+    errors = []
+    for p in np.roots(true.denominator):
+        k = int(np.argmin([abs(q - p) for q in est]))
+        errors.append(abs(est.pop(k) - p) / abs(p))
+    return errors
+
+
+# --- fit ratio and simulation -------------------------------------------------
+
+def test_fit_ratio_definition():
+    y = np.array([0.0, 1.0, 2.0, 3.0])
+    assert fit_ratio(y, y) == 100.0
+    assert fit_ratio(y, np.full(4, y.mean())) == pytest.approx(0.0)
+    assert fit_ratio(y, y + 0.5) == pytest.approx(100 * (1 - 1.0 / math.sqrt(5.0)))
+    with pytest.raises(ValueError):
+        fit_ratio(np.ones(3), np.ones(3))
+
+
+@pytest.mark.parametrize("name", ["ch3_2", "ch3_3_standing", "ch3_4"])
+def test_simulate_matches_stepping_the_zoh_model(name):
+    params = preset_params(name)
+    t = np.arange(3000) * DT
+    v = np.where(t > 0.5, 5.0, 0.0) + np.sin(7.0 * t)
+    system = discretize(params, DT)
+    x, ref = system.zero_state(), []
+    for vk in v:
+        ref.append(system.output(x))
+        x = system.step(x, vk * vk)
+    assert np.max(np.abs(simulate(params, t, v) - ref)) < 1e-9
+
+
+def test_first_order_step_is_exponential():
+    params = preset_params("ch3_3_standing")
+    t = np.arange(20001) * DT
+    y = simulate(params, t, np.full(t.size, 3.0))
+    assert np.allclose(y, 9.0 * params.dc_gain * (1 - np.exp(-params.a0 * t)), atol=1e-10)
+
+
+# --- identification round trips -----------------------------------------------
+
+def test_third_order_round_trip_ch3_2():
+    true = preset_params("ch3_2")
+    t, v = multilevel_pulses(200.0, 0.1, 1.0, [0, 2, 4, 6, 8, 10], seed=0)
+    result = identify(noisy_record(true, t, v, 0.01, seed=10), 3, numerator_degree=0)
+    errors = matched_pole_errors(result.params, true)
+    assert max(errors) <= 0.02, (np.roots(result.params.denominator), errors)
+    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=0.01)
+    assert result.fit_pct >= 95.0
+    assert result.params.b1 == 0.0 and result.params.b2 == 0.0
+
+
+def test_third_order_plain_n4sid_is_exact_without_noise():
+    true = preset_params("ch3_2")
+    t, v = multilevel_pulses(100.0, 1.0, 8.0, [0, 2, 4, 6, 8], seed=1)
+    result = identify(noisy_record(true, t, v, 0.0, seed=0), 3, refine_output_error=False)
+    assert max(matched_pole_errors(result.n4sid_params, true)) < 1e-4
+    assert result.fit_pct > 99.99
+
+
+def test_first_order_round_trip_ch3_3_standing():
+    true = preset_params("ch3_3_standing")
+    t, v = multilevel_pulses(300.0, 5.0, 40.0, [0, 2, 4, 6, 8], seed=2)
+    result = identify(noisy_record(true, t, v, 0.01, seed=11), 1)
+    assert result.params.a0 == pytest.approx(true.a0, rel=0.02)
+    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=0.01)
+    assert result.fit_pct >= 95.0
+    # the subspace estimate alone is already close for the dominant thermal pole
+    assert result.n4sid_params.a0 == pytest.approx(true.a0, rel=0.02)
+
+
+# --- record validation -------------------------------------------------------------
+
+def write_csv(path, header, rows):
+    path.write_text(header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def good_rows(n=50):
+    return [f"{k * DT:.3f},{2.0 if k > 10 else 0.0},{0.01 * k}" for k in range(n)]
+
+
+def test_reads_good_file(tmp_path):
+    data = read_pulse_response(write_csv(tmp_path / "ok.csv", "time,v,y", good_rows()))
+    assert len(data) == 50 and data.dt == pytest.approx(DT) and data.v[20] == 2.0
+
+
+def test_reads_fmpy_csv_with_column_mapping(tmp_path):
+    path = write_csv(tmp_path / "fmpy.csv", '"time","plant.v","plant.y","r"', [r + ",0" for r in good_rows()])
+    data = read_pulse_response(path, columns={"v": "plant.v", "y": "plant.y"})
+    assert data.y[5] == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize(
+    "header, rows, match",
+    [
+        ("time,volt,y", good_rows(), r"bad\.csv: line 1 \(header\): missing column 'v'"),
+        ("time,v", [r.rsplit(",", 1)[0] for r in good_rows()], r"missing column 'y'"),
+        ("time,v,y", good_rows()[:5] + ["0.005,1.0,nan"] + good_rows()[6:], r"line 7, column 'y': 'nan'"),
+        ("time,v,y", good_rows()[:5] + ["0.005,,0.1"] + good_rows()[6:], r"line 7, column 'v': empty"),
+        ("time,v,y", good_rows()[:5] + ["0.005,abc,0.1"] + good_rows()[6:], r"line 7, column 'v': 'abc'"),
+        ("time,v,y", good_rows()[:5] + ["0.005,1.0"] + good_rows()[6:], r"line 7: 2 fields"),
+        ("time,v,y", good_rows()[:5] + ["0.003,1.0,0.1"] + good_rows()[6:], r"line 7, column 'time'.*does not increase"),
+        ("time,v,y", good_rows()[:30] + ["0.0305,1.0,0.1"] + good_rows()[31:], r"line 32, column 'time'.*uniform"),
+        ("time,v,y", [f"{k * DT:.3f},3.0,0.0" for k in range(50)], r"column 'v' is constant"),
+        ("time,v,y", [], r"only 0 data rows"),
+    ],
+    ids=["misnamed-v", "missing-y", "nan", "empty-field", "not-a-number", "short-row",
+         "non-monotonic", "non-uniform", "constant-input", "no-rows"],
+)
+def test_bad_files_name_file_and_row_or_column(tmp_path, header, rows, match):
+    with pytest.raises(IdentificationDataError, match=match):
+        read_pulse_response(write_csv(tmp_path / "bad.csv", header, rows))
+
+
+def test_missing_file_and_unknown_role(tmp_path):
+    with pytest.raises(IdentificationDataError, match="nope.csv: cannot read"):
+        read_pulse_response(tmp_path / "nope.csv")
+    with pytest.raises(IdentificationDataError, match="unknown column role"):
+        read_pulse_response(tmp_path / "nope.csv", columns={"u": "x"})
+
+
+def test_too_few_samples_for_the_order():
+    t = np.arange(2000) * DT
+    data = from_arrays(t, np.where(t > 0.5, 2.0, 0.0), np.zeros_like(t), source="short.csv")
+    with pytest.raises(IdentificationDataError, match=r"short.csv: 2000 samples are too few for order 3"):
+        identify(data, 3)
+
+
+def test_array_nan_names_index_and_column():
+    t = np.arange(10) * DT
+    y = np.zeros(10)
+    y[4] = np.nan
+    with pytest.raises(IdentificationDataError, match=r"rec: index 4, column 'y'"):
+        from_arrays(t, np.arange(10.0), y, source="rec")
+
+
+# --- preset writer --------------------------------------------------------------------
+
+def test_preset_round_trip(tmp_path):
+    params = HammersteinParams(order=2, a0=2.5, a1=3.25, a2=0.0, b0=1.0 / 3.0, b1=-0.125, b2=0.0)
+    path = write_plant_preset(tmp_path / "ident.toml", params, 93.456, 'runs/pulse "1".csv')
+    values = load_preset(path, "plant")
+    assert HammersteinParams(**{k: values[k] for k in PLANT_KEYS}) == params
+    assert values["fit_pct"] == 93.456 and values["data"] == 'runs/pulse "1".csv'
+    assert [p.name for p in tmp_path.iterdir()] == ["ident.toml"]  # no temporary left behind
+
+
+def test_preset_write_is_atomic_on_failure(tmp_path, monkeypatch):
+    target = tmp_path / "ident.toml"
+    target.write_text("old = 1\n", encoding="utf-8")
+
+    def fail(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("tcpa_fmi.identification.preset_file.os.replace", fail)
+    with pytest.raises(OSError):
+        write_plant_preset(target, preset_params("ch3_3_standing"), 90.0, "x.csv")
+    assert target.read_text(encoding="utf-8") == "old = 1\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["ident.toml"]
