@@ -26,6 +26,13 @@ zero-order hold.  This module does the same, in three steps:
    (:func:`scipy.linalg.logm`), the exact inverse of the ZOH discretisation;
    then the transfer function.  python-control 0.10 has no ``d2c``.
 
+4. **Output-error refinement** (:func:`refine`, default on): Levenberg-Marquardt
+   on the simulation error of the full-rate record, started from step 3.  For
+   ``ch3_2`` with 0.01 % noise the N4SID mechanical pair is 5-60 % off (it moves
+   y by only ~0.02 %): subspace estimates are consistent but not efficient.
+   With ``numerator_degree=0`` (the thesis's b0 / (s^n + ...)) the refined poles
+   come within 2 %; ``refine_output_error=False`` gives the plain N4SID model.
+
 Why this is implemented here rather than taken from PyPI: python-control has
 no N4SID; ``nfoursid`` (maintained) always estimates a feedthrough D, wants
 pandas data frames and a Kalman noise model; ``sippy-unipi`` pulls in casadi
