@@ -281,6 +281,7 @@ def _from_factors(order: int, x: np.ndarray, scale: float) -> HammersteinParams:
         den = np.polymul(den, [1.0, np.exp(x[k]), np.exp(x[k + 1])])
     a = list(den[::-1][:order]) + [0.0] * (3 - order)
     b = list(x[order:] * scale) + [0.0] * (3 - len(x[order:]))
+    a, b = [float(c) for c in a], [float(c) for c in b]
     return HammersteinParams(order=order, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
 
 
