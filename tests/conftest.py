@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import scipy.signal  # noqa: F401  -- import SciPy before any FMU loads it (see orchestration/master.py)
 
 from tcpa_fmi.fmu.build import build_fmu, fmu_sources
 

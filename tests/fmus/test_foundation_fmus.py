@@ -475,6 +475,7 @@ def test_invalid_parameter_via_master_gives_simulation_error_with_log(fmu_dir, t
 ISOLATED_SCRIPT = textwrap.dedent('''
     import importlib.util, json, sys
     import numpy as np
+    import scipy.signal  # the host imports SciPy before the FMUs do (fmus/README.md, known issue)
     import fmpy
 
     assert importlib.util.find_spec("tcpa_fmi") is None, "tcpa_fmi importable outside the FMU"
