@@ -250,11 +250,15 @@ class Master:
             values[component][variable] = value
         return values
 
-    def run_case(self, case: Case) -> np.ndarray:
-        """Co-simulate one case from t = 0 to stop_time; return FMPy's structured result array."""
+    def run_case(self, case: Case, stop_time: float | None = None) -> np.ndarray:
+        """Co-simulate one case from t = 0 to ``stop_time`` (default: the scenario's).
+
+        Returns FMPy's structured result array: ``time`` and one column per recorded signal.
+        """
         s = self.scenario
         h = s.step_size
-        n_steps = int(round(s.stop_time / h))
+        stop_time = s.stop_time if stop_time is None else stop_time
+        n_steps = int(round(stop_time / h))
         start = self.start_values(case)
         for name in self.order:
             instance = self._instances[name]
@@ -263,7 +267,7 @@ class Master:
             if name not in self._fresh:
                 self._call(instance, "reset", fmu.reset)
             self._fresh.discard(name)
-            self._call(instance, "setupExperiment", lambda: fmu.setupExperiment(startTime=0.0, stopTime=s.stop_time))
+            self._call(instance, "setupExperiment", lambda: fmu.setupExperiment(startTime=0.0, stopTime=stop_time))
             self._call(instance, "set start values", lambda: self._set_values(instance, start[name]))
             self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
             self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)

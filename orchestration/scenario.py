@@ -135,6 +135,31 @@ class Figure:
 
 
 @dataclass(frozen=True)
+class FraSpec:
+    """A frequency response analysis: sine input ``input`` (a Reference), output ``output``.
+
+    Attributes
+    ----------
+    input : str
+        Reference component whose sine (offset + amplitude sin 2 pi f t) drives the plant.
+    output : str
+        Signal analysed, ``"component.variable"``.
+    frequencies : tuple of float
+        Excitation frequencies [Hz].
+    conditions : tuple of (float, float)
+        (amplitude A [V], offset V_off [V]) pairs.
+    time_constant : float
+        Slowest time constant of the plant [s], sets the settling periods.
+    """
+
+    input: str
+    output: str
+    frequencies: tuple[float, ...]
+    conditions: tuple[tuple[float, float], ...]
+    time_constant: float
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A parsed scenario file."""
 
@@ -153,6 +178,7 @@ class Scenario:
     claims: tuple[Claim, ...]
     figures: tuple[Figure, ...]
     notes: str = ""
+    fra: FraSpec | None = None
 
     def cases(self) -> list[Case]:
         """All cases: the Cartesian product of the axes (one case if there are none)."""
@@ -239,7 +265,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data`` read from ``path``."""
     top = _Reader(path, data)
     top.only(("id", "title", "thesis", "notes", "stop_time", "step_size", "components", "connections",
-              "record", "events", "axes", "metrics", "claims", "figures"))
+              "record", "events", "axes", "metrics", "claims", "figures", "fra"))
     scenario_id = top.get("id", str)
     stop_time = top.get("stop_time", float)
     if not (math.isfinite(stop_time) and stop_time > 0):
@@ -369,11 +395,38 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
             panels.append(Panel(pr.get("ylabel", str, ""), signals, styles))
         figures.append(Figure(r.get("name", str), tuple(panels), facet, r.get("title", str, "")))
 
+    fra = None
+    if "fra" in data:
+        r = top.sub("fra", top.get("fra", dict))
+        r.only(("input", "output", "f_min", "f_max", "n", "conditions", "time_constant"))
+        source = r.get("input", str)
+        if source not in components:
+            raise r.error("input", source, "not a component")
+        f_min, f_max = r.get("f_min", float), r.get("f_max", float)
+        n = r.get("n", int)
+        if not (0 < f_min < f_max and n >= 2):
+            raise r.error("f_min", [f_min, f_max, n], "need 0 < f_min < f_max and n >= 2")
+        conditions = []
+        for pair in r.get("conditions", list):
+            if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(x, (int, float)) for x in pair)
+                    and pair[0] > 0):
+                raise r.error("conditions", pair, "each condition is [amplitude > 0, offset] in volts")
+            conditions.append((float(pair[0]), float(pair[1])))
+        time_constant = r.get("time_constant", float)
+        if not time_constant > 0:
+            raise r.error("time_constant", time_constant, "must be > 0")
+        import numpy as np
+
+        fra = FraSpec(source, _signal(r, "output", r.get("output", str), components),
+                      tuple(float(f) for f in np.logspace(np.log10(f_min), np.log10(f_max), n)),
+                      tuple(conditions), time_constant)
+
     return Scenario(
         id=scenario_id, path=path, title=top.get("title", str, scenario_id), thesis=top.get("thesis", str, ""),
         stop_time=stop_time, step_size=step_size, components=components, connections=tuple(connections),
         record=record, events=tuple(sorted(events, key=lambda e: e.time)), axes=axes,
         metrics=tuple(metrics), claims=tuple(claims), figures=tuple(figures), notes=top.get("notes", str, ""),
+        fra=fra,
     )
 
 

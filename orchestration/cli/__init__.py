@@ -6,11 +6,13 @@ import argparse
 import logging
 import sys
 
-from orchestration.cli import build, listing, reproduce, run
+from orchestration.cli import build, identify, listing, reproduce, run
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 from tcpa_fmi.errors import ParameterError, PresetError
+from tcpa_fmi.identification.data import IdentificationDataError
+from tcpa_fmi.identification.n4sid import IdentificationError
 
-SUBCOMMANDS = (build, listing, run, reproduce)
+SUBCOMMANDS = (build, listing, run, reproduce, identify)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -33,7 +35,8 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         return args.execute(args)
-    except (ScenarioError, PresetError, ParameterError, MissingFmuError) as exc:
+    except (ScenarioError, PresetError, ParameterError, MissingFmuError, IdentificationDataError,
+            IdentificationError) as exc:
         print(f"tcpa-fmi: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SimulationError as exc:

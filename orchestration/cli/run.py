@@ -13,6 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from orchestration.cli.paths import FMU_BUILD, RESULTS
 from orchestration.report import write_report
 from orchestration.runner import ScenarioRun, run_scenario
+from orchestration.errors import ScenarioError
 from orchestration.scenario import Scenario, load_scenario
 
 
@@ -58,16 +59,26 @@ def parse_presets(items: list[str]) -> dict[str, str]:
 def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overrides=None, presets=None,
                       console: Console | None = None) -> list[ScenarioRun]:
     """Run scenarios one after the other with a progress bar over their cases."""
+    from orchestration.fra import run_fra_scenario
+    from orchestration.identification_run import identify_scenario_run
+
     console = console or Console(stderr=True)
     runs = []
-    total = sum(len(s.cases()) for s in scenarios)
+    total = sum(len(s.fra.conditions) * len(s.fra.frequencies) if s.fra else len(s.cases()) for s in scenarios)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console) as progress:
         task = progress.add_task("co-simulating", total=total)
         for scenario in scenarios:
             progress.update(task, description=scenario.id)
-            runs.append(run_scenario(scenario, fmu_dir, out, overrides, presets,
-                                     on_case=lambda case: progress.advance(task)))
+            if scenario.fra is not None:
+                if overrides or presets:
+                    raise ScenarioError(scenario.path, "fra", scenario.id, "--set and --preset do not apply to an FRA")
+                runs.append(run_fra_scenario(scenario, fmu_dir, out, on_point=lambda p: progress.advance(task)))
+                continue
+            run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=lambda case: progress.advance(task))
+            if scenario.id == "ch2_ident":
+                run = identify_scenario_run(run)
+            runs.append(run)
     return runs
 
 

@@ -1,0 +1,220 @@
+"""Frequency response analysis scenarios (``[fra]`` table): parallel sine runs, Bode plots, claims.
+
+Each (condition, frequency) pair is one co-simulation of the scenario's FMUs
+with the Reference set to v = A sin(2 pi f t) + V_off, long enough for the
+settling and measured periods of :func:`tcpa_fmi.identification.fra.periods_for`.
+The pairs run in worker processes (``spawn``: each worker imports SciPy and
+loads its own FMU instances, once) over all cores, longest first.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+import multiprocessing
+
+import numpy as np
+
+from orchestration.claims import ClaimResult
+from orchestration.results import atomic_path, write_json
+from orchestration.scenario import Case, Claim, Scenario, load_scenario
+from tcpa_fmi.identification.fra import analyse, periods_for
+
+
+@dataclass(frozen=True)
+class FraPoint:
+    """One analysed frequency of one condition."""
+
+    amplitude: float
+    offset: float
+    frequency: float
+    gain_db: float
+    phase_deg: float
+    coherence: float
+
+    @property
+    def normalised_gain_db(self) -> float:
+        """Gain divided by 2 V_off [dB] (thesis Fig. 11)."""
+        return self.gain_db - 20 * math.log10(2 * self.offset)
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(scenario_path: str, fmu_dir: str) -> None:
+    from orchestration.master import Master
+
+    scenario = load_scenario(Path(scenario_path))
+    _WORKER["scenario"] = scenario
+    _WORKER["master"] = Master(scenario, Path(fmu_dir))
+
+
+def _duration(scenario: Scenario, f: float) -> tuple[int, int, float]:
+    settle, measure = periods_for(f, time_constant=scenario.fra.time_constant)
+    h = scenario.step_size
+    return settle, measure, math.ceil((settle + measure) / f / h) * h
+
+
+def _run_point(amplitude: float, offset: float, f: float) -> FraPoint:
+    scenario: Scenario = _WORKER["scenario"]
+    master = _WORKER["master"]
+    spec = scenario.fra
+    settle, measure, duration = _duration(scenario, f)
+    settings = {f"{spec.input}.amplitude": amplitude, f"{spec.input}.offset": offset,
+                f"{spec.input}.frequency": f}
+    result = master.run_case(Case(f"A{amplitude:g}_Voff{offset:g}_f{f:.4g}", {}, settings), duration)
+    point = analyse(result["time"], result[f"{spec.input}.r"], result[spec.output], f, amplitude, offset,
+                    settle, measure)
+    return FraPoint(amplitude, offset, f, point.gain_db, point.phase_deg, point.coherence)
+
+
+def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
+            on_point: Callable[[FraPoint], None] | None = None) -> list[FraPoint]:
+    """Run every (condition, frequency) of ``scenario.fra`` in parallel; return the points sorted."""
+    spec = scenario.fra
+    tasks = [(a, v, f) for a, v in spec.conditions for f in spec.frequencies]
+    tasks.sort(key=lambda task: -_duration(scenario, task[2])[2])
+    workers = workers or os.cpu_count() or 1
+    context = multiprocessing.get_context("spawn")
+    points = []
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init,
+                             initargs=(str(scenario.path), str(fmu_dir))) as pool:
+        futures = [pool.submit(_run_point, *task) for task in tasks]
+        for future in as_completed(futures):
+            point = future.result()
+            points.append(point)
+            if on_point is not None:
+                on_point(point)
+    return sorted(points, key=lambda p: (p.amplitude, p.offset, p.frequency))
+
+
+def fra_steps(scenario: Scenario) -> int:
+    """Number of co-simulation steps of the whole analysis."""
+    return sum(int(round(_duration(scenario, f)[2] / scenario.step_size))
+               for _ in scenario.fra.conditions for f in scenario.fra.frequencies)
+
+
+def _series(points: list[FraPoint], amplitude: float | None = None, offset: float | None = None):
+    chosen = [p for p in points if (amplitude is None or p.amplitude == amplitude)
+              and (offset is None or p.offset == offset)]
+    groups: dict[tuple[float, float], list[FraPoint]] = {}
+    for p in chosen:
+        groups.setdefault((p.amplitude, p.offset), []).append(p)
+    return groups
+
+
+def fra_claims(points: list[FraPoint]) -> list[ClaimResult]:
+    """The thesis's statements on the frequency response, checked on the points."""
+    results = []
+    by_offset = _series(points, amplitude=1.0)
+    offsets = sorted(v for _, v in by_offset)
+    f_ref = sorted({p.frequency for p in points})[len({p.frequency for p in points}) // 2]
+    gains = [next(p.gain_db for p in by_offset[(1.0, v)] if p.frequency == f_ref) for v in offsets]
+    results.append(ClaimResult(
+        Claim(f"The gain grows with the offset voltage V_off (Fig. 9), at f = {f_ref:.3g} Hz", "gain_db", "increasing"),
+        " -> ".join(f"{g:.2f} dB" for g in gains) + f" (V_off = {', '.join(f'{v:g}' for v in offsets)} V)",
+        all(b > a for a, b in zip(gains, gains[1:]))))
+    spread = 0.0
+    for f in sorted({p.frequency for p in points}):
+        values = [p.normalised_gain_db for p in points if p.frequency == f]
+        spread = max(spread, max(values) - min(values))
+    results.append(ClaimResult(
+        Claim("Divided by 2 V_off, the gain curves of every condition overlap (Fig. 11): spread below 0.5 dB",
+              "normalised_spread_db", "below", bound=0.5),
+        f"{spread:.3f} dB vs bound 0.5", spread < 0.5))
+    weak = [p for p in points if p.amplitude <= p.offset / 2]
+    low = min(p.coherence for p in weak)
+    results.append(ClaimResult(
+        Claim("Coherence >= 0.99 where A <= V_off / 2 (linear range of the analyser)", "coherence", "above", bound=0.99),
+        f"min {low:.4f} over {len(weak)} points vs bound 0.99", low >= 0.99))
+    reference = sorted(_series(points, amplitude=1.0, offset=2.0)[(1.0, 2.0)], key=lambda p: p.frequency)
+    high = [p for p in reference if p.frequency >= 0.25]
+    slope = np.polyfit(np.log10([p.frequency for p in high]), [p.gain_db for p in high], 1)[0]
+    results.append(ClaimResult(
+        Claim("Above the thermal corner the gain falls at -20 dB/decade (first-order thermal dynamics, Fig. 9)",
+              "slope_db_per_decade", "below", bound=-18.0),
+        f"{slope:.2f} dB/dec over 0.25-1 Hz (A = 1 V, V_off = 2 V), expected -20 +/- 2", -22.0 < slope < -18.0))
+    return results
+
+
+def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[Path]:
+    """Bode plots per condition set and the normalised overlap plot; return the PNG paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    sets = {
+        "bode_amplitude": ("(a) V_off = 2 V, A varied", _series(points, offset=2.0), False),
+        "bode_offset": ("(b) A = 1 V, V_off varied", _series(points, amplitude=1.0), False),
+        "normalised": ("gain / (2 V_off), every condition", _series(points), True),
+    }
+    for name, (title, groups, normalised) in sets.items():
+        fig, axes = plt.subplots(3 if not normalised else 1, 1, sharex=True, squeeze=False,
+                                 figsize=(7, 7 if not normalised else 3.5))
+        for (a, v), series in sorted(groups.items()):
+            series = sorted(series, key=lambda p: p.frequency)
+            f = [p.frequency for p in series]
+            label = f"A = {a:g} V, V_off = {v:g} V"
+            if normalised:
+                axes[0, 0].semilogx(f, [p.normalised_gain_db for p in series], marker=".", label=label)
+                axes[0, 0].set_ylabel("gain / (2 V_off) [dB]")
+            else:
+                axes[0, 0].semilogx(f, [p.gain_db for p in series], marker=".", label=label)
+                axes[1, 0].semilogx(f, [p.phase_deg for p in series], marker=".")
+                axes[2, 0].semilogx(f, [p.coherence for p in series], marker=".")
+                axes[0, 0].set_ylabel("gain [dB]")
+                axes[1, 0].set_ylabel("phase [deg]")
+                axes[2, 0].set_ylabel("coherence")
+        for ax in axes[:, 0]:
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0, 0].legend(fontsize=7)
+        axes[-1, 0].set_xlabel("frequency [Hz]")
+        fig.suptitle(f"{scenario.id}: {title}", fontsize=10)
+        fig.tight_layout()
+        path = out_dir / f"{name}.png"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def write_fra_csv(path: Path, points: list[FraPoint]) -> None:
+    """One row per point: amplitude, offset, frequency, gain, phase, coherence, normalised gain."""
+    header = "amplitude_V,offset_V,frequency_Hz,gain_dB,phase_deg,coherence,normalised_gain_dB"
+    rows = [[p.amplitude, p.offset, p.frequency, p.gain_db, p.phase_deg, p.coherence, p.normalised_gain_db]
+            for p in points]
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, np.array(rows), fmt="%.10g", delimiter=",", header=header, comments="")
+
+
+def fra_entries(points: list[FraPoint]) -> list[dict]:
+    """metrics.json entries: one per condition with its worst coherence and gain range."""
+    entries = []
+    for (a, v), series in sorted(_series(points).items()):
+        entries.append({"case": f"A-{a:g}_Voff-{v:g}", "amplitude": a, "offset": v, "metrics": {
+            "min_coherence": min(p.coherence for p in series),
+            "gain_db_min_f": min(series, key=lambda p: p.frequency).gain_db,
+            "gain_db_max_f": max(series, key=lambda p: p.frequency).gain_db,
+        }})
+    return entries
+
+
+def run_fra_scenario(scenario: Scenario, fmu_dir: Path, out_dir: Path, workers: int | None = None,
+                     on_point: Callable[[FraPoint], None] | None = None):
+    """Run, write ``fra.csv``, ``metrics.json`` and the plots; return a ScenarioRun."""
+    from orchestration.runner import ScenarioRun
+
+    target = Path(out_dir) / scenario.id
+    points = run_fra(scenario, fmu_dir, workers, on_point)
+    write_fra_csv(target / "fra.csv", points)
+    entries = fra_entries(points)
+    write_json(target / "metrics.json", entries)
+    figures = plot_fra(scenario, points, target)
+    return ScenarioRun(scenario, target, entries, fra_claims(points), figures)
