@@ -82,7 +82,7 @@ DY = 0.005
 
 STOP_TIME = {"ch3_3_dob": 6.0, "ch3_3_dob_lab": 6.0}
 """Simulated time [s] per scenario (default DEFAULT_STOP): 1 s past the reference step where it comes late."""
-DEFAULT_STOP = 3.0
+DEFAULT_STOP = 2.0
 
 
 def band_outliers(time: np.ndarray, signal: np.ndarray, reference: np.ndarray,
