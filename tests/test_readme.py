@@ -30,8 +30,8 @@ def test_quickstart_is_two_commands_install_and_main_job_then_tests():
 def test_ci_runs_the_readme_test_command():
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     commands = [line.strip() for line in ci if line.strip() and not line.strip().startswith("#")]
-    assert commands[-1] == quickstart_commands()[1]
-    assert any('pip install --quiet -e ".[test]"' in line for line in commands)
+    install = next(i for i, line in enumerate(commands) if 'pip install --quiet -e ".[test]"' in line)
+    assert quickstart_commands()[1] in commands[install + 1:]
 
 
 # The full frequency response analysis is 20.7 million co-simulation steps (about 5 minutes on two

@@ -91,6 +91,7 @@ class ModelSlave(Fmi2Slave):
         self._kinds = [var.causality for var in self.variables]
         self._fixed = [var.causality == "parameter" and not var.tunable for var in self.variables]
         self._live = False
+        self._initializing = False
         for var in self.variables:
             value = starts.get(var.name, var.start) if var.causality == "parameter" else var.start
             setattr(self, var.name, _CONVERT[var.type](value))
@@ -146,7 +147,17 @@ class ModelSlave(Fmi2Slave):
         if problems:
             self._fail(problems, "invalid parameter: ")
 
+    def enter_initialization_mode(self):
+        self._initializing = True
+
+    def _initial_outputs(self) -> None:
+        """Outputs from the values set so far, for an importer reading them in initialisation mode."""
+        if not self.configure():
+            self.restart()
+            self.outputs()
+
     def exit_initialization_mode(self):
+        self._initializing = False
         self._apply_parameters()
         self.restart()
         self.outputs()
@@ -187,17 +198,25 @@ class ModelSlave(Fmi2Slave):
         self._set(vrs, values)
 
     def get_real(self, vrs):
+        if self._initializing:
+            self._initial_outputs()
         names = self._names
         return [getattr(self, names[vr]) for vr in vrs]
 
     def get_integer(self, vrs):
+        if self._initializing:
+            self._initial_outputs()
         names = self._names
         return [int(getattr(self, names[vr])) for vr in vrs]
 
     def get_boolean(self, vrs):
+        if self._initializing:
+            self._initial_outputs()
         names = self._names
         return [bool(getattr(self, names[vr])) for vr in vrs]
 
     def get_string(self, vrs):
+        if self._initializing:
+            self._initial_outputs()
         names = self._names
         return [str(getattr(self, names[vr])) for vr in vrs]

@@ -205,10 +205,8 @@ def test_band_detects_a_perturbed_parameter(runs, fmu_dir, parameter, factor, si
     assert len(outliers) > 0, f"{parameter} x {factor}: {signal} stays within w = {w:.3g} (distance {distance:.3g})"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "libcosim reads outputs in initialisation mode; the tcpa-fmi slaves compute their outputs only at "
-    "fmi2ExitInitializationMode, so feedthrough outputs at t = 0 are stale (e.g. PiController v = 0)"))
 def test_outputs_at_t0_agree(runs):
+    """libcosim reads the outputs in initialisation mode: the slaves compute them there too."""
     _, _, lc, fm = runs("ch3_2_pulse")
     for column in fm.dtype.names[1:]:
         assert lc[column][0] == pytest.approx(fm[column][0], abs=1e-9), column

@@ -1,0 +1,71 @@
+"""``tcpa-fmi validate`` and ``tcpa-fmi references``: FMU and scenario outputs against committed references."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES
+from orchestration.scenario import available_scenarios, load_scenario
+
+REPLAY_SKIPPED = {"ch2_fra": "FRA sweep of 20.7 million steps: its properties are tested, its result not replayed"}
+
+
+def register(sub) -> None:
+    p = sub.add_parser("validate", help="check every FMU and replay the reference cases and scenarios")
+    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
+    p.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to replay (default: all)")
+    p.add_argument("--no-scenarios", action="store_true", help="check the FMUs only")
+    p.set_defaults(execute=execute_validate)
+    r = sub.add_parser("references", help="regenerate the committed reference results (after a deliberate change)")
+    r.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
+    r.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to write (default: all)")
+    r.add_argument("--no-scenarios", action="store_true", help="only the per-FMU reference cases")
+    r.set_defaults(execute=execute_references)
+
+
+def _replayed(args) -> list[str]:
+    if args.no_scenarios:
+        return []
+    names = args.scenarios if args.scenarios else available_scenarios()
+    return [n for n in names if n not in REPLAY_SKIPPED]
+
+
+def execute_validate(args: argparse.Namespace) -> int:
+    from orchestration.validation import check_fmu, check_scenario, fmu_names
+
+    console = Console()
+    problems = []
+    names = fmu_names(FMU_SOURCES)
+    with console.status("validating") as status:
+        for name in names:
+            status.update(f"FMU {name}")
+            problems += check_fmu(name, args.fmu_dir / f"{name}.fmu", FMU_SOURCES / name)
+        scenarios = _replayed(args)
+        for scenario_id in scenarios:
+            status.update(f"scenario {scenario_id}")
+            problems += check_scenario(load_scenario(scenario_id), args.fmu_dir)
+    for problem in problems:
+        console.print(f"[red]problem[/red] {problem}", highlight=False)
+    skipped = [] if args.no_scenarios else [n for n in (args.scenarios or available_scenarios()) if n in REPLAY_SKIPPED]
+    for name in skipped:
+        console.print(f"not replayed: {name} ({REPLAY_SKIPPED[name]})")
+    if args.no_scenarios:
+        console.print("not replayed: every scenario (--no-scenarios)")
+    console.print(f"checked {len(names)} FMUs and {len(scenarios)} scenarios: {len(problems)} problem(s)")
+    return 1 if problems else 0
+
+
+def execute_references(args: argparse.Namespace) -> int:
+    from orchestration.validation import write_fmu_reference, write_scenario_reference, fmu_names
+
+    console = Console()
+    for name in fmu_names(FMU_SOURCES):
+        for path in write_fmu_reference(name, args.fmu_dir / f"{name}.fmu", FMU_SOURCES / name):
+            console.print(f"wrote {path}")
+    for scenario_id in _replayed(args):
+        paths = write_scenario_reference(load_scenario(scenario_id), args.fmu_dir)
+        console.print(f"wrote {len(paths)} reference results of {scenario_id}")
+    return 0
