@@ -11,8 +11,10 @@ that call the model code of :mod:`tcpa_fmi`:
 ``restart()``
     Put the model in its initial state (after the first ``configure``).
 ``outputs()``
-    Compute the outputs from the state and the current inputs (direct
-    feedthrough is visible right after ``fmi2SetReal``).
+    Compute the outputs from the state and the current inputs.  It runs
+    lazily: after a step or a set, on the next get (so direct feedthrough is
+    visible right after ``fmi2SetReal``) or before the next step, whichever
+    comes first, so a step costs one evaluation, not two.
 ``advance(t, h)``
     Move the state from t to t + h with the inputs held.
 
@@ -92,6 +94,7 @@ class ModelSlave(Fmi2Slave):
         self._fixed = [var.causality == "parameter" and not var.tunable for var in self.variables]
         self._live = False
         self._initializing = False
+        self._stale = False
         for var in self.variables:
             value = starts.get(var.name, var.start) if var.causality == "parameter" else var.start
             setattr(self, var.name, _CONVERT[var.type](value))
@@ -164,8 +167,10 @@ class ModelSlave(Fmi2Slave):
         self._live = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._stale:
+            self.outputs()
         self.advance(current_time, step_size)
-        self.outputs()
+        self._stale = True
         return True
 
     def _set(self, vrs, values) -> None:
@@ -183,7 +188,7 @@ class ModelSlave(Fmi2Slave):
         if self._live:
             if parameters_changed:
                 self._apply_parameters()
-            self.outputs()
+            self._stale = True
 
     def set_real(self, vrs, values):
         self._set(vrs, values)
@@ -198,25 +203,37 @@ class ModelSlave(Fmi2Slave):
         self._set(vrs, values)
 
     def get_real(self, vrs):
-        if self._initializing:
+        if self._stale:
+            self.outputs()
+            self._stale = False
+        elif self._initializing:
             self._initial_outputs()
         names = self._names
         return [getattr(self, names[vr]) for vr in vrs]
 
     def get_integer(self, vrs):
-        if self._initializing:
+        if self._stale:
+            self.outputs()
+            self._stale = False
+        elif self._initializing:
             self._initial_outputs()
         names = self._names
         return [int(getattr(self, names[vr])) for vr in vrs]
 
     def get_boolean(self, vrs):
-        if self._initializing:
+        if self._stale:
+            self.outputs()
+            self._stale = False
+        elif self._initializing:
             self._initial_outputs()
         names = self._names
         return [bool(getattr(self, names[vr])) for vr in vrs]
 
     def get_string(self, vrs):
-        if self._initializing:
+        if self._stale:
+            self.outputs()
+            self._stale = False
+        elif self._initializing:
             self._initial_outputs()
         names = self._names
         return [str(getattr(self, names[vr])) for vr in vrs]
