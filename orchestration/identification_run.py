@@ -59,24 +59,24 @@ def identify_file(data_path: Path, order: int, preset_path: Path, plot_path: Pat
     return IdentifyResult(result, preset_path, plot_path)
 
 
-def identify_scenario_run(run, order: int = 1):
-    """Identify G from a ``ch2_ident`` run and return the run with the fit claims and figure added.
+def identify_scenario_run(run):
+    """Identify G as the scenario's ``[identify]`` table says; return the run with fit claims and figure.
 
     Parameters
     ----------
     run : orchestration.runner.ScenarioRun
-        A run of an open-loop scenario whose Reference drives the plant's v.
-    order : int
-        Order of G(s) to identify (1: the thesis's section 3.3.2 model).
+        A run of an open-loop scenario with an ``identify`` specification.
     """
     from dataclasses import replace
 
     from orchestration.claims import ClaimResult
     from orchestration.scenario import Claim
 
+    spec = run.scenario.identify
+    order = spec.order
     data = run.out_dir / f"{run.entries[0]['case']}.csv"
     result = identify_file(data, order, run.out_dir / "identified.preset.toml", run.out_dir / "identified_fit.png",
-                           {"v": "reference.r", "y": "plant.y"})
+                           {"v": spec.v, "y": spec.y})
     fit = result.identification.fit_pct
     p = result.identification.params
     model = f"G = {p.b0:.5g}/(s + {p.a0:.5g})" if order == 1 else f"order {order}"

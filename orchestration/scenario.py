@@ -160,6 +160,15 @@ class FraSpec:
 
 
 @dataclass(frozen=True)
+class IdentifySpec:
+    """Identify G of order ``order`` from the recorded ``v`` and ``y`` signals after the run."""
+
+    order: int
+    v: str
+    y: str
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A parsed scenario file."""
 
@@ -179,6 +188,7 @@ class Scenario:
     figures: tuple[Figure, ...]
     notes: str = ""
     fra: FraSpec | None = None
+    identify: IdentifySpec | None = None
 
     def cases(self) -> list[Case]:
         """All cases: the Cartesian product of the axes (one case if there are none)."""
@@ -265,7 +275,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data`` read from ``path``."""
     top = _Reader(path, data)
     top.only(("id", "title", "thesis", "notes", "stop_time", "step_size", "components", "connections",
-              "record", "events", "axes", "metrics", "claims", "figures", "fra"))
+              "record", "events", "axes", "metrics", "claims", "figures", "fra", "identify"))
     scenario_id = top.get("id", str)
     stop_time = top.get("stop_time", float)
     if not (math.isfinite(stop_time) and stop_time > 0):
@@ -421,12 +431,22 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
                       tuple(float(f) for f in np.logspace(np.log10(f_min), np.log10(f_max), n)),
                       tuple(conditions), time_constant)
 
+    identify = None
+    if "identify" in data:
+        r = top.sub("identify", top.get("identify", dict))
+        r.only(("order", "v", "y"))
+        order = r.get("order", int)
+        if order not in (1, 2, 3):
+            raise r.error("order", order, "must be 1, 2 or 3")
+        identify = IdentifySpec(order, _signal(r, "v", r.get("v", str), components),
+                                _signal(r, "y", r.get("y", str), components))
+
     return Scenario(
         id=scenario_id, path=path, title=top.get("title", str, scenario_id), thesis=top.get("thesis", str, ""),
         stop_time=stop_time, step_size=step_size, components=components, connections=tuple(connections),
         record=record, events=tuple(sorted(events, key=lambda e: e.time)), axes=axes,
         metrics=tuple(metrics), claims=tuple(claims), figures=tuple(figures), notes=top.get("notes", str, ""),
-        fra=fra,
+        fra=fra, identify=identify,
     )
 
 

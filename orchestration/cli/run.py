@@ -76,7 +76,7 @@ def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overr
                 runs.append(run_fra_scenario(scenario, fmu_dir, out, on_point=lambda p: progress.advance(task)))
                 continue
             run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=lambda case: progress.advance(task))
-            if scenario.id == "ch2_ident":
+            if scenario.identify is not None:
                 run = identify_scenario_run(run)
             runs.append(run)
     return runs

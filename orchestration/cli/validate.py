@@ -10,7 +10,7 @@ from rich.console import Console
 from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES
 from orchestration.scenario import available_scenarios, load_scenario
 
-REPLAY_SKIPPED = {"ch2_fra": "FRA sweep of 20.7 million steps: its properties are tested, its result not replayed"}
+FRA_NOT_REPLAYED = "a frequency response sweep (about 20 million steps): its properties are tested, its result not replayed"
 
 
 def register(sub) -> None:
@@ -26,11 +26,12 @@ def register(sub) -> None:
     r.set_defaults(execute=execute_references)
 
 
+def _requested(args) -> list[str]:
+    return [] if args.no_scenarios else (args.scenarios or available_scenarios())
+
+
 def _replayed(args) -> list[str]:
-    if args.no_scenarios:
-        return []
-    names = args.scenarios if args.scenarios else available_scenarios()
-    return [n for n in names if n not in REPLAY_SKIPPED]
+    return [n for n in _requested(args) if load_scenario(n).fra is None]
 
 
 def execute_validate(args: argparse.Namespace) -> int:
@@ -49,9 +50,8 @@ def execute_validate(args: argparse.Namespace) -> int:
             problems += check_scenario(load_scenario(scenario_id), args.fmu_dir)
     for problem in problems:
         console.print(f"[red]problem[/red] {problem}", highlight=False)
-    skipped = [] if args.no_scenarios else [n for n in (args.scenarios or available_scenarios()) if n in REPLAY_SKIPPED]
-    for name in skipped:
-        console.print(f"not replayed: {name} ({REPLAY_SKIPPED[name]})")
+    for name in sorted(set(_requested(args)) - set(scenarios)):
+        console.print(f"not replayed: {name} ({FRA_NOT_REPLAYED})")
     if args.no_scenarios:
         console.print("not replayed: every scenario (--no-scenarios)")
     console.print(f"checked {len(names)} FMUs and {len(scenarios)} scenarios: {len(problems)} problem(s)")
