@@ -30,7 +30,7 @@ from orchestration.master import Master
 from orchestration.scenario import load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import pi
-from tcpa_fmi.fmu.build import build_fmu, fmu_sources
+from tcpa_fmi.fmu.build import build_fmu
 from tcpa_fmi.models import hammerstein
 from tcpa_fmi.presets import load_preset
 

@@ -114,7 +114,6 @@ def test_fmpy_ssp_run_agrees_with_the_orchestration_within_one_step_of_delay(exp
     same point t_k = 1 s).  Measured: 0.58 to 0.60 of the band.
     """
     scenario, _, ssp, ref, _ = exported
-    h = scenario.step_size
     n = len(ref) - 1
     assert len(ssp) >= n
     ssp = ssp[:n]

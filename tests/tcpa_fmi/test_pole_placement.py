@@ -1,6 +1,5 @@
 """2-DOF PID design (SPEC 2.6): gains, characteristic polynomial, feedforward, pole validation."""
 
-import math
 
 import control
 import numpy as np
