@@ -5,8 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from ctypes import byref
+
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.logging import addLoggerProxy
 
 
 class FmuStepper:
@@ -54,3 +58,31 @@ class FmuStepper:
     def close(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+
+class LoggedFmu:
+    """Instantiate an FMU with a logger that records its messages, up to setupExperiment (rejection tests)."""
+
+    def __init__(self, path: Path, instance_name: str = "bad"):
+        self.messages: list[str] = []
+        md = read_model_description(str(path))
+        self.vars = {v.name: v for v in md.modelVariables}
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        self._callbacks = callbacks
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+
+    def _log(self, component, instance_name, status, category, message):
+        self.messages.append(message.decode("utf-8"))
+
+    def set(self, name: str, value) -> None:
+        """Set a Real, Integer or Boolean variable by name."""
+        var = self.vars[name]
+        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}[var.type]
+        setter([var.valueReference], [value])

@@ -4,20 +4,16 @@ models, parameter rejection at initialisation, and coexisting instances."""
 from __future__ import annotations
 
 import math
-from ctypes import byref
 
 import pytest
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
 from tcpa_fmi.controllers import dob, imc
 from tcpa_fmi.models import lab_plant
 from tcpa_fmi.presets import load_preset
-from tests.fmus.fmu_stepper import FmuStepper
+from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
 
 DT = 0.001
 NAMES = ["TcpaLabPlant", "DobPiController", "ImcController"]
@@ -109,31 +105,6 @@ def test_controller_fmu_equals_the_model(fmu_dir, name):
         fmu.close()
 
 
-class LoggedFmu:
-    """Instantiate an FMU with a logger that records the messages (for the rejection tests)."""
-
-    def __init__(self, path, instance_name="bad"):
-        self.messages: list[str] = []
-        md = read_model_description(str(path))
-        self.vars = {v.name: v for v in md.modelVariables}
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        self._callbacks = callbacks
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-
-    def _log(self, component, instance_name, status, category, message):
-        self.messages.append(message.decode("utf-8"))
-
-    def set_real(self, name, value):
-        self.fmu.setReal([self.vars[name].valueReference], [value])
-
-
 BAD = [
     ("TcpaLabPlant", "Cv", 0.0),
     ("TcpaLabPlant", "R0", -73.5),
@@ -148,7 +119,7 @@ BAD = [
 @pytest.mark.parametrize("name, variable, value", BAD, ids=[f"{n}-{v}" for n, v, _ in BAD])
 def test_invalid_parameter_fails_initialisation_with_a_message(fmu_dir, name, variable, value):
     fmu = LoggedFmu(fmu_dir / f"{name}.fmu")
-    fmu.set_real(variable, value)
+    fmu.set(variable, value)
     fmu.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.fmu.exitInitializationMode()
@@ -157,7 +128,7 @@ def test_invalid_parameter_fails_initialisation_with_a_message(fmu_dir, name, va
 
 def test_unstable_imc_model_message_names_the_coefficients(fmu_dir):
     fmu = LoggedFmu(fmu_dir / "ImcController.fmu")
-    fmu.set_real("a1", -1003.0)
+    fmu.set("a1", -1003.0)
     fmu.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.fmu.exitInitializationMode()

@@ -5,21 +5,16 @@ from __future__ import annotations
 
 import math
 import random
-from ctypes import byref
 
 import pytest
-from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
 from tcpa_fmi.controllers import antagonistic_p, arm_pi_aw, pid2dof
 from tcpa_fmi.design import pole_placement
 from tcpa_fmi.models import antagonistic, arm
 from tcpa_fmi.presets import load_preset
-from tests.fmus.fmu_stepper import FmuStepper
+from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
 
 DT = 0.001
 STEPS = 3000
@@ -172,33 +167,6 @@ def test_pid2dof_exposes_the_placed_gains(fmu_dir):
         assert (kp, ki, kd) == pytest.approx((want.Kp, want.Ki, want.Kd), rel=1e-12)
     finally:
         fmu.close()
-
-
-class LoggedFmu:
-    """Instantiate an FMU with a logger that records the messages."""
-
-    def __init__(self, path, instance_name="bad"):
-        self.messages: list[str] = []
-        md = read_model_description(str(path))
-        self.vars = {v.name: v for v in md.modelVariables}
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        self._callbacks = callbacks
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-
-    def _log(self, component, instance_name, status, category, message):
-        self.messages.append(message.decode("utf-8"))
-
-    def set(self, name, value):
-        var = self.vars[name]
-        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}[var.type]
-        setter([var.valueReference], [value])
 
 
 BAD = [
