@@ -2,11 +2,10 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-import random
-
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu.variables import parameter, real_input, real_output
 from tcpa_fmi.models import antagonistic
+from tcpa_fmi.models.noise import NoiseGenerator
 
 
 class AntagonisticMechanics(Fmi2Slave):
@@ -42,7 +41,7 @@ class AntagonisticMechanics(Fmi2Slave):
 
     def restart(self):
         self._x = self._system.zero_state()
-        self._rng = random.Random(self._params.seed)
+        self._rng = NoiseGenerator(self._params.seed)
         self._noise = antagonistic.sensor_noise(self._rng, self._params.noise_sigma)
 
     def outputs(self):

@@ -34,13 +34,10 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-import numpy as np
-from scipy import linalg, signal
-
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.design import pole_placement
 from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, zoh_discretize
 
 
 class Pid2DofState(NamedTuple):
@@ -188,25 +185,23 @@ def step_average_discretize(num, den, dt: float) -> DiscreteStateSpace:
     """
     zoh = zoh_discretize(num, den, dt)
     n = zoh.order
-    # Observable canonical form, as zoh_discretize builds it.
-    num_t = np.trim_zeros(np.asarray(num, dtype=float), "f")
-    ac, bc, cc, d = signal.tf2ss(num_t, den)
-    a, b, c = ac.T, cc.T, bc.T
-    block = np.zeros((3 * n, 3 * n))
-    block[:n, :n] = a
-    block[:n, n:2 * n] = np.eye(n)
-    block[n:2 * n, 2 * n:] = np.eye(n)
-    e = linalg.expm(block * dt)
-    int1 = e[:n, n:2 * n]        # integral_0^h e^{A t} dt
-    int2 = e[:n, 2 * n:]         # integral_0^h integral_0^t e^{A s} ds dt
-    c_avg = (c @ int1) / dt
-    d_avg = d + (c @ int2 @ b) / dt
-    return DiscreteStateSpace(
-        a=zoh.a, b=zoh.b,
-        c=tuple(float(v) for v in c_avg[0, :]),
-        d=float(d_avg[0, 0]),
-        dt=float(dt),
-    )
+    num = list(num)
+    while len(num) > 1 and num[0] == 0.0:
+        num.pop(0)
+    a, b, c, d = realize(num, den)   # the observable form zoh_discretize builds
+    size = 3 * n
+    block = [[0.0] * size for _ in range(size)]
+    for i in range(n):
+        for j in range(n):
+            block[i][j] = a[i][j] * dt
+        block[i][n + i] = dt
+        block[n + i][2 * n + i] = dt
+    e = expm(block)
+    # e[:n, n:2n] = integral_0^h e^{A t} dt; e[:n, 2n:] = integral_0^h integral_0^t e^{A s} ds dt;
+    # with c = (1, 0, ..., 0) the averaged output row is the first row of each block.
+    c_avg = tuple(e[0][n + j] / dt for j in range(n))
+    d_avg = d + sum(e[0][2 * n + k] * b[k] for k in range(n)) / dt
+    return DiscreteStateSpace(a=zoh.a, b=zoh.b, c=c_avg, d=d_avg, dt=float(dt), rest=zoh.rest)
 
 
 def initial_state(ctrl: Pid2Dof) -> Pid2DofState:

@@ -35,18 +35,18 @@ to an O(h) difference, which the tests bound.  :func:`pair_voltage_system`
 gives the exact reference.
 
 Measured displacement: ``y = y_true + n`` with n white Gaussian noise of
-standard deviation ``noise_sigma`` [%] from a seeded :class:`random.Random`
+standard deviation ``noise_sigma`` [%] from a seeded :class:`~tcpa_fmi.models.noise.NoiseGenerator`
 (laser displacement meter, SPEC 1.2), one sample per communication point.
 """
 
 from __future__ import annotations
 
 import math
-import random
 from dataclasses import dataclass
 
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
+from tcpa_fmi.models.noise import NoiseGenerator
 
 # Eqs. 41-42 (also the defaults of the parameter classes below).
 B_FY, A1_FY, A0_FY = 2.58e4, 13.11, 2.118e3
@@ -245,6 +245,6 @@ def perturbed_vy(gain_factor: float, slow_pole_factor: float,
     return b0, a1, a0
 
 
-def sensor_noise(rng: random.Random, sigma: float) -> float:
+def sensor_noise(rng: NoiseGenerator, sigma: float) -> float:
     """One noise sample [%] of standard deviation ``sigma`` [%] (0 without drawing when sigma = 0)."""
-    return rng.gauss(0.0, sigma) if sigma > 0.0 else 0.0
+    return rng.gauss(sigma) if sigma > 0.0 else 0.0

@@ -24,8 +24,10 @@ a contracting velocity is set to zero.  It releases as soon as the force pulls b
 Integration: fixed-step classical RK4 with the inputs held over the step, on
 plain Python floats, with ``substeps`` sub-steps per step chosen from the fastest
 mechanical rate so that h * |lambda| <= 0.25 (error < 1e-7 % for the presets, see
-the tests).  The noise is drawn from a caller-owned :class:`random.Random` built
-from ``seed``: one ``gauss`` per step, so the same seed gives the same sequence.
+the tests).  The noise is drawn from a caller-owned
+:class:`~tcpa_fmi.models.noise.NoiseGenerator` built from ``seed`` (the
+generator the native FMU implements in C): one sample at the start and one
+per step, so the same seed gives the same sequence in both FMU flavors.
 
 Small-signal model: :func:`linearize` gives the transfer function from u to y at
 the equilibrium for a constant voltage, wind and load,
@@ -39,11 +41,11 @@ which is the Yip-Niemeyer structure of SPEC 1.1 (a2 = d/m + lambda_th, ...).
 from __future__ import annotations
 
 import math
-import random
 from dataclasses import dataclass
 from typing import NamedTuple
 
 from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.models.noise import NoiseGenerator
 
 MM_PER_PCT = 1.0
 """Displacement of the 100 mm actuator per % of strain [mm/%]: 1 % = 1 mm."""
@@ -167,9 +169,9 @@ class LabOutput(NamedTuple):
     """Actuator temperature [degC]."""
 
 
-def make_rng(params: LabPlantParams) -> random.Random:
+def make_rng(params: LabPlantParams) -> NoiseGenerator:
     """The sensor-noise generator for ``params.seed`` (owned by the caller, one per run)."""
-    return random.Random(params.seed)
+    return NoiseGenerator(params.seed)
 
 
 def resistance(params: LabPlantParams, dT: float) -> float:
@@ -188,9 +190,9 @@ def substeps(params: LabPlantParams, dt: float) -> int:
     return max(1, math.ceil(dt * rate / _RK4_RATE_STEP))
 
 
-def initial_state(params: LabPlantParams, rng: random.Random) -> LabState:
+def initial_state(params: LabPlantParams, rng: NoiseGenerator) -> LabState:
     """At rest at ambient temperature; draws the first noise sample from ``rng``."""
-    return LabState(0.0, 0.0, 0.0, rng.gauss(0.0, params.sigma))
+    return LabState(0.0, 0.0, 0.0, rng.gauss(params.sigma))
 
 
 def lab_output(params: LabPlantParams, state: LabState) -> LabOutput:
@@ -200,7 +202,7 @@ def lab_output(params: LabPlantParams, state: LabState) -> LabOutput:
 
 def lab_update(
     params: LabPlantParams, state: LabState, v: float, load: float, wind: float, dt: float,
-    rng: random.Random, n_sub: int | None = None,
+    rng: NoiseGenerator, n_sub: int | None = None,
 ) -> LabState:
     """State at the next sample, inputs held over the step.
 
@@ -216,7 +218,7 @@ def lab_update(
         Wind speed [m/s].
     dt : float
         Step [s].
-    rng : random.Random
+    rng : NoiseGenerator
         Noise generator from :func:`make_rng`; one ``gauss`` is drawn per call.
     n_sub : int, optional
         RK4 sub-steps (default :func:`substeps`).
@@ -260,7 +262,7 @@ def lab_update(
             y = y_max
             if w > 0.0:
                 w = 0.0
-    return LabState(T, y, w, rng.gauss(0.0, params.sigma))
+    return LabState(T, y, w, rng.gauss(params.sigma))
 
 
 def equilibrium(params: LabPlantParams, v: float, wind: float = 0.0, load: float = 0.0) -> tuple[float, float]:

@@ -1,7 +1,7 @@
 """Antagonistic actuator models (SPEC 1.3) and the antagonistic P controller (SPEC 2.5)."""
 
 import math
-import random
+from tcpa_fmi.models.noise import NoiseGenerator
 
 import control
 import numpy as np
@@ -69,9 +69,9 @@ def test_bench_perturbation_moves_gain_and_slow_pole():
 
 
 def test_sensor_noise_is_seeded_and_has_its_sigma():
-    draw = lambda seed: [a.sensor_noise(random.Random(seed), 0.002) for _ in range(1)]
+    draw = lambda seed: [a.sensor_noise(NoiseGenerator(seed), 0.002) for _ in range(1)]
     assert draw(3) == draw(3) != draw(4)
-    rng = random.Random(1)
+    rng = NoiseGenerator(1)
     samples = [a.sensor_noise(rng, 0.002) for _ in range(20000)]
     assert np.std(samples) == pytest.approx(0.002, rel=0.03)
     assert a.sensor_noise(rng, 0.0) == 0.0

@@ -1,7 +1,7 @@
 """2-DOF PID controller (SPEC 2.6) on the antagonistic actuator: nominal model and bench."""
 
 import math
-import random
+from tcpa_fmi.models.noise import NoiseGenerator
 
 import pytest
 
@@ -25,7 +25,7 @@ def run(preset: str, feedback: bool, T: float = 30.0):
     mech = a.MechanicsParams(**load_preset(preset, "mechanics"))
     fs, ms = a.force_system(force, H), a.mechanics_system(mech, H)
     x1, x2, xm = fs.zero_state(), fs.zero_state(), ms.zero_state()
-    rng = random.Random(mech.seed)
+    rng = NoiseGenerator(mech.seed)
     worst = 0.0
     for k in range(int(T / H)):
         r = reference(k * H)
