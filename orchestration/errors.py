@@ -1,12 +1,31 @@
 """Exceptions of the orchestration layer."""
 
+from typing import Any
+
+
+def plain(value: Any) -> Any:
+    """``value`` with NumPy scalars and arrays turned into Python numbers and lists, for messages.
+
+    ``repr(np.float64(1.0))`` is ``np.float64(1.0)`` since NumPy 2; a user reads ``1.0``.
+    Lists, tuples and dicts are converted element by element; anything else is returned as is.
+    """
+    if isinstance(value, dict):
+        return {plain(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [plain(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(plain(v) for v in value)
+    if hasattr(value, "tolist") and hasattr(value, "dtype"):  # numpy.generic and numpy.ndarray
+        return value.tolist()
+    return value
+
 
 class ScenarioError(ValueError):
     """A scenario file is malformed; the message names the file, the field and the value."""
 
     def __init__(self, path, field: str, value, reason: str):
         self.path, self.field, self.value, self.reason = path, field, value, reason
-        super().__init__(f"{path}: {field} = {value!r}: {reason}")
+        super().__init__(f"{path}: {field} = {plain(value)!r}: {reason}")
 
 
 class SimulationError(RuntimeError):

@@ -34,11 +34,13 @@ def render_report(runs: list[ScenarioRun], out_dir: Path) -> str:
         lines += ["| metric | thesis claim | this run | agrees? |", "|---|---|---|---|"]
         for c in run.claims:
             lines.append(f"| {c.claim.metric} | {c.claim.thesis} | {c.measured} | {'yes' if c.agrees else '**no**'} |")
-        lines += ["", "| case | " + " | ".join(_metric_names(run)) + " |",
-                  "|---|" + "---|" * len(_metric_names(run))]
-        for entry in run.entries:
-            lines.append(f"| {entry['case']} | " + " | ".join(_fmt(entry["metrics"][m]) for m in _metric_names(run)) + " |")
         lines.append("")
+        names = _metric_names(run)
+        if names:
+            lines += ["| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+            for entry in (e for e in run.entries if e["metrics"]):
+                lines.append(f"| {entry['case']} | " + " | ".join(_fmt(entry["metrics"].get(m)) for m in names) + " |")
+            lines.append("")
         for png in run.figures:
             rel = png.relative_to(out_dir)
             lines += [f"![{s.id} {png.stem}]({rel.as_posix()})", ""]
@@ -46,7 +48,15 @@ def render_report(runs: list[ScenarioRun], out_dir: Path) -> str:
 
 
 def _metric_names(run: ScenarioRun) -> list[str]:
-    return [m.name for m in run.scenario.metrics]
+    """The per-case metrics of the run's entries, in first-seen order.
+
+    Taken from the entries rather than ``scenario.metrics``: an FRA scenario has no
+    ``[metrics]`` table, its entries carry one row per (amplitude, offset) condition.
+    """
+    names: dict[str, None] = {}
+    for entry in run.entries:
+        names.update(dict.fromkeys(entry["metrics"]))
+    return list(names)
 
 
 def write_report(runs: list[ScenarioRun], out_dir: Path) -> Path:

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.errors import SimulationError
+from orchestration.errors import SimulationError, plain
 from orchestration.master import Master
 from orchestration.scenario import Case, Scenario
 
@@ -130,7 +130,7 @@ def run_with_libcosim(scenario: Scenario, case: Case, fmu_dir: Path,
         for variable, value in values.items():
             i, var = lookup(f"{name}.{variable}")
             if not initial[var.type](i, var.reference, value):
-                raise SimulationError(f"libcosim: cannot set initial value {name}.{variable} = {value!r}: "
+                raise SimulationError(f"libcosim: cannot set initial value {name}.{variable} = {plain(value)!r}: "
                                       f"{cosim['last_error']()}")
 
     observer = cosim["observer"].create_time_series()
@@ -174,7 +174,7 @@ def _override(manipulator, lookup, values: dict[str, Any], types) -> None:
         i, var = lookup(key)
         setter, convert = setters[var.type]
         if not setter(i, [var.reference], [convert(value)]):
-            raise SimulationError(f"libcosim: cannot override {key} = {value!r}")
+            raise SimulationError(f"libcosim: cannot override {key} = {plain(value)!r}")
 
 
 def _samples(cosim: dict, observer, slave_index: int, variable, count: int, signal: str) -> np.ndarray:

@@ -81,31 +81,31 @@ class ReferenceParams:
         """Invalid values, one message each naming the parameter (empty if valid)."""
         found = []
         if self.kind not in KINDS:
-            found.append(f"kind = {self.kind!r} must be one of {', '.join(KINDS)}")
+            found.append(f"kind = {str(self.kind)!r} must be one of {', '.join(KINDS)}")
         for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency",
                      "phase", "amplitude2", "frequency2", "hold"):
             value = getattr(self, name)
             if not math.isfinite(value):
-                found.append(f"{name} = {value!r} must be finite")
+                found.append(f"{name} = {float(value)} must be finite")
         if found:
             return found
         if self.kind == "pulse":
             if self.period <= 0:
-                found.append(f"period = {self.period!r} must be > 0")
+                found.append(f"period = {float(self.period)} must be > 0")
             if not 0 < self.duty < 1:
-                found.append(f"duty = {self.duty!r} must be in (0, 1)")
+                found.append(f"duty = {float(self.duty)} must be in (0, 1)")
         if self.kind in ("sine", "composite") and (self.frequency < 0 or self.frequency2 < 0):
-            found.append(f"frequency = {self.frequency!r}, frequency2 = {self.frequency2!r} must be >= 0")
+            found.append(f"frequency = {float(self.frequency)}, frequency2 = {float(self.frequency2)} must be >= 0")
         if self.kind == "multistep":
             if self.hold <= 0:
-                found.append(f"hold = {self.hold!r} must be > 0")
+                found.append(f"hold = {float(self.hold)} must be > 0")
             try:
                 levels = parse_levels(self.levels)
             except ValueError:
-                found.append(f"levels = {self.levels!r} must be numbers separated by spaces")
+                found.append(f"levels = {str(self.levels)!r} must be numbers separated by spaces")
             else:
                 if not levels or not all(math.isfinite(x) for x in levels):
-                    found.append(f"levels = {self.levels!r} must hold at least one finite number")
+                    found.append(f"levels = {str(self.levels)!r} must hold at least one finite number")
         return found
 
     def validated(self) -> "ReferenceParams":

@@ -120,7 +120,7 @@ def design_imc(num: Sequence[float], den: Sequence[float], lam: float, label: st
     ParameterError
         If lam <= 0 or G_D has poles or zeros in the closed right half plane.
     """
-    found = [] if (math.isfinite(lam) and lam > 0) else [f"lambda = {lam!r} must be > 0"]
+    found = [] if (math.isfinite(lam) and lam > 0) else [f"lambda = {float(lam)} must be > 0"]
     found += model_problems(num, den, label)
     if found:
         raise ParameterError(found)

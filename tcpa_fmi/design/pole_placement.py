@@ -69,7 +69,7 @@ class OpenLoopModel:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = [f"{n} = {getattr(self, n)!r} must be finite" for n in ("b0", "a1", "a0")
+        found = [f"{n} = {float(getattr(self, n))} must be finite" for n in ("b0", "a1", "a0")
                  if not math.isfinite(getattr(self, n))]
         if not found and self.b0 == 0.0:
             found.append("b0 = 0: the model has no input, the gains divide by b0")
@@ -200,7 +200,7 @@ def closed_loop_problems(model: OpenLoopModel, gains: PidGains, poles: Sequence[
 def reference_model(Ts_r: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """G_r = 1/(Ts_r s + 1)^2 (eq. 44) as (numerator, denominator), ``Ts_r`` [s] > 0."""
     if not (math.isfinite(Ts_r) and Ts_r > 0):
-        raise PolePlacementError([f"Ts_r = {Ts_r!r} must be > 0"])
+        raise PolePlacementError([f"Ts_r = {float(Ts_r)} must be > 0"])
     return (1.0,), (Ts_r * Ts_r, 2.0 * Ts_r, 1.0)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -186,7 +187,7 @@ def test_failure_while_writing_leaves_no_partial_file(small, fmu_dir, tmp_path, 
 
 
 def test_console_script_exit_codes(small, fmu_dir, tmp_path):
-    script = "/tmp/venv/bin/tcpa-fmi"
+    script = str(Path(sys.executable).parent / "tcpa-fmi")  # the console script of this venv
     ok = subprocess.run([script, "run", str(small), "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "out")],
                         capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr
