@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import scipy.signal  # noqa: F401  -- import SciPy before any FMU loads it (see orchestration/master.py)
 
-from tcpa_fmi.fmu.build import build_fmu, fmu_sources
+from tcpa_fmi.fmu.build import build_fmu, build_native, fmu_sources
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -18,4 +18,14 @@ def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("fmus")
     for source in fmu_sources(REPO / "fmus"):
         build_fmu(source, out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def native_fmu_dir(tmp_path_factory) -> Path:
+    """Folder holding the native flavor ``<Name>.fmu`` of every FMU source with a ``model.c``."""
+    out = tmp_path_factory.mktemp("native")
+    for source in fmu_sources(REPO / "fmus"):
+        if (source / "model.c").is_file():
+            build_native(source, out)
     return out

@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, state
 from tcpa_fmi.models import hammerstein
 
 
@@ -25,6 +25,11 @@ class TcpaPlant(Fmi2Slave):
         parameter("b1", "Real", "", "numerator coefficient of s^1 of G(s) (orders 2, 3)"),
         parameter("b2", "Real", "", "numerator coefficient of s^2 of G(s) (order 3)"),
         parameter("y0", "Real", "%", "initial displacement (model starts at rest at this equilibrium)", tunable=False),
+    )
+    continuous_states = (
+        state("x1", "%", "model-exchange state 1 of the observable canonical form of G(s): the displacement y"),
+        state("x2", "", "model-exchange state 2 of the observable canonical form (orders 2, 3; else 0)"),
+        state("x3", "", "model-exchange state 3 of the observable canonical form (order 3; else 0)"),
     )
 
     def configure(self):

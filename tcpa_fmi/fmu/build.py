@@ -48,9 +48,28 @@ class FmuSourceError(ValueError):
     """An FMU source folder is missing or does not hold a valid slave."""
 
 
+FLAVORS = ("native", "python")
+"""FMU flavors: native C (``<dest>/<Name>.fmu``) and pythonfmu (``<dest>/python/<Name>.fmu``)."""
+
+
 def fmu_sources(root: Path) -> list[Path]:
     """FMU source folders under ``root`` (``root/<Name>/<Name>.py``), sorted by name."""
     return sorted(p for p in root.iterdir() if p.is_dir() and (p / f"{p.name}.py").is_file())
+
+
+def flavor_dir(dest: Path, flavor: str) -> Path:
+    """Folder of one flavor's FMUs under a build folder: ``dest`` (native) or ``dest/python``."""
+    if flavor not in FLAVORS:
+        raise ValueError(f"flavor {flavor!r} is not one of {', '.join(FLAVORS)}")
+    return Path(dest) if flavor == "native" else Path(dest) / "python"
+
+
+def build_native(source: Path, dest: Path, preset: str | Path | None = None) -> Path:
+    """Build the native flavor of ``source`` into ``dest/<Name>.fmu`` (see :mod:`tcpa_fmi.fmu.native_build`)."""
+    from tcpa_fmi.fmu.native_build import build_native_fmu
+
+    slave = load_slave_class(Path(source).resolve())
+    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset))
 
 
 def load_slave_class(source: Path) -> type[ModelSlave]:

@@ -92,7 +92,7 @@ def complete(xml_text: bytes, variables: Iterable[Variable]) -> bytes:
             sv.find("Real").set("unit", var.unit)
             if var.unit not in units:
                 units.append(var.unit)
-    _insert_unit_definitions(root, units)
+    insert_unit_definitions(root, units)
 
     structure = root.find("ModelStructure")
     structure.clear()
@@ -111,7 +111,8 @@ def complete(xml_text: bytes, variables: Iterable[Variable]) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def _insert_unit_definitions(root: ET.Element, units: list[str]) -> None:
+def insert_unit_definitions(root: ET.Element, units: list[str]) -> None:
+    """Insert ``UnitDefinitions`` for ``units`` (symbols of :data:`BASE_UNITS`) before the first later element."""
     if not units:
         return
     node = ET.Element("UnitDefinitions")

@@ -70,3 +70,8 @@ def parameter(name: str, type_: TypeName, unit: str, description: str, tunable: 
 
 
 _DEFAULTS: dict[str, Value] = {"Real": 0.0, "Integer": 0, "Boolean": False, "String": ""}
+
+
+def state(name: str, unit: str, description: str) -> Variable:
+    """A continuous state of the native flavor's model exchange (declared in a slave's ``continuous_states``)."""
+    return Variable(name, "local", "Real", unit, description)

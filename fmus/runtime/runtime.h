@@ -1,0 +1,99 @@
+/* The FMI plumbing shared by every native tcpa-fmi FMU, in the shape of the
+ * Modelica Reference-FMUs: fmi2_runtime.c implements the FMI 2.0 API once
+ * (instance, state machine, variable access by value reference, CS stepping,
+ * ME states/derivatives/events, FMU state, logging); each FMU's model.c
+ * implements only its equations through the hooks below.
+ *
+ * The generated model_interface.h (from the Python variable table,
+ * tcpa_fmi/fmu/native.py) defines MODEL_IDENTIFIER, the Variables struct with
+ * one field per FMU variable, the value references VR_<name>, N_STATES and
+ * N_EVENT_INDICATORS; model_interface.c holds the variable table and the
+ * start values.
+ */
+#ifndef TCPA_RUNTIME_H
+#define TCPA_RUNTIME_H
+
+#include <stddef.h>
+
+#include "model_interface.h"
+#include "tcpa_math.h"
+
+typedef enum { TCPA_REAL, TCPA_INTEGER, TCPA_BOOLEAN, TCPA_STRING } TcpaType;
+typedef enum { TCPA_INPUT, TCPA_OUTPUT, TCPA_PARAMETER, TCPA_LOCAL } TcpaCausality;
+
+typedef struct {
+    const char *name;
+    TcpaType type;
+    TcpaCausality causality;
+    int tunable;        /* parameters: may change after initialisation */
+    size_t offset;      /* offsetof(Variables, field) */
+} TcpaVariable;
+
+extern const TcpaVariable TCPA_VARIABLES[];
+extern const int TCPA_N_VARIABLES;
+void tcpa_set_start_values(Variables *var);
+
+typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_STEP, MODE_EVENT, MODE_CONTINUOUS,
+               MODE_TERMINATED, MODE_ERROR } TcpaMode;
+
+typedef struct Instance Instance;
+
+/* Everything an FMU state copies: plain data, no pointers. */
+typedef struct {
+    double time;            /* current time [s] */
+    double next_event;      /* next time event [s] (ME), INFINITY if none */
+    int outputs_stale;      /* outputs must be recomputed before they are read or used */
+    Variables var;
+} TcpaCore;
+
+struct Instance {
+    char *name;
+    int is_me;
+    int logging_on;
+    TcpaMode mode;
+    void *logger;           /* fmi2CallbackLogger */
+    void *env;              /* fmi2ComponentEnvironment */
+    void (*free_memory)(void *);
+    TcpaCore core;
+    void *model;            /* model.c's private state, MODEL_STATE_SIZE bytes, plain data */
+};
+
+/* ---- hooks each model.c implements ------------------------------------------------ */
+
+extern const size_t MODEL_STATE_SIZE;
+
+/* Check the parameters (log each problem with tcpa_invalid_parameter, the same text as the
+ * Python model's problems()) and precompute what the equations need.  Returns the number of
+ * problems; with problems the model state must stay as it was (the runtime keeps the old
+ * parameters). */
+int model_configure(Instance *inst);
+/* Initial state from the parameters (and inst->core.time, the start time). */
+void model_restart(Instance *inst);
+/* Outputs (and local variables) from the state and the inputs. */
+void model_outputs(Instance *inst);
+/* Co-simulation: advance the state from t to t + h with the inputs held; outputs are current. */
+int model_advance(Instance *inst, double t, double h);
+
+/* Model exchange (N_STATES may be 0: then only the event hooks matter). */
+void model_get_states(Instance *inst, double *x);
+void model_set_states(Instance *inst, const double *x);
+void model_derivatives(Instance *inst, double *dx);
+void model_event_indicators(Instance *inst, double *z);
+/* An event at inst->core.time (time event, state event or the initial event): update the
+ * discrete state; return the next time event [s] or INFINITY. */
+double model_event(Instance *inst);
+/* Outputs in ME continuous-time mode: continuous models compute them as model_outputs does;
+ * discrete blocks keep the values of their last sample. */
+void model_me_outputs(Instance *inst);
+
+/* ---- services of the runtime ------------------------------------------------------ */
+
+void tcpa_log_error(Instance *inst, const char *format, ...);
+void tcpa_log_info(Instance *inst, const char *format, ...);
+/* Logs "invalid parameter: <text>" with status error (text formatted as printf). */
+void tcpa_invalid_parameter(Instance *inst, const char *format, ...);
+
+#define V(inst) (&(inst)->core.var)
+#define TCPA_REPR(x) tcpa_repr((char[40]){0}, 40, (x))
+
+#endif

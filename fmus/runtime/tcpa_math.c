@@ -1,0 +1,192 @@
+/* Numerics shared by the native tcpa-fmi FMUs (see tcpa_math.h). */
+#include "tcpa_math.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define TAYLOR_TERMS 18
+#define MAX_SQUARINGS 1100
+
+void tcpa_realize(const double *num, int n_num, const double *den, int n_den,
+                  double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], double *b, double *d, int *n_out) {
+    int n = n_den - 1, i, j;
+    double lead = den[0];
+    double dn[TCPA_MAX_ORDER + 1], nm[TCPA_MAX_ORDER + 1];
+    for (i = 0; i <= n; i++) dn[i] = den[i] / lead;
+    for (i = 0; i <= n; i++) nm[i] = 0.0;
+    for (i = 0; i < n_num; i++) nm[n + 1 - n_num + i] = num[i] / lead;
+    *d = nm[0];
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) a[i][j] = 0.0;
+        a[i][0] = -dn[i + 1];
+        if (i + 1 < n) a[i][i + 1] = 1.0;
+        b[i] = nm[i + 1] - dn[i + 1] * *d;
+    }
+    *n_out = n;
+}
+
+static void matmul(const double *x, const double *y, double *out, int n) {
+    int i, j, k;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) {
+            double acc = 0.0;
+            for (k = 0; k < n; k++) acc += x[i * n + k] * y[k * n + j];
+            out[i * n + j] = acc;
+        }
+    }
+}
+
+int tcpa_expm(const double *m, int n, double *out) {
+    double a[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], term[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    double tmp[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    double norm = 0.0, scale;
+    int i, j, k, squarings = 0;
+    for (i = 0; i < n; i++) {
+        double row = 0.0;
+        for (j = 0; j < n; j++) row += fabs(m[i * n + j]);
+        if (row > norm || isnan(row)) norm = row;
+    }
+    if (!isfinite(norm)) return -1;
+    while (norm > 0.5 && squarings < MAX_SQUARINGS) {
+        norm *= 0.5;
+        squarings++;
+    }
+    scale = ldexp(1.0, -squarings);
+    for (i = 0; i < n * n; i++) a[i] = m[i] * scale;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) out[i * n + j] = term[i * n + j] = (i == j) ? 1.0 : 0.0;
+    for (k = 1; k <= TAYLOR_TERMS; k++) {
+        double inv_k = 1.0 / k;
+        matmul(term, a, tmp, n);
+        for (i = 0; i < n * n; i++) {
+            term[i] = tmp[i] * inv_k;
+            out[i] += term[i];
+        }
+    }
+    for (k = 0; k < squarings; k++) {
+        matmul(out, out, tmp, n);
+        memcpy(out, tmp, sizeof(double) * n * n);
+    }
+    for (i = 0; i < n * n; i++)
+        if (!isfinite(out[i])) return -1;
+    return 0;
+}
+
+int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
+    double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    int n, m, i, j;
+    while (n_num > 1 && num[0] == 0.0) {
+        num++;
+        n_num--;
+    }
+    memset(sys, 0, sizeof(*sys));
+    tcpa_realize(num, n_num, den, n_den, sys->ac, sys->bc, &sys->d, &n);
+    sys->n = n;
+    sys->dt = dt;
+    m = n + 1;
+    for (i = 0; i < m * m; i++) aug[i] = 0.0;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) aug[i * m + j] = sys->ac[i][j] * dt;
+        aug[i * m + n] = sys->bc[i] * dt;
+    }
+    if (tcpa_expm(aug, m, e) != 0) return -1;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) sys->a[i][j] = e[i * m + j];
+        sys->b[i] = e[i * m + n];
+        sys->c[i] = (i == 0) ? 1.0 : 0.0;
+    }
+    /* rest state per unit input (tcpa_fmi.models.lti.rest_state) */
+    sys->has_rest = n == 0 || sys->ac[n - 1][0] != 0.0;
+    if (n > 0 && sys->has_rest) {
+        double x0 = sys->bc[n - 1] / -sys->ac[n - 1][0];
+        sys->rest[0] = x0;
+        for (i = 0; i < n - 1; i++) sys->rest[i + 1] = -sys->ac[i][0] * x0 - sys->bc[i];
+    }
+    return 0;
+}
+
+double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) {
+    /* Python: sum(map(mul, c, x)) + d * u, summed left to right from 0 */
+    double acc = 0.0;
+    int i;
+    for (i = 0; i < sys->n; i++) acc += sys->c[i] * x[i];
+    return acc + sys->d * u;
+}
+
+void tcpa_lti_step(const TcpaLti *sys, double *x, double u) {
+    double next[TCPA_MAX_ORDER];
+    int i, j;
+    for (i = 0; i < sys->n; i++) {
+        double acc = 0.0;
+        for (j = 0; j < sys->n; j++) acc += sys->a[i][j] * x[j];
+        next[i] = acc + sys->b[i] * u;
+    }
+    for (i = 0; i < sys->n; i++) x[i] = next[i];
+}
+
+void tcpa_lti_derivative(const TcpaLti *sys, const double *x, double u, double *dx) {
+    int i, j;
+    for (i = 0; i < sys->n; i++) {
+        double acc = 0.0;
+        for (j = 0; j < sys->n; j++) acc += sys->ac[i][j] * x[j];
+        dx[i] = acc + sys->bc[i] * u;
+    }
+}
+
+void tcpa_noise_seed(TcpaNoise *g, int64_t seed) { g->state = (uint64_t)seed; }
+
+static uint64_t splitmix64(TcpaNoise *g) {
+    uint64_t z;
+    g->state += UINT64_C(0x9E3779B97F4A7C15);
+    z = g->state;
+    z = (z ^ (z >> 30)) * UINT64_C(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)) * UINT64_C(0x94D049BB133111EB);
+    return z ^ (z >> 31);
+}
+
+double tcpa_noise_gauss(TcpaNoise *g, double sigma) {
+    const double two_pow_m53 = 1.0 / 9007199254740992.0;
+    double u1 = (double)((splitmix64(g) >> 11) + 1) * two_pow_m53;
+    double u2 = (double)(splitmix64(g) >> 11) * two_pow_m53;
+    return sigma * (sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2));
+}
+
+const char *tcpa_repr(char *buf, size_t size, double value) {
+    char digits[40];
+    int precision, exponent;
+    if (isnan(value)) {
+        snprintf(buf, size, "nan");
+        return buf;
+    }
+    if (isinf(value)) {
+        snprintf(buf, size, value > 0 ? "inf" : "-inf");
+        return buf;
+    }
+    /* shortest round-tripping number of significant digits, as Python's repr */
+    for (precision = 1; precision < 17; precision++) {
+        snprintf(digits, sizeof(digits), "%.*e", precision - 1, value);
+        if (strtod(digits, NULL) == value) break;
+    }
+    snprintf(digits, sizeof(digits), "%.*e", precision - 1, value);
+    exponent = atoi(strchr(digits, 'e') + 1);
+    if (exponent >= -5 && exponent < 16) {
+        int decimals = precision - 1 - exponent;
+        snprintf(buf, size, "%.*f", decimals > 0 ? decimals : 0, value);
+        if (!strchr(buf, '.')) strncat(buf, ".0", size - strlen(buf) - 1);
+    } else {
+        /* mantissa without a trailing ".", exponent with sign and at least two digits */
+        char mantissa[32];
+        const char *e = strchr(digits, 'e');
+        size_t len = (size_t)(e - digits);
+        memcpy(mantissa, digits, len);
+        mantissa[len] = '\0';
+        snprintf(buf, size, "%se%c%02d", mantissa, exponent < 0 ? '-' : '+', abs(exponent));
+    }
+    return buf;
+}
+
+double tcpa_clamp(double value, double lo, double hi) {
+    return value < lo ? lo : (value > hi ? hi : value);
+}

@@ -1,0 +1,59 @@
+/* Numerics shared by the native tcpa-fmi FMUs.
+ *
+ * Each function mirrors, operation for operation, its Python counterpart so
+ * that the native and the pythonfmu flavor compute the same numbers:
+ *   tcpa_zoh_discretize  <-> tcpa_fmi.models.lti.zoh_discretize (realize, expm, rest_state)
+ *   tcpa_noise_*         <-> tcpa_fmi.models.noise.NoiseGenerator
+ *   tcpa_repr            <-> Python's repr(float), for identical error messages
+ */
+#ifndef TCPA_MATH_H
+#define TCPA_MATH_H
+
+#include <stdint.h>
+#include <stddef.h>
+
+#define TCPA_MAX_ORDER 6            /* largest realisation order (step-average blocks: 3 n = 6 with n = 2) */
+#define TCPA_MAX_MATRIX 9           /* largest matrix expm is asked for */
+
+/* x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k]; plain data (copied by FMU state get/set). */
+typedef struct {
+    int n;                                      /* number of states */
+    double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER];
+    double b[TCPA_MAX_ORDER];
+    double c[TCPA_MAX_ORDER];
+    double d;
+    double dt;                                  /* sample time [s] */
+    int has_rest;                               /* 0: pole at s = 0, no rest state */
+    double rest[TCPA_MAX_ORDER];                /* state at rest per unit input */
+    /* continuous observable realisation (model exchange): dx = Ac x + Bc u, y = x[0] + D u */
+    double ac[TCPA_MAX_ORDER][TCPA_MAX_ORDER];
+    double bc[TCPA_MAX_ORDER];
+} TcpaLti;
+
+/* Discretise num(s)/den(s) (descending powers, len(num) <= len(den), den[0] != 0) for a held
+ * input over dt [s].  Returns 0, or -1 if e^(A dt) is not finite (coefficients too large). */
+int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt);
+
+/* Observable canonical form of num/den: A (n x n, row-major in a[][]), B, D; C = e1. */
+void tcpa_realize(const double *num, int n_num, const double *den, int n_den,
+                  double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], double *b, double *d, int *n);
+
+/* Matrix exponential of the n x n matrix m (row-major, n <= TCPA_MAX_MATRIX) into out.
+ * Returns 0, or -1 if the input or the result is not finite. */
+int tcpa_expm(const double *m, int n, double *out);
+
+double tcpa_lti_output(const TcpaLti *sys, const double *x, double u);
+void tcpa_lti_step(const TcpaLti *sys, double *x, double u);          /* x <- A x + B u */
+void tcpa_lti_derivative(const TcpaLti *sys, const double *x, double u, double *dx);
+
+/* SplitMix64 + Box-Muller (cosine branch), see tcpa_fmi/models/noise.py. */
+typedef struct { uint64_t state; } TcpaNoise;
+void tcpa_noise_seed(TcpaNoise *g, int64_t seed);
+double tcpa_noise_gauss(TcpaNoise *g, double sigma);
+
+/* Python's repr() of a float ("1.0", "-2.5e-05", "nan", "inf") into buf (>= 32 chars). */
+const char *tcpa_repr(char *buf, size_t size, double value);
+
+double tcpa_clamp(double value, double lo, double hi);
+
+#endif

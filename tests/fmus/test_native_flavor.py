@@ -1,0 +1,114 @@
+"""The native flavor of every FMU against the pythonfmu flavor, its reference case and FMPy's validation."""
+
+from __future__ import annotations
+
+import math
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
+from fmpy.util import read_csv
+from fmpy.validation import validate_fmu
+
+from tcpa_fmi.fmu.build import fmu_sources, load_slave_class
+from tests.conftest import REPO
+from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
+
+NATIVE = [s.name for s in fmu_sources(REPO / "fmus") if (s / "model.c").is_file()]
+
+
+def _reference(name):
+    folder = REPO / "fmus" / name
+    ref = read_csv(folder / f"{name}_ref.csv")
+    inputs = folder / f"{name}_in.csv"
+    return ref, (read_csv(inputs) if inputs.is_file() else None)
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+def test_native_fmu_passes_fmpy_validation(native_fmu_dir, name):
+    assert validate_fmu(str(native_fmu_dir / f"{name}.fmu")) == []
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+def test_native_fmu_reproduces_its_reference_case(native_fmu_dir, name):
+    ref, inputs = _reference(name)
+    res = simulate_fmu(str(native_fmu_dir / f"{name}.fmu"), stop_time=float(ref["time"][-1]), step_size=0.001,
+                       output_interval=float(ref["time"][1] - ref["time"][0]), input=inputs,
+                       output=list(ref.dtype.names[1:]))
+    assert len(res) == len(ref)
+    for column in ref.dtype.names[1:]:
+        span = max(float(np.ptp(ref[column])), 1e-12)
+        assert np.max(np.abs(res[column] - ref[column])) <= 1e-6 * span, column
+
+
+def _random_case(name, seed):
+    """Random valid tunable parameters (start +/- 10 %) and piecewise-constant inputs within the reference range."""
+    rng = random.Random(seed)
+    slave = load_slave_class(REPO / "fmus" / name)
+    _, inputs = _reference(name)
+    params = {}
+    for var in slave.variables:
+        if var.causality == "parameter" and var.type == "Real" and var.name != "Ts":
+            start = slave_start(slave, var.name)
+            if start != 0.0:
+                params[var.name] = start * rng.uniform(0.9, 1.1)
+    ranges = {}
+    for var in slave.variables:
+        if var.causality == "input":
+            column = inputs[var.name] if inputs is not None and var.name in inputs.dtype.names else np.zeros(1)
+            lo, hi = float(np.min(column)), float(np.max(column))
+            ranges[var.name] = (lo, hi if hi > lo else lo + 1.0)
+    return params, ranges, rng
+
+
+def slave_start(slave, name):
+    from tcpa_fmi.fmu.build import resolve_parameters
+
+    return resolve_parameters(slave)[name]
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+@pytest.mark.parametrize("seed", [1, 2], ids=["seed1", "seed2"])
+def test_native_and_python_flavors_agree_to_1e9_on_random_cases(native_fmu_dir, fmu_dir, name, seed):
+    params, ranges, rng = _random_case(name, seed)
+    steps, hold = 3000, 250
+    schedule = [{k: rng.uniform(lo, hi) for k, (lo, hi) in ranges.items()} for _ in range(steps // hold)]
+    fmus = [FmuStepper(native_fmu_dir / f"{name}.fmu", params, "native"),
+            FmuStepper(fmu_dir / f"{name}.fmu", params, "python")]
+    outputs = [v.name for v in load_slave_class(REPO / "fmus" / name).variables
+               if v.causality == "output" and v.type == "Real"]
+    worst = 0.0
+    try:
+        for k in range(steps):
+            for fmu in fmus:
+                fmu.set(schedule[k // hold])
+            a, b = (fmu.get(*outputs) for fmu in fmus)
+            for x, y in zip(a, b):
+                assert math.isfinite(x)
+                worst = max(worst, abs(x - y) / max(1.0, abs(y)))
+            for fmu in fmus:
+                fmu.step()
+    finally:
+        for fmu in fmus:
+            fmu.close()
+    assert worst <= 1e-9
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+def test_native_fmu_rejects_a_non_finite_input_with_a_message(native_fmu_dir, name):
+    slave = load_slave_class(REPO / "fmus" / name)
+    inputs = [v for v in slave.variables if v.causality == "input"]
+    if not inputs:
+        pytest.skip("no inputs")
+    fmu = LoggedFmu(native_fmu_dir / f"{name}.fmu")
+    fmu.fmu.enterInitializationMode()
+    fmu.fmu.exitInitializationMode()
+    with pytest.raises(FMICallException) as error:
+        fmu.set(inputs[0].name, math.nan)
+    assert error.value.status == fmi2Error
+    assert any(f"input {inputs[0].name} = nan is not finite" in m for m in fmu.messages)
+    fmu.fmu.freeInstance()
