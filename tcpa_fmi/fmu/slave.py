@@ -42,7 +42,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.fmu.variables import Variable
+from tcpa_fmi.fmu.variables import Variable, sample_period_problems
 from tcpa_fmi.presets import load_preset
 
 PARAMETERS_FILE = "parameters.toml"
@@ -146,7 +146,12 @@ class ModelSlave(Fmi2Slave):
         raise ParameterError(problems)
 
     def _apply_parameters(self) -> None:
-        problems = self.configure()
+        try:
+            problems = self.configure()
+        except ParameterError as error:  # raised by the model code, e.g. a discretisation that overflows
+            problems = list(error.problems)
+        if "Ts" in self._names:
+            problems = sample_period_problems(self.Ts) + problems
         if problems:
             self._fail(problems, "invalid parameter: ")
 
@@ -155,7 +160,11 @@ class ModelSlave(Fmi2Slave):
 
     def _initial_outputs(self) -> None:
         """Outputs from the values set so far, for an importer reading them in initialisation mode."""
-        if not self.configure():
+        try:
+            valid = not self.configure()
+        except ParameterError:
+            valid = False
+        if valid:
             self.restart()
             self.outputs()
 

@@ -7,6 +7,7 @@ table to add units and output dependencies to the model description.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal, Union
 
@@ -75,3 +76,22 @@ _DEFAULTS: dict[str, Value] = {"Real": 0.0, "Integer": 0, "Boolean": False, "Str
 def state(name: str, unit: str, description: str) -> Variable:
     """A continuous state of the native flavor's model exchange (declared in a slave's ``continuous_states``)."""
     return Variable(name, "local", "Real", unit, description)
+
+
+SAMPLE_PERIOD_DESCRIPTION = ("sample period of the block in model exchange (time events every Ts); "
+                             "in co-simulation it samples at every communication step")
+
+
+def sample_period(start: float = 0.001) -> Variable:
+    """The fixed parameter ``Ts`` [s] of a discrete block (or a sampled sensor) in model exchange.
+
+    Appended at the end of a table so the value references before it stay put.
+    """
+    return Variable("Ts", "parameter", "Real", "s", SAMPLE_PERIOD_DESCRIPTION, start=start, tunable=False)
+
+
+def sample_period_problems(value: float) -> list[str]:
+    """Problems of a sample period ``Ts`` [s] (the text the native flavor logs too)."""
+    if not (math.isfinite(value) and value > 0.0):
+        return [f"Ts = {float(value)!r} must be finite and > 0"]
+    return []
