@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import scipy.signal  # noqa: F401  -- see the note below
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -47,12 +46,6 @@ from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 from orchestration.scenario import Case, Scenario, check_interfaces
 
 logger = logging.getLogger(__name__)
-
-# The FMUs' model code imports SciPy.  When SciPy is first imported from inside
-# a pythonfmu FMU call, about one process in ten aborts at exit with glibc's
-# "corrupted double-linked list" (measured: 3-8 of 30 runs of 75 FMU
-# instantiations; 0 of 60 once the host has imported SciPy first).  Importing
-# it here, before any FMU is loaded, avoids that.
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 _PRESET_FILE = ("resources", "parameters.toml")

@@ -108,8 +108,6 @@ def read_opt(path: Path) -> dict[str, float]:
 def simulate_reference_case(fmu: Path, inputs: np.ndarray | None, opt: dict[str, float],
                             output_interval: float) -> np.ndarray:
     """Run ``fmu`` with FMPy's simulate_fmu on the reference inputs, recording every output."""
-    import scipy.signal  # noqa: F401  -- SciPy before the FMU loads it (fmus/README.md, known issues)
-
     md = read_model_description(str(fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     return simulate_fmu(str(fmu), start_time=opt["StartTime"], stop_time=opt["StopTime"], step_size=opt["StepSize"],

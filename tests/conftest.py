@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-import scipy.signal  # noqa: F401  -- import SciPy before any FMU loads it (see orchestration/master.py)
 
 from tcpa_fmi.fmu.build import build_fmu, build_native, fmu_sources
 
@@ -29,3 +30,13 @@ def native_fmu_dir(tmp_path_factory) -> Path:
         if (source / "model.c").is_file():
             build_native(source, out)
     return out
+
+
+@pytest.fixture(scope="session")
+def bare_python(tmp_path_factory) -> Path:
+    """Python of a fresh venv holding only fmpy, numpy and scipy (no tcpa-fmi, no pythonfmu)."""
+    venv = tmp_path_factory.mktemp("bare_venv")
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return venv / "bin" / "python"

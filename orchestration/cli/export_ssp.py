@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD
+from orchestration.cli.paths import FMU_BUILD, add_flavor, fmu_folder
 from orchestration.scenario import load_scenario
 from orchestration.ssp import export_ssp, find_case
 
@@ -18,12 +18,13 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.ssp", help="package to write")
     p.add_argument("--case", default=None, help="case name (default: the scenario's first case)")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
+    add_flavor(p)
     p.set_defaults(execute=execute)
 
 
 def execute(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     case = find_case(scenario, args.case)
-    path = export_ssp(scenario, case, args.fmu_dir, args.output)
+    path = export_ssp(scenario, case, fmu_folder(args), args.output)
     Console().print(f"{scenario.id}, case {case.name}: {path}")
     return 0

@@ -7,6 +7,7 @@ import argparse
 from rich.console import Console
 
 from orchestration.cli.build import build_all
+from orchestration.cli.paths import fmu_folder
 from orchestration.cli.run import add_common, print_claims, run_with_progress
 from orchestration.report import write_report
 from orchestration.scenario import available_scenarios, load_scenario
@@ -25,7 +26,7 @@ def execute(args: argparse.Namespace) -> int:
     if not args.no_build:
         build_all(args.fmu_dir)
     scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
-    runs = run_with_progress(scenarios, args.fmu_dir, args.out)
+    runs = run_with_progress(scenarios, fmu_folder(args), args.out)
     report = write_report(runs, args.out)
     print_claims(runs, console)
     agreed = sum(c.agrees for r in runs for c in r.claims)

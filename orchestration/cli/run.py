@@ -10,7 +10,7 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from orchestration.cli.paths import FMU_BUILD, RESULTS
+from orchestration.cli.paths import FMU_BUILD, RESULTS, add_flavor, fmu_folder
 from orchestration.report import write_report
 from orchestration.runner import ScenarioRun, run_scenario
 from orchestration.errors import ScenarioError
@@ -31,6 +31,7 @@ def register(sub) -> None:
 def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder (default: %(default)s)")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
+    add_flavor(p)
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -92,7 +93,7 @@ def print_claims(runs: list[ScenarioRun], console: Console) -> None:
 def execute(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(o) for o in args.overrides)
-    runs = run_with_progress([scenario], args.fmu_dir, args.out, overrides, parse_presets(args.presets))
+    runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, parse_presets(args.presets))
     report = write_report(runs, args.out)
     console = Console()
     print_claims(runs, console)

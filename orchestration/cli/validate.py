@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES
+from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES, add_flavor, flavors_of, fmu_folder
 from orchestration.scenario import available_scenarios, load_scenario
 
 FRA_NOT_REPLAYED = "a frequency response sweep (about 20 million steps): its properties are tested, its result not replayed"
@@ -18,11 +18,13 @@ def register(sub) -> None:
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
     p.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to replay (default: all)")
     p.add_argument("--no-scenarios", action="store_true", help="check the FMUs only")
+    add_flavor(p, allow_all=True)
     p.set_defaults(execute=execute_validate)
     r = sub.add_parser("references", help="regenerate the committed reference results (after a deliberate change)")
     r.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
     r.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to write (default: all)")
     r.add_argument("--no-scenarios", action="store_true", help="only the per-FMU reference cases")
+    add_flavor(r)
     r.set_defaults(execute=execute_references)
 
 
@@ -40,21 +42,25 @@ def execute_validate(args: argparse.Namespace) -> int:
     console = Console()
     problems = []
     names = fmu_names(FMU_SOURCES)
+    flavors = flavors_of(args)
+    scenarios = _replayed(args)
     with console.status("validating") as status:
-        for name in names:
-            status.update(f"FMU {name}")
-            problems += check_fmu(name, args.fmu_dir / f"{name}.fmu", FMU_SOURCES / name)
-        scenarios = _replayed(args)
-        for scenario_id in scenarios:
-            status.update(f"scenario {scenario_id}")
-            problems += check_scenario(load_scenario(scenario_id), args.fmu_dir)
+        for flavor in flavors:
+            folder = fmu_folder(args, flavor)
+            for name in names:
+                status.update(f"FMU {name} ({flavor})")
+                problems += [f"[{flavor}] {p}" for p in check_fmu(name, folder / f"{name}.fmu", FMU_SOURCES / name)]
+            for scenario_id in scenarios:
+                status.update(f"scenario {scenario_id} ({flavor})")
+                problems += [f"[{flavor}] {p}" for p in check_scenario(load_scenario(scenario_id), folder)]
     for problem in problems:
         console.print(f"[red]problem[/red] {problem}", highlight=False)
     for name in sorted(set(_requested(args)) - set(scenarios)):
         console.print(f"not replayed: {name} ({FRA_NOT_REPLAYED})")
     if args.no_scenarios:
         console.print("not replayed: every scenario (--no-scenarios)")
-    console.print(f"checked {len(names)} FMUs and {len(scenarios)} scenarios: {len(problems)} problem(s)")
+    console.print(f"checked {len(names)} FMUs and {len(scenarios)} scenarios in {' and '.join(flavors)} flavor: "
+                  f"{len(problems)} problem(s)")
     return 1 if problems else 0
 
 
@@ -63,9 +69,9 @@ def execute_references(args: argparse.Namespace) -> int:
 
     console = Console()
     for name in fmu_names(FMU_SOURCES):
-        for path in write_fmu_reference(name, args.fmu_dir / f"{name}.fmu", FMU_SOURCES / name):
+        for path in write_fmu_reference(name, fmu_folder(args) / f"{name}.fmu", FMU_SOURCES / name):
             console.print(f"wrote {path}")
     for scenario_id in _replayed(args):
-        paths = write_scenario_reference(load_scenario(scenario_id), args.fmu_dir)
+        paths = write_scenario_reference(load_scenario(scenario_id), fmu_folder(args))
         console.print(f"wrote {len(paths)} reference results of {scenario_id}")
     return 0

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy import special
 
 from tcpa_fmi.errors import ParameterError
 
@@ -139,5 +138,9 @@ def rise_time_factor(n: int) -> float:
     """10-90 % rise time of 1/(lambda s + 1)^n in units of lambda (4.22 for n = 3).
 
     The step response is the Erlang/gamma CDF P(n, t/lambda); its quantiles give the crossings.
+    (SciPy is imported here, not at module level: this module runs inside the pythonfmu
+    ImcController, which must not import SciPy, see fmus/README.md.)
     """
+    from scipy import special
+
     return float(special.gammaincinv(n, 0.9) - special.gammaincinv(n, 0.1))

@@ -130,7 +130,7 @@ def _copy_package(package_dir: Path, dest: Path, name: str) -> None:
         path.write_text(_rename_imports(path.read_text(encoding="utf-8"), name), encoding="utf-8")
 
 
-def _toml_table(table: str, values: dict[str, Any]) -> str:
+def toml_table(table: str, values: dict[str, Any]) -> str:
     lines = [f"[{table}]"]
     for key, value in values.items():
         if isinstance(value, bool):
@@ -173,7 +173,7 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
         _copy_package(package_dir, stage / "src" / bundle, bundle)
         script = (source / f"{source.name}.py").read_text(encoding="utf-8")
         (stage / "src" / f"{source.name}.py").write_text(_rename_imports(script, bundle), encoding="utf-8")
-        (stage / "src" / PARAMETERS_FILE).write_text(_toml_table(slave.preset[1], values), encoding="utf-8")
+        (stage / "src" / PARAMETERS_FILE).write_text(toml_table(slave.preset[1], values), encoding="utf-8")
         docs = stage / "documentation"
         docs.mkdir()
         if (source / "readme.md").is_file():

@@ -27,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from tcpa_fmi.fmu import native
+from tcpa_fmi.fmu.build import toml_table
+from tcpa_fmi.fmu.slave import PARAMETERS_FILE
 
 logger = logging.getLogger(__name__)
 
@@ -157,6 +159,10 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
             list(pool.map(lambda p: compile_library(stage / "sources", name, p, stage / "binaries" / p.folder),
                           platforms))
         (stage / "modelDescription.xml").write_bytes(native.model_description(interface, source_files(name)))
+        # the start values of this build, under the slave's preset table (as in the pythonfmu flavor):
+        # documentation for a user, and how tcpa-fmi's master maps a --preset onto the FMU
+        (stage / "resources").mkdir()
+        (stage / "resources" / PARAMETERS_FILE).write_text(toml_table(slave.preset[1], starts), encoding="utf-8")
         docs = stage / "documentation"
         docs.mkdir()
         for doc in ("readme.md", f"{name}_in.csv", f"{name}_ref.csv", f"{name}_ref.opt"):

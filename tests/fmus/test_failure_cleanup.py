@@ -15,7 +15,6 @@ import textwrap
 
 SCRIPT = textwrap.dedent('''
     import gc, sys
-    import scipy.signal  # the host imports SciPy before the FMUs do (fmus/README.md, known issue)
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
     fmu_dir = sys.argv[1]

@@ -475,7 +475,6 @@ def test_invalid_parameter_via_master_gives_simulation_error_with_log(fmu_dir, t
 ISOLATED_SCRIPT = textwrap.dedent('''
     import importlib.util, json, sys
     import numpy as np
-    import scipy.signal  # the host imports SciPy before the FMUs do (fmus/README.md, known issue)
     import fmpy
 
     assert importlib.util.find_spec("tcpa_fmi") is None, "tcpa_fmi importable outside the FMU"
@@ -505,16 +504,6 @@ ISOLATED_SCRIPT = textwrap.dedent('''
     with open(out, "w") as f:
         json.dump(results, f)
 ''')
-
-
-@pytest.fixture(scope="session")
-def bare_python(tmp_path_factory) -> Path:
-    """Python of a fresh venv holding only fmpy, numpy and scipy (no tcpa-fmi, no pythonfmu)."""
-    venv = tmp_path_factory.mktemp("bare_venv")
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
-                   stdout=subprocess.DEVNULL)
-    return venv / "bin" / "python"
 
 
 def run_bare(bare_python: Path, fmu_dir: Path, tmp_path: Path, names: list[str]) -> dict:

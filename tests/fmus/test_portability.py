@@ -23,7 +23,6 @@ NAMES = [s.name for s in fmu_sources(REPO / "fmus")]
 SCRIPT = textwrap.dedent('''
     import importlib.util, json, os, sys
     import numpy as np
-    import scipy.signal  # the host imports SciPy before the FMUs do (fmus/README.md, known issues)
     from fmpy import simulate_fmu
     from fmpy.util import read_csv
 
@@ -42,15 +41,6 @@ SCRIPT = textwrap.dedent('''
         deviations[name]["rows"] = [len(res), len(ref)]
     json.dump(deviations, open(out, "w"))
 ''')
-
-
-@pytest.fixture(scope="module")
-def bare_python(tmp_path_factory) -> Path:
-    venv = tmp_path_factory.mktemp("bare")
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return venv / "bin" / "python"
 
 
 def test_every_fmu_reproduces_its_reference_case_in_a_bare_environment(bare_python, fmu_dir, tmp_path):
