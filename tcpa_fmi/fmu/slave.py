@@ -92,7 +92,9 @@ class ModelSlave(Fmi2Slave):
         self._names = [var.name for var in self.variables]
         self._kinds = [var.causality for var in self.variables]
         self._fixed = [var.causality == "parameter" and not var.tunable for var in self.variables]
+        self._real_outputs = [var.name for var in self.variables if var.causality == "output" and var.type == "Real"]
         self._live = False
+        self._now = 0.0
         self._initializing = False
         self._stale = False
         for var in self.variables:
@@ -179,6 +181,7 @@ class ModelSlave(Fmi2Slave):
         if self._stale:
             self.outputs()
         self.advance(current_time, step_size)
+        self._now = current_time + step_size
         self._stale = True
         return True
 
@@ -190,7 +193,7 @@ class ModelSlave(Fmi2Slave):
             if self._live and self._fixed[vr]:
                 self._fail([f"parameter {names[vr]} is fixed: it cannot change after initialisation"], "")
             if kind == "input" and isinstance(value, float) and not math.isfinite(value):
-                self._fail([f"input {names[vr]} = {value!r} is not finite"], "")
+                self._fail([f"input {names[vr]} = {float(value)!r} is not finite"], "")
             setattr(self, names[vr], value)
             if kind == "parameter":
                 parameters_changed = True
@@ -211,38 +214,35 @@ class ModelSlave(Fmi2Slave):
     def set_string(self, vrs, values):
         self._set(vrs, values)
 
-    def get_real(self, vrs):
+    def _refresh(self) -> None:
+        """Bring the outputs up to date before a get; a non-finite output is an error, never a value."""
         if self._stale:
             self.outputs()
             self._stale = False
+            bad = [(name, getattr(self, name)) for name in self._real_outputs
+                   if not math.isfinite(getattr(self, name))]
+            if bad:
+                self._fail([f"output {name} = {float(value)!r} is not finite at t = {self._now!r}"
+                            for name, value in bad], "")
         elif self._initializing:
             self._initial_outputs()
+
+    def get_real(self, vrs):
+        self._refresh()
         names = self._names
         return [getattr(self, names[vr]) for vr in vrs]
 
     def get_integer(self, vrs):
-        if self._stale:
-            self.outputs()
-            self._stale = False
-        elif self._initializing:
-            self._initial_outputs()
+        self._refresh()
         names = self._names
         return [int(getattr(self, names[vr])) for vr in vrs]
 
     def get_boolean(self, vrs):
-        if self._stale:
-            self.outputs()
-            self._stale = False
-        elif self._initializing:
-            self._initial_outputs()
+        self._refresh()
         names = self._names
         return [bool(getattr(self, names[vr])) for vr in vrs]
 
     def get_string(self, vrs):
-        if self._stale:
-            self.outputs()
-            self._stale = False
-        elif self._initializing:
-            self._initial_outputs()
+        self._refresh()
         names = self._names
         return [str(getattr(self, names[vr])) for vr in vrs]
