@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, state
 from tcpa_fmi.models import arm
 
 
@@ -19,6 +19,9 @@ class ArmActuator(Fmi2Slave):
         real_output("p", "V2", "squared voltage p = v^2 (Joule power times R)", depends_on=("v",)),
         parameter("K_f", "Real", "N/V2", "static generated force per squared volt"),
         parameter("tau_th", "Real", "s", "thermal time constant"),
+    )
+    continuous_states = (
+        state("x1", "N", "model-exchange state of the observable canonical form of K_f/(tau_th s + 1): the force f"),
     )
 
     def configure(self):

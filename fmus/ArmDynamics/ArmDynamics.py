@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, state
 from tcpa_fmi.models import arm
 
 
@@ -31,6 +31,10 @@ class ArmDynamics(Fmi2Slave):
         parameter("d", "Real", "N.s/m", "damping of each actuator (eq. 54)"),
         parameter("k", "Real", "N/m", "stiffness of each actuator (eq. 54)"),
         parameter("theta0", "Real", "rad", "initial angle (at rest)", tunable=False),
+    )
+    continuous_states = (
+        state("x_theta", "rad", "model-exchange state: the link angle theta"),
+        state("x_omega", "rad/s", "model-exchange state: the angular velocity omega"),
     )
 
     def configure(self):

@@ -1,0 +1,152 @@
+/* ArmDynamics: J_eq theta'' + c_eq theta' + k_eq theta + m g l sin(theta) = r_p (f1 - f2)
+ * (tcpa_fmi/models/arm.py).  CS: classical RK4 with f1, f2 held, internal steps <= MAX_STEP, exactly
+ * as arm.arm_step; ME: the continuous states x_theta = theta, x_omega = omega of the same equations. */
+#include <math.h>
+#include <string.h>
+
+#include "runtime.h"
+
+#define MAX_STEP 2.5e-4 /* arm.MAX_STEP [s] */
+
+typedef struct {
+    /* derived parameters (arm.ArmParams properties), as Python computes them */
+    double r_p, inertia, damping, stiffness, gravity_torque;
+    double theta, omega;
+} ModelState;
+
+const size_t MODEL_STATE_SIZE = sizeof(ModelState);
+
+#define S(inst) ((ModelState *)(inst)->model)
+
+int model_configure(Instance *inst) {
+    const Variables *v = V(inst);
+    const char *finite_names[10] = {"J", "m", "l", "c", "g", "r_p", "m_a", "d", "k", "theta0"};
+    const double finite_values[10] = {v->J, v->m, v->l, v->c, v->g, v->r_p, v->m_a, v->d, v->k, v->theta0};
+    const char *nonneg_names[8] = {"J", "m", "l", "c", "g", "m_a", "d", "k"};
+    const double nonneg_values[8] = {v->J, v->m, v->l, v->c, v->g, v->m_a, v->d, v->k};
+    ModelState *s = S(inst);
+    double inertia;
+    int i, problems = 0;
+    for (i = 0; i < 10; i++) {
+        if (!isfinite(finite_values[i])) {
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", finite_names[i], TCPA_REPR(finite_values[i]));
+            problems++;
+        }
+    }
+    if (problems) return problems;
+    for (i = 0; i < 8; i++) {
+        if (nonneg_values[i] < 0) {
+            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", nonneg_names[i], TCPA_REPR(nonneg_values[i]));
+            problems++;
+        }
+    }
+    if (v->r_p <= 0) {
+        tcpa_invalid_parameter(inst, "r_p = %s must be > 0 (the pulley transmits the actuator forces)",
+                               TCPA_REPR(v->r_p));
+        problems++;
+    }
+    inertia = v->J + v->m * pow(v->l, 2.0) + 2.0 * v->m_a * pow(v->r_p, 2.0);
+    if (!problems && inertia <= 0) {
+        char j[40], m[40], l[40], m_a[40];
+        tcpa_invalid_parameter(inst, "J = %s, m = %s, l = %s, m_a = %s: "
+                               "the equivalent inertia J + m l^2 + 2 m_a r_p^2 must be > 0",
+                               tcpa_repr(j, sizeof(j), v->J), tcpa_repr(m, sizeof(m), v->m),
+                               tcpa_repr(l, sizeof(l), v->l), tcpa_repr(m_a, sizeof(m_a), v->m_a));
+        problems++;
+    }
+    if (problems) return problems;
+    s->r_p = v->r_p;
+    s->inertia = inertia;
+    s->damping = v->c + 2.0 * v->d * pow(v->r_p, 2.0);
+    s->stiffness = 2.0 * v->k * pow(v->r_p, 2.0);
+    s->gravity_torque = v->m * v->g * v->l;
+    return 0;
+}
+
+static void publish_states(Instance *inst) {
+    Variables *v = V(inst);
+    v->x_theta = S(inst)->theta;
+    v->x_omega = S(inst)->omega;
+}
+
+void model_restart(Instance *inst) {
+    S(inst)->theta = V(inst)->theta0;
+    S(inst)->omega = 0.0;
+    publish_states(inst);
+}
+
+void model_outputs(Instance *inst) {
+    Variables *v = V(inst);
+    const ModelState *s = S(inst);
+    v->theta = s->theta;
+    v->omega = s->omega;
+    v->y1 = s->r_p * 1000.0 * v->theta; /* arm.displacements */
+    v->y2 = -v->y1;
+    publish_states(inst);
+}
+
+/* arm.acceleration: theta'' [rad/s^2] */
+static double acceleration(const ModelState *s, double theta, double omega, double f1, double f2) {
+    double torque = s->r_p * (f1 - f2);
+    return (torque - s->damping * omega - s->stiffness * theta - s->gravity_torque * sin(theta)) / s->inertia;
+}
+
+int model_advance(Instance *inst, double t, double h) {
+    ModelState *s = S(inst);
+    const double f1 = V(inst)->f1, f2 = V(inst)->f2;
+    double n_steps = ceil(h / MAX_STEP - 1e-9), dt, theta = s->theta, omega = s->omega, i;
+    (void)t;
+    if (n_steps < 1.0) n_steps = 1.0;
+    dt = h / n_steps;
+    for (i = 0.0; i < n_steps; i += 1.0) {
+        double k1t, k1w, k2t, k2w, k3t, k3w, k4t, k4w, t2, w2, t3, w3, t4, w4;
+        k1t = omega;
+        k1w = acceleration(s, theta, omega, f1, f2);
+        t2 = theta + 0.5 * dt * k1t;
+        w2 = omega + 0.5 * dt * k1w;
+        k2t = w2;
+        k2w = acceleration(s, t2, w2, f1, f2);
+        t3 = theta + 0.5 * dt * k2t;
+        w3 = omega + 0.5 * dt * k2w;
+        k3t = w3;
+        k3w = acceleration(s, t3, w3, f1, f2);
+        t4 = theta + dt * k3t;
+        w4 = omega + dt * k3w;
+        k4t = w4;
+        k4w = acceleration(s, t4, w4, f1, f2);
+        theta += dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+        omega += dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+    }
+    s->theta = theta;
+    s->omega = omega;
+    return 0;
+}
+
+void model_get_states(Instance *inst, double *x) {
+    x[0] = S(inst)->theta;
+    x[1] = S(inst)->omega;
+}
+
+void model_set_states(Instance *inst, const double *x) {
+    S(inst)->theta = x[0];
+    S(inst)->omega = x[1];
+    publish_states(inst);
+}
+
+void model_derivatives(Instance *inst, double *dx) {
+    Variables *v = V(inst);
+    const ModelState *s = S(inst);
+    dx[0] = s->omega;
+    dx[1] = acceleration(s, s->theta, s->omega, v->f1, v->f2);
+    v->der_x_theta = dx[0];
+    v->der_x_omega = dx[1];
+}
+
+void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+
+double model_event(Instance *inst) {
+    (void)inst;
+    return INFINITY;
+}
+
+void model_me_outputs(Instance *inst) { model_outputs(inst); }
