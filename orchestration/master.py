@@ -18,7 +18,16 @@ a cycle of feedthrough connections is an algebraic loop and is rejected.
 Each FMU is extracted and instantiated once per :class:`Master` and
 ``fmi2Reset`` between cases.  The hot loop calls the FMUs' C functions with
 value-reference and value buffers allocated once per case, so a step does no
-allocation or name lookup beyond appending the recorded values.
+allocation or name lookup.  It runs in one of two implementations with
+bit-identical results:
+
+- ``loop="native"`` (default): :mod:`orchestration.native_loop`, a C loop
+  called once per event-free segment with the FMUs' function pointers, which
+  writes the rows into a preallocated NumPy array;
+- ``loop="python"``: :meth:`_LoopPlan.run`, the same loop in Python, kept as
+  the reference.
+
+Scenario events are applied between segments, in Python, by both.
 """
 
 from __future__ import annotations
@@ -43,11 +52,14 @@ from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from orchestration.native_loop import SegmentRunner, load_library
 from orchestration.scenario import Case, Scenario, check_interfaces
 
 logger = logging.getLogger(__name__)
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+LOOPS = ("native", "python")
+"""Implementations of the hot loop (``Master(loop=...)``, ``--loop``)."""
 _PRESET_FILE = ("resources", "parameters.toml")
 
 
@@ -90,6 +102,10 @@ class Master:
     presets : dict, optional
         ``component -> preset`` replacing the scenario's preset of that component
         (the CLI's ``--preset``).
+    loop : {"native", "python"}
+        Implementation of the hot loop (the CLI's ``--loop``): the C loop of
+        :mod:`orchestration.native_loop`, built on first use, or the Python
+        reference loop.  Both give bit-identical results.
 
     Raises
     ------
@@ -97,10 +113,16 @@ class Master:
         If an FMU file is missing.
     ScenarioError
         If the scenario names variables the FMUs do not have.
+    NativeLoopBuildError
+        If ``loop="native"`` and the C loop cannot be built.
     """
 
     def __init__(self, scenario: Scenario, fmu_dir: Path, overrides: dict[str, Any] | None = None,
-                 presets: dict[str, str] | None = None):
+                 presets: dict[str, str] | None = None, loop: str = "native"):
+        if loop not in LOOPS:
+            raise ValueError(f"loop = {loop!r}: must be one of {', '.join(LOOPS)}")
+        self.loop = loop
+        self._native = load_library() if loop == "native" else None
         self.scenario = scenario
         self.fmu_dir = Path(fmu_dir)
         self.overrides = dict(overrides or {})
@@ -267,7 +289,7 @@ class Master:
 
         plan = _LoopPlan(self, case)
         try:
-            data = plan.run(n_steps, h)
+            data = plan.run(n_steps, h) if self._native is None else plan.run_native(self._native, n_steps, h)
         except _StepFailure as failure:
             instance = self._instances[failure.component]
             log = "; ".join(instance.messages[-5:]) or "no message logged"
@@ -397,6 +419,23 @@ class _LoopPlan:
                 if status > 1:
                     raise _StepFailure(name, "fmi2DoStep", t, status)
         return np.array(flat).reshape(n_steps + 1, width)
+
+    def run_native(self, library, n_steps: int, h: float) -> np.ndarray:
+        """:meth:`run` with the segments between events in C (:mod:`orchestration.native_loop`)."""
+        runner = SegmentRunner(library, self.components, self.record)
+        rows = np.empty((n_steps + 1, len(self.record)), dtype=np.float64)
+        events = {k: v for k, v in self.events}  # as run(): the last event of a step wins
+        boundaries = sorted(k for k in events if 0 <= k <= n_steps)
+        begin = 0
+        for end in boundaries + [n_steps + 1]:
+            failure = runner.run(begin, end, n_steps, h, rows)
+            if failure is not None:
+                name = self.components[failure.component]["name"]
+                raise _StepFailure(name, failure.call, failure.k * h, failure.status)
+            if end <= n_steps:
+                self._apply_event(events[end])
+            begin = end
+        return rows
 
 
 def _buffers(instance: _Instance, variables: list[str]):

@@ -1,0 +1,111 @@
+"""Compile ``loop.c`` with zig cc into a shared library, cached by a hash of the source.
+
+The library is built on first use with the toolchain of the native FMUs
+(``zig cc`` from the ``ziglang`` PyPI package, see
+:mod:`tcpa_fmi.fmu.native_build`) for the host, into the first writable of
+
+1. ``orchestration/native_loop/_build/`` next to this module (a source
+   checkout or a writable install), and
+2. the user cache folder (``$XDG_CACHE_HOME/tcpa-fmi``, ``~/.cache/tcpa-fmi``
+   or ``%LOCALAPPDATA%\\tcpa-fmi``),
+
+as ``tcpa_loop-<hash><suffix>`` where the hash covers the source, the flags
+and the host.  A library already present in either folder is reused.  The
+compiler writes to a temporary name that is renamed into place, so processes
+building at the same time (the FRA's workers) never load a half-written file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from orchestration.errors import SimulationError
+
+logger = logging.getLogger(__name__)
+
+SOURCE = Path(__file__).with_name("loop.c")
+"""The C source of the loop."""
+
+CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-Wall", "-Wextra")
+"""As the native FMUs' flags (no fused multiply-add), with the entry point exported explicitly."""
+
+
+class NativeLoopBuildError(SimulationError):
+    """The native master loop could not be compiled; the message carries the compiler's output."""
+
+
+def library_suffix() -> str:
+    """Shared-library suffix of the host."""
+    if sys.platform == "win32":
+        return ".dll"
+    return ".dylib" if sys.platform == "darwin" else ".so"
+
+
+def library_name(source: Path = SOURCE) -> str:
+    """File name of the library: ``tcpa_loop-<hash of source, flags and host><suffix>``."""
+    digest = hashlib.sha256(source.read_bytes())
+    digest.update(" ".join(CFLAGS).encode())
+    digest.update(f"{sys.platform}-{platform.machine()}".encode())
+    return f"tcpa_loop-{digest.hexdigest()[:16]}{library_suffix()}"
+
+
+def cache_dirs() -> list[Path]:
+    """Candidate cache folders, first choice first."""
+    if sys.platform == "win32" and os.environ.get("LOCALAPPDATA"):
+        user = Path(os.environ["LOCALAPPDATA"]) / "tcpa-fmi"
+    else:
+        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tcpa-fmi"
+    return [Path(__file__).with_name("_build"), user / "native_loop"]
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK)
+
+
+def build_library(source: Path = SOURCE) -> Path:
+    """Path of the compiled loop library, compiling it first if no cache folder holds it.
+
+    Raises
+    ------
+    NativeLoopBuildError
+        If zig cc fails (or is missing) or no cache folder is writable.
+    """
+    from tcpa_fmi.fmu.native_build import zig_executable
+
+    name = library_name(source)
+    folders = cache_dirs()
+    for folder in folders:
+        if (folder / name).is_file():
+            return folder / name
+    folder = next((f for f in folders if _writable(f)), None)
+    if folder is None:
+        raise NativeLoopBuildError(f"no writable folder for the native master loop among "
+                                   f"{', '.join(map(str, folders))}; run with --loop python")
+    fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=folder)
+    os.close(fd)
+    command = [*zig_executable(), "cc", *CFLAGS, "-o", partial, str(source)]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise NativeLoopBuildError(f"zig cc failed to build the native master loop {source} "
+                                       f"(run with --loop python to do without it):\n{result.stderr.strip()}")
+        os.replace(partial, folder / name)
+    finally:
+        if os.path.exists(partial):
+            os.unlink(partial)
+        for leftover in folder.glob(f".{name}.*"):  # zig's import library and debug files on Windows
+            if leftover.suffix != ".partial":
+                leftover.unlink(missing_ok=True)
+    logger.info("built the native master loop %s", folder / name)
+    return folder / name
