@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import antagonistic_p
 
 
@@ -22,6 +22,7 @@ class AntagonisticP(Fmi2Slave):
         parameter("Kp", "Real", "V/%", "proportional gain"),
         parameter("v_max", "Real", "V", "voltage limit of each element (v_min = -v_max)"),
         parameter("antagonistic", "Boolean", "", "drive both elements; false = single actuator, v2 = 0"),
+        sample_period(),
     )
 
     def configure(self):

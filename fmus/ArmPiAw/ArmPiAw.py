@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import arm_pi_aw
 
 
@@ -25,6 +25,7 @@ class ArmPiAw(Fmi2Slave):
         parameter("Ki", "Real", "V/(rad.s)", "integral gain"),
         parameter("v_max", "Real", "V", "voltage limit of each actuator (u in [-v_max, v_max])"),
         parameter("anti_windup", "Boolean", "", "use the anti-windup feedback of eq. 16"),
+        sample_period(),
     )
 
     def configure(self):

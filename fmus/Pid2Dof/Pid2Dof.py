@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import pid2dof
 
 
@@ -39,6 +39,7 @@ class Pid2Dof(Fmi2Slave):
         parameter("Tf", "Real", "s", "time constant of the derivative filter Kd s/(Tf s + 1)"),
         parameter("v_max", "Real", "V", "voltage limit of each element (v_min = -v_max)"),
         parameter("feedback", "Boolean", "", "add the PID; false = feedforward alone"),
+        sample_period(),
     )
 
     def configure(self):

@@ -1,0 +1,78 @@
+/* AntagonisticP: u = sat(Kp (r - y)), v1 = clamp(u, 0, v_max), v2 = clamp(-u, 0, v_max) (eq. 40),
+ * tcpa_fmi/controllers/antagonistic_p.py.  Memoryless; in ME a discrete block sampling r and y
+ * every Ts and holding its outputs in between. */
+#include <math.h>
+#include <string.h>
+
+#include "runtime.h"
+
+typedef struct {
+    double t0;  /* start time [s]: ME samples at t0 + k Ts */
+    long k;     /* index of the next ME sample */
+} ModelState;
+
+const size_t MODEL_STATE_SIZE = sizeof(ModelState);
+
+#define S(inst) ((ModelState *)(inst)->model)
+
+int model_configure(Instance *inst) {
+    const Variables *v = V(inst);
+    int problems = 0;
+    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {
+        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
+        problems++;
+    }
+    if (!(isfinite(v->Kp) && v->Kp >= 0.0)) {
+        tcpa_invalid_parameter(inst, "Kp = %s must be a finite number >= 0", TCPA_REPR(v->Kp));
+        problems++;
+    }
+    if (!(isfinite(v->v_max) && v->v_max > 0.0)) {
+        tcpa_invalid_parameter(inst, "v_max = %s must be a finite number > 0", TCPA_REPR(v->v_max));
+        problems++;
+    }
+    return problems;
+}
+
+void model_restart(Instance *inst) {
+    S(inst)->t0 = inst->core.time;
+    S(inst)->k = 0;
+}
+
+/* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
+static double saturate(double u_c, double u_min, double u_max) {
+    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
+}
+
+void model_outputs(Instance *inst) {
+    Variables *v = V(inst);
+    double u = saturate(v->Kp * (v->r - v->y), v->antagonistic ? -v->v_max : 0.0, v->v_max);
+    v->u = u;
+    v->v1 = u > 0.0 ? u : 0.0;
+    v->v2 = u < 0.0 ? -u : 0.0;
+}
+
+int model_advance(Instance *inst, double t, double h) {
+    (void)inst;
+    (void)t;
+    (void)h;
+    return 0;
+}
+
+void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
+void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
+void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
+void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+
+double model_event(Instance *inst) {
+    ModelState *s = S(inst);
+    double next;
+    model_outputs(inst);
+    /* next sample t0 + k Ts, counted, not accumulated; past samples an importer skipped are not replayed */
+    do {
+        s->k++;
+        next = s->t0 + (double)s->k * V(inst)->Ts;
+    } while (next <= inst->core.time);
+    return next;
+}
+
+void model_me_outputs(Instance *inst) { (void)inst; }

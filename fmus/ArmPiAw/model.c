@@ -1,0 +1,98 @@
+/* ArmPiAw: PI with anti-windup of the arm angle, tcpa_fmi/controllers/arm_pi_aw.py.
+ *   u_c = Kp (r - theta) + Ki I,  u = sat(u_c) in [-v_max, v_max],  v1 = clamp(u, 0, v_max), v2 = clamp(-u, 0, v_max)
+ *   I <- I + h z,  z = e - (u_c - u)/Kp with anti-windup (eq. 16), z = e without.
+ * In ME a discrete block: every Ts it samples r and theta, holds its outputs and updates I with h = Ts. */
+#include <math.h>
+#include <string.h>
+
+#include "runtime.h"
+
+typedef struct {
+    double integral;    /* integrator state I [rad s] */
+    double t0;          /* start time [s]: ME samples at t0 + k Ts */
+    long k;             /* index of the next ME sample */
+} ModelState;
+
+const size_t MODEL_STATE_SIZE = sizeof(ModelState);
+
+#define S(inst) ((ModelState *)(inst)->model)
+
+int model_configure(Instance *inst) {
+    const Variables *v = V(inst);
+    const char *names[2] = {"Kp", "Ki"};
+    const double values[2] = {v->Kp, v->Ki};
+    int i, problems = 0, found = 0;
+    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {
+        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
+        problems++;
+    }
+    for (i = 0; i < 2; i++) {
+        if (!(isfinite(values[i]) && values[i] >= 0.0)) {
+            tcpa_invalid_parameter(inst, "%s = %s must be a finite number >= 0", names[i], TCPA_REPR(values[i]));
+            found++;
+        }
+    }
+    if (!(isfinite(v->v_max) && v->v_max > 0.0)) {
+        tcpa_invalid_parameter(inst, "v_max = %s must be a finite number > 0", TCPA_REPR(v->v_max));
+        found++;
+    }
+    if (!found && v->anti_windup && v->Kp == 0.0) {
+        tcpa_invalid_parameter(inst, "Kp = 0 with anti_windup = true: eq. 16 divides by Kp");
+        found++;
+    }
+    return problems + found;
+}
+
+void model_restart(Instance *inst) {
+    ModelState *s = S(inst);
+    s->integral = 0.0;
+    s->t0 = inst->core.time;
+    s->k = 0;
+    V(inst)->integral = 0.0;
+}
+
+/* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
+static double saturate(double u_c, double u_min, double u_max) {
+    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
+}
+
+void model_outputs(Instance *inst) {
+    Variables *v = V(inst);
+    double u_c = v->Kp * (v->r - v->theta) + v->Ki * S(inst)->integral;
+    double u = saturate(u_c, -v->v_max, v->v_max);
+    v->integral = S(inst)->integral;
+    v->u_c = u_c;
+    v->u = u;
+    v->v1 = u > 0.0 ? u : 0.0;
+    v->v2 = u < 0.0 ? -u : 0.0;
+}
+
+/* arm_pi_aw_update, with the outputs of this sample in the variables */
+int model_advance(Instance *inst, double t, double h) {
+    const Variables *v = V(inst);
+    double z = v->r - v->theta;
+    (void)t;
+    if (v->anti_windup) z -= (v->u_c - v->u) / v->Kp;
+    S(inst)->integral = S(inst)->integral + h * z;
+    return 0;
+}
+
+void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
+void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
+void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
+void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+
+/* A sample: outputs (and the published I) of this sample held until the next, then I advances by Ts. */
+double model_event(Instance *inst) {
+    ModelState *s = S(inst);
+    double next;
+    model_outputs(inst);
+    model_advance(inst, inst->core.time, V(inst)->Ts);
+    do {
+        s->k++;
+        next = s->t0 + (double)s->k * V(inst)->Ts;
+    } while (next <= inst->core.time);
+    return next;
+}
+
+void model_me_outputs(Instance *inst) { (void)inst; }

@@ -1,0 +1,382 @@
+/* Pid2Dof: feedforward plus pole-placement PID of the antagonistic actuator (eqs. 44-53),
+ * tcpa_fmi/controllers/pid2dof.py and tcpa_fmi/design/pole_placement.py:
+ *   y_ref = G_r r,  G_r = 1/(Ts_r s + 1)^2                         ZOH
+ *   u_ff  = G_FF r, G_FF = (s^2 + a1 s + a0)/(b0 (Ts_r s + 1)^2)    step average (mean output over the step)
+ *   e = y_ref - y,  u_fb = Kp e + Ki I + Kd s/(Tf s + 1) [e]        D filter ZOH, I <- I + h e
+ *   u = sat(u_ff + u_fb) in [-v_max, v_max], v1 = clamp(u, 0, v_max), v2 = clamp(-u, 0, v_max)
+ * Kp, Ki, Kd in closed form from the model and the poles (eqs. 49-51).
+ * In ME a discrete block: every Ts it samples r and y, holds its outputs and updates its state with h = Ts. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "runtime.h"
+
+#define STEP_SIZE 0.001 /* tcpa_fmi.fmu.slave.STEP_SIZE: the design step before the first doStep */
+
+typedef struct {
+    double kp, ki, kd;      /* gains (eqs. 49-51) */
+    TcpaLti ref;            /* G_r, ZOH */
+    TcpaLti ff;             /* G_FF, ZOH state update, step-averaged output row */
+    TcpaLti deriv;          /* Kd s/(Tf s + 1), ZOH */
+} Design;
+
+typedef struct {
+    Design d;
+    double dt_request;      /* the slave's _dt: last communication step that differed from the design's, 0 = none */
+    double x_ref[2], x_ff[2], integral, x_d[1];
+    double e;               /* tracking error of the current outputs, used by the update */
+    double t0;              /* start time [s]: ME samples at t0 + k Ts */
+    long k;                 /* index of the next ME sample */
+} ModelState;
+
+const size_t MODEL_STATE_SIZE = sizeof(ModelState);
+
+#define S(inst) ((ModelState *)(inst)->model)
+
+/* ---- messages ---------------------------------------------------------------------- */
+
+/* Python's format(x, ".6g") (plus: "+.6g"), independent of the C library's exponent style. */
+static const char *fmt_g6(char *buf, size_t size, double x, int plus) {
+    char digits[48];
+    char *e, *end;
+    int exponent;
+    if (isnan(x)) {
+        snprintf(buf, size, "%s", plus ? "+nan" : "nan");
+        return buf;
+    }
+    if (isinf(x)) {
+        snprintf(buf, size, "%s", x < 0 ? "-inf" : (plus ? "+inf" : "inf"));
+        return buf;
+    }
+    snprintf(digits, sizeof(digits), plus ? "%+.5e" : "%.5e", x);
+    e = strchr(digits, 'e');
+    exponent = atoi(e + 1);
+    if (exponent >= -4 && exponent < 6) {
+        snprintf(buf, size, plus ? "%+.*f" : "%.*f", 5 - exponent, x);
+        if (strchr(buf, '.')) {
+            end = buf + strlen(buf) - 1;
+            while (*end == '0') *end-- = '\0';
+            if (*end == '.') *end = '\0';
+        }
+    } else {
+        *e = '\0';
+        if (strchr(digits, '.')) {
+            end = e - 1;
+            while (*end == '0') *end-- = '\0';
+            if (*end == '.') *end = '\0';
+        }
+        snprintf(buf, size, "%se%c%02d", digits, exponent < 0 ? '-' : '+', abs(exponent));
+    }
+    return buf;
+}
+
+typedef struct {
+    double re, im;
+} Complex;
+
+/* pole_placement._fmt of a list of poles: "re+imj, re+imj" */
+static const char *fmt_poles(char *buf, size_t size, const Complex *p, int n) {
+    char re[40], im[40];
+    size_t used = 0;
+    int i;
+    buf[0] = '\0';
+    for (i = 0; i < n && used < size; i++) {
+        int w = snprintf(buf + used, size - used, "%s%s%sj", i ? ", " : "", fmt_g6(re, sizeof(re), p[i].re, 0),
+                         fmt_g6(im, sizeof(im), p[i].im, 1));
+        if (w < 0) break;
+        used += (size_t)w;
+    }
+    return buf;
+}
+
+/* The message tcpa_fmi.models.lti.expm raises for a matrix tcpa_expm refused: the input's infinity
+ * norm as Python computes it (max() keeps the first row unless a later one is larger). */
+static const char *expm_failure(const double *m, int n) {
+    double norm = 0.0;
+    int i, j;
+    for (i = 0; i < n; i++) {
+        double row = 0.0;
+        for (j = 0; j < n; j++) row += fabs(m[i * n + j]);
+        if (i == 0 || row > norm) norm = row;
+    }
+    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
+                          : "the system matrix is not finite: no discretisation";
+}
+
+/* tcpa_fmi.models.lti.zoh_discretize; on failure logs the message Python raises. */
+static int zoh(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
+    double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    int n, m, i, j;
+    if (tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt) == 0) return 0;
+    /* the augmented matrix tcpa_zoh_discretize gave tcpa_expm, from the realisation it kept */
+    n = sys->n;
+    m = n + 1;
+    for (i = 0; i < m * m; i++) aug[i] = 0.0;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) aug[i * m + j] = sys->ac[i][j] * dt;
+        aug[i * m + n] = sys->bc[i] * dt;
+    }
+    tcpa_invalid_parameter(inst, "%s", expm_failure(aug, m));
+    return 1;
+}
+
+/* pid2dof.step_average_discretize: ZOH state update, output = mean of the continuous output over the step. */
+static int step_average(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den,
+                        double dt) {
+    double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], b[TCPA_MAX_ORDER], d, acc;
+    double block[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    int n, size, i, j, k;
+    if (zoh(inst, sys, num, n_num, den, n_den, dt)) return 1;
+    while (n_num > 1 && num[0] == 0.0) {
+        num++;
+        n_num--;
+    }
+    tcpa_realize(num, n_num, den, n_den, a, b, &d, &n);
+    size = 3 * n;
+    for (i = 0; i < size * size; i++) block[i] = 0.0;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) block[i * size + j] = a[i][j] * dt;
+        block[i * size + n + i] = dt;
+        block[(n + i) * size + 2 * n + i] = dt;
+    }
+    if (tcpa_expm(block, size, e) != 0) {
+        tcpa_invalid_parameter(inst, "%s", expm_failure(block, size));
+        return 1;
+    }
+    for (j = 0; j < n; j++) sys->c[j] = e[n + j] / dt;
+    acc = 0.0;
+    for (k = 0; k < n; k++) acc += e[2 * n + k] * b[k];
+    sys->d = d + acc / dt;
+    return 0;
+}
+
+/* ---- design ------------------------------------------------------------------------ */
+
+static Complex pole(double re, double im) {
+    Complex p;
+    p.re = re;
+    p.im = im;
+    return p;
+}
+
+static Complex cmul(Complex a, Complex b) { /* CPython's _Py_c_prod */
+    return pole(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re);
+}
+
+static double cabs_py(Complex p) { return hypot(p.re, p.im); } /* abs() of a finite complex */
+
+static double max1(double x) { return x > 1.0 ? x : 1.0; }      /* max(1.0, x) */
+
+/* The poles p1..p3 from the parameters, as complex(p_re, p_im). */
+static void poles_of(const Variables *v, Complex p[3]) {
+    p[0] = pole(v->p1_re, v->p1_im);
+    p[1] = pole(v->p2_re, v->p2_im);
+    p[2] = pole(v->p3_re, v->p3_im);
+}
+
+/* OpenLoopModel.problems + pole_placement.pole_problems, logged; returns their number. */
+static int design_problems(Instance *inst, const Variables *v) {
+    const char *names[3] = {"b0", "a1", "a0"};
+    const double values[3] = {v->b0, v->a1, v->a0};
+    const double tol = 1e-9;
+    char text[256];
+    Complex p[3], bad[3], remaining[3];
+    int i, n_bad = 0, n_remaining = 3, found = 0;
+    for (i = 0; i < 3; i++) {
+        if (!isfinite(values[i])) {
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_REPR(values[i]));
+            found++;
+        }
+    }
+    if (!found && v->b0 == 0.0) {
+        tcpa_invalid_parameter(inst, "b0 = 0: the model has no input, the gains divide by b0");
+        found++;
+    }
+    poles_of(v, p);
+    for (i = 0; i < 3; i++)
+        if (!(isfinite(p[i].re) && isfinite(p[i].im))) bad[n_bad++] = p[i];
+    if (n_bad) {
+        tcpa_invalid_parameter(inst, "poles %s must be finite", fmt_poles(text, sizeof(text), bad, n_bad));
+        return found + 1;
+    }
+    for (i = 0; i < 3; i++)
+        if (p[i].re >= 0.0) bad[n_bad++] = p[i];
+    if (n_bad) {
+        tcpa_invalid_parameter(inst, "poles %s are not in the open left half plane (Re >= 0): "
+                               "the closed loop would be unstable", fmt_poles(text, sizeof(text), bad, n_bad));
+        found++;
+    }
+    memcpy(remaining, p, sizeof(p));
+    while (n_remaining > 0) {
+        Complex q = remaining[0];
+        double limit, best = 0.0;
+        int match = -1;
+        for (i = 1; i < n_remaining; i++) remaining[i - 1] = remaining[i];
+        n_remaining--;
+        limit = tol * max1(cabs_py(q));
+        if (fabs(q.im) <= limit) continue;
+        for (i = 0; i < n_remaining; i++) {
+            /* abs(remaining[i] - q.conjugate()) */
+            double distance = cabs_py(pole(remaining[i].re - q.re, remaining[i].im - -q.im));
+            if (match < 0 || distance < best) {
+                match = i;
+                best = distance;
+            }
+        }
+        if (match < 0 || best > limit) {
+            tcpa_invalid_parameter(inst, "pole %s has no complex-conjugate partner: the gains would not be real",
+                                   fmt_poles(text, sizeof(text), &q, 1));
+            found++;
+            break;
+        }
+        for (i = match + 1; i < n_remaining; i++) remaining[i - 1] = remaining[i];
+        n_remaining--;
+    }
+    return found;
+}
+
+/* pid2dof.design: the gains (pole_placement.pid_gains) and G_r, G_FF, D filter for dt; 0 or 1 (logged). */
+static int design(Instance *inst, const Variables *v, double dt, Design *out) {
+    Complex p[3], p12;
+    double gr_num[1], gr_den[3], ff_num[3], ff_den[3], d_num[2], d_den[2];
+    Design d;
+    memset(&d, 0, sizeof(d));
+    poles_of(v, p);
+    p12 = cmul(p[0], p[1]);
+    d.kp = (((p12.re + cmul(p[1], p[2]).re) + cmul(p[0], p[2]).re) - v->a0) / v->b0;
+    d.kd = (-((p[0].re + p[1].re) + p[2].re) - v->a1) / v->b0;
+    d.ki = -cmul(p12, p[2]).re / v->b0;
+    /* reference_model(Ts_r), feedforward(model, Ts_r) */
+    gr_num[0] = 1.0;
+    gr_den[0] = v->Ts_r * v->Ts_r;
+    gr_den[1] = 2.0 * v->Ts_r;
+    gr_den[2] = 1.0;
+    ff_num[0] = 1.0;
+    ff_num[1] = v->a1;
+    ff_num[2] = v->a0;
+    ff_den[0] = v->b0 * gr_den[0];
+    ff_den[1] = v->b0 * gr_den[1];
+    ff_den[2] = v->b0 * gr_den[2];
+    d_num[0] = d.kd;
+    d_num[1] = 0.0;
+    d_den[0] = v->Tf;
+    d_den[1] = 1.0;
+    if (zoh(inst, &d.ref, gr_num, 1, gr_den, 3, dt)) return 1;
+    if (step_average(inst, &d.ff, ff_num, 3, ff_den, 3, dt)) return 1;
+    if (zoh(inst, &d.deriv, d_num, 2, d_den, 2, dt)) return 1;
+    *out = d;
+    return 0;
+}
+
+static void publish_gains(Instance *inst) {
+    Variables *v = V(inst);
+    v->Kp = S(inst)->d.kp;
+    v->Ki = S(inst)->d.ki;
+    v->Kd = S(inst)->d.kd;
+}
+
+int model_configure(Instance *inst) {
+    const Variables *v = V(inst);
+    const char *names[3] = {"Ts_r", "Tf", "v_max"};
+    const double values[3] = {v->Ts_r, v->Tf, v->v_max};
+    ModelState *s = S(inst);
+    Design d;
+    int i, problems = 0, found;
+    double dt;
+    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {
+        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
+        problems++;
+    }
+    found = design_problems(inst, v);
+    for (i = 0; i < 3; i++) {
+        if (!(isfinite(values[i]) && values[i] > 0.0)) {
+            tcpa_invalid_parameter(inst, "%s = %s must be a finite number > 0", names[i], TCPA_REPR(values[i]));
+            found++;
+        }
+    }
+    if (found) return problems + found;
+    /* model exchange always samples every Ts; co-simulation designs for the last step size */
+    if (inst->is_me) dt = problems ? STEP_SIZE : v->Ts;
+    else dt = s->dt_request > 0.0 ? s->dt_request : STEP_SIZE;
+    if (design(inst, v, dt, &d)) return problems + 1;
+    if (problems) return problems;
+    s->d = d;
+    publish_gains(inst);
+    return 0;
+}
+
+void model_restart(Instance *inst) {
+    ModelState *s = S(inst);
+    memset(s->x_ref, 0, sizeof(s->x_ref));
+    memset(s->x_ff, 0, sizeof(s->x_ff));
+    memset(s->x_d, 0, sizeof(s->x_d));
+    s->integral = 0.0;
+    s->e = 0.0;
+    s->t0 = inst->core.time;
+    s->k = 0;
+}
+
+/* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
+static double saturate(double u_c, double u_min, double u_max) {
+    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
+}
+
+/* pid2dof.pid2dof_output */
+void model_outputs(Instance *inst) {
+    ModelState *s = S(inst);
+    Variables *v = V(inst);
+    double y_ref = tcpa_lti_output(&s->d.ref, s->x_ref, 0.0);
+    double u_ff = tcpa_lti_output(&s->d.ff, s->x_ff, v->r);
+    double e = y_ref - v->y;
+    double u_fb = 0.0, u;
+    if (v->feedback) u_fb = s->d.kp * e + s->d.ki * s->integral + tcpa_lti_output(&s->d.deriv, s->x_d, e);
+    u = saturate(u_ff + u_fb, -v->v_max, v->v_max);
+    s->e = e;
+    v->y_ref = y_ref;
+    v->u_ff = u_ff;
+    v->u_fb = u_fb;
+    v->u = u;
+    v->v1 = u > 0.0 ? u : 0.0;
+    v->v2 = u < 0.0 ? -u : 0.0;
+    publish_gains(inst);
+}
+
+/* The slave's advance: redesign for a new step size, then pid2dof.pid2dof_update. */
+int model_advance(Instance *inst, double t, double h) {
+    ModelState *s = S(inst);
+    const Variables *v = V(inst);
+    (void)t;
+    if (h != s->d.ref.dt) {
+        Design d;
+        s->dt_request = h;
+        if (design(inst, v, h, &d)) return 1;
+        s->d = d;
+    }
+    tcpa_lti_step(&s->d.ref, s->x_ref, v->r);
+    tcpa_lti_step(&s->d.ff, s->x_ff, v->r);
+    s->integral = s->integral + h * s->e;
+    tcpa_lti_step(&s->d.deriv, s->x_d, s->e);
+    return 0;
+}
+
+void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
+void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
+void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
+void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+
+/* A sample: outputs of this sample held until the next, then the state advances by Ts. */
+double model_event(Instance *inst) {
+    ModelState *s = S(inst);
+    double next;
+    model_outputs(inst);
+    if (model_advance(inst, inst->core.time, V(inst)->Ts) != 0) return INFINITY;
+    do {
+        s->k++;
+        next = s->t0 + (double)s->k * V(inst)->Ts;
+    } while (next <= inst->core.time);
+    return next;
+}
+
+void model_me_outputs(Instance *inst) { (void)inst; }
