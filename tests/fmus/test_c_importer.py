@@ -1,0 +1,133 @@
+"""Every native FMU runs in a plain C importer, in a process without Python.
+
+``tests/fmus/c_importer/importer.c`` (compiled here with the zig cc of the
+native build) dlopens the FMU's linux64 binary, replays its Cross-Check case
+(``<Name>_in.csv`` held piecewise, 1 ms steps to the StopTime of
+``<Name>_ref.opt``) and prints the final outputs, which must equal the last row
+of ``<Name>_ref.csv`` to 1e-6 of each signal's range.  The binary must not
+refer to any Python symbol, nor bring an interpreter in with its dependencies.
+
+A block that samples at every communication step (controllers, sensor noise)
+does not reproduce its reference at 1 ms: the references were written by FMPy,
+whose co-simulation steps by the output interval (10 ms), not by the .opt's
+StepSize.  Such a case is an expected failure when the importer does reproduce
+the reference at the reference's own interval, and a failure otherwise.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.util import read_csv
+
+from tcpa_fmi.fmu.build import fmu_sources
+from tcpa_fmi.fmu.native_build import fmi2_headers_dir, zig_executable
+from tests.conftest import REPO
+
+NATIVE = [s.name for s in fmu_sources(REPO / "fmus") if (s / "model.c").is_file()]
+IMPORTER_SOURCE = Path(__file__).parent / "c_importer" / "importer.c"
+TS = 0.001
+"""Communication step of the replay [s]: the thesis's Ts and the StepSize of every ``<Name>_ref.opt``."""
+
+pytestmark = pytest.mark.skipif(not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")),
+                                reason="the importer runs the linux64 binary")
+
+
+def _environment_without_python() -> dict[str, str]:
+    """The current environment without anything that points a process at a Python installation."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith("PYTHON") and k not in ("VIRTUAL_ENV", "CONDA_PREFIX", "LD_PRELOAD")}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                  if p and Path(sys.executable).parent != Path(p))
+    return env
+
+
+@pytest.fixture(scope="module")
+def importer(tmp_path_factory) -> Path:
+    """The importer compiled for x86_64-linux-gnu."""
+    exe = tmp_path_factory.mktemp("c_importer") / "importer"
+    command = [*zig_executable(), "cc", "-target", "x86_64-linux-gnu", "-std=c99", "-O2", "-Wall", "-Wextra",
+               "-Werror", "-I", str(fmi2_headers_dir()), "-o", str(exe), str(IMPORTER_SOURCE), "-ldl", "-lm"]
+    result = subprocess.run(command, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return exe
+
+
+def _undefined_symbols(library: Path) -> list[str] | None:
+    """Undefined dynamic symbols of ``library`` (nm, else pyelftools), None if neither is available."""
+    nm = shutil.which("nm")
+    if nm:
+        result = subprocess.run([nm, "-D", "--undefined-only", str(library)], capture_output=True, text=True,
+                                check=True)
+        return [line.split()[-1] for line in result.stdout.splitlines() if line.strip()]
+    try:
+        from elftools.elf.elffile import ELFFile
+    except ImportError:
+        return None
+    with open(library, "rb") as f:
+        symbols = ELFFile(f).get_section_by_name(".dynsym")
+        return [s.name for s in symbols.iter_symbols() if s.name and s["st_shndx"] == "SHN_UNDEF"]
+
+
+def _python_symbols(symbols: list[str]) -> list[str]:
+    return [s for s in symbols if s.split("@")[0].lstrip("_").startswith("Py")]
+
+
+def test_python_symbol_filter():
+    assert _python_symbols(["Py_Initialize", "_Py_Dealloc", "PyFloat_FromDouble@Base", "sin", "calloc@GLIBC_2.2.5",
+                            "fmi2Pyramid"]) == ["Py_Initialize", "_Py_Dealloc", "PyFloat_FromDouble@Base"]
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(native_fmu_dir, importer, tmp_path,
+                                                                           name):
+    fmu = native_fmu_dir / f"{name}.fmu"
+    md = read_model_description(str(fmu))
+    unzipdir = Path(extract(str(fmu), unzipdir=str(tmp_path / "fmu")))
+    library = unzipdir / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    assert library.is_file()
+    symbols = _undefined_symbols(library)
+    if symbols is not None:
+        assert _python_symbols(symbols) == []
+
+    folder = REPO / "fmus" / name
+    variables = {v.name: v for v in md.modelVariables}
+    ref = read_csv(str(folder / f"{name}_ref.csv"))
+    outputs = list(ref.dtype.names[1:])
+    inputs_csv = folder / f"{name}_in.csv"
+    inputs = list(read_csv(str(inputs_csv)).dtype.names[1:]) if inputs_csv.is_file() else []
+    for signal in inputs + outputs:
+        assert variables[signal].type == "Real", signal
+    command = [str(importer), str(library), md.guid, (unzipdir / "resources").as_uri(),
+               str(inputs_csv) if inputs else "-", str(folder / f"{name}_ref.opt")]
+    command += [f"in:{n}={variables[n].valueReference}" for n in inputs]
+    command += [f"out:{n}={variables[n].valueReference}" for n in outputs]
+
+    def errors(step: float) -> dict[str, float]:
+        """Final outputs after steps of ``step`` [s] minus the reference's last row, in units of its range."""
+        result = subprocess.run([*command, f"step:{step!r}"], capture_output=True, text=True,
+                                env=_environment_without_python(), cwd=tmp_path, timeout=120)
+        assert result.returncode == 0, result.stderr
+        final = {n: float(v) for n, v in (line.split() for line in result.stdout.splitlines())}
+        assert sorted(final) == sorted(outputs)
+        return {n: abs(final[n] - float(ref[n][-1])) / max(float(np.ptp(ref[n])), 1e-12) for n in outputs}
+
+    at_ts = errors(TS)
+    if max(at_ts.values()) <= 1e-6:
+        return
+    # The reference cases are written by FMPy's simulate_fmu, whose co-simulation steps by the
+    # output interval (here 10 ms), not by the StepSize of <Name>_ref.opt: a block that samples at
+    # every communication step (controllers, sensor noise) has a different 1 ms result.
+    interval = float(ref["time"][1] - ref["time"][0])
+    if interval != TS and max(errors(interval).values()) <= 1e-6:
+        pytest.xfail(f"{name}_ref.csv was made with {interval!r} s communication steps, not the .opt's "
+                     f"{TS!r} s (1 ms errors in units of the range: {at_ts})")
+    pytest.fail(f"{name}: final outputs differ from {name}_ref.csv, in units of the range: {at_ts}")
