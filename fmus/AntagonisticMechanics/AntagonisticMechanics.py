@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, sample_period, state
 from tcpa_fmi.models import antagonistic
 from tcpa_fmi.models.noise import NoiseGenerator
 
@@ -26,6 +26,11 @@ class AntagonisticMechanics(Fmi2Slave):
         parameter("elements", "Integer", "", "1: single element, G_FY; 2: antagonistic pair, G_FY/2", tunable=False),
         parameter("noise_sigma", "Real", "%", "standard deviation of the displacement sensor noise (0: none)"),
         parameter("seed", "Integer", "", "seed of the sensor noise generator", tunable=False),
+        sample_period(),
+    )
+    continuous_states = (
+        state("x1", "%", "model-exchange state 1 of the observable canonical form of G_FY/elements: y_true"),
+        state("x2", "%/s", "model-exchange state 2 of the observable canonical form of G_FY/elements"),
     )
 
     def configure(self):

@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, state
 from tcpa_fmi.models import antagonistic
 
 
@@ -21,6 +21,10 @@ class TcpaForce(Fmi2Slave):
         parameter("b0_fy", "Real", "", "numerator of G_FY = b0_fy/(s^2 + a1_fy s + a0_fy) [%/(N.s2)] (eq. 41)"),
         parameter("a1_fy", "Real", "1/s", "coefficient of s in the denominator of G_FY (eq. 41)"),
         parameter("a0_fy", "Real", "", "coefficient of s^0 in the denominator of G_FY [1/s2] (eq. 41)"),
+    )
+    continuous_states = (
+        state("x1", "N", "model-exchange state 1 of the observable canonical form of G_VF: f = x1 + D v"),
+        state("x2", "", "model-exchange state 2 of the observable canonical form of G_VF"),
     )
 
     def configure(self):

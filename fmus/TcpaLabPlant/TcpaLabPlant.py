@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output, sample_period, state
 from tcpa_fmi.models import lab_plant
 
 
@@ -39,7 +39,15 @@ class TcpaLabPlant(Fmi2Slave):
         parameter("sigma", "Real", "%", "standard deviation of the displacement sensor noise"),
         parameter("seed", "Integer", "", "seed of the sensor noise (same seed, same noise)", tunable=False),
         parameter("T_amb", "Real", "degC", "ambient temperature", tunable=False),
+        sample_period(),
     )
+    continuous_states = (
+        state("x_dT", "K", "model-exchange state: temperature rise over ambient"),
+        state("x_y", "%", "model-exchange state: true displacement"),
+        state("x_y_dot", "%/s", "model-exchange state: displacement rate"),
+    )
+    event_indicators = 1
+    """Model exchange: y_max - y while free, the contact acceleration while the coil is solid."""
 
     def configure(self):
         params = lab_plant.LabPlantParams(

@@ -1,0 +1,265 @@
+/* TcpaLabPlant: the virtual bench of tcpa_fmi/models/lab_plant.py (thermal + mechanical TCPA, coil contact,
+ * seeded sensor noise).
+ *
+ * CS: classical RK4 with the inputs held, substeps(h) sub-steps per step, the coil-contact clamp after each
+ * sub-step, one noise sample at the restart and one per step (lab_update, operation for operation).
+ * ME: states dT, y, y_dot of the same equations; the coil contact is a mode: free, event indicator
+ * y_max - y; at y >= y_max the state is clamped (y = y_max, a contracting y_dot = 0) and, if the net force
+ * still contracts, the coil is solid (y' = y'' = 0) until the contact acceleration, its event indicator
+ * then, falls below 0.  The sensor noise is sampled at time events start + k Ts. */
+#include <math.h>
+#include <string.h>
+
+#include "runtime.h"
+
+typedef struct {
+    TcpaNoise rng;
+    double dT;          /* temperature rise over ambient [K] */
+    double y;           /* true displacement [%] */
+    double w;           /* displacement rate [%/s] */
+    double noise;       /* sensor noise of this sample [%] */
+    int contact;        /* ME: the coil is solid (y = y_max, y' = 0) */
+    double start;       /* ME: start time [s] */
+    long long k;        /* ME: index of the next noise sample, at start + k Ts */
+} ModelState;
+
+const size_t MODEL_STATE_SIZE = sizeof(ModelState);
+
+#define S(inst) ((ModelState *)(inst)->model)
+
+#define RK4_RATE_STEP 0.25  /* largest h |lambda| of the fastest mechanical mode per RK4 sub-step */
+
+int model_configure(Instance *inst) {
+    const Variables *v = V(inst);
+    /* LabPlantParams._POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb") */
+    const char *names[14] = {"Cv", "R0", "Sc", "m", "k", "c", "y_max", "h0", "h_nat", "h_wind", "d", "sigma",
+                             "alpha_R", "T_amb"};
+    const double values[14] = {v->Cv, v->R0, v->Sc, v->m, v->k, v->c, v->y_max, v->h0, v->h_nat, v->h_wind,
+                               v->d, v->sigma, v->alpha_R, v->T_amb};
+    int i, problems = 0, not_finite = 0;
+    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {  /* the slave base class checks Ts first */
+        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
+        problems++;
+    }
+    for (i = 0; i < 14; i++) {
+        if (!isfinite(values[i])) {
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_REPR(values[i]));
+            not_finite++;
+        }
+    }
+    if (not_finite) return problems + not_finite;
+    for (i = 0; i < 7; i++) {
+        if (values[i] <= 0) {
+            tcpa_invalid_parameter(inst, "%s = %s must be > 0", names[i], TCPA_REPR(values[i]));
+            problems++;
+        }
+    }
+    for (i = 7; i < 12; i++) {
+        if (values[i] < 0) {
+            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", names[i], TCPA_REPR(values[i]));
+            problems++;
+        }
+    }
+    if (fabs(v->alpha_R) > 0.002) {
+        tcpa_invalid_parameter(inst, "alpha_R = %s must be within +/-0.002 1/K (a few %% over ~100 K)",
+                               TCPA_REPR(v->alpha_R));
+        problems++;
+    }
+    if (v->h0 == 0 && v->h_nat == 0) {
+        tcpa_invalid_parameter(inst, "h0 = 0 and h_nat = 0: no cooling in standing air, "
+                                     "the temperature would not settle");
+        problems++;
+    }
+    if (v->seed < 0) {
+        tcpa_invalid_parameter(inst, "seed = %d must be >= 0", v->seed);
+        problems++;
+    }
+    return problems;
+}
+
+/* lab_plant.substeps: RK4 sub-steps per step dt [s] keeping h |lambda_mech| <= 0.25. */
+static long long substeps(const Variables *v, double dt) {
+    double rate = v->d / v->m + sqrt(v->k / v->m);
+    double n = ceil(dt * rate / RK4_RATE_STEP);
+    return n > 1.0 ? (long long)n : 1;
+}
+
+static void publish(Instance *inst) {
+    Variables *v = V(inst);
+    const ModelState *s = S(inst);
+    v->x_dT = s->dT;
+    v->x_y = s->y;
+    v->x_y_dot = s->w;
+}
+
+void model_restart(Instance *inst) {
+    ModelState *s = S(inst);
+    const Variables *v = V(inst);
+    tcpa_noise_seed(&s->rng, v->seed);
+    s->dT = 0.0;
+    s->y = 0.0;
+    s->w = 0.0;
+    s->noise = tcpa_noise_gauss(&s->rng, v->sigma);  /* initial_state draws the first sample */
+    s->contact = 0;
+    s->start = inst->core.time;
+    s->k = 1;
+    publish(inst);
+}
+
+void model_outputs(Instance *inst) {
+    Variables *v = V(inst);
+    const ModelState *s = S(inst);
+    v->y = s->y + s->noise;
+    v->y_true = s->y;
+    v->T = v->T_amb + s->dT;
+    v->dT = s->dT;
+    v->y_dot = s->w;
+    publish(inst);
+}
+
+/* The right-hand sides of lab_update with the inputs held (same operation order). */
+typedef struct {
+    double u, Cv, R0, aR, Sc, hw, hn, inv_m, d, k, force, c1000;
+} Rates;
+
+static Rates rates(const Variables *v) {
+    Rates r;
+    r.u = v->v * v->v;
+    r.Cv = v->Cv;
+    r.R0 = v->R0;
+    r.aR = v->alpha_R;
+    r.Sc = v->Sc;
+    r.hw = v->h0 + v->h_wind * sqrt(fabs(v->wind));
+    r.hn = v->h_nat;
+    r.inv_m = 1.0 / v->m;
+    r.d = v->d;
+    r.k = v->k;
+    r.force = 1000.0 * v->load;
+    r.c1000 = 1000.0 * v->c;
+    return r;
+}
+
+static double f_T(const Rates *r, double T) {
+    return (r->u / (r->R0 * (1.0 + r->aR * T)) - (r->hw + r->hn * sqrt(sqrt(fabs(T)))) * r->Sc * T) / r->Cv;
+}
+
+static double f_w(const Rates *r, double T, double y, double w) {
+    return (r->c1000 * T - r->force - r->d * w - r->k * y) * r->inv_m;
+}
+
+int model_advance(Instance *inst, double t, double dt) {
+    ModelState *s = S(inst);
+    const Variables *v = V(inst);
+    const Rates r = rates(v);
+    const long long n = substeps(v, dt);
+    const double h = dt / (double)n, half = 0.5 * h, y_max = v->y_max;
+    double T = s->dT, y = s->y, w = s->w;
+    long long i;
+    (void)t;
+    for (i = 0; i < n; i++) {
+        double kT1, ky1, kw1, T2, y2, w2, kT2, ky2, kw2, T3, y3, w3, kT3, ky3, kw3, T4, y4, w4, kT4, ky4, kw4;
+        double sixth;
+        kT1 = f_T(&r, T);
+        ky1 = w;
+        kw1 = f_w(&r, T, y, w);
+        T2 = T + half * kT1;
+        y2 = y + half * ky1;
+        w2 = w + half * kw1;
+        kT2 = f_T(&r, T2);
+        ky2 = w2;
+        kw2 = f_w(&r, T2, y2, w2);
+        T3 = T + half * kT2;
+        y3 = y + half * ky2;
+        w3 = w + half * kw2;
+        kT3 = f_T(&r, T3);
+        ky3 = w3;
+        kw3 = f_w(&r, T3, y3, w3);
+        T4 = T + h * kT3;
+        y4 = y + h * ky3;
+        w4 = w + h * kw3;
+        kT4 = f_T(&r, T4);
+        ky4 = w4;
+        kw4 = f_w(&r, T4, y4, w4);
+        sixth = h / 6.0;
+        T += sixth * (kT1 + 2.0 * (kT2 + kT3) + kT4);
+        y += sixth * (ky1 + 2.0 * (ky2 + ky3) + ky4);
+        w += sixth * (kw1 + 2.0 * (kw2 + kw3) + kw4);
+        if (y >= y_max) {
+            y = y_max;
+            if (w > 0.0) w = 0.0;
+        }
+    }
+    s->dT = T;
+    s->y = y;
+    s->w = w;
+    s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
+    return 0;
+}
+
+/* ---- model exchange ----------------------------------------------------------------- */
+
+void model_get_states(Instance *inst, double *x) {
+    const ModelState *s = S(inst);
+    x[0] = s->dT;
+    x[1] = s->y;
+    x[2] = s->w;
+}
+
+void model_set_states(Instance *inst, const double *x) {
+    ModelState *s = S(inst);
+    s->dT = x[0];
+    s->y = x[1];
+    s->w = x[2];
+    publish(inst);
+}
+
+/* Acceleration [%/s^2] of the coil held at y_max at rest: > 0 presses it solid, < 0 pulls it free. */
+static double contact_acceleration(Instance *inst) {
+    const Rates r = rates(V(inst));
+    return f_w(&r, S(inst)->dT, V(inst)->y_max, 0.0);
+}
+
+void model_derivatives(Instance *inst, double *dx) {
+    Variables *v = V(inst);
+    const ModelState *s = S(inst);
+    const Rates r = rates(v);
+    dx[0] = f_T(&r, s->dT);
+    if (s->contact) {
+        dx[1] = 0.0;
+        dx[2] = 0.0;
+    } else {
+        dx[1] = s->w;
+        dx[2] = f_w(&r, s->dT, s->y, s->w);
+    }
+    v->der_x_dT = dx[0];
+    v->der_x_y = dx[1];
+    v->der_x_y_dot = dx[2];
+}
+
+void model_event_indicators(Instance *inst, double *z) {
+    const ModelState *s = S(inst);
+    z[0] = s->contact ? contact_acceleration(inst) : V(inst)->y_max - s->y;
+}
+
+double model_event(Instance *inst) {
+    ModelState *s = S(inst);
+    const Variables *v = V(inst);
+    const double t = inst->core.time;
+    double next = s->start + (double)s->k * v->Ts;
+    while (t >= next - 1e-12 * (1.0 + fabs(t))) {  /* a sample is due (the runtime's time-event test) */
+        s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
+        s->k++;
+        next = s->start + (double)s->k * v->Ts;
+    }
+    if (s->contact) {
+        if (contact_acceleration(inst) < 0.0) s->contact = 0;  /* released: starts free at y_max, at rest */
+    } else if (s->y >= v->y_max) {
+        s->y = v->y_max;                                       /* the CS clamp */
+        if (s->w > 0.0) s->w = 0.0;
+        if (s->w == 0.0 && contact_acceleration(inst) > 0.0) s->contact = 1;
+    }
+    publish(inst);
+    return next;
+}
+
+void model_me_outputs(Instance *inst) { model_outputs(inst); }
