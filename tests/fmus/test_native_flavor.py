@@ -56,6 +56,8 @@ def _random_case(name, seed):
             start = slave_start(slave, var.name)
             if start != 0.0:
                 params[var.name] = start * rng.uniform(0.9, 1.1)
+    if {"p1_re", "p1_im", "p2_re", "p2_im"} <= params.keys():  # Pid2Dof: p2 stays the conjugate of p1
+        params["p2_re"], params["p2_im"] = params["p1_re"], -params["p1_im"]
     ranges = {}
     for var in slave.variables:
         if var.causality == "input":
