@@ -1,47 +1,59 @@
-"""Closed-loop steps per second of ``ch3_2_step`` (three FMUs at 1 ms) beside two baselines.
+"""Closed-loop steps per second of ``ch3_2_step`` PI-AW (three FMUs at 1 ms), five ways, in one run.
 
-Measured in the same run on the same machine:
+Reference -> PiController -> TcpaPlant, the PI-AW case at a 6 % step, one
+core, measured in the same process one after the other:
 
-1. **FMU co-simulation**: orchestration.master.Master running the PI-AW case
-   at a 6 % step (Reference -> PiController -> TcpaPlant FMUs, 20 000 steps);
-2. **inline Python**: the same equations called directly from tcpa_fmi
+1. **inline pure Python**: the same equations called directly from tcpa_fmi
    (reference_value, pi_output / pi_update, DiscreteStateSpace.step) in one loop;
-3. **python-control**: the same discrete loop as a ``control.nlsys`` with
-   dt = 1 ms, simulated by ``control.input_output_response``.
+2. **Python loop + pythonfmu FMUs**: orchestration.master.Master with
+   ``loop="python"`` on the pythonfmu flavor;
+3. **Python loop + native FMUs**: the same loop on the native (C) flavor;
+4. **native loop + native FMUs**: ``loop="native"`` (orchestration.native_loop);
+5. **libcosim + native FMUs**: orchestration.second_engine.run_with_libcosim
+   (libcosim's fixed-step Jacobi algorithm, one step of lag per feedthrough
+   connection, so its y is not expected to equal the others bit for bit);
+   at most 9 999 steps (its observer buffers 10 000 samples), the time of a 1-step run
+   (loading the FMUs) subtracted.
 
-It also prints where the FMU time goes (per FMI call, measured on the raw
-C functions) and checks that the three results agree.
+Each engine runs ``--steps`` communication steps (the pythonfmu row a tenth of
+them), best of ``--repeat``, after a warm-up run, on a Master created once
+(FMUs loaded once, ``fmi2Reset`` between runs) as in ``tcpa-fmi run``.  The script then checks the
+results: native loop = Python loop bit for bit, each flavor against the
+inline loop, and prints the cost of one raw FMI call on each flavor.
 
-Run:  python benchmarks/cosim_throughput.py [--repeat N]
+Run:  python benchmarks/cosim_throughput.py [--fmu-dir DIR] [--steps N] [--repeat N]
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import os
+import platform
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
-import control
 import numpy as np
 
 from orchestration.master import Master
-from orchestration.scenario import load_scenario
+from orchestration.scenario import Case, Scenario, load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import pi
-from tcpa_fmi.fmu.build import build_fmu
+from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir
 from tcpa_fmi.models import hammerstein
 from tcpa_fmi.presets import load_preset
 
 REPO = Path(__file__).resolve().parents[1]
 H = 0.001
+FMUS = ("Reference", "PiController", "TcpaPlant")
 
 
 def parameters():
     plant = hammerstein.HammersteinParams(**{k: v for k, v in load_preset("ch3_2", "plant").items()
                                              if k in hammerstein.HammersteinParams.__dataclass_fields__})
-    ctrl = pi.PiParams(**load_preset("ch3_2", "pi"))
+    ctrl = pi.PiParams(**{**load_preset("ch3_2", "pi"), "anti_windup": True})
     ref = signals.ReferenceParams(**{**load_preset("ch3_2", "reference"), "amplitude": 6.0, "start_time": 1.0})
     return plant, ctrl, ref
 
@@ -64,44 +76,60 @@ def inline_loop(n_steps: int) -> tuple[float, np.ndarray]:
     return time.perf_counter() - start, np.array(ys)
 
 
-def python_control_loop(n_steps: int) -> tuple[float, np.ndarray]:
-    plant, ctrl, ref = parameters()
-    system = hammerstein.discretize(plant, H)
-    a, b, c = np.array(system.a), np.array(system.b), np.array(system.c)
-
-    def update(t, x, u, params):
-        r, xp, integral = u[0], x[:3], x[3]
-        y = c @ xp
-        out = pi.pi_output(ctrl, integral, r, y)
-        return np.concatenate([a @ xp + b * out.v ** 2, [pi.pi_update(ctrl, integral, out, r, y, H)]])
-
-    def output(t, x, u, params):
-        return [c @ x[:3]]
-
-    loop = control.nlsys(update, output, dt=H, states=4, inputs=1, outputs=1, name="pi_aw_loop")
-    t = np.arange(n_steps + 1) * H
-    r = np.array([signals.reference_value(ref, tk) for tk in t])
-    start = time.perf_counter()
-    response = control.input_output_response(loop, t, r, X0=np.zeros(4))
-    return time.perf_counter() - start, np.asarray(response.outputs).ravel()
+def pi_aw_case(scenario: Scenario) -> Case:
+    return next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
 
 
-def fmu_loop(fmu_dir: Path) -> tuple[float, np.ndarray, int]:
+def master_loop(fmu_dir: Path, loop: str) -> Callable[[int], tuple[float, np.ndarray]]:
+    """A runner of ``n`` steps on one Master (FMUs loaded once, reset between runs)."""
     scenario = load_scenario("ch3_2_step")
-    case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
-    with Master(scenario, fmu_dir) as master:
-        master.run_case(case)  # warm-up: imports inside the FMUs
+    case = pi_aw_case(scenario)
+    master = Master(scenario, fmu_dir, loop=loop)
+
+    def run(n_steps: int) -> tuple[float, np.ndarray]:
         start = time.perf_counter()
-        result = master.run_case(case)
-        elapsed = time.perf_counter() - start
-    return elapsed, result["plant.y"], len(result) - 1
+        result = master.run_case(case, n_steps * H)
+        return time.perf_counter() - start, result["plant.y"]
+
+    run.close = master.close
+    return run
+
+
+LIBCOSIM_STEPS = 9_999
+"""Steps whose 10 000 samples libcosimpy's time-series observer buffers by default (run_with_libcosim fails beyond)."""
+
+
+def libcosim_loop(fmu_dir: Path) -> Callable[[int], tuple[float, np.ndarray]]:
+    """A runner of ``n`` steps with libcosim; the set-up (loading the FMUs, a 1-step run) is subtracted."""
+    from orchestration.second_engine import run_with_libcosim
+
+    scenario = load_scenario("ch3_2_step")
+    case = pi_aw_case(scenario)
+
+    def timed(n_steps: int) -> tuple[float, np.ndarray]:
+        start = time.perf_counter()
+        result = run_with_libcosim(scenario, case, fmu_dir, n_steps * H)
+        return time.perf_counter() - start, result["plant.y"]
+
+    def run(n_steps: int) -> tuple[float, np.ndarray]:
+        setup = min(timed(1)[0] for _ in range(3))
+        elapsed, y = timed(n_steps)
+        return elapsed - setup, y
+
+    run.close = lambda: None
+    return run
+
+
+def best_of(run: Callable[[int], tuple[float, np.ndarray]], n_steps: int, repeat: int) -> tuple[float, np.ndarray]:
+    run(min(n_steps, 1000))  # warm-up: imports inside pythonfmu FMUs, first-use builds, caches
+    return min((run(n_steps) for _ in range(repeat)), key=lambda r: r[0])
 
 
 def call_costs(fmu_dir: Path, n: int = 20000) -> dict[str, float]:
-    """Microseconds per raw FMI call on the PiController FMU."""
+    """Microseconds per raw FMI call on the PiController FMU of ``fmu_dir``."""
     scenario = load_scenario("ch3_2_step")
     with Master(scenario, fmu_dir) as master:
-        master.run_case(scenario.cases()[0])
+        master.run_case(scenario.cases()[0], 0.01)
         inst = master._instances["controller"]
         dll, comp = inst.fmu.dll, inst.fmu.component
         vr_in = (ctypes.c_uint * 2)(inst.variables["r"].valueReference, inst.variables["y"].valueReference)
@@ -119,35 +147,79 @@ def call_costs(fmu_dir: Path, n: int = 20000) -> dict[str, float]:
     return costs
 
 
+def build(fmu_dir: Path) -> None:
+    for name in FMUS:
+        build_native(REPO / "fmus" / name, flavor_dir(fmu_dir, "native"))
+        build_fmu(REPO / "fmus" / name, flavor_dir(fmu_dir, "python"))
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}, " \
+           f"Python {platform.python_version()}"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: build into a temporary folder)")
+    parser.add_argument("--fmu-dir", type=Path,
+                        help="build folder holding the native FMUs and python/ the pythonfmu ones "
+                             "(default: build the three FMUs into a temporary folder)")
+    parser.add_argument("--steps", type=int, default=200_000, help="steps per run (pythonfmu row: a tenth)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions; the best is reported")
+    parser.add_argument("--no-libcosim", action="store_true", help="skip the libcosim row")
     args = parser.parse_args()
+    n = args.steps
+    rows: dict[str, tuple[int, float, np.ndarray]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         fmu_dir = args.fmu_dir
         if fmu_dir is None:
             fmu_dir = Path(tmp)
-            for name in ("Reference", "PiController", "TcpaPlant"):
-                build_fmu(REPO / "fmus" / name, fmu_dir)
-        best_fmu = min((fmu_loop(fmu_dir) for _ in range(args.repeat)), key=lambda r: r[0])
-        n = best_fmu[2]
-        best_inline = min((inline_loop(n) for _ in range(args.repeat)), key=lambda r: r[0])
-        best_control = python_control_loop(n)
-        costs = call_costs(fmu_dir)
-    print(f"ch3_2_step, PI-AW, 6 % step: {n} closed-loop steps of 1 ms")
-    print(f"{'engine':<34}{'wall [s]':>10}{'steps/s':>12}")
-    for label, (elapsed, *_ ) in (("FMU co-simulation (3 FMUs, FMPy)", best_fmu),
-                                  ("inline Python (same equations)", best_inline),
-                                  ("python-control nlsys", best_control)):
-        print(f"{label:<34}{elapsed:>10.3f}{n / elapsed:>12.0f}")
-    print("agreement with inline: FMU max |dy| = %.2e %%, python-control max |dy| = %.2e %%" % (
-        np.max(np.abs(best_fmu[1] - best_inline[1])), np.max(np.abs(best_control[1] - best_inline[1]))))
-    print("cost of one raw FMI call on a pythonfmu FMU [us]:")
-    for label, us in costs.items():
-        print(f"  {label:<28}{us:8.2f}")
-    per_step = 3 * costs["fmi2DoStep"] + 2 * costs["fmi2SetReal (2 values)"] + 3 * costs["fmi2GetReal (3 values)"]
-    print(f"  8 calls per closed-loop step ~ {per_step:.1f} us of {1e6 * best_fmu[0] / n:.1f} us measured")
+            build(fmu_dir)
+        native, python = flavor_dir(fmu_dir, "native"), flavor_dir(fmu_dir, "python")
+        engines = [
+            ("inline pure Python", n, lambda: inline_loop),
+            ("Python loop + pythonfmu FMUs", n // 10, lambda: master_loop(python, "python")),
+            ("Python loop + native FMUs", n, lambda: master_loop(native, "python")),
+            ("native loop + native FMUs", n, lambda: master_loop(native, "native")),
+        ]
+        if not args.no_libcosim:
+            engines.append(("libcosim + native FMUs", min(n, LIBCOSIM_STEPS), lambda: libcosim_loop(native)))
+        for label, steps, make in engines:
+            run = make()
+            try:
+                elapsed, y = best_of(run, steps, args.repeat)
+            finally:
+                getattr(run, "close", lambda: None)()
+            rows[label] = (steps, elapsed, y)
+        costs = {flavor: call_costs(folder) for flavor, folder in (("pythonfmu", python), ("native", native))}
+
+    print(f"ch3_2_step, PI-AW, 6 % step: closed-loop steps of 1 ms, one process, best of {args.repeat}")
+    print(f"machine: {machine()}")
+    print(f"{'engine':<32}{'steps':>9}{'wall [s]':>10}{'steps/s':>13}{'vs inline':>11}")
+    inline_rate = rows["inline pure Python"][0] / rows["inline pure Python"][1]
+    for label, (steps, elapsed, _) in rows.items():
+        rate = steps / elapsed
+        print(f"{label:<32}{steps:>9}{elapsed:>10.3f}{rate:>13,.0f}{rate / inline_rate:>10.2f}x")
+
+    y_inline = rows["inline pure Python"][2]
+    print("agreement of plant.y:")
+    same = np.array_equal(rows["native loop + native FMUs"][2], rows["Python loop + native FMUs"][2])
+    print(f"  native loop vs Python loop (native FMUs): {'bit-identical' if same else 'DIFFERENT'}")
+    for label in ("Python loop + pythonfmu FMUs", "native loop + native FMUs", "libcosim + native FMUs"):
+        if label in rows:
+            y = rows[label][2]
+            print(f"  {label:<30} max |y - y_inline| = {np.max(np.abs(y - y_inline[:len(y)])):.3e} %")
+    print("cost of one raw FMI call on PiController from Python (ctypes) [us]:")
+    print(f"  {'call':<26}" + "".join(f"{flavor:>12}" for flavor in costs))
+    for call in costs["native"]:
+        print(f"  {call:<26}" + "".join(f"{costs[flavor][call]:>12.3f}" for flavor in costs))
 
 
 if __name__ == "__main__":

@@ -149,6 +149,7 @@ class Master:
         self._callbacks = self._make_callbacks()
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
+        self._initialised: set[str] = set()
         for name, component in scenario.components.items():
             self._instances[name] = self._instantiate(name, component.fmu)
         self.columns = self._recorded_signals()
@@ -282,10 +283,12 @@ class Master:
             if name not in self._fresh:
                 self._call(instance, "reset", fmu.reset)
             self._fresh.discard(name)
+            self._initialised.discard(name)
             self._call(instance, "setupExperiment", lambda: fmu.setupExperiment(startTime=0.0, stopTime=stop_time))
             self._call(instance, "set start values", lambda: self._set_values(instance, start[name]))
             self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
             self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
+            self._initialised.add(name)
 
         plan = _LoopPlan(self, case)
         try:
@@ -303,12 +306,13 @@ class Master:
         return result
 
     def close(self) -> None:
-        """Terminate and free every FMU and remove the extracted folders."""
-        for instance in self._instances.values():
-            try:
-                instance.fmu.terminate()
-            except Exception:  # an FMU that failed may refuse to terminate
-                pass
+        """Terminate (if initialised) and free every FMU and remove the extracted folders."""
+        for name, instance in self._instances.items():
+            if name in self._initialised:  # fmi2Terminate is not allowed before initialisation
+                try:
+                    instance.fmu.terminate()
+                except Exception:  # an FMU that failed may refuse to terminate
+                    pass
             instance.fmu.freeInstance()
             shutil.rmtree(instance.unzipdir, ignore_errors=True)
         self._instances.clear()
