@@ -107,11 +107,20 @@ def read_opt(path: Path) -> dict[str, float]:
 
 def simulate_reference_case(fmu: Path, inputs: np.ndarray | None, opt: dict[str, float],
                             output_interval: float) -> np.ndarray:
-    """Run ``fmu`` with FMPy's simulate_fmu on the reference inputs, recording every output."""
+    """Run ``fmu`` with FMPy's simulate_fmu on the reference inputs, recording every output.
+
+    FMPy's co-simulation steps by the output interval, so the FMU is stepped (and recorded) at the
+    case's ``StepSize`` and the result decimated to ``output_interval`` afterwards.
+    """
     md = read_model_description(str(fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
-    return simulate_fmu(str(fmu), start_time=opt["StartTime"], stop_time=opt["StopTime"], step_size=opt["StepSize"],
-                        output_interval=output_interval, input=inputs, output=outputs)
+    step = opt["StepSize"]
+    every = round(output_interval / step)
+    if every < 1 or abs(every * step - output_interval) > 1e-9 * output_interval:
+        raise ValueError(f"{fmu.name}: output interval {output_interval} s is not a multiple of the step {step} s")
+    result = simulate_fmu(str(fmu), start_time=opt["StartTime"], stop_time=opt["StopTime"], step_size=step,
+                          output_interval=step, input=inputs, output=outputs)
+    return result[::every]
 
 
 def write_fmu_reference(name: str, fmu: Path, folder: Path) -> list[Path]:

@@ -4,7 +4,7 @@ ArmPiAw): validation, equality with the in-process models, parameter rejection, 
 from __future__ import annotations
 
 import math
-import random
+from tcpa_fmi.models.noise import NoiseGenerator
 
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -48,7 +48,7 @@ def twin_mechanics(start):
     values = {**load_preset("ch4_2", "mechanics"), **start}
     params = antagonistic.MechanicsParams(**values)
     system = antagonistic.mechanics_system(params, DT)
-    rng = random.Random(params.seed)
+    rng = NoiseGenerator(params.seed)
     x, noise = system.zero_state(), antagonistic.sensor_noise(rng, params.noise_sigma)
     while True:
         inputs = yield

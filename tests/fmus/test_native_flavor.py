@@ -36,9 +36,9 @@ def test_native_fmu_passes_fmpy_validation(native_fmu_dir, name):
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
 def test_native_fmu_reproduces_its_reference_case(native_fmu_dir, name):
     ref, inputs = _reference(name)
+    every = round(float(ref["time"][1] - ref["time"][0]) / 0.001)
     res = simulate_fmu(str(native_fmu_dir / f"{name}.fmu"), stop_time=float(ref["time"][-1]), step_size=0.001,
-                       output_interval=float(ref["time"][1] - ref["time"][0]), input=inputs,
-                       output=list(ref.dtype.names[1:]))
+                       output_interval=0.001, input=inputs, output=list(ref.dtype.names[1:]))[::every]
     assert len(res) == len(ref)
     for column in ref.dtype.names[1:]:
         span = max(float(np.ptp(ref[column])), 1e-12)
