@@ -4,7 +4,6 @@ ArmPiAw): validation, equality with the in-process models, parameter rejection, 
 from __future__ import annotations
 
 import math
-from tcpa_fmi.models.noise import NoiseGenerator
 
 import pytest
 from fmpy.fmi1 import FMICallException
@@ -13,6 +12,7 @@ from fmpy.validation import validate_fmu
 from tcpa_fmi.controllers import antagonistic_p, arm_pi_aw, pid2dof
 from tcpa_fmi.design import pole_placement
 from tcpa_fmi.models import antagonistic, arm
+from tcpa_fmi.models.noise import NoiseGenerator
 from tcpa_fmi.presets import load_preset
 from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
 
