@@ -4,7 +4,9 @@ Each (condition, frequency) pair is one co-simulation of the scenario's FMUs
 with the Reference set to v = A sin(2 pi f t) + V_off, long enough for the
 settling and measured periods of :func:`tcpa_fmi.identification.fra.periods_for`.
 The pairs run in worker processes (``spawn``: each worker imports SciPy and
-loads its own FMU instances, once) over all cores, longest first.
+loads its own FMU instances, once) over all cores, longest first, each with
+the master's native loop unless ``loop="python"`` (the library is built in
+the parent first, so the workers only load it).
 """
 
 from __future__ import annotations
@@ -45,12 +47,12 @@ class FraPoint:
 _WORKER: dict = {}
 
 
-def _worker_init(scenario_path: str, fmu_dir: str) -> None:
+def _worker_init(scenario_path: str, fmu_dir: str, loop: str) -> None:
     from orchestration.master import Master
 
     scenario = load_scenario(Path(scenario_path))
     _WORKER["scenario"] = scenario
-    _WORKER["master"] = Master(scenario, Path(fmu_dir))
+    _WORKER["master"] = Master(scenario, Path(fmu_dir), loop=loop)
 
 
 def _duration(scenario: Scenario, f: float) -> tuple[int, int, float]:
@@ -73,8 +75,15 @@ def _run_point(amplitude: float, offset: float, f: float) -> FraPoint:
 
 
 def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
-            on_point: Callable[[FraPoint], None] | None = None) -> list[FraPoint]:
-    """Run every (condition, frequency) of ``scenario.fra`` in parallel; return the points sorted."""
+            on_point: Callable[[FraPoint], None] | None = None, loop: str = "native") -> list[FraPoint]:
+    """Run every (condition, frequency) of ``scenario.fra`` in parallel; return the points sorted.
+
+    ``loop`` is the master's loop in the workers (see :class:`~orchestration.master.Master`).
+    """
+    if loop == "native":
+        from orchestration.native_loop import build_library
+
+        build_library()
     spec = scenario.fra
     tasks = [(a, v, f) for a, v in spec.conditions for f in spec.frequencies]
     tasks.sort(key=lambda task: -_duration(scenario, task[2])[2])
@@ -82,7 +91,7 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
     context = multiprocessing.get_context("spawn")
     points = []
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init,
-                             initargs=(str(scenario.path), str(fmu_dir))) as pool:
+                             initargs=(str(scenario.path), str(fmu_dir), loop)) as pool:
         futures = [pool.submit(_run_point, *task) for task in tasks]
         for future in as_completed(futures):
             point = future.result()
@@ -214,14 +223,27 @@ def fra_entries(points: list[FraPoint]) -> list[dict]:
 
 
 def run_fra_scenario(scenario: Scenario, fmu_dir: Path, out_dir: Path, workers: int | None = None,
-                     on_point: Callable[[FraPoint], None] | None = None):
-    """Run, write ``fra.csv``, ``metrics.json`` and the plots; return a ScenarioRun."""
-    from orchestration.runner import ScenarioRun
+                     on_point: Callable[[FraPoint], None] | None = None, loop: str = "native"):
+    """Run, write ``fra.csv``, ``metrics.json`` and the plots; return a ScenarioRun.
+
+    Its ``timings``: ``simulate`` is the wall time of the worker pool (starting
+    the workers and loading their FMUs included), ``metrics`` the analysis
+    summary and claims, ``write CSV`` and ``figures`` as in
+    :func:`~orchestration.runner.run_scenario`.
+    """
+    from orchestration.runner import ScenarioRun, timed
 
     target = Path(out_dir) / scenario.id
-    points = run_fra(scenario, fmu_dir, workers, on_point)
-    write_fra_csv(target / "fra.csv", points)
-    entries = fra_entries(points)
-    write_json(target / "metrics.json", entries)
-    figures = plot_fra(scenario, points, target)
-    return ScenarioRun(scenario, target, entries, fra_claims(points), figures)
+    timings: dict[str, float] = {}
+    with timed(timings, "simulate"):
+        points = run_fra(scenario, fmu_dir, workers, on_point, loop)
+    with timed(timings, "write CSV"):
+        write_fra_csv(target / "fra.csv", points)
+    with timed(timings, "metrics"):
+        entries = fra_entries(points)
+        claims = fra_claims(points)
+    with timed(timings, "write CSV"):
+        write_json(target / "metrics.json", entries)
+    with timed(timings, "figures"):
+        figures = plot_fra(scenario, points, target)
+    return ScenarioRun(scenario, target, entries, claims, figures, timings)

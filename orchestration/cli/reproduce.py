@@ -1,16 +1,25 @@
-"""``tcpa-fmi reproduce``: build the FMUs, run every thesis scenario, write the report."""
+"""``tcpa-fmi reproduce``: build the FMUs, run every thesis scenario, write the report, say where the time went."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import time
 
+from rich import box
 from rich.console import Console
+from rich.table import Table
 
 from orchestration.cli.build import build_all
 from orchestration.cli.paths import fmu_folder
 from orchestration.cli.run import add_common, print_claims, run_with_progress
 from orchestration.report import write_report
+from orchestration.runner import ScenarioRun
 from orchestration.scenario import available_scenarios, load_scenario
+
+COLUMNS = {"simulate": ("simulate",), "identify": ("identify",), "CSV": ("write CSV",), "figures": ("figures",),
+           "other": ("load FMUs", "metrics")}
+"""Columns of the timing table and the phases of :attr:`ScenarioRun.timings` each sums."""
 
 
 def register(sub) -> None:
@@ -18,17 +27,58 @@ def register(sub) -> None:
     add_common(p)
     p.add_argument("--no-build", action="store_true", help="use the FMUs already in --fmu-dir")
     p.add_argument("--only", nargs="*", help="scenario ids to run (default: all)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                   help="worker processes for the scenarios (the FRA uses every core by itself; "
+                        "default: the cores, %(default)s)")
     p.set_defaults(execute=execute)
+
+
+def timing_table(runs: list[ScenarioRun], build: float | None, report: float, total: float) -> Table:
+    """Wall time [s] per scenario and phase, the totals and each phase's share of their sum.
+
+    ``other`` is loading the FMUs plus metrics and claims; the FRA's ``simulate``
+    is its worker pool's wall time.
+    """
+    def cell(run: ScenarioRun, column: str) -> float:
+        return sum(run.timings.get(phase, 0.0) for phase in COLUMNS[column])
+
+    columns = [c for c in COLUMNS if any(cell(r, c) for r in runs)]
+    table = Table(title="where the time went [s]", title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
+    table.add_column("scenario", no_wrap=True)
+    for column in columns:
+        table.add_column(column, justify="right")
+    table.add_column("total", justify="right")
+    for run in runs:
+        table.add_row(run.scenario.id, *(f"{cell(run, c):.2f}" for c in columns), f"{sum(run.timings.values()):.2f}")
+    sums = {c: sum(cell(r, c) for r in runs) for c in columns}
+    table.add_section()
+    table.add_row("all", *(f"{sums[c]:.2f}" for c in columns), f"{sum(sums.values()):.2f}")
+    table.add_row("share", *(f"{100 * sums[c] / sum(sums.values()):.0f} %" for c in columns), "100 %")
+    built = f"build FMUs {build:.1f} s, " if build is not None else ""
+    table.caption = (f"{built}report {report:.2f} s, whole run {total:.1f} s wall (scenarios in parallel "
+                     f"processes overlap: their sum may exceed it)")
+    table.caption_justify = "left"
+    return table
 
 
 def execute(args: argparse.Namespace) -> int:
     console = Console()
+    start = time.perf_counter()
+    build = None
     if not args.no_build:
         build_all(args.fmu_dir)
+        build = time.perf_counter() - start
+    if args.loop == "native":
+        from orchestration.native_loop import build_library
+
+        build_library()  # once here, not in each FRA worker
     scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
-    runs = run_with_progress(scenarios, fmu_folder(args), args.out)
+    runs = run_with_progress(scenarios, fmu_folder(args), args.out, loop=args.loop, jobs=args.jobs)
+    report_start = time.perf_counter()
     report = write_report(runs, args.out)
+    report_time = time.perf_counter() - report_start
     print_claims(runs, console)
+    console.print(timing_table(runs, build, report_time, time.perf_counter() - start))
     agreed = sum(c.agrees for r in runs for c in r.claims)
     console.print(f"{agreed} of {sum(len(r.claims) for r in runs)} thesis claims reproduced; report {report}")
     return 0

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import tomllib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -11,8 +14,9 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestration.cli.paths import FMU_BUILD, RESULTS, add_flavor, fmu_folder
+from orchestration.master import LOOPS
 from orchestration.report import write_report
-from orchestration.runner import ScenarioRun, run_scenario
+from orchestration.runner import ScenarioRun, run_scenario, timed
 from orchestration.errors import ScenarioError
 from orchestration.scenario import Scenario, load_scenario
 
@@ -32,6 +36,9 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder (default: %(default)s)")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
     add_flavor(p)
+    p.add_argument("--loop", choices=LOOPS, default="native",
+                   help="master loop: compiled C (built with zig cc on first use) or the Python reference "
+                        "loop; the results are bit-identical (default: %(default)s)")
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -57,30 +64,69 @@ def parse_presets(items: list[str]) -> dict[str, str]:
     return out
 
 
-def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overrides=None, presets=None,
-                      console: Console | None = None) -> list[ScenarioRun]:
-    """Run scenarios one after the other with a progress bar over their cases."""
-    from orchestration.fra import run_fra_scenario
+def run_with_identification(scenario: Scenario, fmu_dir: Path, out: Path, overrides=None, presets=None,
+                            loop: str = "native", on_case=None) -> ScenarioRun:
+    """:func:`~orchestration.runner.run_scenario`, then the scenario's ``[identify]`` if it has one.
+
+    The identification's wall time is added to the run's ``timings`` as ``identify``.
+    """
     from orchestration.identification_run import identify_scenario_run
 
+    run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=on_case, loop=loop)
+    if scenario.identify is None:
+        return run
+    timings = dict(run.timings)
+    with timed(timings, "identify"):
+        run = identify_scenario_run(run)
+    return replace(run, timings=timings)
+
+
+def _steps(scenario: Scenario) -> float:
+    return len(scenario.cases()) * scenario.stop_time / scenario.step_size
+
+
+def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overrides=None, presets=None,
+                      console: Console | None = None, loop: str = "native", jobs: int = 1) -> list[ScenarioRun]:
+    """Run scenarios with a progress bar over their cases; return the runs in the order given.
+
+    An FRA scenario runs first, over all cores by itself (:func:`~orchestration.fra.run_fra_scenario`).
+    With ``jobs > 1`` the other scenarios run in that many worker processes,
+    longest first (simulation, CSVs, figures and identification of a scenario
+    in one worker; the bar then advances when a scenario is complete),
+    otherwise one after the other in this process.
+    """
+    from orchestration.fra import run_fra_scenario
+
     console = console or Console(stderr=True)
-    runs = []
+    runs: dict[str, ScenarioRun] = {}
     total = sum(len(s.fra.conditions) * len(s.fra.frequencies) if s.fra else len(s.cases()) for s in scenarios)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    plain = sorted((s for s in scenarios if s.fra is None), key=_steps, reverse=True)
     with Progress(*columns, console=console) as progress:
         task = progress.add_task("co-simulating", total=total)
         for scenario in scenarios:
-            progress.update(task, description=scenario.id)
             if scenario.fra is not None:
                 if overrides or presets:
                     raise ScenarioError(scenario.path, "fra", scenario.id, "--set and --preset do not apply to an FRA")
-                runs.append(run_fra_scenario(scenario, fmu_dir, out, on_point=lambda p: progress.advance(task)))
-                continue
-            run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=lambda case: progress.advance(task))
-            if scenario.identify is not None:
-                run = identify_scenario_run(run)
-            runs.append(run)
-    return runs
+                progress.update(task, description=scenario.id)
+                runs[scenario.id] = run_fra_scenario(scenario, fmu_dir, out, on_point=lambda p: progress.advance(task),
+                                                     loop=loop)
+        if jobs > 1 and len(plain) > 1:
+            progress.update(task, description=f"{len(plain)} scenarios in {min(jobs, len(plain))} processes")
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(min(jobs, len(plain)), mp_context=context) as pool:
+                futures = {pool.submit(run_with_identification, s, fmu_dir, out, overrides, presets, loop): s
+                           for s in plain}
+                for future in as_completed(futures):
+                    run = future.result()
+                    runs[run.scenario.id] = run
+                    progress.advance(task, len(futures[future].cases()))
+        else:
+            for scenario in plain:
+                progress.update(task, description=scenario.id)
+                runs[scenario.id] = run_with_identification(scenario, fmu_dir, out, overrides, presets, loop,
+                                                            on_case=lambda case: progress.advance(task))
+    return [runs[s.id] for s in scenarios]
 
 
 def print_claims(runs: list[ScenarioRun], console: Console) -> None:
@@ -93,7 +139,8 @@ def print_claims(runs: list[ScenarioRun], console: Console) -> None:
 def execute(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(o) for o in args.overrides)
-    runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, parse_presets(args.presets))
+    runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, parse_presets(args.presets),
+                             loop=args.loop)
     report = write_report(runs, args.out)
     console = Console()
     print_claims(runs, console)
