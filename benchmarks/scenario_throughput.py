@@ -9,7 +9,11 @@ Measured in the same run:
 - ``ch4_3_arm``: Reference -> ArmPiAw -> 2 x ArmActuator -> ArmDynamics (five FMUs), 60 s,
   against an inline loop of the same functions.
 
+Each co-simulation runs twice: the Python master loop on the pythonfmu FMUs
+and the native loop on the native (C) FMUs.
+
 Run:  python benchmarks/scenario_throughput.py [--fmu-dir DIR]
+(DIR: a build folder, native FMUs in DIR and pythonfmu ones in DIR/python)
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from orchestration.master import Master
 from orchestration.scenario import load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import arm_pi_aw, dob
-from tcpa_fmi.fmu.build import build_fmu, fmu_sources
+from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
 from tcpa_fmi.models import arm, hammerstein, lab_plant
 from tcpa_fmi.presets import load_preset
 
@@ -34,10 +38,10 @@ REPO = Path(__file__).resolve().parents[1]
 H = 0.001
 
 
-def fmu_run(fmu_dir: Path, scenario_id: str, labels: dict) -> tuple[float, int]:
+def fmu_run(fmu_dir: Path, scenario_id: str, labels: dict, loop: str) -> tuple[float, int]:
     scenario = load_scenario(scenario_id)
     case = next(c for c in scenario.cases() if c.labels == labels)
-    with Master(scenario, fmu_dir) as master:
+    with Master(scenario, fmu_dir, loop=loop) as master:
         master.run_case(case, stop_time=1.0)  # warm-up
         start = time.perf_counter()
         result = master.run_case(case)
@@ -110,7 +114,7 @@ def inline_arm(n: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--fmu-dir", type=Path, help="built FMUs (default: build into a temporary folder)")
+    parser.add_argument("--fmu-dir", type=Path, help="build folder (default: build into a temporary folder)")
     args = parser.parse_args()
     random.seed(0)
     with tempfile.TemporaryDirectory() as tmp:
@@ -118,23 +122,27 @@ def main() -> None:
         if fmu_dir is None:
             fmu_dir = Path(tmp)
             for source in fmu_sources(REPO / "fmus"):
-                build_fmu(source, fmu_dir)
+                build_fmu(source, flavor_dir(fmu_dir, "python"))
+                build_native(source, flavor_dir(fmu_dir, "native"))
         rows = []
         for scenario_id, labels, inline in (
             ("ch3_3_dob", {"controller": "PI+DOB", "amplitude": 2}, lambda n: inline_dob(n, False)),
             ("ch3_3_dob_lab", {"controller": "PI+DOB", "amplitude": 2}, lambda n: inline_dob(n, True)),
             ("ch4_3_arm", {"controller": "PI-AW"}, lambda n: (inline_arm(n), float("nan"))),
         ):
-            wall, n = fmu_run(fmu_dir, scenario_id, labels)
+            wall, n = fmu_run(flavor_dir(fmu_dir, "python"), scenario_id, labels, "python")
+            native_wall, _ = fmu_run(flavor_dir(fmu_dir, "native"), scenario_id, labels, "native")
             inline_wall, plant_time = inline(n)
-            rows.append((scenario_id, n, wall, inline_wall, plant_time))
-    print(f"{'scenario':<16}{'steps':>8}{'FMU wall [s]':>14}{'FMU steps/s':>13}{'inline [s]':>12}"
-          f"{'inline steps/s':>16}{'plant step share':>18}")
-    for scenario_id, n, wall, inline_wall, plant_time in rows:
+            rows.append((scenario_id, n, wall, native_wall, inline_wall, plant_time))
+    print(f"{'scenario':<16}{'steps':>8}{'pythonfmu [s]':>15}{'steps/s':>10}{'native [s]':>12}{'steps/s':>12}"
+          f"{'inline [s]':>12}{'steps/s':>10}{'plant step share':>18}")
+    for scenario_id, n, wall, native_wall, inline_wall, plant_time in rows:
         share = "" if np.isnan(plant_time) else f"{100 * plant_time / wall:.1f} %"
-        print(f"{scenario_id:<16}{n:>8}{wall:>14.2f}{n / wall:>13.0f}{inline_wall:>12.2f}{n / inline_wall:>16.0f}"
-              f"{share:>18}")
-    print("plant step share: time of the plant's own step function (measured inline) over the FMU loop's wall time")
+        print(f"{scenario_id:<16}{n:>8}{wall:>15.2f}{n / wall:>10.0f}{native_wall:>12.3f}{n / native_wall:>12.0f}"
+              f"{inline_wall:>12.2f}{n / inline_wall:>10.0f}{share:>18}")
+    print("pythonfmu: Python master loop on the pythonfmu FMUs; native: native loop on the native FMUs")
+    print("plant step share: time of the plant's own step function (measured inline) over the pythonfmu "
+          "loop's wall time")
 
 
 if __name__ == "__main__":
