@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import dob
 
 
@@ -33,6 +33,7 @@ class DobPiController(Fmi2Slave):
         parameter("u_max", "Real", "V2", "upper saturation limit of u"),
         parameter("anti_windup", "Boolean", "", "anti-windup feedback on the total signal z = e - (u_c - u)/Kp"),
         parameter("observer", "Boolean", "", "use the disturbance observer (false: plain PI, d_hat = 0)"),
+        sample_period(),
     )
 
     def configure(self):

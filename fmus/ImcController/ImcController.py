@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import imc
 
 
@@ -32,6 +32,7 @@ class ImcController(Fmi2Slave):
         parameter("u_min", "Real", "V2", "lower saturation limit of u"),
         parameter("u_max", "Real", "V2", "upper saturation limit of u"),
         parameter("feedforward", "Boolean", "", "cut the feedback path: e_M = 0, u_c = G_C r (SPEC 2.4)"),
+        sample_period(),
     )
 
     def configure(self):

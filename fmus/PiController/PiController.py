@@ -3,7 +3,7 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output
+from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output, sample_period
 from tcpa_fmi.controllers import pi
 
 
@@ -25,6 +25,7 @@ class PiController(Fmi2Slave):
         parameter("u_max", "Real", "V2", "upper saturation limit of u"),
         parameter("anti_windup", "Boolean", "", "use the anti-windup feedback of eq. 16"),
         parameter("sqrt_compensation", "Boolean", "", "output v = sqrt(u) (eq. 13) instead of v = u"),
+        sample_period(),
     )
 
     def configure(self):
