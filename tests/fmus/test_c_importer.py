@@ -6,12 +6,6 @@ native build) dlopens the FMU's linux64 binary, replays its Cross-Check case
 ``<Name>_ref.opt``) and prints the final outputs, which must equal the last row
 of ``<Name>_ref.csv`` to 1e-6 of each signal's range.  The binary must not
 refer to any Python symbol, nor bring an interpreter in with its dependencies.
-
-A block that samples at every communication step (controllers, sensor noise)
-does not reproduce its reference at 1 ms: the references were written by FMPy,
-whose co-simulation steps by the output interval (10 ms), not by the .opt's
-StepSize.  Such a case is an expected failure when the importer does reproduce
-the reference at the reference's own interval, and a failure otherwise.
 """
 
 from __future__ import annotations
@@ -121,13 +115,4 @@ def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(nati
         return {n: abs(final[n] - float(ref[n][-1])) / max(float(np.ptp(ref[n])), 1e-12) for n in outputs}
 
     at_ts = errors(TS)
-    if max(at_ts.values()) <= 1e-6:
-        return
-    # The reference cases are written by FMPy's simulate_fmu, whose co-simulation steps by the
-    # output interval (here 10 ms), not by the StepSize of <Name>_ref.opt: a block that samples at
-    # every communication step (controllers, sensor noise) has a different 1 ms result.
-    interval = float(ref["time"][1] - ref["time"][0])
-    if interval != TS and max(errors(interval).values()) <= 1e-6:
-        pytest.xfail(f"{name}_ref.csv was made with {interval!r} s communication steps, not the .opt's "
-                     f"{TS!r} s (1 ms errors in units of the range: {at_ts})")
-    pytest.fail(f"{name}: final outputs differ from {name}_ref.csv, in units of the range: {at_ts}")
+    assert max(at_ts.values()) <= 1e-6, f"{name}: final outputs differ from {name}_ref.csv, in units of the range: {at_ts}"
