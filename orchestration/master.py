@@ -370,10 +370,11 @@ class _LoopPlan:
             entry["copies"] = [(i,) + self.slots[src] for i, src in enumerate(entry["sources"])]
         self.column_order = [sig for sig in self.slots if sig in recorded]
         self.record = [self.slots[sig] for sig in self.column_order]
-        self.events = []
+        # communication point -> values set there (events sorted by time; two in one step are merged)
+        self.events: dict[int, dict[str, Any]] = {}
         for event in scenario.events:
             k = int(np.ceil(event.time / scenario.step_size - 1e-9))
-            self.events.append((k, event.values))
+            self.events.setdefault(k, {}).update(event.values)
 
     def _apply_event(self, values: dict[str, Any]) -> None:
         per_component: dict[str, dict[str, Any]] = {}
@@ -394,7 +395,7 @@ class _LoopPlan:
         width = len(record)
         flat: list[float] = []
         append = flat.append
-        events = {k: v for k, v in self.events}
+        events = self.events
         for k in range(n_steps + 1):
             t = k * h
             if k in events:
@@ -428,7 +429,7 @@ class _LoopPlan:
         """:meth:`run` with the segments between events in C (:mod:`orchestration.native_loop`)."""
         runner = SegmentRunner(library, self.components, self.record)
         rows = np.empty((n_steps + 1, len(self.record)), dtype=np.float64)
-        events = {k: v for k, v in self.events}  # as run(): the last event of a step wins
+        events = self.events
         boundaries = sorted(k for k in events if 0 <= k <= n_steps)
         begin = 0
         for end in boundaries + [n_steps + 1]:

@@ -88,6 +88,15 @@ def test_events_take_effect_at_their_step(flavor_dirs):
     assert not np.array_equal(a["plant.y"][k + 1:], b["plant.y"][k + 1:])
 
 
+@pytest.mark.parametrize("loop", ["python", "native"])
+def test_two_events_in_one_step_both_apply(loop, flavor_dirs):
+    scenario = shortened(load_scenario("ch3_3_dob"))
+    (event,) = scenario.events
+    split = dataclasses.replace(scenario, events=tuple(Event(EVENT_TIME, {k: v}) for k, v in event.values.items()))
+    assert len(split.events) == 2
+    assert np.array_equal(run(split, flavor_dirs["native"], loop), run(scenario, flavor_dirs["native"], loop))
+
+
 FAILURES = {  # scenario, overrides of its first case, the failure expected
     # an output of the state-only read (the Reference's r = 2e308 after its step at 1 s)
     "state-read": ("ch3_2_step", {"reference.amplitude": 1e308, "reference.offset": 1e308,
