@@ -1,0 +1,275 @@
+"""Run batches of sweep samples in this process or on dask.distributed workers.
+
+The FMUs travel with the work, as bytes in a :class:`SweepJob` scattered once
+to every worker, so workers need tcpa-fmi installed but no shared filesystem.
+On a worker, a :class:`MasterCachePlugin` holds a :class:`MasterCache`: each
+FMU is written to a local folder and loaded once per worker thread, and that
+:class:`~orchestration.master.Master` co-simulates every sample of every batch
+the thread receives (``fmi2Reset`` between runs).  A sample whose run raises
+:class:`~orchestration.errors.SimulationError` (an invalid sampled value the
+FMU rejects) is recorded as failed with the FMU's message; its Master is
+discarded, since an FMU may be unusable after an error, and the next run loads
+a fresh one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import signal
+import tempfile
+import threading
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+from distributed import WorkerPlugin
+
+from orchestration.errors import SimulationError
+from orchestration.master import Master
+from orchestration.results import case_metrics
+from orchestration.scenario import Case, Scenario
+from orchestration.sweep.sampling import Sample, SweepOptionError
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """Everything a worker needs besides its batch: the scenario, its cases and the FMUs as bytes.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    cases : tuple of Case
+        The cases each sample runs, in order.
+    fmus : dict
+        FMU name -> contents of ``<name>.fmu``.
+    """
+
+    scenario: Scenario
+    cases: tuple[Case, ...]
+    fmus: dict[str, bytes] = field(repr=False)
+
+    @cached_property
+    def key(self) -> str:
+        """Hash of the FMUs and the scenario: workers cache one Master per key (and thread)."""
+        digest = hashlib.sha256(repr(self.scenario).encode())
+        for name in sorted(self.fmus):
+            digest.update(name.encode() + b"\0" + hashlib.sha256(self.fmus[name]).digest())
+        return digest.hexdigest()
+
+
+def fmu_hashes(fmus: dict[str, bytes]) -> dict[str, str]:
+    """FMU name -> SHA-256 of its file (recorded in ``sweep.json``, checked by ``--resume``)."""
+    return {name: hashlib.sha256(data).hexdigest() for name, data in sorted(fmus.items())}
+
+
+def read_fmus(scenario: Scenario, fmu_dir: Path) -> dict[str, bytes]:
+    """The bytes of every FMU the scenario names, read from ``fmu_dir``."""
+    return {c.fmu: (Path(fmu_dir) / f"{c.fmu}.fmu").read_bytes() for c in scenario.components.values()}
+
+
+@dataclass(frozen=True)
+class SampleRun:
+    """One sample to run: its draws and, per case name, the parameter values they give."""
+
+    sample: Sample
+    values: dict[str, dict[str, float]]
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Batch ``index``: consecutive samples, the unit of work and of the files under ``parts/``."""
+
+    index: int
+    runs: tuple[SampleRun, ...]
+
+
+def result_row(sample: Sample, case: Case, values: dict[str, float], metrics: dict[str, float],
+               error: str = "") -> dict[str, Any]:
+    """One row of ``samples.csv``: sample, seed, case, its labels, sampled values, metrics, error."""
+    return {"sample": sample.index, "seed": sample.seed, "case": case.name, "labels": dict(case.labels),
+            "values": dict(values), "metrics": dict(metrics), "error": error}
+
+
+class MasterCache:
+    """Masters by (job key, thread): each FMU written to a local folder and instantiated once."""
+
+    def __init__(self) -> None:
+        self._masters: dict[tuple[str, int], Master] = {}
+        self._folders: dict[str, Path] = {}
+        self._lock = threading.Lock()
+
+    def master(self, job: SweepJob) -> Master:
+        """The calling thread's Master for ``job``, created on first use."""
+        key = (job.key, threading.get_ident())
+        if key not in self._masters:
+            self._masters[key] = Master(job.scenario, self._folder(job))
+        return self._masters[key]
+
+    def discard(self, job: SweepJob) -> None:
+        """Close the calling thread's Master for ``job`` (after a failed run)."""
+        master = self._masters.pop((job.key, threading.get_ident()), None)
+        if master is not None:
+            master.close()
+
+    def _folder(self, job: SweepJob) -> Path:
+        with self._lock:
+            if job.key not in self._folders:
+                folder = Path(tempfile.mkdtemp(prefix="tcpa-fmi-sweep-"))
+                for name, data in job.fmus.items():
+                    (folder / f"{name}.fmu").write_bytes(data)
+                self._folders[job.key] = folder
+            return self._folders[job.key]
+
+    def close(self) -> None:
+        """Close every Master and remove the FMU folders."""
+        for master in self._masters.values():
+            master.close()
+        self._masters.clear()
+        for folder in self._folders.values():
+            shutil.rmtree(folder, ignore_errors=True)
+        self._folders.clear()
+
+
+def run_batch_with(cache: MasterCache, job: SweepJob, batch: Batch) -> tuple[int, list[dict[str, Any]]]:
+    """Co-simulate every case of every sample of ``batch``; return (batch index, rows)."""
+    rows = []
+    for run in batch.runs:
+        for case in job.cases:
+            values = run.values[case.name]
+            master = cache.master(job)
+            try:
+                result = master.run_case(Case(case.name, case.labels, {**case.settings, **values}))
+            except SimulationError as exc:
+                logger.info("sample %d, case %s failed: %s", run.sample.index, case.name, exc)
+                cache.discard(job)
+                rows.append(result_row(run.sample, case, values, {}, str(exc)))
+                continue
+            rows.append(result_row(run.sample, case, values, case_metrics(job.scenario, result)))
+    return batch.index, rows
+
+
+class MasterCachePlugin(WorkerPlugin):
+    """A dask worker plugin holding the worker's :class:`MasterCache` (closed on teardown).
+
+    Parameters
+    ----------
+    log_level : int, optional
+        Level set on the worker's ``orchestration`` loggers (the FMU messages of
+        failed samples, which the rows already carry); None leaves the worker's
+        logging as it is.
+    """
+
+    def __init__(self, log_level: int | None = None) -> None:
+        self.log_level = log_level
+        self.cache: MasterCache | None = None
+
+    def setup(self, worker) -> None:
+        if self.log_level is not None:
+            logging.getLogger("orchestration").setLevel(self.log_level)
+        self.cache = MasterCache()
+
+    def teardown(self, worker) -> None:
+        if self.cache is not None:
+            self.cache.close()
+
+
+class IgnoreInterrupt(WorkerPlugin):
+    """Workers of a LocalCluster ignore Ctrl-C: it reaches the whole process group, and the client closes them."""
+
+    def setup(self, worker) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def run_batch(job: SweepJob, batch: Batch, plugin: str) -> tuple[int, list[dict[str, Any]]]:
+    """Task function on a dask worker: run ``batch`` with the worker's cached Masters."""
+    from distributed import get_worker
+
+    try:
+        cache = get_worker().plugins[plugin].cache
+    except KeyError:
+        raise RuntimeError(f"worker plugin {plugin!r} is not registered on this worker") from None
+    return run_batch_with(cache, job, batch)
+
+
+OnBatch = Callable[[int, list[dict[str, Any]]], None]
+"""Called with (batch index, rows) as each batch completes."""
+
+
+def run_serial(job: SweepJob, batches: list[Batch], on_batch: OnBatch) -> None:
+    """Run ``batches`` one after the other in this process (the reference for the distributed runs)."""
+    cache = MasterCache()
+    try:
+        for batch in batches:
+            on_batch(*run_batch_with(cache, job, batch))
+    finally:
+        cache.close()
+
+
+def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBatch,
+                    worker_log_level: int | None = None) -> None:
+    """Run ``batches`` as tasks on the workers of a ``distributed.Client``, handling each as it completes.
+
+    ``worker_log_level`` is passed to :class:`MasterCachePlugin`.
+    """
+    from distributed import as_completed
+
+    if not batches:
+        return
+    plugin = f"tcpa-fmi-sweep-{uuid.uuid4().hex[:8]}"
+    client.register_plugin(MasterCachePlugin(worker_log_level), name=plugin)
+    futures = []
+    try:
+        shared = client.scatter(job, broadcast=True, hash=False)
+        futures = [client.submit(run_batch, shared, batch, plugin, key=f"{plugin}-batch-{batch.index}", pure=False)
+                   for batch in batches]
+        for future in as_completed(futures):
+            on_batch(*future.result())
+    finally:  # best effort: after Ctrl-C or a lost cluster the scheduler may be gone already
+        try:
+            client.cancel(futures)
+            client.unregister_worker_plugin(plugin)
+        except Exception as exc:
+            logger.debug("cleaning up the tasks and plugin %s failed: %s", plugin, exc)
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """A ``distributed.Client`` of an existing cluster (``scheduler`` address) or of a LocalCluster.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        ``tcp://host:port`` of a running ``dask scheduler``.
+    workers : int, optional
+        Worker processes of the LocalCluster (one thread each; default: the cores).
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler)
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or not a scheduler address
+            raise SweepOptionError("--scheduler", scheduler, f"cannot connect: {exc}") from exc
+        with client:
+            yield client
+        return
+    # no dashboard; the scheduler's HTTP endpoints on a free local port (not 8787, which another cluster may hold)
+    with LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
+                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        client.register_plugin(IgnoreInterrupt(), name="tcpa-fmi-ignore-interrupt")
+        yield client

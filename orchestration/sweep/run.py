@@ -1,0 +1,243 @@
+"""Monte Carlo robustness sweep of a scenario: plan the samples, run the batches, write the results.
+
+:func:`run_sweep` checks the sweep against the scenario and its FMUs, draws
+every sample (:mod:`orchestration.sweep.sampling`), cuts them into batches,
+hands the batches not yet on disk to an executor (by default a dask
+LocalCluster, :func:`on_dask`; :func:`~orchestration.sweep.execution.run_serial`
+runs them in this process), stores each batch as it completes
+(:mod:`orchestration.sweep.store`) and finally writes ``samples.csv``,
+``summary.json``, the figures and ``summary.md`` into
+``<out_dir>/<scenario>-sweep/``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from fmpy import read_model_description
+
+from orchestration.master import Master, interfaces_of
+from orchestration.results import atomic_path, write_json
+from orchestration.scenario import Case, Scenario
+from orchestration.sweep.execution import (Batch, OnBatch, SampleRun, SweepJob, dask_client, fmu_hashes, read_fmus,
+                                           run_distributed)
+from orchestration.sweep.figures import plot_sweep
+from orchestration.sweep.sampling import SweepOptionError, Vary, case_values, draw_sample
+from orchestration.sweep.store import SweepStore
+from orchestration.sweep.summary import summarize, summary_markdown, write_samples_csv
+
+logger = logging.getLogger(__name__)
+
+Executor = Callable[[SweepJob, list[Batch], OnBatch], None]
+"""Runs batches and calls ``on_batch(index, rows)`` as each completes."""
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    varies : tuple of Vary
+        The varied parameters (:func:`~orchestration.sweep.sampling.parse_varies`).
+    samples : int
+        Number of samples; each runs every selected case.
+    seed : int
+        Seed of the sweep; sample ``i`` depends on (seed, i) only.
+    cases : tuple of str
+        Names of the cases to run (empty: every case of the scenario).
+    """
+
+    scenario: Scenario
+    varies: tuple[Vary, ...]
+    samples: int
+    seed: int = 0
+    cases: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What a sweep wrote: its folder, the rows of ``samples.csv``, ``summary.json`` and the figures."""
+
+    out_dir: Path
+    rows: list[dict[str, Any]]
+    summary: dict[str, Any]
+    figures: list[Path]
+    ran_batches: int
+    """Batches run by this call (fewer than all when resuming)."""
+
+
+def batch_size(samples: int) -> int:
+    """Samples per batch: about 32 batches, at most 25 samples each."""
+    return max(1, min(25, math.ceil(samples / 32)))
+
+
+def on_dask(scheduler: str | None = None, workers: int | None = None,
+            worker_log_level: int | None = None) -> Executor:
+    """An executor on dask.distributed: the cluster at ``scheduler``, else a LocalCluster of ``workers`` processes.
+
+    ``worker_log_level`` sets the level of the workers' ``orchestration`` loggers
+    (e.g. ``logging.CRITICAL`` to keep a LocalCluster's FMU messages off the terminal).
+    """
+    def execute(job: SweepJob, batches: list[Batch], on_batch: OnBatch) -> None:
+        if not batches:
+            return
+        with dask_client(scheduler, workers) as client:
+            run_distributed(client, job, batches, on_batch, worker_log_level)
+
+    return execute
+
+
+def selected_cases(scenario: Scenario, names: tuple[str, ...]) -> list[Case]:
+    """The scenario's cases named by ``--case`` (all if none), in the scenario's order."""
+    cases = scenario.cases()
+    known = [c.name for c in cases]
+    for name in names:
+        if name not in known:
+            raise SweepOptionError("--case", name, f"not a case of {scenario.id} (cases: {', '.join(known)})")
+    return [c for c in cases if not names or c.name in names]
+
+
+def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
+    """Check that every ``--vary`` names a Real parameter of the scenario's FMUs; return their FMU start values."""
+    scenario = spec.scenario
+    interfaces = interfaces_of(Path(fmu_dir), {c.fmu for c in scenario.components.values()})
+    defaults: dict[str, float | None] = {}
+    for vary in spec.varies:
+        if vary.component not in scenario.components:
+            raise SweepOptionError("--vary", vary.text, f"unknown component {vary.component!r} "
+                                   f"(components of {scenario.id}: {', '.join(scenario.components)})")
+        fmu = scenario.components[vary.component].fmu
+        table = interfaces[fmu]
+        if table.get(vary.parameter) != ("parameter", "Real"):
+            params = [name for name, (causality, kind) in table.items() if (causality, kind) == ("parameter", "Real")]
+            raise SweepOptionError("--vary", vary.text, f"{vary.parameter!r} is not a Real parameter of FMU {fmu} "
+                                   f"(its Real parameters: {', '.join(params)})")
+        for event in scenario.events:
+            if vary.target in event.values:
+                logger.warning("--vary %s: the scenario sets %s to %r at t = %g s; the sampled value holds until then",
+                               vary.text, vary.target, event.values[vary.target], event.time)
+        md = read_model_description(str(Path(fmu_dir) / f"{fmu}.fmu"))
+        start = next(v.start for v in md.modelVariables if v.name == vary.parameter)
+        defaults[vary.target] = None if start is None else float(start)
+    return defaults
+
+
+def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> dict[str, dict[str, float | None]]:
+    """Per case, the value each varied parameter would take without the sweep (preset, scenario, case).
+
+    Raises
+    ------
+    SweepOptionError
+        A ``--vary`` that is not a Real parameter, or a ``pct`` one without a number to scale.
+    MissingFmuError, ScenarioError
+        From :class:`~orchestration.master.Master`.
+    """
+    with Master(spec.scenario, fmu_dir) as master:
+        start = {case.name: master.start_values(case) for case in cases}
+    defaults = check_varies(spec, fmu_dir)
+    nominal: dict[str, dict[str, float | None]] = {}
+    for case in cases:
+        values = {}
+        for vary in spec.varies:
+            value = start[case.name][vary.component].get(vary.parameter, defaults[vary.target])
+            if vary.kind == "pct" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                raise SweepOptionError("--vary", vary.text, f"case {case.name}: {vary.target} has no number to "
+                                       f"vary by a percentage (value {value!r})")
+            values[vary.target] = None if value is None else float(value)
+        nominal[case.name] = values
+    return nominal
+
+
+def plan_batches(spec: SweepSpec, cases: list[Case], nominal: dict[str, dict[str, float | None]],
+                 size: int) -> list[Batch]:
+    """Every sample with its per-case values, cut into batches of ``size`` consecutive samples."""
+    runs = []
+    for index in range(spec.samples):
+        sample = draw_sample(spec.varies, spec.seed, index)
+        runs.append(SampleRun(sample, {c.name: case_values(spec.varies, sample, nominal[c.name]) for c in cases}))
+    return [Batch(b, tuple(runs[start:start + size])) for b, start in enumerate(range(0, len(runs), size))]
+
+
+def sweep_config(spec: SweepSpec, cases: list[Case], fmus: dict[str, bytes], size: int) -> dict[str, Any]:
+    """The identity of a sweep, stored in ``sweep.json`` and compared by ``--resume``."""
+    anywhere = dataclasses.replace(spec.scenario, path=Path(spec.scenario.id))
+    return {"scenario": spec.scenario.id, "scenario_sha256": hashlib.sha256(repr(anywhere).encode()).hexdigest(),
+            "vary": [v.text for v in spec.varies], "samples": spec.samples, "seed": spec.seed,
+            "cases": [c.name for c in cases], "batch_size": size, "fmus": fmu_hashes(fmus)}
+
+
+def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor | None = None,
+              resume: bool = False, progress: Callable[[int, int], None] | None = None) -> SweepResult:
+    """Run a Monte Carlo sweep and write ``<out_dir>/<scenario>-sweep/``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    fmu_dir : Path
+        Folder of the built FMUs; they are shipped to the workers as bytes.
+    out_dir : Path
+        Results root.
+    executor : callable, optional
+        Runs the batches (default: :func:`on_dask` on a LocalCluster over the cores).
+    resume : bool
+        Keep the batches a previous, interrupted run of the same sweep completed and run the rest.
+    progress : callable, optional
+        Called with (samples done, samples in total) at the start and after each batch.
+
+    Raises
+    ------
+    SweepOptionError
+        A malformed option, or ``--resume`` of a different sweep.
+    MissingFmuError, ScenarioError
+        Missing FMUs, or a scenario that does not fit them.
+    """
+    if spec.samples < 1:
+        raise SweepOptionError("--samples", spec.samples, "must be at least 1")
+    if spec.seed < 0:
+        raise SweepOptionError("--seed", spec.seed, "must be >= 0")
+    scenario = spec.scenario
+    cases = selected_cases(scenario, spec.cases)
+    nominal = nominal_values(spec, cases, fmu_dir)
+    fmus = read_fmus(scenario, fmu_dir)
+    size = batch_size(spec.samples)
+    config = sweep_config(spec, cases, fmus, size)
+    batches = plan_batches(spec, cases, nominal, size)
+    store = SweepStore(Path(out_dir) / f"{scenario.id}-sweep")
+    done = store.start(config, resume)
+    pending = [b for b in batches if b.index not in done]
+    finished = sum(len(b.runs) for b in batches if b.index in done)
+
+    def on_batch(index: int, rows: list[dict[str, Any]]) -> None:
+        nonlocal finished
+        store.write_batch(index, rows)
+        done[index] = rows
+        finished += len(batches[index].runs)
+        if progress is not None:
+            progress(finished, spec.samples)
+
+    if progress is not None:
+        progress(finished, spec.samples)
+    logger.info("%s: %d of %d batches to run", store.folder, len(pending), len(batches))
+    (executor or on_dask())(SweepJob(scenario, tuple(cases), fmus), pending, on_batch)
+    rows = [row for b in batches for row in done[b.index]]
+    return write_outputs(store.folder, spec, cases, config, rows, len(pending))
+
+
+def write_outputs(folder: Path, spec: SweepSpec, cases: list[Case], config: dict[str, Any],
+                  rows: list[dict[str, Any]], ran_batches: int) -> SweepResult:
+    """Write samples.csv, summary.json, the figures and summary.md of a completed sweep."""
+    write_samples_csv(folder / "samples.csv", spec.scenario, spec.varies, rows)
+    summary = summarize(spec.scenario, cases, spec.varies, config, rows)
+    write_json(folder / "summary.json", summary)
+    figures = plot_sweep(spec.scenario, cases, spec.varies, rows, folder)
+    with atomic_path(folder / "summary.md") as tmp:
+        tmp.write_text(summary_markdown(summary, spec.scenario, figures), encoding="utf-8")
+    return SweepResult(folder, rows, summary, figures, ran_batches)

@@ -1,0 +1,165 @@
+"""A completed sweep's tables: ``samples.csv``, ``summary.json`` and ``summary.md``.
+
+Rows are those of :func:`orchestration.sweep.execution.result_row`, one per
+sample and case.  Statistics of a metric use the successful runs with a finite
+value (``n`` says how many); a thesis claim is evaluated per sample on that
+sample's cases, exactly as ``tcpa-fmi run`` evaluates it on a run, and its
+fraction is over the samples whose cases it needs all ran.  A claim bounding
+every case it names (``below``, ``above``) is evaluated on those of its cases
+the sweep runs (``note`` says so); a trend or ratio claim needs all of them.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orchestration.claims import evaluate_claim
+from orchestration.results import atomic_path
+from orchestration.scenario import Case, Claim, Scenario
+from orchestration.sweep.sampling import Vary
+
+STATISTICS = ("mean", "std", "min", "p5", "p50", "p95", "max")
+
+
+def statistics(values: list[float]) -> dict[str, Any]:
+    """n and mean, std (sample, ddof = 1), min, p5, p50, p95, max of the finite ``values`` (None if none)."""
+    x = np.array([v for v in values if math.isfinite(v)], dtype=float)
+    if not x.size:
+        return {"n": 0, **{k: None for k in STATISTICS}}
+    p5, p50, p95 = np.percentile(x, [5, 50, 95])
+    return {"n": int(x.size), "mean": float(x.mean()), "std": float(x.std(ddof=1)) if x.size > 1 else 0.0,
+            "min": float(x.min()), "p5": float(p5), "p50": float(p50), "p95": float(p95), "max": float(x.max())}
+
+
+def needed_cases(claim: Claim, cases: list[Case]) -> list[str]:
+    """Names of the cases of ``cases`` a claim reads (its ``where`` cases and, for ratios, their partners)."""
+    def matches(case: Case, where: dict[str, Any]) -> bool:
+        return all(case.labels.get(axis) == value for axis, value in where.items())
+
+    selected = [c for c in cases if matches(c, claim.where)]
+    names = [c.name for c in selected]
+    if claim.check.startswith("ratio"):
+        for c in selected:
+            names += [p.name for p in cases if p.labels == {**c.labels, **claim.versus} and p.name not in names]
+    return names
+
+
+def claim_fractions(scenario: Scenario, cases: list[Case], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per thesis claim: in how many samples it still holds, of how many it could be evaluated on."""
+    by_sample: dict[int, dict[str, dict[str, Any]]] = {}
+    for row in rows:
+        by_sample.setdefault(row["sample"], {})[row["case"]] = row
+    swept = {c.name for c in cases}
+    out = []
+    for claim in scenario.claims:
+        entry = {"thesis": claim.thesis, "metric": claim.metric, "check": claim.check, "where": claim.where,
+                 "holds": 0, "evaluated": 0, "fraction": None}
+        named = needed_cases(claim, scenario.cases())
+        needed = [n for n in named if n in swept]
+        partial = claim.check in ("below", "above")  # an every-case bound also holds or not on a subset
+        if not needed or (len(needed) < len(named) and not partial):
+            missing = [n for n in named if n not in swept]
+            shown = ", ".join(missing[:3]) + (", ..." if len(missing) > 3 else "")
+            entry["note"] = (f"not evaluated: needs {len(missing)} case(s) not in the sweep ({shown})" if missing
+                             else "not evaluated: no case matches")
+            out.append(entry)
+            continue
+        if len(needed) < len(named):
+            entry["note"] = f"on the {len(needed)} of its {len(named)} cases in the sweep"
+        for sample_rows in by_sample.values():
+            if any(sample_rows[n]["error"] for n in needed):
+                continue
+            entries = [{"case": n, **sample_rows[n]["labels"], "metrics": sample_rows[n]["metrics"]} for n in needed]
+            entry["evaluated"] += 1
+            entry["holds"] += evaluate_claim(claim, entries).agrees
+        if entry["evaluated"]:
+            entry["fraction"] = entry["holds"] / entry["evaluated"]
+        out.append(entry)
+    return out
+
+
+def summarize(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], config: dict[str, Any],
+              rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The contents of ``summary.json``."""
+    failed = [r for r in rows if r["error"]]
+    metrics = {}
+    for case in cases:
+        ok = [r for r in rows if r["case"] == case.name and not r["error"]]
+        metrics[case.name] = {m.name: statistics([r["metrics"][m.name] for r in ok]) for m in scenario.metrics}
+    return {
+        "scenario": scenario.id,
+        "samples": config["samples"],
+        "seed": config["seed"],
+        "vary": [v.text for v in varies],
+        "cases": [c.name for c in cases],
+        "runs": len(rows),
+        "failed_runs": len(failed),
+        "failed_samples": len({r["sample"] for r in failed}),
+        "metrics": metrics,
+        "claims": claim_fractions(scenario, cases, rows),
+        "failures": [{"sample": r["sample"], "case": r["case"], "values": r["values"], "error": r["error"]}
+                     for r in failed[:20]],
+    }
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return str(value)
+
+
+def write_samples_csv(path: Path, scenario: Scenario, varies: tuple[Vary, ...], rows: list[dict[str, Any]]) -> None:
+    """``samples.csv``: sample, seed, case, the case's axis labels, every sampled value, every metric, error.
+
+    Values carry 17 significant digits (Python's repr); a missing or non-finite value is an empty cell;
+    an error message is written on one line.
+    """
+    axes = list(scenario.axes)
+    targets = [v.target for v in varies]
+    names = [m.name for m in scenario.metrics]
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow(["sample", "seed", "case", *axes, *targets, *names, "error"])
+        for r in rows:
+            writer.writerow([r["sample"], r["seed"], r["case"], *(_cell(r["labels"].get(a, "")) for a in axes),
+                             *(_cell(r["values"][t]) for t in targets),
+                             *(_cell(r["metrics"].get(n, math.nan)) for n in names), " ".join(r["error"].split())])
+
+
+def _number(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.4g}"
+
+
+def summary_markdown(summary: dict[str, Any], scenario: Scenario, figures: list[Path]) -> str:
+    """``summary.md``: what was varied, median [p5, p95] of each metric per case, claims, failures, figures."""
+    names = [m.name for m in scenario.metrics]
+    lines = [f"# Robustness sweep of {scenario.id}", "",
+             f"{summary['samples']} samples (seed {summary['seed']}) of "
+             + ", ".join(f"`{v}`" for v in summary["vary"])
+             + f"; {len(summary['cases'])} case(s) each, {summary['runs']} runs, "
+             f"{summary['failed_runs']} failed (in {summary['failed_samples']} samples).", "",
+             "## Metrics: median [5th, 95th percentile]", "",
+             "| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    for case, stats in summary["metrics"].items():
+        cells = [f"{_number(s['p50'])} [{_number(s['p5'])}, {_number(s['p95'])}]" for s in stats.values()]
+        lines.append(f"| {case} | " + " | ".join(cells) + " |")
+    lines += ["", "## Thesis claims: samples in which each still holds", "", "| claim | holds |", "|---|---|"]
+    for c in summary["claims"]:
+        if c["fraction"] is None:
+            held = c.get("note", "not evaluated: every sample failed in a case it needs")
+        else:
+            held = f"{c['holds']} of {c['evaluated']} ({100 * c['fraction']:.1f} %)"
+            held += f", {c['note']}" if "note" in c else ""
+        thesis = c["thesis"].replace("|", "\\|")  # "|r - y|" would end the table cell
+        lines.append(f"| {thesis} | {held} |")
+    if summary["failures"]:
+        lines += ["", "## Failed runs (first few)", ""]
+        lines += [f"- sample {f['sample']}, {f['case']}: {f['error']}" for f in summary["failures"][:5]]
+    if figures:
+        lines += ["", "## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
+    return "\n".join(lines) + "\n"
