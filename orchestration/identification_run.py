@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from orchestration.results import atomic_path  # noqa: E402
 from tcpa_fmi.identification.data import read_pulse_response  # noqa: E402
 from tcpa_fmi.identification.fit import simulate  # noqa: E402
-from tcpa_fmi.identification.n4sid import Identification, identify  # noqa: E402
+from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION, Identification, identify  # noqa: E402
 from tcpa_fmi.identification.preset_file import write_plant_preset  # noqa: E402
 
 
@@ -28,15 +28,17 @@ class IdentifyResult:
 
 
 def identify_file(data_path: Path, order: int, preset_path: Path, plot_path: Path,
-                  columns: Mapping[str, str] | None = None) -> IdentifyResult:
+                  columns: Mapping[str, str] | None = None, decimation: int = DEFAULT_DECIMATION) -> IdentifyResult:
     """Identify G of order ``order`` from ``data_path``; write the preset and the plot.
+
+    ``decimation`` is that of the N4SID step (see :func:`tcpa_fmi.identification.n4sid.identify`).
 
     The data is read and checked first (``IdentificationDataError`` names the
     row or column), the model identified second, and only then are files
     written, each atomically: bad input writes nothing.
     """
     data = read_pulse_response(data_path, columns)
-    result = identify(data, order, numerator_degree=0)
+    result = identify(data, order, decimation=decimation, numerator_degree=0)
     y_hat = simulate(result.params, data.time, data.v)
     fig, (ax_y, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
     ax_y.plot(data.time, data.y, linewidth=0.8, label="measured y")
@@ -48,14 +50,14 @@ def identify_file(data_path: Path, order: int, preset_path: Path, plot_path: Pat
     ax_v.set_ylabel("voltage v [V]")
     ax_v.set_xlabel("time [s]")
     ax_v.grid(True, alpha=0.3)
-    fig.suptitle(f"{Path(data_path).name}: identified order-{order} Hammerstein model", fontsize=10)
+    fig.suptitle(f"{Path(data_path).name}: identified order-{order} Hammerstein model ({result.method})", fontsize=10)
     fig.tight_layout()
     plot_path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(plot_path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     preset_path.parent.mkdir(parents=True, exist_ok=True)
-    write_plant_preset(preset_path, result.params, result.fit_pct, data_path)
+    write_plant_preset(preset_path, result.params, result.fit_pct, data_path, result.method, result.n4sid_problem)
     return IdentifyResult(result, preset_path, plot_path)
 
 

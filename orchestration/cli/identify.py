@@ -8,12 +8,25 @@ from pathlib import Path
 from rich.console import Console
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 1")
+    return value
+
+
 def register(sub) -> None:
     p = sub.add_parser("identify", help="identify G(s) from a pulse-response CSV (time, v, y) and write a preset")
     p.add_argument("data", type=Path, help="CSV with columns time [s], v [V], y [%%]")
     p.add_argument("--order", type=int, required=True, choices=(1, 2, 3), help="order of G(s)")
     p.add_argument("--out", type=Path, help="preset file to write (default: DATA with suffix .preset.toml)")
     p.add_argument("--plot", type=Path, help="comparison figure (default: DATA with suffix .fit.png)")
+    p.add_argument("--decimate", type=positive_int, default=None, metavar="N",
+                   help="decimate the record by N before the N4SID step (default 10: 10 ms for 1 ms data)")
     p.add_argument("--column", action="append", default=[], metavar="NAME=CSVCOLUMN",
                    help="read v or y from another column, e.g. v=reference.r y=plant.y (FMPy results)")
     p.set_defaults(execute=execute)
@@ -22,6 +35,7 @@ def register(sub) -> None:
 def execute(args: argparse.Namespace) -> int:
     from orchestration.identification_run import identify_file
     from tcpa_fmi.identification.data import IdentificationDataError
+    from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION
 
     columns = {}
     for item in args.column:
@@ -31,11 +45,16 @@ def execute(args: argparse.Namespace) -> int:
         columns[name] = column
     preset = args.out or args.data.with_suffix(".preset.toml")
     plot = args.plot or args.data.with_suffix(".fit.png")
-    result = identify_file(args.data, args.order, preset, plot, columns or None)
-    p = result.identification.params
+    decimation = args.decimate or DEFAULT_DECIMATION
+    result = identify_file(args.data, args.order, preset, plot, columns or None, decimation)
+    ident = result.identification
+    p = ident.params
     coefficients = ", ".join(f"{k} = {getattr(p, k):.6g}" for k in ("a0", "a1", "a2", "b0", "b1", "b2"))
-    console = Console()
+    console = Console(highlight=False, soft_wrap=True)
     console.print(f"order {p.order}: {coefficients}")
+    console.print(f"method {ident.method} (N4SID decimation {ident.decimation})", markup=False)
+    if ident.n4sid_problem:
+        console.print(f"  N4SID model not used: {ident.n4sid_problem}", markup=False)
     console.print(f"fit ratio {result.identification.fit_pct:.2f} %")
     console.print(f"preset {result.preset} (use with `tcpa-fmi build --preset` or `tcpa-fmi run --preset`)")
     console.print(f"figure {result.plot}")

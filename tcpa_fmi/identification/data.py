@@ -102,7 +102,7 @@ def from_arrays(time, v, y, source: str = "<array>") -> PulseResponse:
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             raise IdentificationDataError(
-                f"{source}: index {bad[0]}, column '{name}': value {a[bad[0]]!r} is not a finite number"
+                f"{source}: index {bad[0]}, column '{name}': value {float(a[bad[0]])} is not a finite number"
             )
         arrays[name] = a
     lengths = {name: len(a) for name, a in arrays.items()}
@@ -213,8 +213,8 @@ def _check(arrays, label: str, lines, row_word: str, names: Mapping[str, str] | 
     if bad.size:
         k = bad[0] + 1
         raise IdentificationDataError(
-            f"{label}: {row_word} {lines[k]}, column '{names['time']}': time {t[k]!r} does not "
-            f"increase (previous {t[k - 1]!r})"
+            f"{label}: {row_word} {lines[k]}, column '{names['time']}': time {float(t[k])!r} does not "
+            f"increase (previous {float(t[k - 1])!r})"
         )
     dt = (t[-1] - t[0]) / (len(t) - 1)
     bad = np.flatnonzero(np.abs(steps - dt) > TIME_TOLERANCE * dt)
@@ -222,11 +222,11 @@ def _check(arrays, label: str, lines, row_word: str, names: Mapping[str, str] | 
         k = bad[0] + 1
         raise IdentificationDataError(
             f"{label}: {row_word} {lines[k]}, column '{names['time']}': time step "
-            f"{steps[k - 1]!r} s differs from the mean step {dt!r} s by more than "
+            f"{float(steps[k - 1]):.6g} s differs from the mean step {float(dt):.6g} s by more than "
             f"{TIME_TOLERANCE:.0%}: time must be uniform"
         )
     if np.ptp(arrays["v"] ** 2) == 0.0:
         raise IdentificationDataError(
-            f"{label}: column '{names['v']}' is constant ({arrays['v'][0]!r} V): u = v^2 does not "
+            f"{label}: column '{names['v']}' is constant ({float(arrays['v'][0])!r} V): u = v^2 does not "
             "excite the plant, nothing can be identified"
         )

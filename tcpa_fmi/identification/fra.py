@@ -84,7 +84,7 @@ def normalised_gain_db(gain: float, offset: float) -> float:
 def excitation_frequencies(f_min: float = 0.01, f_max: float = 1.0, n: int = 21) -> np.ndarray:
     """``n`` log-spaced frequencies [Hz] from ``f_min`` to ``f_max`` (thesis 2.3: 21 in 0.01..1 Hz)."""
     if not 0.0 < f_min < f_max or n < 2:
-        raise ValueError(f"need 0 < f_min < f_max and n >= 2, got {f_min}, {f_max}, {n}")
+        raise ValueError(f"need 0 < f_min < f_max and n >= 2, got {float(f_min):g}, {float(f_max):g}, {n}")
     return np.logspace(math.log10(f_min), math.log10(f_max), n)
 
 
@@ -166,7 +166,8 @@ def analyse(t, v, y, f: float, amplitude: float, offset: float, settle_periods: 
     length = int(round(measure_periods / (f * dt)))
     if start + length > t.size:
         raise ValueError(
-            f"record of {t[-1] - t[0]:.3f} s is too short for {settle_periods} + {measure_periods} periods at {f} Hz"
+            f"record of {t[-1] - t[0]:.3f} s is too short for {settle_periods} + {measure_periods} periods "
+            f"at {float(f):g} Hz"
         )
     edges = [start + int(round(m * length / measure_periods)) for m in range(measure_periods + 1)]
     v_m = np.array([_coefficient(t[a:b], v[a:b], f) for a, b in zip(edges[:-1], edges[1:])])
@@ -175,7 +176,8 @@ def analyse(t, v, y, f: float, amplitude: float, offset: float, settle_periods: 
     v1 = _coefficient(t[window], v[window], f)
     y1 = _coefficient(t[window], y[window], f)
     if abs(abs(v1) - amplitude) > 0.02 * amplitude:
-        raise ValueError(f"v has a first harmonic of {abs(v1):.4g} V at {f} Hz, not the stated amplitude {amplitude} V")
+        raise ValueError(f"v has a first harmonic of {abs(v1):.4g} V at {float(f):g} Hz, "
+                         f"not the stated amplitude {float(amplitude):g} V")
     h = y1 / v1
     coherence = abs(np.sum(np.conj(v_m) * y_m)) ** 2 / (np.sum(np.abs(v_m) ** 2) * np.sum(np.abs(y_m) ** 2))
     gain = abs(h)

@@ -2,7 +2,8 @@
 
 The thesis (sections 3.3.2, 3.4.2) identified a discrete-time state-space
 model with MATLAB's ``n4sid`` and converted it to continuous time assuming a
-zero-order hold.  This module does the same, in three steps:
+zero-order hold.  This module does the same, in steps 1-3 below, refines
+the result (step 4) and falls back to a direct continuous-time estimate (step 5):
 
 1. **Subspace step (A, C).**  Block Hankel matrices of past/future inputs and
    outputs (``block_rows`` = i block rows each), the LQ decomposition of
@@ -26,12 +27,25 @@ zero-order hold.  This module does the same, in three steps:
    (:func:`scipy.linalg.logm`), the exact inverse of the ZOH discretisation;
    then the transfer function.  python-control 0.10 has no ``d2c``.
 
-4. **Output-error refinement** (:func:`refine`, default on): Levenberg-Marquardt
-   on the simulation error of the full-rate record, started from step 3.  For
+4. **Output-error refinement** (:func:`refine`, default on): minimum of the
+   simulation error of the full-rate record, started from step 3, reached by
+   SRIVC iterations (step 5's method) and a Levenberg-Marquardt polish.  For
    ``ch3_2`` with 0.01 % noise the N4SID mechanical pair is 5-60 % off (it moves
    y by only ~0.02 %): subspace estimates are consistent but not efficient.
    With ``numerator_degree=0`` (the thesis's b0 / (s^n + ...)) the refined poles
    come within 2 %; ``refine_output_error=False`` gives the plain N4SID model.
+
+5. **Fallback: SRIVC** (:mod:`tcpa_fmi.identification.srivc`).  When step 3 has
+   no answer (a discrete pole on the closed negative real axis: a weakly excited
+   fast mode that the noise pushed across, e.g. 0.9975, 0.8239, -0.8285 at
+   10 ms for a thermal pole at -0.25 1/s, a mechanical pair at -25 +/- 10j 1/s
+   and 0.01 % sensor noise on 160 s of 1 kHz pulses; the order-3 test case in
+   ``tests/tcpa_fmi/test_identification_matrix.py``) or the continuous model
+   is unstable, G(s) is estimated directly in continuous time by the refined
+   instrumental-variable method SRIVC, started from the N4SID poles that do
+   map (the others replaced by a fast real pole), then refined as in step 4.  :attr:`Identification.method` says which path
+   was taken and :attr:`Identification.n4sid_problem` why.  Another
+   ``decimation`` (CLI ``--decimate``) may also give N4SID a valid model.
 
 Why this is implemented here rather than taken from PyPI: python-control has
 no N4SID; ``nfoursid`` (maintained) always estimates a feedthrough D, wants
@@ -62,6 +76,7 @@ from scipy import linalg, optimize, signal
 
 from tcpa_fmi.identification.data import IdentificationDataError, PulseResponse, check_length
 from tcpa_fmi.identification.fit import model_fit, simulate_u
+from tcpa_fmi.identification.srivc import SrivcError, srivc
 from tcpa_fmi.models.hammerstein import HammersteinParams
 
 logger = logging.getLogger(__name__)
@@ -73,8 +88,31 @@ DEFAULT_DECIMATION = 10
 DEFAULT_BLOCK_ROWS = 20
 
 
+#: Values of :attr:`Identification.method`.
+METHOD_N4SID = "N4SID + ZOH d2c"
+METHOD_N4SID_REFINED = "N4SID + ZOH d2c + output-error refinement"
+METHOD_SRIVC = "SRIVC (direct continuous-time)"
+METHOD_SRIVC_REFINED = "SRIVC + output-error refinement"
+
+
 class IdentificationError(ValueError):
     """The identification failed numerically (no valid model of the requested order)."""
+
+
+class NoZohEquivalentError(IdentificationError):
+    """A discrete model has no real continuous-time ZOH equivalent (pole on the closed negative real axis)."""
+
+
+def plain_numbers(values, digits: int = 4) -> str:
+    """``values`` as comma-separated plain numbers for messages, e.g. ``0.9975, -46.06+10.62j``."""
+    parts = []
+    for x in np.atleast_1d(np.asarray(values)):
+        x = complex(x)
+        if x.imag == 0.0:
+            parts.append(f"{x.real:.{digits}g}")
+        else:
+            parts.append(f"{x.real:.{digits}g}{x.imag:+.{digits}g}j")
+    return ", ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -102,15 +140,26 @@ class Identification:
         The discrete-time model at the identification sample time.
     source : str
         Record the model was identified from.
-    n4sid_params : HammersteinParams
-        The N4SID + ZOH model before the output-error refinement.
+    n4sid_params : HammersteinParams or None
+        The N4SID + ZOH model before the output-error refinement; None if it
+        had no valid continuous equivalent (then ``n4sid_problem`` says why).
+    method : str
+        The path taken, one of :data:`METHOD_N4SID`, :data:`METHOD_N4SID_REFINED`,
+        :data:`METHOD_SRIVC`, :data:`METHOD_SRIVC_REFINED`.
+    n4sid_problem : str or None
+        Why the N4SID model was not used (None if it was).
+    decimation : int
+        Decimation of the record for the subspace step.
     """
 
     params: HammersteinParams
     fit_pct: float
     discrete: DiscreteModel
     source: str
-    n4sid_params: HammersteinParams
+    n4sid_params: HammersteinParams | None
+    method: str = METHOD_N4SID_REFINED
+    n4sid_problem: str | None = None
+    decimation: int = DEFAULT_DECIMATION
 
     @property
     def poles(self) -> np.ndarray:
@@ -174,15 +223,15 @@ def d2c_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.nda
 
     Raises
     ------
-    IdentificationError
+    NoZohEquivalentError
         If A has an eigenvalue on the closed negative real axis (no real
-        continuous equivalent exists: use less decimation or a lower order).
+        continuous equivalent exists) or the matrix logarithm is complex.
     """
     eig = linalg.eigvals(a)
     if np.any((np.abs(eig.imag) < 1e-12 * np.maximum(1.0, np.abs(eig))) & (eig.real <= 0.0)):
-        raise IdentificationError(
-            f"discrete pole(s) {np.round(eig, 6)} on the negative real axis: no continuous "
-            "ZOH equivalent; reduce the decimation or the order"
+        raise NoZohEquivalentError(
+            f"discrete pole(s) {plain_numbers(eig)} at dt = {float(dt):g} s: one is on the closed negative "
+            "real axis, so there is no continuous ZOH equivalent"
         )
     n = a.shape[0]
     aug = np.zeros((n + 1, n + 1))
@@ -191,7 +240,7 @@ def d2c_zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.nda
     log = linalg.logm(aug) / dt
     if np.iscomplexobj(log):
         if np.max(np.abs(log.imag)) > 1e-8 * max(1.0, np.max(np.abs(log.real))):
-            raise IdentificationError("the matrix logarithm is complex: no real continuous ZOH equivalent")
+            raise NoZohEquivalentError("the matrix logarithm is complex: no real continuous ZOH equivalent")
         log = log.real
     return log[:n, :n], log[:n, n:]
 
@@ -256,7 +305,7 @@ def _factors(params: HammersteinParams, numerator_degree: int) -> tuple[np.ndarr
     n = params.order
     roots = np.roots(params.denominator)
     if np.any(roots.real >= 0.0):
-        raise IdentificationError(f"unstable or marginal pole(s) {np.round(roots, 6)}: cannot refine")
+        raise IdentificationError(f"unstable or marginal pole(s) {plain_numbers(roots, 6)} 1/s: cannot refine")
     x = []
     if n in (1, 3):
         real = roots[np.abs(roots.imag) <= 1e-12 * np.abs(roots)].real
@@ -285,23 +334,47 @@ def _from_factors(order: int, x: np.ndarray, scale: float) -> HammersteinParams:
     return HammersteinParams(order=order, a0=a[0], a1=a[1], a2=a[2], b0=b[0], b1=b[1], b2=b[2], y0=0.0)
 
 
+def _least_squares(params: HammersteinParams, dt: float, u: np.ndarray, y: np.ndarray, m: int) -> HammersteinParams:
+    """Levenberg-Marquardt on the simulation error over the factors of :func:`_factors`, from ``params``."""
+    order = params.order
+    norm = np.linalg.norm(y - y.mean()) or 1.0
+    start, scale = _factors(params, m)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            r = (simulate_u(_from_factors(order, x, scale), dt, u) - y) / norm
+        return np.where(np.isfinite(r), r, 1e3)
+
+    result = optimize.least_squares(residual, start, method="lm", xtol=1e-10, ftol=1e-10)
+    logger.debug("Levenberg-Marquardt: %d evaluations, %s", result.nfev, result.message)
+    return _from_factors(order, result.x, scale)
+
+
 def refine(params: HammersteinParams, dt: float, u, y, numerator_degree: int | None = None) -> HammersteinParams:
     """Output-error refinement of G(s): minimise ||y - G[u]|| over the poles and numerator.
 
-    Levenberg-Marquardt (:func:`scipy.optimize.least_squares`, finite
-    differences) over log factor coefficients of the denominator and the
-    numerator coefficients (see :func:`_factors`), started from ``params``; the
-    model is simulated exactly as the fit ratio does it (ZOH at ``dt`` [s], at
-    rest at the start).  For white measurement noise this is the
-    maximum-likelihood estimate (what MATLAB's ``ssest``/``tfest`` do after an
-    ``n4sid`` start); the subspace estimate is consistent but not efficient,
+    The model is simulated exactly as the fit ratio does it (ZOH at ``dt``
+    [s], at rest at the start).  For white measurement noise the minimiser is
+    the maximum-likelihood estimate (what MATLAB's ``ssest``/``tfest`` do after
+    an ``n4sid`` start); the subspace estimate is consistent but not efficient,
     and weakly excited fast modes (the mechanical pair of ``ch3_2``, about
-    0.02 % of y) need this step to come within a few percent.
+    0.02 % of y) need this step to come within a few percent.  Two stages:
+
+    1. SRIVC (:func:`tcpa_fmi.identification.srivc.srivc`) from the poles of
+       ``params``: a fixed-point iteration of linear instrumental-variable
+       steps whose fixed point is, for white noise, the output-error optimum.
+       It crosses the flat valley in which weakly excited fast poles lie in a
+       few tens of cheap steps, where a gradient method from a poor N4SID start
+       needs hundreds of simulations of the record (tens of seconds).
+    2. Levenberg-Marquardt (:func:`scipy.optimize.least_squares`, finite
+       differences) from the SRIVC model, over log factor coefficients of the
+       denominator and the numerator coefficients (see :func:`_factors`): the
+       exact optimum of the ZOH simulation error.
 
     Parameters
     ----------
     params : HammersteinParams
-        Starting model (the N4SID estimate), stable.
+        Starting model (the N4SID or SRIVC estimate), stable.
     dt : float
         Sample time of ``u`` and ``y`` [s].
     u : array_like
@@ -316,28 +389,57 @@ def refine(params: HammersteinParams, dt: float, u, y, numerator_degree: int | N
     Returns
     -------
     HammersteinParams
-        The refined model, or ``params`` if refinement did not lower the error.
+        The refined model, or ``params`` if refinement did not lower the error
+        (judged when the numerator structure is that of ``params``).
     """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     order = params.order
     m = order - 1 if numerator_degree is None else numerator_degree
     if not 0 <= m < order:
-        raise ValueError(f"numerator_degree = {numerator_degree!r} must be in 0..{order - 1}")
-    norm = np.linalg.norm(y - y.mean()) or 1.0
-    start, scale = _factors(params, m)
+        raise ValueError(f"numerator_degree = {numerator_degree} must be in 0..{order - 1}")
+    _factors(params, m)  # a stable start with a real slow pole, or IdentificationError
+    start = params
+    try:
+        start = srivc(u, y, dt, np.roots(params.denominator), m).params
+        _factors(start, m)
+    except (SrivcError, IdentificationError) as exc:
+        logger.warning("SRIVC stage failed (%s); Levenberg-Marquardt from the starting model", exc)
+        start = params
+    refined = _least_squares(start, dt, u, y, m)
+    if m == order - 1:
+        errors = [np.sum((simulate_u(p, dt, u) - y) ** 2) for p in (refined, params)]
+        if errors[0] > errors[1]:
+            logger.warning("output-error refinement did not lower the error; keeping the starting model")
+            return params
+    return refined
 
-    def residual(x: np.ndarray) -> np.ndarray:
-        with np.errstate(all="ignore"):
-            r = (simulate_u(_from_factors(order, x, scale), dt, u) - y) / norm
-        return np.where(np.isfinite(r), r, 1e3)
 
-    result = optimize.least_squares(residual, start, method="lm", xtol=1e-10, ftol=1e-10)
-    if m == order - 1 and np.sum(result.fun**2) > np.sum(residual(start) ** 2):
-        logger.warning("output-error refinement did not lower the error; keeping the N4SID model")
-        return params
-    logger.debug("refinement: %d evaluations, %s", result.nfev, result.message)
-    return _from_factors(order, result.x, scale)
+def srivc_start_poles(model: DiscreteModel) -> np.ndarray:
+    """Continuous start poles for SRIVC from a discrete model without a ZOH equivalent [1/s].
+
+    Each discrete pole z off the closed negative real axis maps to log(z) / dt
+    (a slow thermal pole near z = 1 does); each one on it (a noise-driven fast mode)
+    is replaced by a fast real pole at -1 / (2 dt), half the decimated sample rate.
+    """
+    eig = linalg.eigvals(model.a)
+    on_axis = (np.abs(eig.imag) < 1e-12 * np.maximum(1.0, np.abs(eig))) & (eig.real <= 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mapped = np.log(eig.astype(complex)) / model.dt
+    fast = -1.0 / (2.0 * model.dt)
+    return np.where(on_axis, fast, mapped)
+
+
+def _n4sid_params(model: DiscreteModel) -> tuple[HammersteinParams | None, str | None]:
+    """The continuous N4SID model, or None and the reason it is unusable (no ZOH equivalent, unstable)."""
+    try:
+        params = continuous_params(model)
+    except NoZohEquivalentError as exc:
+        return None, str(exc)
+    poles = np.roots(params.denominator)
+    if np.any(poles.real >= 0.0):
+        return None, f"the continuous N4SID model has unstable or marginal pole(s) {plain_numbers(poles)} 1/s"
+    return params, None
 
 
 def identify(
@@ -350,6 +452,11 @@ def identify(
 ) -> Identification:
     """Identify G(s) of the Hammerstein model y = G[v^2] from a pulse response.
 
+    N4SID with ZOH conversion to continuous time first; if that gives no valid
+    continuous model (a discrete pole on the negative real axis, or an unstable
+    one), SRIVC directly in continuous time (module docstring, step 5).  The
+    result's ``method`` says which path was taken.
+
     Parameters
     ----------
     data : PulseResponse
@@ -357,21 +464,24 @@ def identify(
     order : int
         Order n of G(s), 1..3 (chosen by the caller, as the thesis did).
     decimation : int
-        Integer decimation of the record before the subspace step (see module docstring).
+        Integer decimation of the record before the subspace step (see module
+        docstring); the identification sample time is ``decimation * data.dt`` [s].
     block_rows : int
         Block rows of the Hankel matrices.
     refine_output_error : bool
-        Refine the N4SID model by :func:`refine` on the full-rate record
+        Refine the estimate by :func:`refine` on the full-rate record
         (default).  False gives the plain N4SID + ZOH model, as the thesis's
-        MATLAB ``n4sid`` did.
+        MATLAB ``n4sid`` did (or the plain SRIVC model if N4SID has none).
     numerator_degree : int, optional
-        Numerator degree for the refinement (see :func:`refine`); 0 is the
-        thesis's b0 / (s^n + ...).  Needs ``refine_output_error``.
+        Numerator degree (see :func:`refine`); 0 is the thesis's
+        b0 / (s^n + ...).  Below order - 1 it needs ``refine_output_error``
+        on the N4SID path; SRIVC estimates that structure directly.
 
     Returns
     -------
     Identification
-        G(s) as HammersteinParams, its fit ratio on the full-rate record, the discrete model.
+        G(s) as HammersteinParams, its fit ratio on the full-rate record, the
+        discrete model, the method used.
 
     Raises
     ------
@@ -381,23 +491,37 @@ def identify(
         If no real continuous model of that order results.
     """
     if order not in (1, 2, 3):
-        raise ValueError(f"order = {order!r} must be 1, 2 or 3")
-    if decimation < 1:
-        raise ValueError(f"decimation = {decimation!r} must be >= 1")
+        raise ValueError(f"order = {order} must be 1, 2 or 3")
+    if isinstance(decimation, bool) or not isinstance(decimation, (int, np.integer)) or decimation < 1:
+        raise ValueError(f"decimation = {decimation} must be an integer >= 1")
+    decimation = int(decimation)
+    if not refine_output_error and numerator_degree not in (None, order - 1):
+        raise ValueError("numerator_degree < order - 1 needs refine_output_error=True")
     check_length(data, order, block_rows, decimation)
     u_d, y_d = decimate_record(data.u, data.y, decimation)
     if np.ptp(u_d) == 0.0:
         raise IdentificationDataError(f"{data.source}: column 'v' is constant after decimation by {decimation}")
     model = n4sid(u_d, y_d, order, data.dt * decimation, block_rows)
-    n4sid_params = continuous_params(model)
-    params = n4sid_params
-    if refine_output_error:
-        params = refine(n4sid_params, data.dt, data.u, data.y, numerator_degree)
-    elif numerator_degree not in (None, order - 1):
-        raise ValueError("numerator_degree < order - 1 needs refine_output_error=True")
+    n4sid_params, problem = _n4sid_params(model)
+    if n4sid_params is not None:
+        method = METHOD_N4SID_REFINED if refine_output_error else METHOD_N4SID
+        start = n4sid_params
+    else:
+        logger.info("%s: %s; falling back to SRIVC", data.source, problem)
+        method = METHOD_SRIVC_REFINED if refine_output_error else METHOD_SRIVC
+        try:
+            start = srivc(data.u, data.y, data.dt, srivc_start_poles(model), numerator_degree).params
+        except SrivcError as exc:
+            raise IdentificationError(
+                f"{data.source}: no order-{order} model: N4SID: {problem}; SRIVC: {exc}. Try another "
+                f"decimation (now {decimation}: --decimate / decimation=) or a lower order"
+            ) from exc
+    params = refine(start, data.dt, data.u, data.y, numerator_degree) if refine_output_error else start
     problems = params.problems()
     if problems:
         raise IdentificationError(f"{data.source}: identified model is invalid: {'; '.join(problems)}")
     fit = model_fit(params, data.time, data.v, data.y)
-    logger.info("%s: order %d, poles %s, fit %.2f %%", data.source, order, np.roots(params.denominator), fit)
-    return Identification(params=params, fit_pct=fit, discrete=model, source=data.source, n4sid_params=n4sid_params)
+    logger.info("%s: order %d (%s), poles %s, fit %.2f %%", data.source, order, method,
+                plain_numbers(np.roots(params.denominator)), fit)
+    return Identification(params=params, fit_pct=fit, discrete=model, source=data.source, n4sid_params=n4sid_params,
+                          method=method, n4sid_problem=problem, decimation=decimation)

@@ -1,7 +1,8 @@
 """Write an identified plant as a preset TOML file (format of ``tcpa_fmi/presets/*.toml``).
 
-The ``[plant]`` table holds ``order``, ``a0..a2``, ``b0..b2``, ``y0``, ``fit_pct`` and
-``data`` (the source record), each as ``{ value = ..., source = "..." }``, so the
+The ``[plant]`` table holds ``order``, ``a0..a2``, ``b0..b2``, ``y0``, ``fit_pct``,
+``data`` (the source record) and ``method`` (the identification path taken, its
+source saying why when N4SID was not usable), each as ``{ value = ..., source = "..." }``, so the
 file loads with ``tcpa_fmi.presets.load_preset(path, "plant")``.  The file is
 written atomically: to a temporary file in the same folder, flushed to disk,
 then moved over the target with :func:`os.replace`, so an interrupted write
@@ -31,14 +32,15 @@ def _entry(value, source: str) -> str:
     return f"{{ value = {text}, source = {json.dumps(source)} }}"
 
 
-def preset_text(params: HammersteinParams, fit_pct: float, data: str, method: str = "N4SID + ZOH d2c") -> str:
-    """TOML text of a preset with one ``[plant]`` table for ``params``."""
+def preset_text(params: HammersteinParams, fit_pct: float, data: str, method: str = "N4SID + ZOH d2c",
+                method_note: str | None = None) -> str:
+    """TOML text of a preset with one ``[plant]`` table for ``params`` (arguments as :func:`write_plant_preset`)."""
     params = params.validated()
     n = params.order
     ident = f"identified from {data} ({method}, order {n})"
     lines = [
         f"# Plant identified by tcpa_fmi.identification from {data}.",
-        f"# G(s) = ({' + '.join(f'{b!r} s^{n - 1 - i}' for i, b in enumerate(params.numerator))}) / "
+        f"# G(s) = ({' + '.join(f'{float(b)!r} s^{n - 1 - i}' for i, b in enumerate(params.numerator))}) / "
         f"(s^{n} + ...), fit {fit_pct:.2f} %.",
         "",
         "[plant]",
@@ -53,11 +55,12 @@ def preset_text(params: HammersteinParams, fit_pct: float, data: str, method: st
     lines.append(f"y0 = {_entry(float(params.y0), 'actuator starts at rest')}")
     lines.append(f"fit_pct = {_entry(float(fit_pct), 'fit ratio 100 (1 - |y - y_hat| / |y - mean y|) on ' + data)}")
     lines.append(f"data = {_entry(str(data), 'record the model was identified from')}")
+    lines.append(f"method = {_entry(str(method), method_note or 'identification path of tcpa_fmi.identification')}")
     return "\n".join(lines) + "\n"
 
 
 def write_plant_preset(path: str | Path, params: HammersteinParams, fit_pct: float, data: str | Path,
-                       method: str = "N4SID + ZOH d2c") -> Path:
+                       method: str = "N4SID + ZOH d2c", method_note: str | None = None) -> Path:
     """Write ``params`` as a preset TOML file at ``path``, atomically.
 
     Parameters
@@ -71,7 +74,11 @@ def write_plant_preset(path: str | Path, params: HammersteinParams, fit_pct: flo
     data : str or Path
         The record it was identified from (stored as ``data``).
     method : str
-        Identification method, recorded in the sources.
+        Identification method (``Identification.method``), stored as ``method``
+        and in the sources.
+    method_note : str, optional
+        Why this method was used (``Identification.n4sid_problem``), stored as
+        the source of ``method``.
 
     Returns
     -------
@@ -79,7 +86,7 @@ def write_plant_preset(path: str | Path, params: HammersteinParams, fit_pct: flo
         The written file.
     """
     path = Path(path)
-    text = preset_text(params, fit_pct, str(data), method)
+    text = preset_text(params, fit_pct, str(data), method, method_note)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:

@@ -7,10 +7,13 @@ import pytest
 
 from tcpa_fmi.identification.data import IdentificationDataError, from_arrays, read_pulse_response
 from tcpa_fmi.identification.fit import fit_ratio, simulate
-from tcpa_fmi.identification.n4sid import identify
+from orchestration.cli import main
+from tcpa_fmi.identification.n4sid import (METHOD_N4SID, METHOD_N4SID_REFINED, NoZohEquivalentError, d2c_zoh,
+                                           identify)
 from tcpa_fmi.identification.preset_file import write_plant_preset
+from tcpa_fmi.identification.srivc import srivc
 from tcpa_fmi.models.hammerstein import HammersteinParams, discretize
-from tcpa_fmi.presets import load_preset
+from tcpa_fmi.presets import load_preset, preset_sources
 
 PLANT_KEYS = ("order", "a0", "a1", "a2", "b0", "b1", "b2", "y0")
 DT = 0.001
@@ -90,6 +93,7 @@ def test_third_order_round_trip_ch3_2():
     assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=0.01)
     assert result.fit_pct >= 95.0
     assert result.params.b1 == 0.0 and result.params.b2 == 0.0
+    assert result.method == METHOD_N4SID_REFINED and result.n4sid_problem is None
 
 
 def test_third_order_plain_n4sid_is_exact_without_noise():
@@ -98,6 +102,7 @@ def test_third_order_plain_n4sid_is_exact_without_noise():
     result = identify(noisy_record(true, t, v, 0.0, seed=0), 3, refine_output_error=False)
     assert max(matched_pole_errors(result.n4sid_params, true)) < 1e-4
     assert result.fit_pct > 99.99
+    assert result.method == METHOD_N4SID
 
 
 def test_first_order_round_trip_ch3_3_standing():
@@ -109,6 +114,48 @@ def test_first_order_round_trip_ch3_3_standing():
     assert result.fit_pct >= 95.0
     # the subspace estimate alone is already close for the dominant thermal pole
     assert result.n4sid_params.a0 == pytest.approx(true.a0, rel=0.02)
+
+
+def test_decimation_keyword_sets_the_n4sid_sample_time():
+    true = preset_params("ch3_3_standing")
+    t, v = multilevel_pulses(120.0, 5.0, 30.0, [0, 2, 4, 6, 8], seed=3)
+    result = identify(noisy_record(true, t, v, 0.0, seed=0), 1, decimation=4, refine_output_error=False)
+    assert result.decimation == 4 and result.discrete.dt == pytest.approx(0.004)
+    assert result.params.a0 == pytest.approx(true.a0, rel=1e-4)
+    with pytest.raises(ValueError, match=r"^decimation = 0 must be an integer >= 1$"):
+        identify(noisy_record(true, t, v, 0.0, seed=0), 1, decimation=0)
+
+
+# --- SRIVC (direct continuous-time estimate) ---------------------------------------
+
+@pytest.mark.parametrize(
+    "name, start",
+    [("ch3_3_standing", [-5.0]), ("ch3_2", [-1.0, -1.0, -1.0]), ("ch3_4", [-0.5, -20.0, -200.0])],
+    ids=["first-order", "third-order-from-a-triple-pole", "third-order-real-poles"],
+)
+def test_srivc_recovers_a_noise_free_plant_from_a_distant_start(name, start):
+    true = preset_params(name)
+    t, v = multilevel_pulses(100.0, 0.1, 8.0, [0, 2, 4, 6, 8, 10], seed=4)
+    y = simulate(true, t, v)
+    result = srivc(v * v, y, DT, start, numerator_degree=0)
+    assert result.converged
+    assert max(matched_pole_errors(result.params, true)) < 1e-3
+    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=1e-4)
+
+
+def test_srivc_with_all_numerator_coefficients_finds_a_zero():
+    true = HammersteinParams(order=2, a0=5.0, a1=30.0, b0=1.0, b1=0.4)  # zero at -2.5 1/s
+    t, v = multilevel_pulses(60.0, 0.1, 4.0, [0, 3, 6, 9], seed=5)
+    result = srivc(v * v, simulate(true, t, v), DT, [-1.0, -10.0])
+    assert result.params.b1 == pytest.approx(0.4, rel=1e-3)
+    assert result.params.a0 == pytest.approx(5.0, rel=1e-3)
+
+
+def test_no_zoh_equivalent_message_uses_plain_numbers():
+    a = np.diag([0.9975, 0.8107, -0.8339])
+    with pytest.raises(NoZohEquivalentError) as info:
+        d2c_zoh(a, np.ones((3, 1)), 0.01)
+    assert str(info.value).startswith("discrete pole(s) 0.9975, 0.8107, -0.8339 at dt = 0.01 s:")
 
 
 # --- record validation -------------------------------------------------------------
@@ -162,6 +209,24 @@ def test_missing_file_and_unknown_role(tmp_path):
         read_pulse_response(tmp_path / "nope.csv", columns={"u": "x"})
 
 
+@pytest.mark.parametrize(
+    "time, v, message",
+    [
+        ([0.0, 0.001, 0.002, 0.001, 0.004], [0, 1, 1, 1, 1], "index 3, column 'time': time 0.001 does not increase "
+                                                             "(previous 0.002)"),
+        ([0.0, 1.0, 2.0, 2.5, 4.0], [0, 1, 1, 1, 1], "time step 0.5 s differs from the mean step 1 s"),
+        ([0.0, 1.0, 2.0], [3.0, 3.0, 3.0], "column 'v' is constant (3.0 V)"),
+        ([0.0, 1.0, np.inf], [0, 1, 1], "index 2, column 'time': value inf is not a finite number"),
+    ],
+    ids=["non-monotonic", "non-uniform", "constant-input", "infinite"],
+)
+def test_record_errors_show_plain_numbers(time, v, message):
+    time = np.asarray(time, dtype=float)
+    with pytest.raises(IdentificationDataError) as info:
+        from_arrays(time, np.asarray(v, dtype=float), np.zeros(time.size), source="rec")
+    assert message in str(info.value) and "np." not in str(info.value)
+
+
 def test_too_few_samples_for_the_order():
     t = np.arange(2000) * DT
     data = from_arrays(t, np.where(t > 0.5, 2.0, 0.0), np.zeros_like(t), source="short.csv")
@@ -185,6 +250,7 @@ def test_preset_round_trip(tmp_path):
     values = load_preset(path, "plant")
     assert HammersteinParams(**{k: values[k] for k in PLANT_KEYS}) == params
     assert values["fit_pct"] == 93.456 and values["data"] == 'runs/pulse "1".csv'
+    assert values["method"] == "N4SID + ZOH d2c"
     assert [p.name for p in tmp_path.iterdir()] == ["ident.toml"]  # no temporary left behind
 
 
@@ -200,3 +266,33 @@ def test_preset_write_is_atomic_on_failure(tmp_path, monkeypatch):
         write_plant_preset(target, preset_params("ch3_3_standing"), 90.0, "x.csv")
     assert target.read_text(encoding="utf-8") == "old = 1\n"
     assert [p.name for p in tmp_path.iterdir()] == ["ident.toml"]
+
+
+def test_preset_records_the_method_and_why(tmp_path):
+    path = write_plant_preset(tmp_path / "ident.toml", preset_params("ch3_2"), 91.0, "bench.csv",
+                              method="SRIVC + output-error refinement", method_note="N4SID: no ZOH equivalent")
+    assert load_preset(path, "plant")["method"] == "SRIVC + output-error refinement"
+    assert preset_sources(path, "plant")["method"] == "N4SID: no ZOH equivalent"
+
+
+# --- command line ---------------------------------------------------------------------
+
+def test_identify_command_takes_the_decimation(tmp_path, capsys):
+    true = preset_params("ch3_3_standing")
+    t, v = multilevel_pulses(120.0, 5.0, 30.0, [0, 2, 4, 6, 8], seed=3)
+    data = noisy_record(true, t, v, 0.001, seed=6)
+    csv = tmp_path / "bench.csv"
+    np.savetxt(csv, np.column_stack([data.time, data.v, data.y]), delimiter=",", header="time,v,y",
+               comments="", fmt=("%.3f", "%.6g", "%.9g"))
+    assert main(["identify", str(csv), "--order", "1", "--decimate", "5"]) == 0
+    out = capsys.readouterr().out
+    assert f"method {METHOD_N4SID_REFINED} (N4SID decimation 5)" in out and "not used" not in out
+    assert load_preset(tmp_path / "bench.preset.toml", "plant")["method"] == METHOD_N4SID_REFINED
+
+
+@pytest.mark.parametrize("value", ["0", "-3", "two"])
+def test_identify_command_rejects_a_bad_decimation(tmp_path, capsys, value):
+    with pytest.raises(SystemExit) as info:
+        main(["identify", str(tmp_path / "bench.csv"), "--order", "1", "--decimate", value])
+    assert info.value.code == 2
+    assert "--decimate" in capsys.readouterr().err

@@ -1,0 +1,180 @@
+"""Identification at the true order on a seeded matrix of synthetic pulse-response records.
+
+The plants are TCPA-like but not thesis presets: a slow thermal pole 0.1-0.5 1/s
+times fast real poles or a complex mechanical pair at 10-100 1/s, DC gain
+0.05-0.12 %/V^2, driven by multilevel voltage pulses through u = v^2
+(the Hammerstein model y = G(s)[v^2]), 60-200 s at 1 kHz, white noise of
+0-0.05 % of the output range.  The records are generated with
+:func:`scipy.signal.lsim` (ZOH input), independently of
+:mod:`tcpa_fmi.identification.fit`.  Each case is identified at its true order
+as ``tcpa-fmi identify`` does it (numerator b0 only unless stated) and must give
+the DC gain within 2 %, the slowest pole within 5 % and at least 95 % of the fit
+ratio the true model achieves on the same noisy record.
+
+The last case is the record that made N4SID give up before SRIVC existed:
+thermal pole 0.25 1/s, mechanical pair -25 +/- 10j 1/s, 0.01 % sensor noise
+(in % strain, about 0.1 % of the output range), 160 s, order 3: N4SID's
+discrete poles at 10 ms are 0.9975, 0.8239, -0.8285, the last on the negative
+real axis, so there is no ZOH equivalent and the identification must take the
+SRIVC path.  It is also run through the ``tcpa-fmi identify`` command line.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from orchestration.cli import main
+from tcpa_fmi.identification.data import PulseResponse, from_arrays
+from tcpa_fmi.identification.fit import model_fit
+from tcpa_fmi.identification.n4sid import METHOD_SRIVC_REFINED, identify
+from tcpa_fmi.models.hammerstein import HammersteinParams
+from tcpa_fmi.presets import load_preset
+
+DT = 0.001
+LEVELS = (0.0, 2.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A synthetic plant and record.
+
+    Attributes
+    ----------
+    slow : float
+        Thermal pole magnitude [1/s] (the pole is at -slow).
+    fast : tuple
+        Fast poles, magnitudes [1/s]: a real number r is a pole at -r, a complex
+        number c a pair at -c and -conj(c).
+    gain : float
+        DC gain G(0) [%/V^2].
+    duration : float
+        Record length [s].
+    noise : float
+        Standard deviation of the measurement noise [% of the output range].
+    seed : int
+        Seed of the pulse levels and durations and of the noise.
+    sensor_noise : float
+        Further noise standard deviation [% strain, the unit of y].
+    numerator_degree : int or None
+        Numerator degree the identification estimates (None: all n coefficients).
+    no_zoh_equivalent : bool
+        N4SID's discrete model has a pole on the negative real axis, so the
+        identification must take the SRIVC path.
+    """
+
+    slow: float
+    fast: tuple = ()
+    gain: float = 0.1
+    duration: float = 120.0
+    noise: float = 0.0
+    seed: int = 0
+    sensor_noise: float = 0.0
+    numerator_degree: int | None = 0
+    no_zoh_equivalent: bool = False
+
+    @property
+    def plant(self) -> HammersteinParams:
+        """The true G(s) = b0 / A(s)."""
+        poles = [-self.slow]
+        for p in self.fast:
+            p = complex(p)
+            poles += [-p, -p.conjugate()] if p.imag else [-p.real]
+        den = np.real(np.poly(poles))
+        n = len(poles)
+        a = [float(c) for c in den[::-1][:n]] + [0.0] * (3 - n)
+        return HammersteinParams(order=n, a0=a[0], a1=a[1], a2=a[2], b0=float(self.gain * den[-1]))
+
+
+CASES = {
+    "o1-p0.1-60s-clean": Case(0.1, gain=0.08, duration=60.0, seed=1),
+    "o1-p0.5-100s-n0.05": Case(0.5, gain=0.05, duration=100.0, noise=0.05, seed=2),
+    "o1-p0.3-200s-n0.02": Case(0.3, gain=0.12, duration=200.0, noise=0.02, seed=3),
+    "o2-p0.2-r20-120s-n0.01": Case(0.2, (20.0,), duration=120.0, noise=0.01, seed=4),
+    "o2-p0.4-r90-80s-n0.05": Case(0.4, (90.0,), gain=0.07, duration=80.0, noise=0.05, seed=5),
+    "o2-p0.1-r50-200s-clean-all-zeros": Case(0.1, (50.0,), duration=200.0, seed=6, numerator_degree=None),
+    "o3-p0.15-r12-r60-150s-n0.03": Case(0.15, (12.0, 60.0), gain=0.09, duration=150.0, noise=0.03, seed=7),
+    "o3-p0.5-c30+30j-60s-n0.05": Case(0.5, (30 + 30j,), gain=0.06, duration=60.0, noise=0.05, seed=8),
+    "o3-p0.1-c80+20j-200s-n0.02": Case(0.1, (80 + 20j,), gain=0.11, duration=200.0, noise=0.02, seed=9),
+    "o3-p0.35-c15+10j-100s-clean": Case(0.35, (15 + 10j,), duration=100.0, seed=10),
+    "o3-p0.25-r40-r100-90s-n0.05": Case(0.25, (40.0, 100.0), gain=0.08, duration=90.0, noise=0.05, seed=11),
+    "o3-p0.2-c50+45j-120s-n0.01-all-zeros": Case(0.2, (50 + 45j,), duration=120.0, noise=0.01, seed=12,
+                                                 numerator_degree=None),
+    "o3-p0.25-c25+10j-160s-sensor0.01-no-zoh-equivalent": Case(0.25, (25 + 10j,), duration=160.0, seed=8,
+                                                               sensor_noise=0.01, no_zoh_equivalent=True),
+}
+NO_ZOH_CASE = "o3-p0.25-c25+10j-160s-sensor0.01-no-zoh-equivalent"
+
+
+def multilevel_pulses(duration: float, slow: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Voltage [V] after 1 s at rest: random levels held 0.1 s to min(2 / slow, duration / 8)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(duration / DT))) * DT
+    v = np.zeros_like(t)
+    k = int(round(1.0 / DT))
+    longest = min(2.0 / slow, duration / 8.0)
+    while k < t.size:
+        hold = int(rng.uniform(0.1, longest) / DT)
+        v[k : k + hold] = rng.choice(LEVELS)
+        k += hold
+    return t, v
+
+
+def synthetic_record(case: Case) -> PulseResponse:
+    """Noisy response of ``case.plant`` to pulses, y = G(s)[v^2] with v held over each step."""
+    plant = case.plant
+    t, v = multilevel_pulses(case.duration, case.slow, case.seed)
+    numerator = np.trim_zeros(np.array(plant.numerator), "f")
+    _, y, _ = signal.lsim((numerator, list(plant.denominator)), v * v, t, interp=False)
+    sigma = case.noise / 100.0 * np.ptp(y) + case.sensor_noise
+    y = y + np.random.default_rng(case.seed + 1000).normal(0.0, sigma, t.size)
+    return from_arrays(t, v, y, source=f"synthetic seed {case.seed}")
+
+
+def slowest_pole(params: HammersteinParams) -> float:
+    """Magnitude of the pole nearest the origin [1/s]."""
+    poles = np.roots(params.denominator)
+    return float(np.min(np.abs(poles)))
+
+
+@pytest.mark.parametrize("name", list(CASES), ids=list(CASES))
+def test_identification_at_the_true_order_recovers_gain_slow_pole_and_fit(name):
+    case = CASES[name]
+    true = case.plant
+    data = synthetic_record(case)
+    result = identify(data, true.order, numerator_degree=case.numerator_degree)
+    true_fit = model_fit(true, data.time, data.v, data.y)
+    gain_error = abs(result.params.dc_gain / true.dc_gain - 1.0)
+    pole_error = abs(slowest_pole(result.params) / slowest_pole(true) - 1.0)
+    summary = (f"{result.method}; DC gain error {gain_error:.2e}, slowest pole error {pole_error:.2e}, "
+               f"fit {result.fit_pct:.4f} % vs true {true_fit:.4f} %")
+    assert result.params.order == true.order
+    assert gain_error <= 0.02, summary
+    assert pole_error <= 0.05, summary
+    assert result.fit_pct >= 0.95 * true_fit, summary
+    if case.no_zoh_equivalent:
+        discrete = np.linalg.eigvals(result.discrete.a)
+        assert np.any((np.abs(discrete.imag) < 1e-12) & (discrete.real < 0.0)), discrete
+        assert result.method == METHOD_SRIVC_REFINED and result.n4sid_params is None
+        assert "negative real axis" in result.n4sid_problem and "np." not in result.n4sid_problem
+
+
+def test_identify_command_reports_the_srivc_path_and_writes_it_to_the_preset(tmp_path, capsys):
+    data = synthetic_record(CASES[NO_ZOH_CASE])
+    csv = tmp_path / "bench.csv"
+    np.savetxt(csv, np.column_stack([data.time, data.v, data.y]), delimiter=",", header="time,v,y",
+               comments="", fmt=("%.3f", "%.6g", "%.9g"))
+    code = main(["identify", str(csv), "--order", "3"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert f"method {METHOD_SRIVC_REFINED} (N4SID decimation 10)" in out
+    assert "N4SID model not used: discrete pole(s) 0.9975, " in out and "negative real axis" in out
+    assert "np.float64" not in out and "array(" not in out
+    values = load_preset(tmp_path / "bench.preset.toml", "plant")
+    assert values["method"] == METHOD_SRIVC_REFINED
+    assert values["order"] == 3
+    poles = np.roots([1.0, values["a2"], values["a1"], values["a0"]])
+    assert np.min(np.abs(poles)) == pytest.approx(0.25, rel=0.05)
