@@ -1,8 +1,9 @@
 /* The FMI plumbing shared by every native tcpa-fmi FMU, in the shape of the
- * Modelica Reference-FMUs: fmi2_runtime.c implements the FMI 2.0 API once
- * (instance, state machine, variable access by value reference, CS stepping,
- * ME states/derivatives/events, FMU state, logging); each FMU's model.c
- * implements only its equations through the hooks below.
+ * Modelica Reference-FMUs: instance.c implements the instance once (state machine,
+ * variable access by value reference, CS stepping, ME states/derivatives/events,
+ * FMU state, logging), fmi2_runtime.c and fmi3_runtime.c are its FMI 2.0 and
+ * FMI 3.0 faces; each FMU's model.c implements only its equations through the
+ * hooks below.
  *
  * The generated model_interface.h (from the Python variable table,
  * tcpa_fmi/fmu/native.py) defines MODEL_IDENTIFIER, the Variables struct with
@@ -51,8 +52,10 @@ struct Instance {
     int is_me;
     int logging_on;
     TcpaMode mode;
-    void *logger;           /* fmi2CallbackLogger */
-    void *env;              /* fmi2ComponentEnvironment */
+    void *logger;           /* the importer's fmi2CallbackLogger or fmi3LogMessageCallback */
+    void *env;              /* fmi2ComponentEnvironment or fmi3InstanceEnvironment */
+    /* the FMI face's call of logger with a formatted message (status: fmi2Status = fmi3Status) */
+    void (*emit)(Instance *inst, int status, const char *category, const char *message);
     void (*free_memory)(void *);
     TcpaCore core;
     void *model;            /* model.c's private state, MODEL_STATE_SIZE bytes, plain data */

@@ -1,4 +1,8 @@
-"""``tcpa-fmi build``: build every FMU of ``fmus/`` into ``fmus/build/``."""
+"""``tcpa-fmi build``: build every FMU of ``fmus/`` into ``fmus/build/``.
+
+Native FMI 2.0 FMUs go to ``DEST``, native FMI 3.0 FMUs to ``DEST/fmi3``,
+pythonfmu FMUs (FMI 2.0 only) to ``DEST/python``.
+"""
 
 from __future__ import annotations
 
@@ -10,26 +14,70 @@ from rich.console import Console
 from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES, add_flavor, flavors_of
 from orchestration.errors import MissingFmuError
 
+FMI3_SUBDIR = "fmi3"
+"""Folder of the native FMI 3.0 FMUs under a build folder."""
+
+
+class BuildOptionError(ValueError):
+    """A combination of build options that names no FMU to build (``--flavor python --fmi 3``)."""
+
 
 def register(sub) -> None:
     p = sub.add_parser("build", help="build the FMUs into fmus/build/")
     p.add_argument("names", nargs="*", help="FMUs to build (default: all)")
     p.add_argument("--dest", type=Path, default=FMU_BUILD,
-                   help="output folder (default: %(default)s; the pythonfmu flavor goes to DEST/python)")
+                   help="output folder (default: %(default)s; the native FMI 3.0 FMUs go to DEST/fmi3, "
+                        "the pythonfmu flavor to DEST/python)")
     p.add_argument("--preset", help="preset name or .toml file whose tables override the thesis start values")
     add_flavor(p, allow_all=True)
+    p.add_argument("--fmi", choices=["2", "3", "all"], default="all",
+                   help="FMI version: 2.0, 3.0 (native flavor only) or both (default: %(default)s)")
     p.set_defaults(execute=execute)
 
 
-def build_all(dest: Path, names: list[str] | None = None, preset: str | None = None, console: Console | None = None,
-              flavors: tuple[str, ...] = ("native", "python")):
-    """Build the named FMUs (all if None) in each flavor: native into ``dest``, pythonfmu into ``dest/python``.
+def fmi3_dir(dest: Path) -> Path:
+    """Folder of the native FMI 3.0 FMUs under the build folder ``dest``."""
+    return Path(dest) / FMI3_SUBDIR
 
-    Returns the paths of the built FMUs.
+
+def build_native_fmi3(source: Path, dest: Path, preset: str | None = None) -> Path:
+    """Build the native flavor of ``source`` as FMI 3.0 into ``dest/<Name>.fmu``."""
+    from tcpa_fmi.fmu.build import load_slave_class, resolve_parameters
+    from tcpa_fmi.fmu.native_build import build_native_fmu
+
+    slave = load_slave_class(Path(source).resolve())
+    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset), fmi_version=3)
+
+
+def targets(flavors: tuple[str, ...], fmi_versions: tuple[int, ...]) -> list[tuple[str, int]]:
+    """The (flavor, FMI version) pairs to build; the pythonfmu flavor exists as FMI 2.0 only.
+
+    Raises
+    ------
+    BuildOptionError
+        If no pair remains (pythonfmu asked for as FMI 3.0 only).
+    """
+    pairs = [(flavor, version) for flavor in flavors for version in fmi_versions
+             if not (flavor == "python" and version == 3)]
+    if not pairs:
+        raise BuildOptionError("the pythonfmu flavor is FMI 2.0 only: --flavor python needs --fmi 2 or all")
+    return pairs
+
+
+def build_all(dest: Path, names: list[str] | None = None, preset: str | None = None, console: Console | None = None,
+              flavors: tuple[str, ...] = ("native", "python"), fmi_versions: tuple[int, ...] = (2,)):
+    """Build the named FMUs (all if None) in each flavor and FMI version.
+
+    Native FMI 2.0 into ``dest``, native FMI 3.0 into ``dest/fmi3``, pythonfmu (FMI 2.0) into
+    ``dest/python``.  The default is what the scenarios run on (FMI 2.0); the ``build`` command
+    asks for both versions unless told ``--fmi``.  Returns the paths of the built FMUs.
     """
     from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
 
-    builders = {"native": build_native, "python": build_fmu}
+    builders = {("native", 2): (build_native, flavor_dir(dest, "native")),
+                ("native", 3): (build_native_fmi3, fmi3_dir(dest)),
+                ("python", 2): (build_fmu, flavor_dir(dest, "python"))}
+    pairs = targets(flavors, fmi_versions)
     if not FMU_SOURCES.is_dir():
         raise MissingFmuError(f"FMU sources not found at {FMU_SOURCES}: build from a source checkout")
     sources = fmu_sources(FMU_SOURCES)
@@ -43,13 +91,21 @@ def build_all(dest: Path, names: list[str] | None = None, preset: str | None = N
         for source in sources:
             if names and source.name not in names:
                 continue
-            for flavor in flavors:
-                status.update(f"building {source.name} ({flavor})")
-                built.append(builders[flavor](source, flavor_dir(dest, flavor), preset))
+            for flavor, version in pairs:
+                builder, folder = builders[flavor, version]
+                status.update(f"building {source.name} ({flavor}, FMI {version}.0)")
+                built.append(builder(source, folder, preset))
                 console.print(f"built {built[-1]}")
     return built
 
 
 def execute(args: argparse.Namespace) -> int:
-    build_all(args.dest, args.names, args.preset, flavors=tuple(flavors_of(args)))
+    fmi_versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+    try:
+        pairs = targets(tuple(flavors_of(args)), fmi_versions)
+    except BuildOptionError as error:
+        Console(stderr=True).print(f"[red]error:[/red] {error}")
+        return 2
+    build_all(args.dest, args.names, args.preset, flavors=tuple(dict.fromkeys(f for f, _ in pairs)),
+              fmi_versions=fmi_versions)
     return 0

@@ -1,12 +1,15 @@
 """Build the native flavor of an FMU: generated interface + shared runtime + model.c, compiled with zig cc.
 
-For ``fmus/<Name>/`` :func:`build_native_fmu` stages ``sources/`` (the FMI 2.0
-headers shipped with FMPy, ``fmus/runtime/*``, ``model.c`` and the generated
-``model_interface.h/.c``, see :mod:`tcpa_fmi.fmu.native`), compiles one
-shared library per platform with ``zig cc`` from the ``ziglang`` PyPI
-package (no system compiler needed), writes modelDescription.xml with both
-interfaces, the readme and the reference case as documentation, and moves
-the zip into place atomically.
+For ``fmus/<Name>/`` :func:`build_native_fmu` stages ``sources/`` (the FMI
+headers shipped with FMPy, ``fmus/runtime/*`` with the FMI 2.0 or FMI 3.0
+face, ``model.c`` and the generated ``model_interface.h/.c``, see
+:mod:`tcpa_fmi.fmu.native`), compiles one shared library per platform with
+``zig cc`` from the ``ziglang`` PyPI package (no system compiler needed),
+writes modelDescription.xml with both interfaces (FMI 2.0:
+:func:`tcpa_fmi.fmu.native.model_description`; FMI 3.0:
+:mod:`tcpa_fmi.fmu.native_fmi3`, plus ``sources/buildDescription.xml``), the
+readme and the reference case as documentation, and moves the zip into place
+atomically.  The model and its interface are the same C in both versions.
 
 Floating point: ``-ffp-contract=off`` and the baseline CPU of each target, so
 no fused multiply-add changes a rounding compared with the Python flavor.
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tcpa_fmi.fmu import native
+from tcpa_fmi.fmu import native, native_fmi3
 from tcpa_fmi.fmu.build import toml_table
 from tcpa_fmi.fmu.slave import PARAMETERS_FILE
 
@@ -35,10 +38,15 @@ logger = logging.getLogger(__name__)
 RUNTIME_DIR = Path(__file__).resolve().parents[2] / "fmus" / "runtime"
 """The shared C runtime (a source checkout's ``fmus/runtime``)."""
 
-RUNTIME_SOURCES = ("fmi2_runtime.c", "tcpa_math.c")
-RUNTIME_HEADERS = ("runtime.h", "tcpa_math.h")
-FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+FMI_VERSIONS = (2, 3)
+RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c"),
+                   3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c")}
+"""The runtime's C files per FMI version: the version's face, the shared instance, the numerics."""
+RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h")
+FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+               3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 MODEL_SOURCE = "model.c"
+BUILD_DESCRIPTION = "buildDescription.xml"
 
 
 @dataclass(frozen=True)
@@ -57,6 +65,16 @@ PLATFORMS: tuple[Platform, ...] = (
 )
 """Platforms every native FMU is built for (FMI 2.0 platform names)."""
 
+FMI3_PLATFORMS: tuple[Platform, ...] = (
+    Platform("x86_64-linux", "x86_64-linux-gnu", ".so"),
+    Platform("x86_64-windows", "x86_64-windows-gnu", ".dll"),
+    Platform("x86_64-darwin", "x86_64-macos", ".dylib"),
+    Platform("aarch64-darwin", "aarch64-macos", ".dylib"),
+)
+"""Platforms of the FMI 3.0 build (FMI 3.0 platform tuples)."""
+
+PLATFORMS_OF = {2: PLATFORMS, 3: FMI3_PLATFORMS}
+
 CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
           "-Wall", "-Wno-unused-function")
 
@@ -71,31 +89,41 @@ def zig_executable() -> list[str]:
 
 
 def fmi2_headers_dir() -> Path:
-    """FMPy's copy of the FMI 2.0 headers."""
+    """FMPy's copy of the FMI headers (FMI 2.0 and 3.0)."""
     import fmpy
 
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def source_files(name: str) -> list[str]:
-    """The C files an importer compiles (modelDescription's SourceFiles), relative to ``sources/``."""
-    return ["model_interface.c", MODEL_SOURCE, *RUNTIME_SOURCES]
+class FmiVersionError(ValueError):
+    """An FMI version the native flavor is not built for (it is built for 2 and 3)."""
 
 
-def stage_sources(source: Path, interface: native.NativeInterface, dest: Path) -> None:
+def _check_version(fmi_version: int) -> int:
+    if fmi_version not in FMI_VERSIONS:
+        raise FmiVersionError(f"FMI version {fmi_version!r} is not one of {', '.join(map(str, FMI_VERSIONS))}")
+    return fmi_version
+
+
+def source_files(name: str, fmi_version: int = 2) -> list[str]:
+    """The C files an importer compiles (FMI 2.0 SourceFiles, FMI 3.0 buildDescription), relative to ``sources/``."""
+    return ["model_interface.c", MODEL_SOURCE, *RUNTIME_SOURCES[_check_version(fmi_version)]]
+
+
+def stage_sources(source: Path, interface: native.NativeInterface, dest: Path, fmi_version: int = 2) -> None:
     """Write everything needed to compile the FMU into ``dest`` (the FMU's ``sources/``)."""
     dest.mkdir(parents=True, exist_ok=True)
-    for name in RUNTIME_SOURCES + RUNTIME_HEADERS:
+    for name in RUNTIME_SOURCES[_check_version(fmi_version)] + RUNTIME_HEADERS:
         shutil.copy2(RUNTIME_DIR / name, dest / name)
-    for name in FMI2_HEADERS:
+    for name in FMI_HEADERS[fmi_version]:
         shutil.copy2(fmi2_headers_dir() / name, dest / name)
     shutil.copy2(source / MODEL_SOURCE, dest / MODEL_SOURCE)
     (dest / "model_interface.h").write_text(native.interface_header(interface), encoding="utf-8")
     (dest / "model_interface.c").write_text(native.interface_source(interface), encoding="utf-8")
 
 
-def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path) -> Path:
-    """Compile ``sources`` into ``out_dir/<name><suffix>`` for ``platform`` with zig cc.
+def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path, fmi_version: int = 2) -> Path:
+    """Compile ``sources`` (the FMI ``fmi_version`` face) into ``out_dir/<name><suffix>`` for ``platform`` with zig cc.
 
     Raises
     ------
@@ -105,8 +133,8 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{name}{platform.suffix}"
     command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
-               "-o", str(target), *[str(sources / f) for f in source_files(name)]]
-    if platform.folder == "linux64":
+               "-o", str(target), *[str(sources / f) for f in source_files(name, fmi_version)]]
+    if "linux" in platform.target:
         command.append("-lm")
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
@@ -131,8 +159,8 @@ def interface_of(slave: type, starts: dict[str, Any]) -> native.NativeInterface:
 
 
 def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, Any],
-                     platforms: tuple[Platform, ...] = PLATFORMS) -> Path:
-    """Build ``dest/<Name>.fmu`` (native flavor) from ``source`` = ``fmus/<Name>``.
+                     platforms: tuple[Platform, ...] | None = None, fmi_version: int = 2) -> Path:
+    """Build ``dest/<Name>.fmu`` (native flavor, FMI 2.0 or 3.0) from ``source`` = ``fmus/<Name>``.
 
     Parameters
     ----------
@@ -144,9 +172,13 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
         The FMU's slave class (its variable table and declarations).
     starts : dict
         Parameter start values of this build.
-    platforms : tuple of Platform
-        Binaries to compile.
+    platforms : tuple of Platform, optional
+        Binaries to compile (default: every platform of the version, :data:`PLATFORMS_OF`).
+    fmi_version : {2, 3}
+        FMI version of the FMU.
     """
+    _check_version(fmi_version)
+    platforms = PLATFORMS_OF[fmi_version] if platforms is None else platforms
     source = Path(source).resolve()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -154,11 +186,17 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
     name = interface.name
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_native_") as tmp:
         stage = Path(tmp) / "fmu"
-        stage_sources(source, interface, stage / "sources")
+        stage_sources(source, interface, stage / "sources", fmi_version)
         with ThreadPoolExecutor(max_workers=max(1, min(len(platforms), os.cpu_count() or 1))) as pool:
-            list(pool.map(lambda p: compile_library(stage / "sources", name, p, stage / "binaries" / p.folder),
-                          platforms))
-        (stage / "modelDescription.xml").write_bytes(native.model_description(interface, source_files(name)))
+            list(pool.map(lambda p: compile_library(stage / "sources", name, p, stage / "binaries" / p.folder,
+                                                    fmi_version), platforms))
+        files = source_files(name, fmi_version)
+        if fmi_version == 2:
+            description = native.model_description(interface, files)
+        else:
+            description = native_fmi3.model_description(interface)
+            (stage / "sources" / BUILD_DESCRIPTION).write_bytes(native_fmi3.build_description(interface, files, ["m"]))
+        (stage / "modelDescription.xml").write_bytes(description)
         # the start values of this build, under the slave's preset table (as in the pythonfmu flavor):
         # documentation for a user, and how tcpa-fmi's master maps a --preset onto the FMU
         (stage / "resources").mkdir()
@@ -175,5 +213,5 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
                     zf.write(path, path.relative_to(stage).as_posix())
         target = dest / f"{name}.fmu"
         os.replace(partial, target)
-    logger.info("built %s (native)", target)
+    logger.info("built %s (native, FMI %d.0)", target, fmi_version)
     return target

@@ -1,0 +1,83 @@
+/* The part of the runtime that does not depend on the FMI version: instance life cycle, state
+ * machine, variable access by value reference, CS stepping, ME states/derivatives/events and the
+ * FMU state.  fmi2_runtime.c and fmi3_runtime.c are the two faces of it: each checks the mode a
+ * call is allowed in (tcpa_allowed), converts its API's types and statuses, and names its function
+ * in the messages; the logic and the message texts are here, once.
+ */
+#ifndef TCPA_INSTANCE_H
+#define TCPA_INSTANCE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "runtime.h"
+
+/* The same numbers as fmi2Status and fmi3Status. */
+typedef enum { TCPA_OK = 0, TCPA_WARNING = 1, TCPA_DISCARD = 2, TCPA_ERROR = 3 } TcpaStatus;
+
+#define MASK_ANY 0x7F
+#define M(mode) (1 << (mode))
+
+/* 1 if inst is in one of modes (a mask of M(MODE_...)); otherwise logs
+ * "<name>: <function> must not be called in <mode>" and returns 0 (also for inst == NULL). */
+int tcpa_allowed(Instance *inst, const char *function, int modes);
+
+/* ---- life cycle ------------------------------------------------------------------- */
+
+/* A new instance in mode Instantiated with the start values, or NULL if out of memory.
+ * logger/env are the importer's callback and environment, emit the face's function calling it. */
+Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *logger, void *env,
+                           void (*emit)(Instance *, int, const char *, const char *));
+void tcpa_free_instance(Instance *inst);
+/* Back to Instantiated with the start values (fmi2Reset, fmi3Reset). */
+void tcpa_reset(Instance *inst);
+TcpaStatus tcpa_set_start_time(Instance *inst, double start_time);
+/* Configure, restart, compute the outputs; step mode (CS) or event mode (ME).  With invalid
+ * parameters the instance stays in initialisation mode. */
+TcpaStatus tcpa_exit_initialization(Instance *inst);
+
+/* ---- variables ---------------------------------------------------------------------- */
+
+/* Copy values[i] of the API's array into a Variables field, and back. */
+typedef void (*TcpaStore)(void *field, const void *values, size_t i);
+typedef void (*TcpaLoad)(void *values, size_t i, const void *field);
+
+/* Set nvr variables of one type: all or none (a refused value restores every value of the call);
+ * parameters set in a live instance are applied (reconfigured) or refused as a whole. */
+TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+                    const void *values, TcpaStore store);
+/* Get nvr variables of one type, outputs computed first (in initialisation mode from the values set so far). */
+TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+                    void *values, TcpaLoad load);
+/* A String field <- text (truncated to TCPA_STRING_SIZE - 1 bytes; NULL stores ""). */
+void tcpa_store_string(void *field, const char *text);
+
+/* ---- co-simulation ---------------------------------------------------------------- */
+
+/* Advance from t by h > 0 with the inputs held. */
+TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h);
+
+/* ---- model exchange --------------------------------------------------------------- */
+
+/* The event iteration at inst->core.time: time event (when due) or state event (models with event
+ * indicators) through model_event; *states_changed if the continuous states jumped; the next time
+ * event in *next_time if *next_defined.  Outputs are recomputed. */
+TcpaStatus tcpa_update_discrete_states(Instance *inst, int *states_changed, int *next_defined, double *next_time);
+TcpaStatus tcpa_set_time(Instance *inst, const char *function, double time);
+TcpaStatus tcpa_set_states(Instance *inst, const char *function, const double x[], size_t nx);
+TcpaStatus tcpa_get_states(Instance *inst, const char *function, double x[], size_t nx);
+TcpaStatus tcpa_get_nominals(Instance *inst, double x_nominal[], size_t nx);
+TcpaStatus tcpa_get_derivatives(Instance *inst, const char *function, double dx[], size_t nx);
+TcpaStatus tcpa_get_event_indicators(Instance *inst, const char *function, double z[], size_t nz);
+
+/* ---- FMU state (plain bytes: mode, core and model state) --------------------------- */
+
+size_t tcpa_fmu_state_size(void);
+/* Into *state (allocated if *state is NULL, else overwritten). */
+TcpaStatus tcpa_get_fmu_state(Instance *inst, void **state);
+TcpaStatus tcpa_set_fmu_state(Instance *inst, const void *state);
+void tcpa_free_fmu_state(void **state);
+TcpaStatus tcpa_serialize_fmu_state(const void *state, unsigned char bytes[], size_t size);
+TcpaStatus tcpa_deserialize_fmu_state(Instance *inst, const unsigned char bytes[], size_t size, void **state);
+
+#endif
