@@ -138,3 +138,19 @@ def test_invalid_parameter_set_by_an_event_raises_the_same_error(flavor_dirs):
 def test_unknown_loop_is_rejected(flavor_dirs):
     with pytest.raises(ValueError, match="loop = 'fortran'"):
         Master(load_scenario("ch3_2_step"), flavor_dirs["python"], loop="fortran")
+
+
+def test_loop_library_is_built_once_per_source_into_the_cache(tmp_path, monkeypatch):
+    from orchestration.native_loop import build, load_library
+
+    folders = [tmp_path / "next_to_package", tmp_path / "user_cache"]
+    monkeypatch.setattr(build, "cache_dirs", lambda: folders)
+    path = build.build_library()
+    assert path.parent == folders[0] and path.name == build.library_name()
+    assert load_library(path).tcpa_loop_run
+    stamp = path.stat().st_mtime_ns
+    assert build.build_library() == path and path.stat().st_mtime_ns == stamp  # reused, not rebuilt
+    assert not [p for p in folders[0].iterdir() if p != path]  # no partial or leftover file
+    edited = tmp_path / "loop.c"
+    edited.write_text(build.SOURCE.read_text() + "\n/* edited */\n")
+    assert build.library_name(edited) != build.library_name()  # a changed source gets its own library
