@@ -143,6 +143,10 @@ def write_fmu_reference(name: str, fmu: Path, folder: Path) -> list[Path]:
     return written + [folder / f"{name}_ref.csv", folder / f"{name}_ref.opt"]
 
 
+ROUND_OFF = 1e-12
+"""Signals whose reference range is below this are numerically zero and compared absolutely."""
+
+
 def compare(subject: str, result: np.ndarray, reference: np.ndarray) -> list[Problem]:
     """Band comparison of every reference signal; one problem per signal with outliers."""
     problems = []
@@ -159,13 +163,21 @@ def compare(subject: str, result: np.ndarray, reference: np.ndarray) -> list[Pro
         y_ref = np.array(reference[name], dtype=float)
         y = np.array(result[name], dtype=float)
         span = float(np.max(y_ref) - np.min(y_ref))
-        tolerance = span * REL_TOL if span > 0 else (0.5 if y_ref[0] == 0 else abs(y_ref[0]) * REL_TOL)
-        _, _, _, outside = validate_signal(t, y, t_ref.copy(), y_ref, num=t_ref.size, dx=1, dy=REL_TOL)
+        if span < ROUND_OFF:
+            # numerically zero (e.g. the IMC model error on the nominal plant, 1e-17 %): a band relative
+            # to a range of round-off would compare round-off; compare within ROUND_OFF absolute instead
+            tolerance = ROUND_OFF
+            t_cmp, y_cmp = t_ref, np.interp(t_ref, t, y)
+            outside = ~(np.abs(y_cmp - y_ref) <= ROUND_OFF)
+        else:
+            tolerance = span * REL_TOL
+            t_cmp, y_cmp = t, y
+            _, _, _, outside = validate_signal(t, y, t_ref.copy(), y_ref, num=t_ref.size, dx=1, dy=REL_TOL)
         if np.any(outside) or not np.all(np.isfinite(y)):
-            k = int(np.flatnonzero(outside)[0]) if np.any(outside) else int(np.flatnonzero(~np.isfinite(y))[0])
-            deviation = abs(y[k] - float(np.interp(t[k], t_ref, y_ref)))
+            k = int(np.flatnonzero(outside)[0]) if np.any(outside) else int(np.flatnonzero(~np.isfinite(y_cmp))[0])
+            deviation = abs(y_cmp[k] - float(np.interp(t_cmp[k], t_ref, y_ref)))
             problems.append(Problem(subject, f"{int(np.sum(outside))} sample(s) outside the band", name,
-                                    float(t[k]), deviation, tolerance))
+                                    float(t_cmp[k]), deviation, tolerance))
     return problems
 
 

@@ -1,4 +1,4 @@
-"""Session fixtures: build every FMU of ``fmus/`` once into a temporary folder."""
+"""Session fixtures: build every FMU of ``fmus/`` once, in both flavors, into a temporary folder."""
 
 from __future__ import annotations
 
@@ -8,28 +8,32 @@ from pathlib import Path
 
 import pytest
 
-from tcpa_fmi.fmu.build import build_fmu, build_native, fmu_sources
+from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory) -> Path:
-    """Folder holding ``<Name>.fmu`` for every FMU source in ``fmus/``, built from this tree."""
-    out = tmp_path_factory.mktemp("fmus")
+def fmu_build(tmp_path_factory) -> Path:
+    """A build folder laid out as ``tcpa-fmi build`` lays out ``fmus/build``: native FMUs in it, pythonfmu
+    ones in its ``python/``, every FMU source of ``fmus/`` built from this tree."""
+    out = tmp_path_factory.mktemp("build")
     for source in fmu_sources(REPO / "fmus"):
-        build_fmu(source, out)
+        build_fmu(source, flavor_dir(out, "python"))
+        build_native(source, flavor_dir(out, "native"))
     return out
 
 
 @pytest.fixture(scope="session")
-def native_fmu_dir(tmp_path_factory) -> Path:
-    """Folder holding the native flavor ``<Name>.fmu`` of every FMU source with a ``model.c``."""
-    out = tmp_path_factory.mktemp("native")
-    for source in fmu_sources(REPO / "fmus"):
-        if (source / "model.c").is_file():
-            build_native(source, out)
-    return out
+def fmu_dir(fmu_build) -> Path:
+    """Folder holding the pythonfmu flavor ``<Name>.fmu`` of every FMU."""
+    return flavor_dir(fmu_build, "python")
+
+
+@pytest.fixture(scope="session")
+def native_fmu_dir(fmu_build) -> Path:
+    """Folder holding the native flavor ``<Name>.fmu`` of every FMU."""
+    return flavor_dir(fmu_build, "native")
 
 
 @pytest.fixture(scope="session")

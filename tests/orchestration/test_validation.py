@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import shutil
 
+import numpy as np
 import pytest
 
 from orchestration.cli import main
 from orchestration.scenario import load_scenario
-from orchestration.validation import REFERENCE_RESULTS, check_fmu, check_scenario, read_opt
+from orchestration.validation import REFERENCE_RESULTS, check_fmu, check_scenario, compare, read_opt
 from tcpa_fmi.fmu.build import build_fmu, fmu_sources
 from tests.conftest import REPO
 
@@ -23,10 +24,10 @@ def test_each_fmu_has_a_cross_check_reference_case(name):
     assert opt["StepSize"] == 0.001 and opt["StopTime"] > opt["StartTime"] == 0.0
 
 
-def test_validate_passes_on_the_built_fmus_and_says_what_it_did_not_replay(fmu_dir, capsys):
-    assert main(["validate", "--fmu-dir", str(fmu_dir), "--no-scenarios"]) == 0
+def test_validate_passes_on_both_flavors_and_says_what_it_did_not_replay(fmu_build, capsys):
+    assert main(["validate", "--fmu-dir", str(fmu_build), "--no-scenarios"]) == 0
     out = capsys.readouterr().out
-    assert f"checked {len(FMUS)} FMUs" in out and "0 problem(s)" in out
+    assert f"checked {len(FMUS)} FMUs" in out and "native and python flavor" in out and "0 problem(s)" in out
     assert "not replayed: every scenario" in out
 
 
@@ -79,3 +80,11 @@ def test_a_scenario_with_a_changed_parameter_fails_replay(fmu_dir, tmp_path):
 def test_a_scenario_whose_fmu_is_missing_is_reported_and_the_rest_goes_on(tmp_path):
     problems = check_scenario(load_scenario("ch4_3_arm"), tmp_path)
     assert len(problems) == 1 and "cannot run" in problems[0].message
+
+
+def test_a_numerically_zero_signal_is_compared_absolutely():
+    t = np.linspace(0.0, 1.0, 11)
+    reference = np.rec.fromarrays([t, np.full(11, 1e-17)], names=["time", "e"])
+    assert compare("S", np.rec.fromarrays([t, np.full(11, -2e-17)], names=["time", "e"]), reference) == []
+    problems = compare("S", np.rec.fromarrays([t, np.full(11, 1e-9)], names=["time", "e"]), reference)
+    assert len(problems) == 1 and problems[0].variable == "e"
