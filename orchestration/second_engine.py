@@ -133,7 +133,7 @@ def run_with_libcosim(scenario: Scenario, case: Case, fmu_dir: Path,
                 raise SimulationError(f"libcosim: cannot set initial value {name}.{variable} = {plain(value)!r}: "
                                       f"{cosim['last_error']()}")
 
-    observer = cosim["observer"].create_time_series()
+    observer = cosim["observer"].create_time_series(buffer_size=n_steps + 2)  # default holds 10 000 samples
     execution.add_observer(observer)
     for signal in columns:
         i, var = lookup(signal)
