@@ -28,6 +28,37 @@ def _line_label(case: Case, facet: str | None) -> str:
     return ", ".join(parts)
 
 
+MAX_POINTS = 2000
+"""Points per drawn line: a 1 ms run of 90 s has 90 001 samples, the 8-inch figure ~880 pixels."""
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """Decimate a line for drawing without losing its extremes.
+
+    The samples are split into ``max_points // 2`` buckets and each bucket contributes its minimum
+    and its maximum, in time order, so an overshoot or a one-sample spike still shows at its height.
+
+    Parameters
+    ----------
+    t, y : ndarray
+        Time [s] and signal, same length.
+    max_points : int
+        At most this many points are returned.
+    """
+    n = len(t)
+    buckets = max_points // 2
+    if n <= max_points or buckets < 1:
+        return t, y
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    index = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        chunk = y[lo:hi]
+        a, b = lo + int(np.argmin(chunk)), lo + int(np.argmax(chunk))
+        index.extend((a, b) if a <= b else (b, a))
+    index = np.array(index)
+    return t[index], y[index]
+
+
 def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: list[Case], out_dir: Path) -> list[Path]:
     """Draw every figure of the scenario; return the PNG paths written.
 
@@ -47,7 +78,8 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
                     for signal, style in zip(panel.signals, panel.styles):
                         label = _line_label(case, figure.facet)
                         label = f"{signal} ({label})" if label else signal
-                        ax.plot(result["time"], result[signal], linestyle=style, color=colours[i % len(colours)],
+                        ax.plot(*envelope(result["time"], result[signal]), linestyle=style,
+                                color=colours[i % len(colours)],
                                 linewidth=1.0, label=label if len(group) * len(panel.signals) <= 12 else None)
                 ax.set_ylabel(panel.ylabel)
                 ax.grid(True, alpha=0.3)
