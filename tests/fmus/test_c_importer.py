@@ -15,6 +15,7 @@ import platform
 import shutil
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -80,18 +81,12 @@ def test_python_symbol_filter():
                             "fmi2Pyramid"]) == ["Py_Initialize", "_Py_Dealloc", "PyFloat_FromDouble@Base"]
 
 
-@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
-def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(native_fmu_dir, importer, tmp_path,
-                                                                           name):
-    fmu = native_fmu_dir / f"{name}.fmu"
+def _replay(importer: Path, fmu: Path, name: str, tmp_path: Path, env: dict[str, str]) -> dict[str, float]:
+    """Replay ``name``'s reference case with the C importer; final output errors in units of each range."""
     md = read_model_description(str(fmu))
     unzipdir = Path(extract(str(fmu), unzipdir=str(tmp_path / "fmu")))
     library = unzipdir / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     assert library.is_file()
-    symbols = _undefined_symbols(library)
-    if symbols is not None:
-        assert _python_symbols(symbols) == []
-
     folder = REPO / "fmus" / name
     variables = {v.name: v for v in md.modelVariables}
     ref = read_csv(str(folder / f"{name}_ref.csv"))
@@ -104,15 +99,40 @@ def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(nati
                str(inputs_csv) if inputs else "-", str(folder / f"{name}_ref.opt")]
     command += [f"in:{n}={variables[n].valueReference}" for n in inputs]
     command += [f"out:{n}={variables[n].valueReference}" for n in outputs]
+    result = subprocess.run([*command, f"step:{TS!r}"], capture_output=True, text=True, env=env, cwd=tmp_path,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    final = {n: float(v) for n, v in (line.split() for line in result.stdout.splitlines())}
+    assert sorted(final) == sorted(outputs)
+    return {n: abs(final[n] - float(ref[n][-1])) / max(float(np.ptp(ref[n])), 1e-12) for n in outputs}
 
-    def errors(step: float) -> dict[str, float]:
-        """Final outputs after steps of ``step`` [s] minus the reference's last row, in units of its range."""
-        result = subprocess.run([*command, f"step:{step!r}"], capture_output=True, text=True,
-                                env=_environment_without_python(), cwd=tmp_path, timeout=120)
-        assert result.returncode == 0, result.stderr
-        final = {n: float(v) for n, v in (line.split() for line in result.stdout.splitlines())}
-        assert sorted(final) == sorted(outputs)
-        return {n: abs(final[n] - float(ref[n][-1])) / max(float(np.ptp(ref[n])), 1e-12) for n in outputs}
 
-    at_ts = errors(TS)
-    assert max(at_ts.values()) <= 1e-6, f"{name}: final outputs differ from {name}_ref.csv, in units of the range: {at_ts}"
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(native_fmu_dir, importer, tmp_path,
+                                                                           name):
+    fmu = native_fmu_dir / f"{name}.fmu"
+    unzipped = Path(extract(str(fmu), unzipdir=str(tmp_path / "nm")))
+    symbols = _undefined_symbols(unzipped / "binaries" / "linux64" / f"{name}.so")
+    if symbols is not None:
+        assert _python_symbols(symbols) == []
+    errors = _replay(importer, fmu, name, tmp_path, _environment_without_python())
+    assert max(errors.values()) <= 1e-6, f"{name}: final outputs differ from {name}_ref.csv (units of range): {errors}"
+
+
+def _libpython() -> Path | None:
+    """The shared libpython of the interpreter this venv is based on (None for a static build)."""
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        return None
+    path = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    return path if path.is_file() else None
+
+
+@pytest.mark.skipif(_libpython() is None, reason="this Python has no shared libpython to preload")
+@pytest.mark.parametrize("name", ["TcpaPlant", "PiController"])
+def test_pythonfmu_flavor_runs_in_a_c_importer_with_libpython_preloaded(fmu_dir, importer, tmp_path, name):
+    """The README's recipe for a non-Python host: LD_PRELOAD libpython, PYTHONHOME its prefix."""
+    env = _environment_without_python()
+    env["LD_PRELOAD"] = str(_libpython())
+    env["PYTHONHOME"] = sys.base_prefix
+    errors = _replay(importer, fmu_dir / f"{name}.fmu", name, tmp_path, env)
+    assert max(errors.values()) <= 1e-6, errors
