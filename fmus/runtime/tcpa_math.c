@@ -154,7 +154,7 @@ double tcpa_noise_gauss(TcpaNoise *g, double sigma) {
 }
 
 const char *tcpa_repr(char *buf, size_t size, double value) {
-    char digits[40];
+    char digits[40], *p;
     int precision, exponent;
     if (isnan(value)) {
         snprintf(buf, size, "nan");
@@ -184,6 +184,9 @@ const char *tcpa_repr(char *buf, size_t size, double value) {
         mantissa[len] = '\0';
         snprintf(buf, size, "%se%c%02d", mantissa, exponent < 0 ? '-' : '+', abs(exponent));
     }
+    /* printf writes the host's decimal separator (a host may run with LC_NUMERIC=de_DE): Python's is '.' */
+    for (p = buf; *p; p++)
+        if (*p == ',') *p = '.';
     return buf;
 }
 
