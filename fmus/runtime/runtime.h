@@ -68,7 +68,9 @@ extern const size_t MODEL_STATE_SIZE;
 /* Check the parameters (log each problem with tcpa_invalid_parameter, the same text as the
  * Python model's problems()) and precompute what the equations need.  Returns the number of
  * problems; with problems the model state must stay as it was (the runtime keeps the old
- * parameters). */
+ * parameters).  Called at fmi2ExitInitializationMode and after every accepted set of a tunable
+ * parameter; in ME a block whose time events depend on a parameter (Reference) may move
+ * inst->core.next_event here. */
 int model_configure(Instance *inst);
 /* Initial state from the parameters (and inst->core.time, the start time). */
 void model_restart(Instance *inst);
@@ -82,8 +84,10 @@ void model_get_states(Instance *inst, double *x);
 void model_set_states(Instance *inst, const double *x);
 void model_derivatives(Instance *inst, double *dx);
 void model_event_indicators(Instance *inst, double *z);
-/* An event at inst->core.time (time event, state event or the initial event): update the
- * discrete state; return the next time event [s] or INFINITY. */
+/* An event at inst->core.time: the initial event, a due time event, and, for a model with event
+ * indicators, every event of the importer's event iteration (state events included), so such a
+ * model checks itself whether its own time event is due.  Update the discrete state; return the
+ * next time event [s] or INFINITY. */
 double model_event(Instance *inst);
 /* Outputs in ME continuous-time mode: continuous models compute them as model_outputs does;
  * discrete blocks keep the values of their last sample. */
