@@ -27,11 +27,13 @@ def execute(args: argparse.Namespace) -> int:
         s = load_scenario(name)
         table.add_row(s.id, s.thesis, str(len(s.cases())), s.title)
     console.print(table)
-    fmus = Table(title="FMUs")
+    folders = {"native FMI 2.0": FMU_BUILD, "native FMI 3.0": FMU_BUILD / "fmi3", "pythonfmu": FMU_BUILD / "python"}
+    fmus = Table(title=f"FMUs (built in {FMU_BUILD})")
     fmus.add_column("name")
-    fmus.add_column("built")
+    for column in folders:
+        fmus.add_column(column)
     for source in fmu_sources(FMU_SOURCES) if FMU_SOURCES.is_dir() else []:
-        path = FMU_BUILD / f"{source.name}.fmu"
-        fmus.add_row(source.name, str(path) if path.is_file() else "no")
+        fmus.add_row(source.name, *("yes" if (folder / f"{source.name}.fmu").is_file() else "no"
+                                    for folder in folders.values()))
     console.print(fmus)
     return 0
