@@ -29,7 +29,7 @@ def bare_python(folder: Path) -> Path:
 def run_once(python: Path, fmu: Path) -> str | None:
     """One ``fmpy simulate`` run; the failure (exit code and last stderr line) or None."""
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    done = subprocess.run([str(python), "-I", "-m", "fmpy.command_line", "simulate", str(fmu), "--stop-time", "1"],
+    done = subprocess.run([str(python), "-I", "-m", "fmpy", "simulate", str(fmu), "--stop-time", "1"],
                           capture_output=True, text=True, env=env, timeout=300)
     if done.returncode == 0:
         return None

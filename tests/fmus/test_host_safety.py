@@ -20,7 +20,7 @@ def _fmpy_runs(bare_python: Path, fmu: Path, runs: int) -> list[str]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     failures = []
     for _ in range(runs):
-        done = subprocess.run([str(bare_python), "-I", "-m", "fmpy.command_line", "simulate", str(fmu),
+        done = subprocess.run([str(bare_python), "-I", "-m", "fmpy", "simulate", str(fmu),
                                "--stop-time", "1"], capture_output=True, text=True, env=env, timeout=120)
         if done.returncode != 0:
             failures.append(f"exit {done.returncode}: {done.stderr.strip()[-300:]}")
