@@ -1,16 +1,20 @@
 /* ArmDynamics: J_eq theta'' + c_eq theta' + k_eq theta + m g l sin(theta) = r_p (f1 - f2)
- * (tcpa_fmi/models/arm.py).  CS: classical RK4 with f1, f2 held, internal steps <= MAX_STEP, exactly
- * as arm.arm_step; ME: the continuous states x_theta = theta, x_omega = omega of the same equations. */
+ * (tcpa_fmi/models/arm.py).  CS: classical RK4 with f1, f2 held, internal steps <= MAX_STEP and
+ * h |lambda| <= 0.25 for ArmParams.rate, exactly as arm.arm_step; ME: the continuous states
+ * x_theta = theta, x_omega = omega of the same equations. */
 #include <math.h>
 #include <string.h>
 
 #include "runtime.h"
 
-#define MAX_STEP 2.5e-4 /* arm.MAX_STEP [s] */
+#define MAX_STEP 2.5e-4    /* arm.MAX_STEP [s] */
+#define MAX_SUBSTEPS 10000 /* arm.MAX_SUBSTEPS: most RK4 steps per 1 ms step */
+#define RK4_RATE_STEP 0.25 /* largest h |lambda| per RK4 step */
+#define CAP_STEP 0.001     /* the step [s] MAX_SUBSTEPS refers to */
 
 typedef struct {
     /* derived parameters (arm.ArmParams properties), as Python computes them */
-    double r_p, inertia, damping, stiffness, gravity_torque;
+    double r_p, inertia, damping, stiffness, gravity_torque, rate;
     double theta, omega;
 } ModelState;
 
@@ -25,7 +29,7 @@ int model_configure(Instance *inst) {
     const char *nonneg_names[8] = {"J", "m", "l", "c", "g", "m_a", "d", "k"};
     const double nonneg_values[8] = {v->J, v->m, v->l, v->c, v->g, v->m_a, v->d, v->k};
     ModelState *s = S(inst);
-    double inertia;
+    double inertia, damping, stiffness, gravity_torque, rate;
     int i, problems = 0;
     for (i = 0; i < 10; i++) {
         if (!isfinite(finite_values[i])) {
@@ -55,11 +59,28 @@ int model_configure(Instance *inst) {
         problems++;
     }
     if (problems) return problems;
+    damping = v->c + 2.0 * v->d * pow(v->r_p, 2.0);
+    stiffness = 2.0 * v->k * pow(v->r_p, 2.0);
+    gravity_torque = v->m * v->g * v->l;
+    rate = damping / inertia + sqrt((stiffness + gravity_torque) / inertia); /* ArmParams.rate */
+    if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) { /* nan (inf/inf) too */
+        char c[40], d[40], k[40], g[40], j[40], m[40], l[40], m_a[40], r_p[40], r[40];
+        tcpa_invalid_parameter(inst, "c = %s, d = %s, k = %s, g = %s, J = %s, m = %s, l = %s, m_a = %s, r_p = %s: "
+                               "the rate c_eq/J_eq + sqrt((k_eq + m g l)/J_eq) = %s 1/s needs more than %d RK4 "
+                               "steps per 1 ms step",
+                               tcpa_repr(c, sizeof(c), v->c), tcpa_repr(d, sizeof(d), v->d),
+                               tcpa_repr(k, sizeof(k), v->k), tcpa_repr(g, sizeof(g), v->g),
+                               tcpa_repr(j, sizeof(j), v->J), tcpa_repr(m, sizeof(m), v->m),
+                               tcpa_repr(l, sizeof(l), v->l), tcpa_repr(m_a, sizeof(m_a), v->m_a),
+                               tcpa_repr(r_p, sizeof(r_p), v->r_p), tcpa_repr(r, sizeof(r), rate), MAX_SUBSTEPS);
+        return 1;
+    }
     s->r_p = v->r_p;
     s->inertia = inertia;
-    s->damping = v->c + 2.0 * v->d * pow(v->r_p, 2.0);
-    s->stiffness = 2.0 * v->k * pow(v->r_p, 2.0);
-    s->gravity_torque = v->m * v->g * v->l;
+    s->damping = damping;
+    s->stiffness = stiffness;
+    s->gravity_torque = gravity_torque;
+    s->rate = rate;
     return 0;
 }
 
@@ -94,8 +115,10 @@ static double acceleration(const ModelState *s, double theta, double omega, doub
 int model_advance(Instance *inst, double t, double h) {
     ModelState *s = S(inst);
     const double f1 = V(inst)->f1, f2 = V(inst)->f2;
-    double n_steps = ceil(h / MAX_STEP - 1e-9), dt, theta = s->theta, omega = s->omega, i;
+    double n_steps = ceil(h / MAX_STEP - 1e-9), n_rate = ceil(h * s->rate / RK4_RATE_STEP), dt;
+    double theta = s->theta, omega = s->omega, i;
     (void)t;
+    if (n_rate > n_steps) n_steps = n_rate; /* arm_step: also h |lambda| <= 0.25 for ArmParams.rate */
     if (n_steps < 1.0) n_steps = 1.0;
     dt = h / n_steps;
     for (i = 0.0; i < n_steps; i += 1.0) {

@@ -30,7 +30,7 @@ class ArmPiAw(Fmi2Slave):
 
     def configure(self):
         params = arm_pi_aw.ArmPiAwParams(Kp=self.Kp, Ki=self.Ki, v_max=self.v_max, anti_windup=self.anti_windup)
-        problems = params.problems()
+        problems = params.problems(self.Ts)
         if not problems:
             self._params = params
         return problems

@@ -42,7 +42,7 @@ class DobPiController(Fmi2Slave):
             u_min=self.u_min, u_max=self.u_max, anti_windup=self.anti_windup,
             observer=self.observer,
         )
-        problems = params.problems()
+        problems = params.problems(self.Ts)
         if not problems:
             self._params = params
             self._filters = dob.discretize(params, getattr(self, "_dt", STEP_SIZE))

@@ -33,7 +33,7 @@ class PiController(Fmi2Slave):
             Kp=self.Kp, Ki=self.Ki, u_min=self.u_min, u_max=self.u_max,
             anti_windup=self.anti_windup, sqrt_compensation=self.sqrt_compensation,
         )
-        problems = params.problems()
+        problems = params.problems(self.Ts)
         if not problems:
             self._params = params
         return problems

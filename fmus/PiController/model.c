@@ -17,7 +17,23 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
 
-/* tcpa_fmi.controllers.pi.PiParams.problems, message for message */
+/* tcpa_fmi.controllers.pi.anti_windup_problems: while u saturates the eq. 16 loop is
+ * I <- I + Ts (u - Ki I)/Kp with the pole 1 - Ts Ki/Kp; refused for Ts Ki/Kp >= 2 (values other checks
+ * refuse give no problem here).  Returns the number of problems logged. */
+static int anti_windup_problems(Instance *inst, double kp, double ki, double ts) {
+    double ratio;
+    char ki_text[40], kp_text[40], ts_text[40], ratio_text[40];
+    if (!(isfinite(kp) && kp > 0.0 && isfinite(ki) && ki >= 0.0 && isfinite(ts) && ts > 0.0)) return 0;
+    ratio = ts * ki / kp;
+    if (!(ratio >= 2.0)) return 0;
+    tcpa_invalid_parameter(inst, "Ki = %s, Kp = %s, Ts = %s with anti_windup = true: Ts Ki/Kp = %s must be < 2, "
+                           "or the anti-windup loop of eq. 16 (pole 1 - Ts Ki/Kp while u saturates) diverges",
+                           tcpa_repr(ki_text, sizeof(ki_text), ki), tcpa_repr(kp_text, sizeof(kp_text), kp),
+                           tcpa_repr(ts_text, sizeof(ts_text), ts), tcpa_repr(ratio_text, sizeof(ratio_text), ratio));
+    return 1;
+}
+
+/* tcpa_fmi.controllers.pi.PiParams.problems(Ts), message for message */
 int model_configure(Instance *inst) {
     const Variables *v = V(inst);
     const char *names[4] = {"Kp", "Ki", "u_min", "u_max"};
@@ -55,6 +71,7 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "u_min = %s must be >= 0 with sqrt_compensation = true", TCPA_REPR(v->u_min));
         found++;
     }
+    if (v->anti_windup) found += anti_windup_problems(inst, v->Kp, v->Ki, v->Ts);
     return problems + found;
 }
 

@@ -76,18 +76,11 @@ typedef struct {
     double re, im;
 } Complex;
 
-/* pole_placement._fmt of a list of poles: "re+imj, re+imj" */
-static const char *fmt_poles(char *buf, size_t size, const Complex *p, int n) {
+/* pole_placement._label: "p1 = re+imj (p1_re, p1_im)" for the pole of 0-based index i */
+static const char *label(char *buf, size_t size, int i, Complex p) {
     char re[40], im[40];
-    size_t used = 0;
-    int i;
-    buf[0] = '\0';
-    for (i = 0; i < n && used < size; i++) {
-        int w = snprintf(buf + used, size - used, "%s%s%sj", i ? ", " : "", fmt_g6(re, sizeof(re), p[i].re, 0),
-                         fmt_g6(im, sizeof(im), p[i].im, 1));
-        if (w < 0) break;
-        used += (size_t)w;
-    }
+    snprintf(buf, size, "p%d = %s%sj (p%d_re, p%d_im)", i + 1, fmt_g6(re, sizeof(re), p.re, 0),
+             fmt_g6(im, sizeof(im), p.im, 1), i + 1, i + 1);
     return buf;
 }
 
@@ -181,8 +174,9 @@ static int design_problems(Instance *inst, const Variables *v) {
     const char *names[3] = {"b0", "a1", "a0"};
     const double values[3] = {v->b0, v->a1, v->a0};
     const double tol = 1e-9;
-    char text[256];
-    Complex p[3], bad[3], remaining[3];
+    char text[96];
+    Complex p[3];
+    int remaining[3] = {0, 1, 2};
     int i, n_bad = 0, n_remaining = 3, found = 0;
     for (i = 0; i < 3; i++) {
         if (!isfinite(values[i])) {
@@ -195,39 +189,42 @@ static int design_problems(Instance *inst, const Variables *v) {
         found++;
     }
     poles_of(v, p);
-    for (i = 0; i < 3; i++)
-        if (!(isfinite(p[i].re) && isfinite(p[i].im))) bad[n_bad++] = p[i];
-    if (n_bad) {
-        tcpa_invalid_parameter(inst, "poles %s must be finite", fmt_poles(text, sizeof(text), bad, n_bad));
-        return found + 1;
+    for (i = 0; i < 3; i++) {
+        if (!(isfinite(p[i].re) && isfinite(p[i].im))) {
+            tcpa_invalid_parameter(inst, "%s must be finite", label(text, sizeof(text), i, p[i]));
+            n_bad++;
+        }
     }
-    for (i = 0; i < 3; i++)
-        if (p[i].re >= 0.0) bad[n_bad++] = p[i];
-    if (n_bad) {
-        tcpa_invalid_parameter(inst, "poles %s are not in the open left half plane (Re >= 0): "
-                               "the closed loop would be unstable", fmt_poles(text, sizeof(text), bad, n_bad));
-        found++;
+    if (n_bad) return found + n_bad;
+    for (i = 0; i < 3; i++) {
+        if (p[i].re >= 0.0) {
+            tcpa_invalid_parameter(inst, "%s is not in the open left half plane (Re >= 0): "
+                                   "the closed loop would be unstable", label(text, sizeof(text), i, p[i]));
+            found++;
+        }
     }
-    memcpy(remaining, p, sizeof(p));
-    while (n_remaining > 0) {
-        Complex q = remaining[0];
+    while (n_remaining > 0) {  /* remaining: indices of the poles not yet paired */
+        int k = remaining[0], match = -1;
+        Complex q = p[k];
         double limit, best = 0.0;
-        int match = -1;
         for (i = 1; i < n_remaining; i++) remaining[i - 1] = remaining[i];
         n_remaining--;
         limit = tol * max1(cabs_py(q));
         if (fabs(q.im) <= limit) continue;
         for (i = 0; i < n_remaining; i++) {
-            /* abs(remaining[i] - q.conjugate()) */
-            double distance = cabs_py(pole(remaining[i].re - q.re, remaining[i].im - -q.im));
+            /* abs(poles[remaining[i]] - q.conjugate()) */
+            double distance = cabs_py(pole(p[remaining[i]].re - q.re, p[remaining[i]].im - -q.im));
             if (match < 0 || distance < best) {
                 match = i;
                 best = distance;
             }
         }
         if (match < 0 || best > limit) {
-            tcpa_invalid_parameter(inst, "pole %s has no complex-conjugate partner: the gains would not be real",
-                                   fmt_poles(text, sizeof(text), &q, 1));
+            char l1[96], l2[96], l3[96];
+            tcpa_invalid_parameter(inst, "poles %s, %s, %s are not closed under complex conjugation: "
+                                   "p%d has no conjugate partner, the gains would not be real",
+                                   label(l1, sizeof(l1), 0, p[0]), label(l2, sizeof(l2), 1, p[1]),
+                                   label(l3, sizeof(l3), 2, p[2]), k + 1);
             found++;
             break;
         }

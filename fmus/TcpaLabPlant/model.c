@@ -27,7 +27,54 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
 
-#define RK4_RATE_STEP 0.25  /* largest h |lambda| of the fastest mechanical mode per RK4 sub-step */
+#define RK4_RATE_STEP 0.25  /* largest h |lambda| of the fastest mode per RK4 sub-step */
+#define MAX_SUBSTEPS 10000  /* lab_plant.MAX_SUBSTEPS: most RK4 sub-steps per 1 ms step */
+#define CAP_STEP 0.001      /* the step [s] MAX_SUBSTEPS refers to */
+#define DT_RANGE 250.0      /* lab_plant.DT_RANGE [K]: the operating range of the thermal rate bound */
+#define U_RANGE 400.0       /* lab_plant.U_RANGE [V^2] */
+#define WIND_RANGE 20.0     /* lab_plant.WIND_RANGE [m/s] */
+
+/* lab_plant.mechanical_rate: d/m + sqrt(k/m) [1/s] */
+static double mechanical_rate(const Variables *v) { return v->d / v->m + sqrt(v->k / v->m); }
+
+/* lab_plant.thermal_rate_bound: |d(dT')/d(dT)| [1/s] bounded over the operating range */
+static double thermal_rate_bound(const Variables *v) {
+    double convection = v->Sc * ((v->h0 + v->h_wind * sqrt(WIND_RANGE)) + 1.25 * v->h_nat * sqrt(sqrt(DT_RANGE)));
+    double r_min = 1.0 + v->alpha_R * DT_RANGE, joule;
+    if (!(r_min < 1.0)) r_min = 1.0;  /* min(1.0, r_min) */
+    joule = U_RANGE * fabs(v->alpha_R) / ((v->R0 * r_min) * r_min);
+    return (convection + joule) / v->Cv;
+}
+
+/* LabPlantParams._rate_problems: rates needing more than MAX_SUBSTEPS RK4 sub-steps per 1 ms step */
+static int rate_problems(Instance *inst) {
+    const Variables *v = V(inst);
+    int found = 0;
+    double rate = mechanical_rate(v);
+    if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) {
+        char d[40], k[40], m[40];
+        tcpa_invalid_parameter(inst, "d = %s, k = %s, m = %s: the mechanical rate d/m + sqrt(k/m) = %s 1/s "
+                               "needs more than %d RK4 sub-steps per 1 ms step",
+                               tcpa_repr(d, sizeof(d), v->d), tcpa_repr(k, sizeof(k), v->k),
+                               tcpa_repr(m, sizeof(m), v->m), TCPA_REPR(rate), MAX_SUBSTEPS);
+        found++;
+    }
+    rate = thermal_rate_bound(v);
+    if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) {
+        char sc[40], h0[40], hn[40], hw[40], ar[40], r0[40], cv[40], r[40], dt[40], u[40], w[40];
+        tcpa_invalid_parameter(inst, "Sc = %s, h0 = %s, h_nat = %s, h_wind = %s, alpha_R = %s, R0 = %s, Cv = %s: "
+                               "the thermal rate reaches %s 1/s (dT <= %s K, v^2 <= %s V^2, wind <= %s m/s) "
+                               "and needs more than %d RK4 sub-steps per 1 ms step",
+                               tcpa_repr(sc, sizeof(sc), v->Sc), tcpa_repr(h0, sizeof(h0), v->h0),
+                               tcpa_repr(hn, sizeof(hn), v->h_nat), tcpa_repr(hw, sizeof(hw), v->h_wind),
+                               tcpa_repr(ar, sizeof(ar), v->alpha_R), tcpa_repr(r0, sizeof(r0), v->R0),
+                               tcpa_repr(cv, sizeof(cv), v->Cv), tcpa_repr(r, sizeof(r), rate),
+                               tcpa_repr(dt, sizeof(dt), DT_RANGE), tcpa_repr(u, sizeof(u), U_RANGE),
+                               tcpa_repr(w, sizeof(w), WIND_RANGE), MAX_SUBSTEPS);
+        found++;
+    }
+    return found;
+}
 
 int model_configure(Instance *inst) {
     const Variables *v = V(inst);
@@ -36,10 +83,10 @@ int model_configure(Instance *inst) {
                              "alpha_R", "T_amb"};
     const double values[14] = {v->Cv, v->R0, v->Sc, v->m, v->k, v->c, v->y_max, v->h0, v->h_nat, v->h_wind,
                                v->d, v->sigma, v->alpha_R, v->T_amb};
-    int i, problems = 0, not_finite = 0;
+    int i, sample = 0, problems = 0, not_finite = 0;
     if (!(isfinite(v->Ts) && v->Ts > 0.0)) {  /* the slave base class checks Ts first */
         tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
-        problems++;
+        sample = 1;
     }
     for (i = 0; i < 14; i++) {
         if (!isfinite(values[i])) {
@@ -47,7 +94,7 @@ int model_configure(Instance *inst) {
             not_finite++;
         }
     }
-    if (not_finite) return problems + not_finite;
+    if (not_finite) return sample + not_finite;
     for (i = 0; i < 7; i++) {
         if (values[i] <= 0) {
             tcpa_invalid_parameter(inst, "%s = %s must be > 0", names[i], TCPA_REPR(values[i]));
@@ -74,12 +121,15 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "seed = %d must be >= 0", v->seed);
         problems++;
     }
-    return problems;
+    if (!problems) problems = rate_problems(inst);
+    return sample + problems;
 }
 
-/* lab_plant.substeps: RK4 sub-steps per step dt [s] keeping h |lambda_mech| <= 0.25. */
+/* lab_plant.substeps: RK4 sub-steps per step dt [s] keeping h |lambda| <= 0.25 for the mechanical and
+ * thermal rates. */
 static long long substeps(const Variables *v, double dt) {
-    double rate = v->d / v->m + sqrt(v->k / v->m);
+    double mech = mechanical_rate(v), thermal = thermal_rate_bound(v);
+    double rate = thermal > mech ? thermal : mech;  /* max(mech, thermal) */
     double n = ceil(dt * rate / RK4_RATE_STEP);
     return n > 1.0 ? (long long)n : 1;
 }

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from tcpa_fmi.controllers.antagonistic_p import split
+from tcpa_fmi.controllers.pi import anti_windup_problems
 from tcpa_fmi.errors import ParameterError
 
 
@@ -58,8 +59,15 @@ class ArmPiAwParams:
     v_max: float = 10.0
     anti_windup: bool = True
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
+    def problems(self, Ts: float | None = None) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid).
+
+        Parameters
+        ----------
+        Ts : float, optional
+            Sample time [s]; given, the anti-windup loop is checked for it too
+            (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
+        """
         found = []
         for name in ("Kp", "Ki"):
             value = getattr(self, name)
@@ -69,6 +77,8 @@ class ArmPiAwParams:
             found.append(f"v_max = {self.v_max!r} must be a finite number > 0")
         if not found and self.anti_windup and self.Kp == 0:
             found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
+        if self.anti_windup and Ts is not None:
+            found += anti_windup_problems(self.Kp, self.Ki, Ts)
         return found
 
     def validated(self) -> "ArmPiAwParams":

@@ -106,8 +106,17 @@ class DobParams:
             anti_windup=self.anti_windup, sqrt_compensation=True,
         ))
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
+    def problems(self, Ts: float | None = None) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid).
+
+        Parameters
+        ----------
+        Ts : float, optional
+            Sample time [s]; given, the anti-windup loop is checked for it too.
+            With the observer it is I <- I + Ts (u + d_hat - Ki I)/Kp while u
+            saturates, d_hat independent of I: the PI's pole 1 - Ts Ki/Kp
+            (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
+        """
         found = []
         for name in ("a", "b", "Tc"):
             value = getattr(self, name)
@@ -118,7 +127,7 @@ class DobParams:
                 found.append(f"b = {self.b!r} must be > 0: the nominal model G = b/(s + a) needs a positive gain")
             if self.Tc <= 0:
                 found.append(f"Tc = {self.Tc!r} must be > 0: Q = 1/(Tc s + 1) needs a positive time constant")
-        return found + self.pi.problems()
+        return found + self.pi.problems(Ts)
 
     def validated(self) -> "DobParams":
         """Return self, or raise :class:`ParameterError` listing every problem."""

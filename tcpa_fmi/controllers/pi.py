@@ -12,7 +12,9 @@ At each sample k (step h):
 
 While the output is saturated the anti-windup feedback turns the integrand
 into z = (u_sat - Ki I)/Kp: the integral term stops growing with the error
-and settles at the saturation limit instead of winding up.
+and settles at the saturation limit instead of winding up.  Sampled every h
+this loop, I <- I + h (u_sat - Ki I)/Kp, has the pole 1 - h Ki/Kp and diverges
+for h Ki/Kp >= 2 (:func:`anti_windup_problems`).
 """
 
 from __future__ import annotations
@@ -61,8 +63,15 @@ class PiParams:
     anti_windup: bool = True
     sqrt_compensation: bool = True
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
+    def problems(self, Ts: float | None = None) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid).
+
+        Parameters
+        ----------
+        Ts : float, optional
+            Sample time [s]; given, the anti-windup loop is checked for it too
+            (:func:`anti_windup_problems`).
+        """
         found = []
         for name in ("Kp", "Ki", "u_min", "u_max"):
             value = getattr(self, name)
@@ -80,6 +89,8 @@ class PiParams:
             found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
         if self.sqrt_compensation and self.u_min < 0:
             found.append(f"u_min = {self.u_min!r} must be >= 0 with sqrt_compensation = true")
+        if self.anti_windup and Ts is not None:
+            found += anti_windup_problems(self.Kp, self.Ki, Ts)
         return found
 
     def validated(self) -> "PiParams":
@@ -88,6 +99,33 @@ class PiParams:
         if found:
             raise ParameterError(found)
         return self
+
+
+def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
+    """Why the anti-windup loop of eq. 16 sampled every ``Ts`` diverges (empty if it converges).
+
+    While u saturates, z = e - (u_c - u)/Kp with u_c = Kp e + Ki I makes the
+    integrator update I <- I + Ts (u - Ki I)/Kp (the DOB's u_c = u_FB - d_hat adds
+    d_hat to u, and d_hat does not depend on I): a first-order loop with the pole
+    1 - Ts Ki/Kp, which alternates and grows for Ts Ki/Kp >= 2.  Values that other
+    checks refuse (Kp <= 0, Ki < 0, non-finite, Ts not > 0) give no problem here.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain [V^2/%], or [V/rad] for the arm.
+    Ki : float
+        Integral gain [V^2/(% s)], or [V/(rad s)].
+    Ts : float
+        Sample time [s]: the ME sample period, the nominal CS step.
+    """
+    if not (math.isfinite(Kp) and Kp > 0 and math.isfinite(Ki) and Ki >= 0 and math.isfinite(Ts) and Ts > 0):
+        return []
+    ratio = Ts * Ki / Kp
+    if ratio >= 2.0:
+        return [f"Ki = {Ki!r}, Kp = {Kp!r}, Ts = {Ts!r} with anti_windup = true: Ts Ki/Kp = {ratio!r} must be < 2, "
+                "or the anti-windup loop of eq. 16 (pole 1 - Ts Ki/Kp while u saturates) diverges"]
+    return []
 
 
 def pi_output(params: PiParams, integral: float, r: float, y: float) -> PiOutput:

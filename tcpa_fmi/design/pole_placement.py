@@ -104,34 +104,39 @@ def pole_problems(poles: Sequence[complex], tol: float = 1e-9) -> list[str]:
     """Why ``poles`` cannot be the closed-loop poles (empty if they can).
 
     Three poles, finite, all strictly in the left half plane, and closed under
-    complex conjugation (so the PID gains are real).
+    complex conjugation (so the PID gains are real).  Each message names the
+    poles as p1, p2, p3 with the parameters that set them (the Pid2Dof FMU's and
+    the preset's ``p<i>_re``, ``p<i>_im``): "p1 = nan+7.42462j (p1_re, p1_im) must
+    be finite".
     """
     poles = [complex(p) for p in poles]
     if len(poles) != 3:
         return [f"poles: {len(poles)} given, a PID on a second-order model places exactly 3"]
-    bad = [p for p in poles if not (math.isfinite(p.real) and math.isfinite(p.imag))]
-    if bad:
-        return [f"poles {_fmt(bad)} must be finite"]
-    found = []
-    unstable = [p for p in poles if p.real >= 0.0]
-    if unstable:
-        found.append(f"poles {_fmt(unstable)} are not in the open left half plane (Re >= 0): "
-                     "the closed loop would be unstable")
-    remaining = list(poles)
+    found = [f"{_label(i, p)} must be finite" for i, p in enumerate(poles)
+             if not (math.isfinite(p.real) and math.isfinite(p.imag))]
+    if found:
+        return found
+    found = [f"{_label(i, p)} is not in the open left half plane (Re >= 0): the closed loop would be unstable"
+             for i, p in enumerate(poles) if p.real >= 0.0]
+    remaining = list(range(len(poles)))
     while remaining:
-        p = remaining.pop(0)
+        i = remaining.pop(0)
+        p = poles[i]
         if abs(p.imag) <= tol * max(1.0, abs(p)):
             continue
-        match = min(range(len(remaining)), key=lambda i: abs(remaining[i] - p.conjugate()), default=None)
-        if match is None or abs(remaining[match] - p.conjugate()) > tol * max(1.0, abs(p)):
-            found.append(f"pole {_fmt([p])} has no complex-conjugate partner: the gains would not be real")
+        match = min(range(len(remaining)), key=lambda j: abs(poles[remaining[j]] - p.conjugate()), default=None)
+        if match is None or abs(poles[remaining[match]] - p.conjugate()) > tol * max(1.0, abs(p)):
+            found.append(f"poles {', '.join(_label(j, q) for j, q in enumerate(poles))} are not closed under "
+                         f"complex conjugation: p{i + 1} has no conjugate partner, the gains would not be real")
             break
         remaining.pop(match)
     return found
 
 
-def _fmt(poles: Sequence[complex]) -> str:
-    return ", ".join(f"{p.real:.6g}{p.imag:+.6g}j" for p in poles)
+def _label(index: int, pole: complex) -> str:
+    """'p1 = -7.42462+7.42462j (p1_re, p1_im)' for the pole of 0-based ``index``."""
+    name = f"p{index + 1}"
+    return f"{name} = {pole.real:.6g}{pole.imag:+.6g}j ({name}_re, {name}_im)"
 
 
 def pid_gains(model: OpenLoopModel, poles: Sequence[complex]) -> PidGains:

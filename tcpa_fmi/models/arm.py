@@ -25,7 +25,10 @@ both stay taut (the tensions of the linear model may then be of either sign
 around the pretension).
 
 It is integrated with classical fixed-step RK4 in plain floats, f1 and f2
-held over the step, with internal steps of at most :data:`MAX_STEP`.
+held over the step, with internal steps of at most :data:`MAX_STEP` and short
+enough that h |lambda| <= 0.25 for the fastest rate of the linearised arm
+(:attr:`ArmParams.rate`; for the preset MAX_STEP is the shorter limit).  Parameters
+needing more than :data:`MAX_SUBSTEPS` steps per 1 ms are refused.
 
 Generated force (eq. 56 with the first-order thermal lag of the Yip-Niemeyer
 structure, SPEC 1.1): Joule heating with power p = v^2 raises the element's
@@ -49,6 +52,12 @@ from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
 
 MAX_STEP = 2.5e-4
 """Largest RK4 step [s] inside a communication step (4 per 1 ms step)."""
+MAX_SUBSTEPS = 10_000
+"""Most RK4 steps per 1 ms step: parameters whose rate needs more are refused."""
+_RK4_RATE_STEP = 0.25
+"""Largest h |lambda| of the fastest mode per RK4 step."""
+_CAP_STEP = 0.001
+"""The step [s] :data:`MAX_SUBSTEPS` refers to (the 1 ms communication step)."""
 ACTUATOR_LENGTH_MM = 100.0
 """Length of each TCPA [mm]: the contraction in % equals the contraction in mm (SPEC 0)."""
 
@@ -115,6 +124,11 @@ class ArmParams:
         if not found and self.inertia <= 0:
             found.append(f"J = {self.J!r}, m = {self.m!r}, l = {self.l!r}, m_a = {self.m_a!r}: "
                          "the equivalent inertia J + m l^2 + 2 m_a r_p^2 must be > 0")
+        if not found and not _CAP_STEP * self.rate / _RK4_RATE_STEP <= MAX_SUBSTEPS:  # nan (inf/inf) too
+            found.append(f"c = {self.c!r}, d = {self.d!r}, k = {self.k!r}, g = {self.g!r}, J = {self.J!r}, "
+                         f"m = {self.m!r}, l = {self.l!r}, m_a = {self.m_a!r}, r_p = {self.r_p!r}: the rate "
+                         f"c_eq/J_eq + sqrt((k_eq + m g l)/J_eq) = {self.rate!r} 1/s needs more than "
+                         f"{MAX_SUBSTEPS} RK4 steps per 1 ms step")
         return found
 
     def validated(self) -> "ArmParams":
@@ -144,6 +158,15 @@ class ArmParams:
         """m g l [N m]."""
         return self.m * self.g * self.l
 
+    @property
+    def rate(self) -> float:
+        """Upper bound c_eq/J_eq + sqrt((k_eq + m g l)/J_eq) [1/s] of |lambda| of the arm linearised anywhere.
+
+        The linearisation at theta has the stiffness k_eq + m g l cos(theta) <= k_eq + m g l.
+        """
+        inertia = self.inertia
+        return self.damping / inertia + math.sqrt((self.stiffness + self.gravity_torque) / inertia)
+
 
 def initial_state(params: ArmParams) -> ArmState:
     """At rest at ``theta0``."""
@@ -158,8 +181,11 @@ def acceleration(params: ArmParams, theta: float, omega: float, f1: float, f2: f
 
 
 def arm_step(params: ArmParams, state: ArmState, f1: float, f2: float, h: float) -> ArmState:
-    """Advance the arm by ``h`` [s] with the forces ``f1``, ``f2`` [N] held (RK4, steps <= MAX_STEP)."""
-    n = max(1, math.ceil(h / MAX_STEP - 1e-9))
+    """Advance the arm by ``h`` [s] with the forces ``f1``, ``f2`` [N] held (RK4, steps <= MAX_STEP).
+
+    The steps are also short enough that h |lambda| <= 0.25 for :attr:`ArmParams.rate`.
+    """
+    n = max(1, math.ceil(h / MAX_STEP - 1e-9), math.ceil(h * params.rate / _RK4_RATE_STEP))
     dt = h / n
     theta, omega = state
     acc = acceleration

@@ -22,10 +22,13 @@ Coil-coil contact: when y reaches y_max the coil is solid; y is clamped to y_max
 a contracting velocity is set to zero.  It releases as soon as the force pulls back.
 
 Integration: fixed-step classical RK4 with the inputs held over the step, on
-plain Python floats, with ``substeps`` sub-steps per step chosen from the fastest
-mechanical rate so that h * |lambda| <= 0.25 (error < 1e-7 % for the presets, see
-the tests).  The noise is drawn from a caller-owned
-:class:`~tcpa_fmi.models.noise.NoiseGenerator` built from ``seed`` (the
+plain Python floats, with ``substeps`` sub-steps per step chosen so that
+h * |lambda| <= 0.25 for the fastest of the mechanical rate and an upper bound of
+the thermal rate over the operating range (:func:`thermal_rate_bound`; error
+< 1e-7 % for the presets, see the tests; the mechanics set the count for every
+preset).  Parameters needing more than :data:`MAX_SUBSTEPS` sub-steps per 1 ms
+step are refused by :meth:`LabPlantParams.problems`.  The noise is drawn from a
+caller-owned :class:`~tcpa_fmi.models.noise.NoiseGenerator` built from ``seed`` (the
 generator the native FMU implements in C): one sample at the start and one
 per step, so the same seed gives the same sequence in both FMU flavors.
 
@@ -52,7 +55,23 @@ MM_PER_PCT = 1.0
 
 _M_PER_PCT = MM_PER_PCT / 1000.0
 _RK4_RATE_STEP = 0.25
-"""Largest h * |lambda| of the fastest mechanical mode per RK4 sub-step."""
+"""Largest h * |lambda| of the fastest mode (mechanical or thermal) per RK4 sub-step."""
+MAX_SUBSTEPS = 10_000
+"""Most RK4 sub-steps per 1 ms step: parameters whose rates need more are refused."""
+_CAP_STEP = 0.001
+"""The step [s] :data:`MAX_SUBSTEPS` refers to (the 1 ms communication step)."""
+
+DT_RANGE = 250.0
+"""Largest temperature rise [K] of the operating range the thermal rate is bounded over.
+
+Nylon 6,6, the TCPA's fibre, melts at about 260 degC, some 240 K above room temperature;
+with |alpha_R| <= 0.002 the resistance stays >= R0 / 2 up to here (it would reach 0 at
+500 K for alpha_R = -0.002).  Above it the convective rate grows only as dT^(1/4)."""
+U_RANGE = 400.0
+"""Largest v^2 [V^2] of the operating range: (20 V)^2, twice the 10 V limit of every
+controller preset (u_max = 100 V^2)."""
+WIND_RANGE = 20.0
+"""Largest wind speed [m/s] of the operating range (section 3.3 uses 1.5 m/s; 20 m/s is a gale)."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +154,24 @@ class LabPlantParams:
             found.append("h0 = 0 and h_nat = 0: no cooling in standing air, the temperature would not settle")
         if self.seed < 0:
             found.append(f"seed = {self.seed!r} must be >= 0")
+        if not found:
+            found += self._rate_problems()
+        return found
+
+    def _rate_problems(self) -> list[str]:
+        """Rates too fast for :data:`MAX_SUBSTEPS` RK4 sub-steps per 1 ms step (valid values only)."""
+        found = []
+        tail = f"needs more than {MAX_SUBSTEPS} RK4 sub-steps per 1 ms step"
+        rate = mechanical_rate(self)
+        if not _CAP_STEP * rate / _RK4_RATE_STEP <= MAX_SUBSTEPS:
+            found.append(f"d = {self.d!r}, k = {self.k!r}, m = {self.m!r}: the mechanical rate "
+                         f"d/m + sqrt(k/m) = {rate!r} 1/s {tail}")
+        rate = thermal_rate_bound(self)
+        if not _CAP_STEP * rate / _RK4_RATE_STEP <= MAX_SUBSTEPS:
+            found.append(f"Sc = {self.Sc!r}, h0 = {self.h0!r}, h_nat = {self.h_nat!r}, h_wind = {self.h_wind!r}, "
+                         f"alpha_R = {self.alpha_R!r}, R0 = {self.R0!r}, Cv = {self.Cv!r}: the thermal rate "
+                         f"reaches {rate!r} 1/s (dT <= {DT_RANGE!r} K, v^2 <= {U_RANGE!r} V^2, "
+                         f"wind <= {WIND_RANGE!r} m/s) and {tail}")
         return found
 
     def validated(self) -> "LabPlantParams":
@@ -184,9 +221,30 @@ def heat_transfer(params: LabPlantParams, dT: float, wind: float) -> float:
     return params.h0 + params.h_nat * math.sqrt(math.sqrt(abs(dT))) + params.h_wind * math.sqrt(abs(wind))
 
 
+def mechanical_rate(params: LabPlantParams) -> float:
+    """Upper bound d/m + sqrt(k/m) [1/s] of |lambda| of the mechanical modes."""
+    return params.d / params.m + math.sqrt(params.k / params.m)
+
+
+def thermal_rate_bound(params: LabPlantParams) -> float:
+    """Upper bound [1/s] of |d(dT')/d(dT)| over the operating range.
+
+    d(dT')/d(dT) = -[u alpha_R / (R0 (1 + alpha_R dT)^2) + Sc (h0 + h_wind sqrt(wind)
+    + 1.25 h_nat dT^(1/4))] / Cv, bounded term by term for 0 <= dT <= :data:`DT_RANGE`,
+    v^2 <= :data:`U_RANGE` and wind <= :data:`WIND_RANGE` (the mechanics do not feed
+    back into the temperature, so this and :func:`mechanical_rate` are the rates of the
+    whole state).  Needs valid parameters (|alpha_R| <= 0.002 keeps 1 + alpha_R dT >= 0.5).
+    """
+    convection = params.Sc * (params.h0 + params.h_wind * math.sqrt(WIND_RANGE)
+                              + 1.25 * params.h_nat * math.sqrt(math.sqrt(DT_RANGE)))
+    r_min = min(1.0, 1.0 + params.alpha_R * DT_RANGE)
+    joule = U_RANGE * abs(params.alpha_R) / (params.R0 * r_min * r_min)
+    return (convection + joule) / params.Cv
+
+
 def substeps(params: LabPlantParams, dt: float) -> int:
-    """RK4 sub-steps per step ``dt`` [s] keeping h |lambda_mech| <= 0.25."""
-    rate = params.d / params.m + math.sqrt(params.k / params.m)
+    """RK4 sub-steps per step ``dt`` [s] keeping h |lambda| <= 0.25 for the mechanical and thermal rates."""
+    rate = max(mechanical_rate(params), thermal_rate_bound(params))
     return max(1, math.ceil(dt * rate / _RK4_RATE_STEP))
 
 

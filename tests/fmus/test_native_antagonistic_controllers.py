@@ -113,10 +113,12 @@ def test_model_exchange_samples_every_Ts_and_matches_co_simulation(native_fmu_di
 
 INVALID = {
     "AntagonisticP": [("Kp", -1.0), ("v_max", 0.0), ("v_max", -math.inf), ("Ts", 0.0), ("Ts", math.inf)],
-    "ArmPiAw": [("Kp", -400.0), ("Ki", -1.0), ("v_max", 0.0), ("Ts", -0.001), ("Kp", 0.0)],
+    "ArmPiAw": [("Kp", -400.0), ("Ki", -1.0), ("v_max", 0.0), ("Ts", -0.001), ("Kp", 0.0), ("Ki", 1e12),
+                ("Ts", 16.0)],
     "Pid2Dof": [("b0", 0.0), ("a1", math.inf), ("a0", -math.inf), ("p1_re", 7.42), ("p1_im", 3.0),
                 ("p2_re", 0.0), ("p2_im", 7.42), ("p3_re", 10.5), ("p3_im", 1.0), ("Ts_r", 0.0),
-                ("Tf", -0.005), ("v_max", 0.0), ("Ts", 0.0), ("Tf", 1e-320), ("Ts_r", math.inf)],
+                ("Tf", -0.005), ("v_max", 0.0), ("Ts", 0.0), ("Tf", 1e-320), ("Ts_r", math.inf), ("p1_im", 0.0),
+                ("p2_re", 1e12), ("p3_im", -1.0), ("p2_im", math.inf)],
 }
 
 

@@ -99,7 +99,9 @@ ARM_PRESET = load_preset("ch4_3_arm", "arm")
 ACTUATOR_PRESET = load_preset("ch4_3_arm", "actuator")
 ARM_INVALID = ([({name: math.nan}) for name in ARM_PRESET]
                + [({name: -1.0}) for name in ("J", "m", "l", "c", "g", "m_a", "d", "k", "r_p")]
-               + [{"r_p": 0.0}, {"theta0": math.inf}, {"J": 0.0, "m": 0.0, "m_a": 0.0}])
+               + [{"r_p": 0.0}, {"theta0": math.inf}, {"J": 0.0, "m": 0.0, "m_a": 0.0}]
+               # rates needing more than MAX_SUBSTEPS RK4 steps per 1 ms step (J printed as 0.0002: see below)
+               + [{"c": 1e12, "J": 2e-4}, {"d": 1e12, "J": 2e-4}, {"g": 1e13, "J": 2e-4}])
 ACTUATOR_INVALID = ([{name: math.nan} for name in ACTUATOR_PRESET]
                     + [{name: value} for name in ACTUATOR_PRESET for value in (0.0, -1.0, math.inf)])
 CASES = ([("ArmDynamics", case, arm.ArmParams) for case in ARM_INVALID]
@@ -130,6 +132,22 @@ def test_invalid_parameter_fails_initialisation_with_the_python_message(native_f
             fmu.fmu.exitInitializationMode()
         assert error.value.status == fmi2Error
         assert fmu.messages == _expected_messages(params_class, preset, values)
+    finally:
+        fmu.fmu.freeInstance()
+
+
+@pytest.mark.xfail(strict=True, reason="the runtime's tcpa_repr prints 1.7e-05 (the preset J) as 0.000017: "
+                                       "fmus/runtime/tcpa_math.c switches to the exponent form below 1e-5, "
+                                       "Python's repr below 1e-4")
+def test_rate_message_prints_the_preset_inertia_as_python(native_fmu_dir):
+    values = {"c": 1e12}
+    fmu = LoggedFmu(native_fmu_dir / "ArmDynamics.fmu")
+    try:
+        fmu.set("c", 1e12)
+        fmu.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            fmu.fmu.exitInitializationMode()
+        assert fmu.messages == _expected_messages(arm.ArmParams, ARM_PRESET, values)
     finally:
         fmu.fmu.freeInstance()
 

@@ -187,6 +187,9 @@ def _invalid_cases():
                 cases.append((name, {var.name: math.nan}))
         cases += [(name, {k: v}) for k, v in rejected.items()]
     cases.append(("TcpaLabPlant", {"h0": 0.0, "h_nat": 0.0}))
+    # rates needing more than MAX_SUBSTEPS RK4 sub-steps per 1 ms step
+    cases += [("TcpaLabPlant", {name: 1e12}) for name in ("d", "k", "Sc", "h0", "h_nat", "h_wind")]
+    cases.append(("TcpaLabPlant", {"m": 1e-9, "h_wind": 1e9}))
     cases.append(("TcpaForce", {"b0_vy": 0.0, "b0_fy": 0.0, "a1_vy": -1.0}))
     return cases
 

@@ -35,10 +35,10 @@ def python_problems(name, values):
     if name == "PiController":
         found = pi.PiParams(Kp=values["Kp"], Ki=values["Ki"], u_min=values["u_min"], u_max=values["u_max"],
                             anti_windup=values["anti_windup"],
-                            sqrt_compensation=values["sqrt_compensation"]).problems()
+                            sqrt_compensation=values["sqrt_compensation"]).problems(values["Ts"])
     elif name == "DobPiController":
         found = dob.DobParams(**{k: values[k] for k in ("a", "b", "Tc", "Kp", "Ki", "u_min", "u_max",
-                                                         "anti_windup", "observer")}).problems()
+                                                         "anti_windup", "observer")}).problems(values["Ts"])
     else:
         found = imc.ImcParams(lam=values["lambda"], **{k: values[k] for k in ("a0", "a1", "a2", "b0", "u_min",
                                                                               "u_max", "feedforward")}).problems()
@@ -240,13 +240,15 @@ INVALID = {
     "PiController": [
         {"Kp": nan}, {"Kp": -1.0}, {"Kp": inf}, {"Ki": nan}, {"Ki": -2.0}, {"u_min": nan}, {"u_min": -1.0},
         {"u_max": nan}, {"u_max": -5.0}, {"Kp": 0.0}, {"Ts": nan}, {"Ts": 0.0}, {"Ts": -1.0, "Kp": -1.0},
-        {"Ki": -1.0, "u_max": 0.0, "u_min": -1.0},
+        {"Ki": -1.0, "u_max": 0.0, "u_min": -1.0}, {"Ki": 1e12}, {"Ki": 160000.0}, {"Ts": 1e12},
+        {"Ki": 1e12, "u_max": 0.0},
     ],
     "DobPiController": [
         {"a": nan}, {"a": inf}, {"b": nan}, {"b": 0.0}, {"Tc": nan}, {"Tc": -0.1}, {"Kp": nan}, {"Kp": -1.0},
         {"Ki": nan}, {"Ki": -1.0}, {"u_min": nan}, {"u_min": -1.0}, {"u_max": nan}, {"u_max": 0.0},
         {"anti_windup": True, "Kp": 0.0}, {"Ts": nan}, {"Ts": 0.0}, {"b": nan, "Ki": -1.0},
-        {"Tc": 0.0, "b": -1.0, "Ts": -inf},
+        {"Tc": 0.0, "b": -1.0, "Ts": -inf}, {"anti_windup": True, "Ki": 1e12},
+        {"anti_windup": True, "Ki": 50000.0}, {"anti_windup": True, "Ts": 1e12, "Tc": 0.0},
     ],
     "ImcController": [
         {"lambda": nan}, {"lambda": 0.0}, {"a0": nan}, {"a0": -44.09}, {"a1": nan}, {"a1": -1003.0},

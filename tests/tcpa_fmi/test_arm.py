@@ -134,3 +134,44 @@ def test_without_anti_windup_the_arm_overshoots_more(step_runs):
 def test_invalid_controller_parameters_are_named(params, name):
     problems = params.problems()
     assert problems and name in problems[0]
+
+
+def test_preset_keeps_four_rk4_steps_per_ms():
+    assert H * PARAMS.rate / 0.25 < 1.0  # the 0.25 ms MAX_STEP decides: 4 steps per 1 ms as before
+
+
+def test_stiff_damping_gets_enough_rk4_steps():
+    # c = 5 N m s/rad: c_eq/J_eq = 7.5e4 1/s; four RK4 steps per 1 ms have h lambda = 19 and diverge.
+    # With the rate's steps the overdamped arm creeps back from theta0 without overshoot.
+    params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "c": 5.0, "theta0": 0.5})
+    assert params.problems() == []
+    state, thetas = arm.initial_state(params), []
+    for _ in range(100):
+        state = arm.arm_step(params, state, 0.0, 0.0, H)
+        thetas.append(state.theta)
+    assert all(0.0 < b <= a <= 0.5 for a, b in zip(thetas, thetas[1:]))
+
+
+@pytest.mark.parametrize("field", ["c", "d", "g"])
+def test_rates_beyond_the_step_cap_are_refused_naming_the_parameters(field):
+    problems = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), field: 1e12}).problems()
+    assert len(problems) == 1 and f"more than {arm.MAX_SUBSTEPS} RK4 steps" in problems[0]
+    assert all(f"{name} = " in problems[0] for name in ("c", "d", "k", "g", "J", "m", "l", "m_a", "r_p"))
+
+
+def test_stiff_actuators_below_the_step_cap_are_accepted():
+    params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "k": 1e12})  # rate 8.6e5 1/s
+    assert params.problems() == []
+    assert 1000 < H * params.rate / 0.25 <= arm.MAX_SUBSTEPS
+
+
+@pytest.mark.parametrize("Ki, refused", [(1.99 * 400.0 / H, False), (2.0 * 400.0 / H, True), (1e12, True)],
+                         ids=["below", "at", "huge"])
+def test_pi_aw_refuses_a_diverging_anti_windup_loop(Ki, refused):
+    params = arm_pi_aw.ArmPiAwParams(Kp=400.0, Ki=Ki)
+    problems = params.problems(H)
+    assert bool(problems) == refused
+    if refused:
+        assert all(f"{name} = " in problems[0] for name in ("Ki", "Kp", "Ts"))
+    assert params.problems() == []  # without a sample time there is no loop to check
+    assert arm_pi_aw.ArmPiAwParams(Kp=400.0, Ki=Ki, anti_windup=False).problems(H) == []

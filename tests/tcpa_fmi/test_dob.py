@@ -146,3 +146,13 @@ def test_invalid_parameters_are_rejected(name, value, needle):
     assert any(needle in p for p in params.problems()), params.problems()
     with pytest.raises(ParameterError, match=name):
         params.validated()
+
+
+def test_anti_windup_loop_is_checked_with_the_pi_bound():
+    # with the observer, I <- I + Ts (u + d_hat - Ki I)/Kp while u saturates: d_hat does not depend on I
+    Ts = 0.001
+    at = dataclasses.replace(dob.DobParams(), anti_windup=True, Ki=2.0 * 25.0 / Ts)
+    below = dataclasses.replace(at, Ki=1.99 * 25.0 / Ts)
+    assert below.problems(Ts) == []
+    assert [p for p in at.problems(Ts) if all(f"{n} = " in p for n in ("Ki", "Kp", "Ts"))]
+    assert dataclasses.replace(at, anti_windup=False).problems(Ts) == []

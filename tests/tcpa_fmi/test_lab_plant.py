@@ -212,3 +212,56 @@ def test_no_cooling_is_rejected():
 
 def test_defaults_are_the_lab_ch3_2_preset():
     assert lp.LabPlantParams() == lp.params_from_preset("lab_ch3_2")
+
+
+@pytest.mark.parametrize("preset, count", [("lab_ch3_2", 1), ("lab_ch3_3", 1), ("lab_ch3_4", 2)],
+                         ids=["lab_ch3_2", "lab_ch3_3", "lab_ch3_4"])
+def test_the_mechanics_set_the_substeps_of_the_presets(preset, count):
+    params = lp.params_from_preset(preset)
+    assert lp.thermal_rate_bound(params) < 0.1 * lp.mechanical_rate(params)
+    assert lp.substeps(params, DT) == count
+
+
+def test_thermal_rate_bound_covers_the_linearised_rate():
+    params = lp.params_from_preset("lab_ch3_3")
+    for v, wind in [(0.0, 0.0), (5.0, 1.5), (10.0, 20.0)]:
+        assert lp.thermal_rate(params, v, wind) <= lp.thermal_rate_bound(params)
+
+
+def test_fast_cooling_gets_thermal_substeps():
+    # h0 = 1e7: lambda_th ~ 3e4 1/s, far faster than the mechanics (139 1/s): one sub-step per
+    # 1 ms (the mechanical count) has h lambda = 31 and RK4 diverges; the thermal count is stable
+    params = dataclasses.replace(lp.LabPlantParams(), h0=1e7)
+    assert params.problems() == []
+    assert lp.substeps(params, DT) > 100
+    dT = run(params, 4.0, 100)[-1].dT
+    assert dT == pytest.approx(lp.equilibrium(params, 4.0)[0], rel=1e-6)
+    rng = lp.make_rng(params)
+    state = lp.initial_state(params, rng)
+    for _ in range(5):
+        state = lp.lab_update(params, state, 4.0, 0.0, 0.0, DT, rng, n_sub=1)
+    assert not abs(state.dT) < 1e6
+
+
+@pytest.mark.parametrize("changes, names", [
+    ({"d": 1e12}, ("d", "k", "m")),
+    ({"k": 1e12}, ("d", "k", "m")),
+    ({"m": 1e-9}, ("d", "k", "m")),
+    ({"Sc": 1e12}, ("Sc", "h0", "h_nat", "h_wind", "alpha_R", "R0", "Cv")),
+    ({"h0": 1e12}, ("h0",)),
+    ({"h_nat": 1e12}, ("h_nat",)),
+    ({"h_wind": 1e12}, ("h_wind",)),
+    ({"Cv": 1e-12}, ("Cv",)),
+], ids=["d", "k", "m", "Sc", "h0", "h_nat", "h_wind", "Cv"])
+def test_rates_beyond_the_substep_cap_are_refused_naming_the_parameters(changes, names):
+    params = dataclasses.replace(lp.LabPlantParams(), **changes)
+    problems = params.problems()
+    assert len(problems) == 1 and f"more than {lp.MAX_SUBSTEPS} RK4 sub-steps" in problems[0], problems
+    assert all(f"{name} = " in problems[0] for name in names), problems
+
+
+def test_rates_just_below_the_substep_cap_are_accepted():
+    # d/m + sqrt(k/m) = 2.5e6 1/s: 10000 sub-steps per 1 ms
+    params = dataclasses.replace(lp.LabPlantParams(), d=0.02 * (2.5e6 - 1e3) - 0.02 * math.sqrt(44.69 / 0.02))
+    assert params.problems() == []
+    assert lp.substeps(params, DT) <= lp.MAX_SUBSTEPS

@@ -117,3 +117,27 @@ def test_invalid_parameters_are_rejected_with_the_parameter_named(changes, name)
 )
 def test_valid_edge_parameters_are_accepted(changes):
     assert PiParams(**changes).problems() == []
+
+
+@pytest.mark.parametrize("ratio, diverges", [(1.9, False), (2.1, True)], ids=["1.9", "2.1"])
+def test_saturated_anti_windup_loop_has_the_pole_1_minus_ts_ki_over_kp(ratio, diverges):
+    # e = 1e6 keeps u at u_max for 100 samples: I <- I + H (u_max - Ki I)/Kp, pole 1 - H Ki/Kp
+    params = PiParams(Kp=80.0, Ki=ratio * 80.0 / H)
+    rows, integrals = run(params, np.full(101, 1e6), np.zeros(101))
+    assert np.all(rows[:, 1] == params.u_max)
+    deviation = np.abs(params.Ki * integrals - params.u_max)
+    if diverges:
+        assert deviation[-1] > 1e3 * deviation[0]
+        assert params.problems(H) and all(f"{n} = " in params.problems(H)[0] for n in ("Ki", "Kp", "Ts"))
+    else:
+        assert deviation[-1] < 1e-3 * deviation[0]
+        assert params.problems(H) == []
+
+
+def test_anti_windup_loop_check_needs_anti_windup_and_a_valid_sample_time():
+    params = PiParams(Ki=1e12)
+    assert "Ts Ki/Kp = 12500000.0 must be < 2" in params.problems(H)[0]
+    assert params.problems() == []
+    assert PiParams(Ki=1e12, anti_windup=False).problems(H) == []
+    assert params.problems(math.nan) == [] and params.problems(0.0) == []  # the slave reports a bad Ts
+    assert PiParams(Ki=2.0 * 80.0 / H).problems(H)  # on the unit circle: refused

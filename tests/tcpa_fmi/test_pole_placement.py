@@ -1,5 +1,6 @@
 """2-DOF PID design (SPEC 2.6): gains, characteristic polynomial, feedforward, pole validation."""
 
+import math
 
 import control
 import numpy as np
@@ -92,3 +93,19 @@ def test_derivative_filter_keeps_poles_near_the_design():
     for want in pp.THESIS_POLES:
         assert min(abs(r - want) for r in slow) / abs(want) < 0.16
     assert all(r.real < 0 for r in roots)
+
+
+P = pp.THESIS_POLES[0]
+
+
+@pytest.mark.parametrize("poles, want", [
+    ((complex(math.nan, P.imag), P.conjugate(), -10.5), ["p1 = nan+7.42462j (p1_re, p1_im) must be finite"]),
+    ((P, P.conjugate(), complex(-10.5, math.inf)), ["p3 = -10.5+infj (p3_re, p3_im) must be finite"]),
+    ((P, P.conjugate(), 0.0), ["p3 = 0+0j (p3_re, p3_im) is not in the open left half plane (Re >= 0): "
+                               "the closed loop would be unstable"]),
+    ((complex(P.real, 0.0), P.conjugate(), -10.5),
+     ["poles p1 = -7.42462+0j (p1_re, p1_im), p2 = -7.42462-7.42462j (p2_re, p2_im), p3 = -10.5+0j (p3_re, p3_im) "
+      "are not closed under complex conjugation: p2 has no conjugate partner, the gains would not be real"]),
+], ids=["p1_re-nan", "p3_im-inf", "p3-unstable", "p1_im-zero"])
+def test_pole_messages_name_the_parameters_of_each_pole(poles, want):
+    assert pp.pole_problems(poles) == want
