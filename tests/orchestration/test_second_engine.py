@@ -62,6 +62,7 @@ from fmpy import read_model_description
 
 from orchestration.master import Master
 from orchestration.scenario import Scenario, load_scenario
+from tcpa_fmi.fmu.build import flavor_dir
 
 pytest.importorskip("libcosimpy")
 from orchestration.second_engine import run_with_libcosim  # noqa: E402
@@ -141,8 +142,14 @@ def band_report(scenario: Scenario, fmu_dir: Path, lc: np.ndarray, fm: np.ndarra
     return report
 
 
+@pytest.fixture(scope="module", params=["native", "python"])
+def engine_fmu_dir(request, fmu_build):
+    """Both flavors run in libcosim: the native FMUs, then the pythonfmu ones."""
+    return flavor_dir(fmu_build, request.param)
+
+
 @pytest.fixture(scope="module")
-def runs(fmu_dir):
+def runs(engine_fmu_dir):
     """Cached (scenario, case, libcosim result, FMPy result) per scenario id."""
     cache = {}
 
@@ -152,8 +159,8 @@ def runs(fmu_dir):
             scenario = load_scenario(SCENARIOS / f"{scenario_id}.toml")
             case = scenario.cases()[case_index]
             stop = STOP_TIME.get(scenario_id, DEFAULT_STOP)
-            lc = run_with_libcosim(scenario, case, fmu_dir, stop_time=stop)
-            with Master(scenario, fmu_dir) as master:
+            lc = run_with_libcosim(scenario, case, engine_fmu_dir, stop_time=stop)
+            with Master(scenario, engine_fmu_dir) as master:
                 fm = master.run_case(case, stop_time=stop)
             cache[key] = (scenario, case, lc, fm)
         return cache[key]
@@ -166,11 +173,11 @@ def test_closed_loop_scenarios_found():
 
 
 @pytest.mark.parametrize("scenario_id, case_index", CASES)
-def test_libcosim_agrees_with_fmpy(runs, fmu_dir, scenario_id, case_index):
+def test_libcosim_agrees_with_fmpy(runs, engine_fmu_dir, scenario_id, case_index):
     scenario, case, lc, fm = runs(scenario_id, case_index)
     assert lc.dtype.names == fm.dtype.names
     np.testing.assert_array_equal(lc["time"], fm["time"])
-    report = band_report(scenario, fmu_dir, lc, fm)
+    report = band_report(scenario, engine_fmu_dir, lc, fm)
     for column, (_, distance, w) in report.items():
         logger.info("%s %s %s: outside the lag window by %.3g (w = %.3g)", scenario_id, case.name, column, distance, w)
     problems = [f"{column}: {len(out)} samples outside the band (first t = {lc['time'][out[0]]:g} s, "
@@ -187,7 +194,7 @@ def test_libcosim_agrees_with_fmpy(runs, fmu_dir, scenario_id, case_index):
     ("plant.b0", 0.98, "plant.y"),
     ("plant.b0", 1.03, "plant.y"),
 ], ids=["Kp+1%", "b0-2%", "b0+3%"])
-def test_band_detects_a_perturbed_parameter(runs, fmu_dir, parameter, factor, signal):
+def test_band_detects_a_perturbed_parameter(runs, engine_fmu_dir, parameter, factor, signal):
     """FMPy with one parameter changed leaves libcosim's band (ch3_2_step, PI, 1 % step).
 
     The band is tight enough to see a 1 % change of the controller gain in u
@@ -195,13 +202,13 @@ def test_band_detects_a_perturbed_parameter(runs, fmu_dir, parameter, factor, si
     seen (the PI loop's integral action keeps y within 0.4 % of its range).
     """
     scenario, case, lc, fm = runs("ch3_2_step")
-    assert not any(len(out) for out, _, _ in band_report(scenario, fmu_dir, lc, fm).values())
+    assert not any(len(out) for out, _, _ in band_report(scenario, engine_fmu_dir, lc, fm).values())
     component, variable = parameter.split(".")
-    with Master(scenario, fmu_dir) as master:
+    with Master(scenario, engine_fmu_dir) as master:
         nominal = master.start_values(case)[component][variable]
-    with Master(scenario, fmu_dir, overrides={parameter: factor * nominal}) as master:
+    with Master(scenario, engine_fmu_dir, overrides={parameter: factor * nominal}) as master:
         perturbed = master.run_case(case, stop_time=lc["time"][-1])
-    outliers, distance, w = band_report(scenario, fmu_dir, lc, perturbed)[signal]
+    outliers, distance, w = band_report(scenario, engine_fmu_dir, lc, perturbed)[signal]
     assert len(outliers) > 0, f"{parameter} x {factor}: {signal} stays within w = {w:.3g} (distance {distance:.3g})"
 
 
