@@ -171,7 +171,7 @@ const char *tcpa_repr(char *buf, size_t size, double value) {
     }
     snprintf(digits, sizeof(digits), "%.*e", precision - 1, value);
     exponent = atoi(strchr(digits, 'e') + 1);
-    if (exponent >= -5 && exponent < 16) {
+    if (exponent >= -4 && exponent < 16) {
         int decimals = precision - 1 - exponent;
         snprintf(buf, size, "%.*f", decimals > 0 ? decimals : 0, value);
         if (!strchr(buf, '.')) strncat(buf, ".0", size - strlen(buf) - 1);

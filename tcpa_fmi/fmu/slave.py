@@ -143,7 +143,9 @@ class ModelSlave(Fmi2Slave):
         instance per failed FMU.
         """
         for problem in problems:
-            self.log(f"{self.instance_name}: {prefix}{problem}", Fmi2Status.error)
+            # pythonfmu hands the text to the importer's logger as its printf format: escape the '%'
+            message = f"{self.instance_name}: {prefix}{problem}".replace("%", "%%")
+            self.log(message, Fmi2Status.error)
         _RELEASED_BY_PYTHONFMU.append((type(self), self, self.log_queue))
         raise ParameterError(problems)
 

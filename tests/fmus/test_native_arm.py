@@ -136,9 +136,6 @@ def test_invalid_parameter_fails_initialisation_with_the_python_message(native_f
         fmu.fmu.freeInstance()
 
 
-@pytest.mark.xfail(strict=True, reason="the runtime's tcpa_repr prints 1.7e-05 (the preset J) as 0.000017: "
-                                       "fmus/runtime/tcpa_math.c switches to the exponent form below 1e-5, "
-                                       "Python's repr below 1e-4")
 def test_rate_message_prints_the_preset_inertia_as_python(native_fmu_dir):
     values = {"c": 1e12}
     fmu = LoggedFmu(native_fmu_dir / "ArmDynamics.fmu")

@@ -114,3 +114,23 @@ def test_native_fmu_rejects_a_non_finite_input_with_a_message(native_fmu_dir, na
     assert error.value.status == fmi2Error
     assert any(f"input {inputs[0].name} = nan is not finite" in m for m in fmu.messages)
     fmu.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name, parameter, value", [
+    ("TcpaLabPlant", "alpha_R", 0.01),     # the message holds a '%': printed verbatim by both flavors
+    ("TcpaPlant", "a0", math.nan),
+    ("PiController", "Ki", 1e12),
+    ("Pid2Dof", "p1_re", math.inf),
+], ids=["percent-sign", "nan", "anti-windup", "pole"])
+def test_both_flavors_log_the_same_message_for_an_invalid_parameter(native_fmu_dir, fmu_dir, name, parameter, value):
+    messages = []
+    for folder in (native_fmu_dir, fmu_dir):
+        fmu = LoggedFmu(folder / f"{name}.fmu")  # FMPy's logger proxy is per process: one instance at a time
+        fmu.set(parameter, value)
+        fmu.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            fmu.fmu.exitInitializationMode()
+        messages.append([m for m in fmu.messages if "invalid parameter" in m])
+        fmu.fmu.freeInstance()
+    assert messages[0] and messages[0] == messages[1]
+    assert all(parameter in m for m in messages[0])

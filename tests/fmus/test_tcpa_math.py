@@ -1,0 +1,98 @@
+"""The C numerics of the native runtime (fmus/runtime/tcpa_math.c) against their Python twins, bit for bit."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import random
+import subprocess
+
+import pytest
+
+from tcpa_fmi.fmu.native_build import CFLAGS, RUNTIME_DIR, zig_executable
+from tcpa_fmi.models.lti import zoh_discretize
+from tcpa_fmi.models.noise import NoiseGenerator
+
+MAX_ORDER = 6
+
+
+class Lti(ctypes.Structure):
+    """TcpaLti of tcpa_math.h."""
+
+    _fields_ = [("n", ctypes.c_int),
+                ("a", (ctypes.c_double * MAX_ORDER) * MAX_ORDER),
+                ("b", ctypes.c_double * MAX_ORDER),
+                ("c", ctypes.c_double * MAX_ORDER),
+                ("d", ctypes.c_double),
+                ("dt", ctypes.c_double),
+                ("has_rest", ctypes.c_int),
+                ("rest", ctypes.c_double * MAX_ORDER),
+                ("ac", (ctypes.c_double * MAX_ORDER) * MAX_ORDER),
+                ("bc", ctypes.c_double * MAX_ORDER)]
+
+
+class Noise(ctypes.Structure):
+    _fields_ = [("state", ctypes.c_uint64)]
+
+
+@pytest.fixture(scope="module")
+def tcpa_math(tmp_path_factory):
+    """tcpa_math.c as a shared library for this platform, loaded with ctypes."""
+    out = tmp_path_factory.mktemp("tcpa_math") / "tcpa_math.so"
+    flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
+    done = subprocess.run([*zig_executable(), "cc", "-target", "x86_64-linux-gnu", *flags, "-o", str(out),
+                           str(RUNTIME_DIR / "tcpa_math.c"), "-lm"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    lib = ctypes.CDLL(str(out))
+    lib.tcpa_repr.restype = ctypes.c_char_p
+    lib.tcpa_repr.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_double]
+    lib.tcpa_zoh_discretize.argtypes = [ctypes.POINTER(Lti), ctypes.POINTER(ctypes.c_double), ctypes.c_int,
+                                        ctypes.POINTER(ctypes.c_double), ctypes.c_int, ctypes.c_double]
+    lib.tcpa_noise_seed.argtypes = [ctypes.POINTER(Noise), ctypes.c_int64]
+    lib.tcpa_noise_gauss.restype = ctypes.c_double
+    lib.tcpa_noise_gauss.argtypes = [ctypes.POINTER(Noise), ctypes.c_double]
+    return lib
+
+
+def _repr_cases():
+    rng = random.Random(3)
+    fixed = [0.0, -0.0, 1.0, -1.5, 0.1, 1e-4, 1.7e-05, 1e-5, 9.999e-5, 123456789.0, 1e15, 1e16, 1.5e16, 1e300,
+             5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 100.0, 1e12, 0.001, 836.9, 1 / 3,
+             math.nan, math.inf, -math.inf]
+    return fixed + [rng.uniform(-1, 1) * 10 ** rng.randint(-12, 20) for _ in range(300)]
+
+
+def test_tcpa_repr_prints_every_float_as_python_repr(tcpa_math):
+    buf = ctypes.create_string_buffer(64)
+    wrong = [(x, tcpa_math.tcpa_repr(buf, 64, x).decode(), repr(x)) for x in _repr_cases()
+             if tcpa_math.tcpa_repr(buf, 64, x).decode() != repr(x)]
+    assert wrong == []
+
+
+@pytest.mark.parametrize("num, den", [
+    ((94.44,), (1.0, 92.5, 2269.0, 836.9)),
+    ((42.09,), (1.0, 371.1, 1003.0, 44.09)),
+    ((1.0, 0.1399), (0.009062, 0.09062)),
+    ((1.0, 12.49, 7.709), (0.0001 * 3.19045, 0.02 * 3.19045, 3.19045)),
+    ((2.0, 3.0, 4.0), (1.0, 5.0, 6.0)),
+], ids=["ch3_2", "ch3_4", "dob-q-ginv", "pid2dof-ff", "biproper"])
+def test_zoh_discretization_is_bit_identical_to_python(tcpa_math, num, den):
+    sys = Lti()
+    c_num, c_den = (ctypes.c_double * len(num))(*num), (ctypes.c_double * len(den))(*den)
+    assert tcpa_math.tcpa_zoh_discretize(ctypes.byref(sys), c_num, len(num), c_den, len(den), 0.001) == 0
+    py = zoh_discretize(num, den, 0.001)
+    n = py.order
+    assert sys.n == n
+    assert [[sys.a[i][j] for j in range(n)] for i in range(n)] == [list(row) for row in py.a]
+    assert [sys.b[i] for i in range(n)] == list(py.b)
+    assert [sys.c[i] for i in range(n)] == list(py.c) and sys.d == py.d
+    assert [sys.rest[i] for i in range(n)] == list(py.rest)
+
+
+def test_noise_stream_is_bit_identical_to_python(tcpa_math):
+    for seed in (0, 1, 12345, 2**40):
+        noise = Noise()
+        tcpa_math.tcpa_noise_seed(ctypes.byref(noise), seed)
+        py = NoiseGenerator(seed)
+        assert [tcpa_math.tcpa_noise_gauss(ctypes.byref(noise), 0.003) for _ in range(2000)] == \
+               [py.gauss(0.003) for _ in range(2000)]
