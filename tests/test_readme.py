@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from orchestration.scenario import available_scenarios
+from orchestration.scenario import available_scenarios, load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -34,27 +34,26 @@ def test_ci_runs_the_readme_test_command():
     assert quickstart_commands()[1] in commands[install + 1:]
 
 
-# The full frequency response analysis is 20.7 million co-simulation steps (about 5 minutes on two
-# cores); the same runner is exercised on a reduced sweep in tests/orchestration/test_identify_fra.py.
-SKIPPED_HERE = {"ch2_fra"}
-
-
 def test_main_job_builds_runs_every_scenario_and_writes_the_report(tmp_path):
-    """The quickstart's main job, `tcpa-fmi reproduce`, run as the console script (all but the full FRA)."""
+    """The quickstart's main job, `tcpa-fmi reproduce`, run as the console script: build, every scenario, report."""
     main_job = quickstart_commands()[0].split("&&")[1].strip()
     script = Path(sys.executable).with_name(shlex.split(main_job)[0])
-    scenarios = [s for s in available_scenarios() if s not in SKIPPED_HERE]
-    args = shlex.split(main_job)[1:] + ["--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus"),
-                                        "--only", *scenarios]
+    scenarios = available_scenarios()
+    args = shlex.split(main_job)[1:] + ["--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")]
     done = subprocess.run([str(script), *args], cwd=tmp_path, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-2000:]
     for name in ("TcpaPlant", "Reference", "PiController"):
-        assert (tmp_path / "fmus" / f"{name}.fmu").is_file()
+        assert (tmp_path / "fmus" / f"{name}.fmu").is_file()             # native
+        assert (tmp_path / "fmus" / "python" / f"{name}.fmu").is_file()  # pythonfmu
     report = (tmp_path / "results" / "report.md").read_text(encoding="utf-8")
     assert "| metric | thesis claim | this run | agrees? |" in report
     for scenario in scenarios:
         assert f"## {scenario}:" in report
-        entries = json.loads((tmp_path / "results" / scenario / "metrics.json").read_text())
-        assert entries and all((tmp_path / "results" / scenario / f"{e['case']}.csv").is_file() for e in entries)
+        folder = tmp_path / "results" / scenario
+        entries = json.loads((folder / "metrics.json").read_text())
+        if load_scenario(scenario).fra is not None:  # one table of gains and phases, not a time series per case
+            assert entries and (folder / "fra.csv").is_file()
+        else:
+            assert entries and all((folder / f"{e['case']}.csv").is_file() for e in entries)
         assert list((tmp_path / "results" / scenario).glob("*.png"))
     assert "**no**" not in report, "a thesis claim was not reproduced"
