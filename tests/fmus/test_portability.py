@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from tcpa_fmi.fmu.build import fmu_sources
+from tcpa_fmi.fmu.build import flavor_dir, fmu_sources
 from tests.conftest import REPO
 
 NAMES = [s.name for s in fmu_sources(REPO / "fmus")]
@@ -34,16 +34,20 @@ SCRIPT = textwrap.dedent('''
         ref = read_csv(os.path.join(folder, name + "_ref.csv"))
         inputs = os.path.join(folder, name + "_in.csv")
         inputs = read_csv(inputs) if os.path.exists(inputs) else None
+        # FMPy's co-simulation steps by the output interval: step at 1 ms, keep every reference row
+        every = round(float(ref["time"][1] - ref["time"][0]) / 0.001)
         res = simulate_fmu(os.path.join(fmu_dir, name + ".fmu"), start_time=0.0, stop_time=float(ref["time"][-1]),
-                           step_size=0.001, output_interval=float(ref["time"][1] - ref["time"][0]), input=inputs,
-                           output=list(ref.dtype.names[1:]))
+                           step_size=0.001, output_interval=0.001, input=inputs,
+                           output=list(ref.dtype.names[1:]))[::every]
         deviations[name] = {c: float(np.max(np.abs(res[c] - ref[c]))) for c in ref.dtype.names[1:]}
         deviations[name]["rows"] = [len(res), len(ref)]
     json.dump(deviations, open(out, "w"))
 ''')
 
 
-def test_every_fmu_reproduces_its_reference_case_in_a_bare_environment(bare_python, fmu_dir, tmp_path):
+@pytest.mark.parametrize("flavor", ["native", "python"])
+def test_every_fmu_reproduces_its_reference_case_in_a_bare_environment(bare_python, fmu_build, flavor, tmp_path):
+    fmu_dir = flavor_dir(fmu_build, flavor)
     (tmp_path / "run.py").write_text(SCRIPT, encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     done = subprocess.run([str(bare_python), "-I", "run.py", str(fmu_dir), str(REPO / "fmus"), "out.json", *NAMES],
