@@ -13,36 +13,19 @@ typedef struct {
     double x[2];
     TcpaNoise rng;
     double noise;       /* sensor noise of this sample [%] */
-    double start;       /* ME: start time [s] */
-    long long k;        /* ME: index of the next noise sample, at start + k Ts */
+    TcpaClock clock;    /* ME: the noise samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
 
-/* Which of tcpa_fmi.models.lti.expm's two errors a failed discretisation is: its test of the infinity norm
- * of [[A, B], [0, 0]] dt (max over the row sums, as Python's max() and sum() compute them). */
-static const char *zoh_error(const TcpaLti *sys) {
-    double norm = 0.0;
-    int i, j;
-    for (i = 0; i <= sys->n; i++) {
-        double row = 0.0;
-        if (i < sys->n) {
-            for (j = 0; j < sys->n; j++) row += fabs(sys->ac[i][j] * sys->dt);
-            row += fabs(sys->bc[i] * sys->dt);
-        }
-        if (i == 0 || row > norm) norm = row;
-    }
-    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
-                          : "the system matrix is not finite: no discretisation";
-}
-
 static int discretize(Instance *inst, TcpaLti *sys, double dt) {
     const Variables *v = V(inst);
     const double num[1] = {v->b0_fy / v->elements}, den[3] = {1.0, v->a1_fy, v->a0_fy}; /* MechanicsParams */
-    if (tcpa_zoh_discretize(sys, num, 1, den, 3, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_error(sys));
+    int status = tcpa_zoh_discretize(sys, num, 1, den, 3, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     return 0;
@@ -107,9 +90,8 @@ void model_restart(Instance *inst) {
     ModelState *s = S(inst);
     memset(s->x, 0, sizeof(s->x));
     tcpa_noise_seed(&s->rng, V(inst)->seed);
-    s->noise = sensor_noise(&s->rng, V(inst)->noise_sigma);
-    s->start = inst->core.time;
-    s->k = 1;
+    s->noise = sensor_noise(&s->rng, V(inst)->noise_sigma);  /* sample 0 */
+    tcpa_clock_start(&s->clock, inst->core.time);
     publish_states(inst);
 }
 
@@ -152,19 +134,14 @@ void model_derivatives(Instance *inst, double *dx) {
     v->der_x2 = dx[1];
 }
 
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_EVENT_INDICATORS
 
 /* Time events: one noise sample at start + k Ts, k = 1, 2, ... (the restart drew the one at start). */
 double model_event(Instance *inst) {
     ModelState *s = S(inst);
-    const double t = inst->core.time, Ts = V(inst)->Ts;
-    double next = s->start + (double)s->k * Ts;
-    while (t >= next - 1e-12 * (1.0 + fabs(t))) {
+    while (tcpa_clock_take_due(&s->clock, V(inst)->Ts, inst->core.time))
         s->noise = sensor_noise(&s->rng, V(inst)->noise_sigma);
-        s->k++;
-        next = s->start + (double)s->k * Ts;
-    }
-    return next;
+    return tcpa_clock_next(&s->clock, V(inst)->Ts);
 }
 
 void model_me_outputs(Instance *inst) { model_outputs(inst); }

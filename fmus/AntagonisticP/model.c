@@ -7,8 +7,7 @@
 #include "runtime.h"
 
 typedef struct {
-    double t0;  /* start time [s]: ME samples at t0 + k Ts */
-    long k;     /* index of the next ME sample */
+    TcpaClock clock;    /* ME samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
@@ -33,10 +32,7 @@ int model_configure(Instance *inst) {
     return problems;
 }
 
-void model_restart(Instance *inst) {
-    S(inst)->t0 = inst->core.time;
-    S(inst)->k = 0;
-}
+void model_restart(Instance *inst) { tcpa_clock_start(&S(inst)->clock, inst->core.time); }
 
 /* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
 static double saturate(double u_c, double u_min, double u_max) {
@@ -58,21 +54,11 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    double next;
     model_outputs(inst);
-    /* next sample t0 + k Ts, counted, not accumulated; past samples an importer skipped are not replayed */
-    do {
-        s->k++;
-        next = s->t0 + (double)s->k * V(inst)->Ts;
-    } while (next <= inst->core.time);
-    return next;
+    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
 }
 
 void model_me_outputs(Instance *inst) { (void)inst; }

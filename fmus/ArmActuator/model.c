@@ -17,13 +17,9 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 /* arm.actuator_system: zoh_discretize((K_f,), (tau_th, 1.0), dt), with lti.expm's two messages. */
 static int discretize(Instance *inst, TcpaLti *sys, double dt) {
     const double num[1] = {V(inst)->K_f}, den[2] = {V(inst)->tau_th, 1.0};
-    if (tcpa_zoh_discretize(sys, num, 1, den, 2, dt) != 0) {
-        /* lti.expm: the infinity norm of the augmented matrix [[A dt, B dt], [0, 0]] (its first row) */
-        double norm = fabs(sys->ac[0][0] * dt) + fabs(sys->bc[0] * dt);
-        if (!isfinite(norm))
-            tcpa_invalid_parameter(inst, "the system matrix is not finite: no discretisation");
-        else
-            tcpa_invalid_parameter(inst, "e^(A dt) overflows: the model's coefficients are too large for this step");
+    int status = tcpa_zoh_discretize(sys, num, 1, den, 2, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     return 0;
@@ -84,7 +80,7 @@ void model_derivatives(Instance *inst, double *dx) {
     v->der_x1 = dx[0];
 }
 
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_EVENT_INDICATORS
 
 double model_event(Instance *inst) {
     (void)inst;

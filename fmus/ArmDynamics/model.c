@@ -165,7 +165,7 @@ void model_derivatives(Instance *inst, double *dx) {
     v->der_x_omega = dx[1];
 }
 
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_EVENT_INDICATORS
 
 double model_event(Instance *inst) {
     (void)inst;

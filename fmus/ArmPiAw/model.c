@@ -5,33 +5,17 @@
 #include <math.h>
 #include <string.h>
 
+#include "pi_checks.h"
 #include "runtime.h"
 
 typedef struct {
     double integral;    /* integrator state I [rad s] */
-    double t0;          /* start time [s]: ME samples at t0 + k Ts */
-    long k;             /* index of the next ME sample */
+    TcpaClock clock;    /* ME samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
-
-/* tcpa_fmi.controllers.pi.anti_windup_problems: while u saturates the eq. 16 loop is
- * I <- I + Ts (u - Ki I)/Kp with the pole 1 - Ts Ki/Kp; refused for Ts Ki/Kp >= 2 (values other checks
- * refuse give no problem here).  Returns the number of problems logged. */
-static int anti_windup_problems(Instance *inst, double kp, double ki, double ts) {
-    double ratio;
-    char ki_text[40], kp_text[40], ts_text[40], ratio_text[40];
-    if (!(isfinite(kp) && kp > 0.0 && isfinite(ki) && ki >= 0.0 && isfinite(ts) && ts > 0.0)) return 0;
-    ratio = ts * ki / kp;
-    if (!(ratio >= 2.0)) return 0;
-    tcpa_invalid_parameter(inst, "Ki = %s, Kp = %s, Ts = %s with anti_windup = true: Ts Ki/Kp = %s must be < 2, "
-                           "or the anti-windup loop of eq. 16 (pole 1 - Ts Ki/Kp while u saturates) diverges",
-                           tcpa_repr(ki_text, sizeof(ki_text), ki), tcpa_repr(kp_text, sizeof(kp_text), kp),
-                           tcpa_repr(ts_text, sizeof(ts_text), ts), tcpa_repr(ratio_text, sizeof(ratio_text), ratio));
-    return 1;
-}
 
 /* tcpa_fmi.controllers.arm_pi_aw.ArmPiAwParams.problems(Ts), message for message */
 int model_configure(Instance *inst) {
@@ -57,15 +41,14 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "Kp = 0 with anti_windup = true: eq. 16 divides by Kp");
         found++;
     }
-    if (v->anti_windup) found += anti_windup_problems(inst, v->Kp, v->Ki, v->Ts);
+    if (v->anti_windup) found += tcpa_anti_windup_problems(inst, v->Kp, v->Ki, v->Ts);
     return problems + found;
 }
 
 void model_restart(Instance *inst) {
     ModelState *s = S(inst);
     s->integral = 0.0;
-    s->t0 = inst->core.time;
-    s->k = 0;
+    tcpa_clock_start(&s->clock, inst->core.time);
     V(inst)->integral = 0.0;
 }
 
@@ -95,22 +78,13 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 /* A sample: outputs (and the published I) of this sample held until the next, then I advances by Ts. */
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    double next;
     model_outputs(inst);
     model_advance(inst, inst->core.time, V(inst)->Ts);
-    do {
-        s->k++;
-        next = s->t0 + (double)s->k * V(inst)->Ts;
-    } while (next <= inst->core.time);
-    return next;
+    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
 }
 
 void model_me_outputs(Instance *inst) { (void)inst; }

@@ -6,6 +6,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "pi_checks.h"
 #include "runtime.h"
 
 typedef struct {
@@ -14,30 +15,12 @@ typedef struct {
     double dt;      /* sample time the filters are discretised for [s]; 0 before the first configure */
     double integral;
     double x_y[1], x_u[1];
-    double t0; /* start time [s]: ME samples at t0 + k Ts */
-    long k;    /* index of the last ME sample */
+    TcpaClock clock;    /* ME samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
-
-/* The text tcpa_fmi.models.lti.expm raises for a discretisation of num/den over dt that fails:
- * the largest absolute row sum of the augmented matrix (Python's max() over the rows, which
- * keeps the first of them if it is nan) is not finite, or e^(A dt) is not. */
-static const char *zoh_failure(const double *num, int n_num, const double *den, int n_den, double dt) {
-    double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], b[TCPA_MAX_ORDER], d, norm = 0.0;
-    int n, i, j;
-    tcpa_realize(num, n_num, den, n_den, a, b, &d, &n);
-    for (i = 0; i <= n; i++) {
-        double row = 0.0;
-        for (j = 0; j < n && i < n; j++) row += fabs(a[i][j] * dt);
-        if (i < n) row += fabs(b[i] * dt);
-        if (i == 0 || row > norm) norm = row;
-    }
-    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
-                          : "the system matrix is not finite: no discretisation";
-}
 
 /* tcpa_fmi.controllers.dob.discretize; 0, or 1 with the failure logged */
 static int discretize(Instance *inst, ModelState *s, double dt) {
@@ -45,73 +28,16 @@ static int discretize(Instance *inst, ModelState *s, double dt) {
     const double num_qg[2] = {1.0, v->a}, den_qg[2] = {v->b * v->Tc, v->b};
     const double num_q[1] = {1.0}, den_q[2] = {v->Tc, 1.0};
     TcpaLti q_ginv, q;
-    if (tcpa_zoh_discretize(&q_ginv, num_qg, 2, den_qg, 2, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_failure(num_qg, 2, den_qg, 2, dt));
-        return 1;
-    }
-    if (tcpa_zoh_discretize(&q, num_q, 1, den_q, 2, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_failure(num_q, 1, den_q, 2, dt));
+    int status = tcpa_zoh_discretize(&q_ginv, num_qg, 2, den_qg, 2, dt);
+    if (status == 0) status = tcpa_zoh_discretize(&q, num_q, 1, den_q, 2, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     s->q_ginv = q_ginv;
     s->q = q;
     s->dt = dt;
     return 0;
-}
-
-/* tcpa_fmi.controllers.pi.anti_windup_problems: while u saturates the eq. 16 loop on the total signal
- * u_c = u_fb - d_hat is I <- I + Ts (u + d_hat - Ki I)/Kp, d_hat independent of I, with the pole
- * 1 - Ts Ki/Kp; refused for Ts Ki/Kp >= 2 (values other checks refuse give no problem here).
- * Returns the number of problems logged. */
-static int anti_windup_problems(Instance *inst, double kp, double ki, double ts) {
-    double ratio;
-    char ki_text[40], kp_text[40], ts_text[40], ratio_text[40];
-    if (!(isfinite(kp) && kp > 0.0 && isfinite(ki) && ki >= 0.0 && isfinite(ts) && ts > 0.0)) return 0;
-    ratio = ts * ki / kp;
-    if (!(ratio >= 2.0)) return 0;
-    tcpa_invalid_parameter(inst, "Ki = %s, Kp = %s, Ts = %s with anti_windup = true: Ts Ki/Kp = %s must be < 2, "
-                           "or the anti-windup loop of eq. 16 (pole 1 - Ts Ki/Kp while u saturates) diverges",
-                           tcpa_repr(ki_text, sizeof(ki_text), ki), tcpa_repr(kp_text, sizeof(kp_text), kp),
-                           tcpa_repr(ts_text, sizeof(ts_text), ts), tcpa_repr(ratio_text, sizeof(ratio_text), ratio));
-    return 1;
-}
-
-/* tcpa_fmi.controllers.pi.PiParams.problems(Ts) with sqrt_compensation = true */
-static int pi_problems(Instance *inst) {
-    const Variables *v = V(inst);
-    const char *names[4] = {"Kp", "Ki", "u_min", "u_max"};
-    const double values[4] = {v->Kp, v->Ki, v->u_min, v->u_max};
-    int i, found = 0;
-    for (i = 0; i < 4; i++) {
-        if (isnan(values[i]) || (i < 2 && !isfinite(values[i]))) {
-            tcpa_invalid_parameter(inst, "%s = %s must be a finite number", names[i], TCPA_REPR(values[i]));
-            found++;
-        }
-    }
-    if (found) return found;
-    if (v->Kp < 0.0) {
-        tcpa_invalid_parameter(inst, "Kp = %s must be >= 0", TCPA_REPR(v->Kp));
-        found++;
-    }
-    if (v->Ki < 0.0) {
-        tcpa_invalid_parameter(inst, "Ki = %s must be >= 0", TCPA_REPR(v->Ki));
-        found++;
-    }
-    if (v->anti_windup && v->Kp == 0.0) {
-        tcpa_invalid_parameter(inst, "Kp = 0 with anti_windup = true: eq. 16 divides by Kp");
-        found++;
-    }
-    if (!(v->u_max > v->u_min)) {
-        tcpa_invalid_parameter(inst, "u_max = %s must be greater than u_min = %s", TCPA_REPR(v->u_max),
-                               TCPA_REPR(v->u_min));
-        found++;
-    }
-    if (v->u_min < 0.0) {
-        tcpa_invalid_parameter(inst, "u_min = %s must be >= 0 with sqrt_compensation = true", TCPA_REPR(v->u_min));
-        found++;
-    }
-    if (v->anti_windup) found += anti_windup_problems(inst, v->Kp, v->Ki, v->Ts);
-    return found;
 }
 
 /* tcpa_fmi.controllers.dob.DobParams.problems(Ts), then the discretisation of the slave's configure */
@@ -144,7 +70,8 @@ int model_configure(Instance *inst) {
             found++;
         }
     }
-    found += pi_problems(inst);
+    /* the feedback PI's PiParams, with the sqrt compensator */
+    found += tcpa_pi_problems(inst, v->Kp, v->Ki, v->u_min, v->u_max, v->anti_windup, 1, v->Ts);
     if (found) return sample + found;
     /* the Python slave discretises for its current step (1 ms before the first); ME samples every Ts */
     dt = s->dt > 0.0 ? s->dt : (inst->is_me ? v->Ts : 0.001);
@@ -161,8 +88,7 @@ void model_restart(Instance *inst) {
     s->integral = 0.0;
     s->x_y[0] = 0.0;
     s->x_u[0] = 0.0;
-    s->t0 = inst->core.time;
-    s->k = 0;
+    tcpa_clock_start(&s->clock, inst->core.time);
 }
 
 /* tcpa_fmi.controllers.saturation.saturate: the same comparisons in the same order */
@@ -206,23 +132,14 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 /* A sample: outputs from the inputs of this instant (held until the next sample), then the
  * state update over Ts; the next sample is t0 + k Ts (counted, not accumulated). */
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    double ts = V(inst)->Ts, next;
     model_outputs(inst);
-    model_advance(inst, inst->core.time, ts);
-    do {
-        s->k++;
-        next = s->t0 + (double)s->k * ts;
-    } while (next <= inst->core.time);
-    return next;
+    model_advance(inst, inst->core.time, V(inst)->Ts);
+    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
 }
 
 void model_me_outputs(Instance *inst) { (void)inst; }

@@ -22,8 +22,7 @@ typedef struct {
     TcpaLti g_d; /* G_D, input u (strictly proper) */
     double dt;   /* sample time the blocks are discretised for [s]; 0 before the first configure */
     double x_c[3], x_m[3], x_ff[3], x_yd[3];
-    double t0; /* start time [s]: ME samples at t0 + k Ts */
-    long k;    /* index of the last ME sample */
+    TcpaClock clock;    /* ME samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
@@ -513,23 +512,6 @@ static int pole_problems(Instance *inst) {
 
 /* ---- the controller ---------------------------------------------------------------- */
 
-/* The text tcpa_fmi.models.lti.expm raises for a discretisation of num/den over dt that fails:
- * the largest absolute row sum of the augmented matrix (Python's max() over the rows, which
- * keeps the first of them if it is nan) is not finite, or e^(A dt) is not. */
-static const char *zoh_failure(const double *num, int n_num, const double *den, int n_den, double dt) {
-    double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], b[TCPA_MAX_ORDER], d, norm = 0.0;
-    int n, i, j;
-    tcpa_realize(num, n_num, den, n_den, a, b, &d, &n);
-    for (i = 0; i <= n; i++) {
-        double row = 0.0;
-        for (j = 0; j < n && i < n; j++) row += fabs(a[i][j] * dt);
-        if (i < n) row += fabs(b[i] * dt);
-        if (i == 0 || row > norm) norm = row;
-    }
-    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
-                          : "the system matrix is not finite: no discretisation";
-}
-
 /* tcpa_fmi.controllers.imc.discretize: design_imc (F = 1/(lambda s + 1)^3 by numpy.polymul,
  * G_C = den / (b0 F_den)), then the ZOH of G_C and G_D; 0, or 1 with the failure logged */
 static int discretize(Instance *inst, ModelState *s, double dt) {
@@ -539,14 +521,12 @@ static int discretize(Instance *inst, ModelState *s, double dt) {
     const double f_den[4] = {(lam * lam) * lam, lam * lam + (2.0 * lam) * lam, 2.0 * lam + lam, 1.0};
     double c_den[4];
     TcpaLti g_c, g_d;
-    int i;
+    int i, status;
     for (i = 0; i < 4; i++) c_den[i] = v->b0 * f_den[i];
-    if (tcpa_zoh_discretize(&g_c, plant_den, 4, c_den, 4, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_failure(plant_den, 4, c_den, 4, dt));
-        return 1;
-    }
-    if (tcpa_zoh_discretize(&g_d, plant_num, 1, plant_den, 4, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_failure(plant_num, 1, plant_den, 4, dt));
+    status = tcpa_zoh_discretize(&g_c, plant_den, 4, c_den, 4, dt);
+    if (status == 0) status = tcpa_zoh_discretize(&g_d, plant_num, 1, plant_den, 4, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     s->g_c = g_c;
@@ -611,8 +591,7 @@ void model_restart(Instance *inst) {
     memset(s->x_m, 0, sizeof(s->x_m));
     memset(s->x_ff, 0, sizeof(s->x_ff));
     memset(s->x_yd, 0, sizeof(s->x_yd));
-    s->t0 = inst->core.time;
-    s->k = 0;
+    tcpa_clock_start(&s->clock, inst->core.time);
 }
 
 /* tcpa_fmi.controllers.saturation.saturate: the same comparisons in the same order */
@@ -654,23 +633,14 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 /* A sample: outputs from the inputs of this instant (held until the next sample), then the
  * state update over Ts; the next sample is t0 + k Ts (counted, not accumulated). */
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    double ts = V(inst)->Ts, next;
     model_outputs(inst);
-    model_advance(inst, inst->core.time, ts);
-    do {
-        s->k++;
-        next = s->t0 + (double)s->k * ts;
-    } while (next <= inst->core.time);
-    return next;
+    model_advance(inst, inst->core.time, V(inst)->Ts);
+    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
 }
 
 void model_me_outputs(Instance *inst) { (void)inst; }

@@ -27,8 +27,7 @@ typedef struct {
     double dt_request;      /* the slave's _dt: last communication step that differed from the design's, 0 = none */
     double x_ref[2], x_ff[2], integral, x_d[1];
     double e;               /* tracking error of the current outputs, used by the update */
-    double t0;              /* start time [s]: ME samples at t0 + k Ts */
-    long k;                 /* index of the next ME sample */
+    TcpaClock clock;        /* ME samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
@@ -84,34 +83,11 @@ static const char *label(char *buf, size_t size, int i, Complex p) {
     return buf;
 }
 
-/* The message tcpa_fmi.models.lti.expm raises for a matrix tcpa_expm refused: the input's infinity
- * norm as Python computes it (max() keeps the first row unless a later one is larger). */
-static const char *expm_failure(const double *m, int n) {
-    double norm = 0.0;
-    int i, j;
-    for (i = 0; i < n; i++) {
-        double row = 0.0;
-        for (j = 0; j < n; j++) row += fabs(m[i * n + j]);
-        if (i == 0 || row > norm) norm = row;
-    }
-    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
-                          : "the system matrix is not finite: no discretisation";
-}
-
 /* tcpa_fmi.models.lti.zoh_discretize; on failure logs the message Python raises. */
 static int zoh(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
-    double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
-    int n, m, i, j;
-    if (tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt) == 0) return 0;
-    /* the augmented matrix tcpa_zoh_discretize gave tcpa_expm, from the realisation it kept */
-    n = sys->n;
-    m = n + 1;
-    for (i = 0; i < m * m; i++) aug[i] = 0.0;
-    for (i = 0; i < n; i++) {
-        for (j = 0; j < n; j++) aug[i * m + j] = sys->ac[i][j] * dt;
-        aug[i * m + n] = sys->bc[i] * dt;
-    }
-    tcpa_invalid_parameter(inst, "%s", expm_failure(aug, m));
+    int status = tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt);
+    if (status == 0) return 0;
+    tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
     return 1;
 }
 
@@ -120,7 +96,7 @@ static int step_average(Instance *inst, TcpaLti *sys, const double *num, int n_n
                         double dt) {
     double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], b[TCPA_MAX_ORDER], d, acc;
     double block[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
-    int n, size, i, j, k;
+    int n, size, i, j, k, status;
     if (zoh(inst, sys, num, n_num, den, n_den, dt)) return 1;
     while (n_num > 1 && num[0] == 0.0) {
         num++;
@@ -134,8 +110,9 @@ static int step_average(Instance *inst, TcpaLti *sys, const double *num, int n_n
         block[i * size + n + i] = dt;
         block[(n + i) * size + 2 * n + i] = dt;
     }
-    if (tcpa_expm(block, size, e) != 0) {
-        tcpa_invalid_parameter(inst, "%s", expm_failure(block, size));
+    status = tcpa_expm(block, size, e);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     for (j = 0; j < n; j++) sys->c[j] = e[n + j] / dt;
@@ -311,8 +288,7 @@ void model_restart(Instance *inst) {
     memset(s->x_d, 0, sizeof(s->x_d));
     s->integral = 0.0;
     s->e = 0.0;
-    s->t0 = inst->core.time;
-    s->k = 0;
+    tcpa_clock_start(&s->clock, inst->core.time);
 }
 
 /* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
@@ -358,22 +334,13 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 /* A sample: outputs of this sample held until the next, then the state advances by Ts. */
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    double next;
     model_outputs(inst);
     if (model_advance(inst, inst->core.time, V(inst)->Ts) != 0) return INFINITY;
-    do {
-        s->k++;
-        next = s->t0 + (double)s->k * V(inst)->Ts;
-    } while (next <= inst->core.time);
-    return next;
+    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
 }
 
 void model_me_outputs(Instance *inst) { (void)inst; }

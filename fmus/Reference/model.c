@@ -367,15 +367,11 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; }
-void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; }
-void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; }
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_CONTINUOUS_STATES
 
 double model_event(Instance *inst) {
     const ModelState *s = S(inst);
-    double t = inst->core.time;
-    return schedule(inst, isfinite(s->t_next) && t >= s->t_next - 1e-12 * (1.0 + fabs(t)));
+    return schedule(inst, isfinite(s->t_next) && tcpa_time_reached(inst->core.time, s->t_next));
 }
 
 /* r from the time in the held segment: the formula where it is continuous, the held level where

@@ -15,29 +15,13 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelState);
 
 #define S(inst) ((ModelState *)(inst)->model)
 
-/* Which of tcpa_fmi.models.lti.expm's two errors a failed discretisation is: its test of the infinity norm
- * of [[A, B], [0, 0]] dt (max over the row sums, as Python's max() and sum() compute them). */
-static const char *zoh_error(const TcpaLti *sys) {
-    double norm = 0.0;
-    int i, j;
-    for (i = 0; i <= sys->n; i++) {
-        double row = 0.0;
-        if (i < sys->n) {
-            for (j = 0; j < sys->n; j++) row += fabs(sys->ac[i][j] * sys->dt);
-            row += fabs(sys->bc[i] * sys->dt);
-        }
-        if (i == 0 || row > norm) norm = row;
-    }
-    return isfinite(norm) ? "e^(A dt) overflows: the model's coefficients are too large for this step"
-                          : "the system matrix is not finite: no discretisation";
-}
-
 static int discretize(Instance *inst, TcpaLti *sys, double dt) {
     const Variables *v = V(inst);
     const double g = v->b0_vy / v->b0_fy; /* ForceParams.numerator */
     const double num[3] = {g, g * v->a1_fy, g * v->a0_fy}, den[3] = {1.0, v->a1_vy, v->a0_vy};
-    if (tcpa_zoh_discretize(sys, num, 3, den, 3, dt) != 0) {
-        tcpa_invalid_parameter(inst, "%s", zoh_error(sys));
+    int status = tcpa_zoh_discretize(sys, num, 3, den, 3, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     return 0;
@@ -126,7 +110,7 @@ void model_derivatives(Instance *inst, double *dx) {
     v->der_x2 = dx[1];
 }
 
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_EVENT_INDICATORS
 
 double model_event(Instance *inst) {
     (void)inst;

@@ -19,8 +19,7 @@ typedef struct {
     double w;           /* displacement rate [%/s] */
     double noise;       /* sensor noise of this sample [%] */
     int contact;        /* ME: the coil is solid (y = y_max, y' = 0) */
-    double start;       /* ME: start time [s] */
-    long long k;        /* ME: index of the next noise sample, at start + k Ts */
+    TcpaClock clock;    /* ME: the noise samples */
 } ModelState;
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelState);
@@ -151,8 +150,7 @@ void model_restart(Instance *inst) {
     s->w = 0.0;
     s->noise = tcpa_noise_gauss(&s->rng, v->sigma);  /* initial_state draws the first sample */
     s->contact = 0;
-    s->start = inst->core.time;
-    s->k = 1;
+    tcpa_clock_start(&s->clock, inst->core.time);
     publish(inst);
 }
 
@@ -294,13 +292,8 @@ void model_event_indicators(Instance *inst, double *z) {
 double model_event(Instance *inst) {
     ModelState *s = S(inst);
     const Variables *v = V(inst);
-    const double t = inst->core.time;
-    double next = s->start + (double)s->k * v->Ts;
-    while (t >= next - 1e-12 * (1.0 + fabs(t))) {  /* a sample is due (the runtime's time-event test) */
-        s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
-        s->k++;
-        next = s->start + (double)s->k * v->Ts;
-    }
+    /* every event of the event iteration comes here (state events too): the samples due */
+    while (tcpa_clock_take_due(&s->clock, v->Ts, inst->core.time)) s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
     if (s->contact) {
         if (contact_acceleration(inst) < 0.0) s->contact = 0;  /* released: starts free at y_max, at rest */
     } else if (s->y >= v->y_max) {
@@ -309,7 +302,7 @@ double model_event(Instance *inst) {
         if (s->w == 0.0 && contact_acceleration(inst) > 0.0) s->contact = 1;
     }
     publish(inst);
-    return next;
+    return tcpa_clock_next(&s->clock, v->Ts);
 }
 
 void model_me_outputs(Instance *inst) { model_outputs(inst); }

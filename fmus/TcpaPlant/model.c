@@ -26,10 +26,11 @@ static void coefficients(const Variables *v, double num[3], int *n_num, double d
 
 static int discretize(Instance *inst, TcpaLti *sys, double dt) {
     double num[3], den[4];
-    int n_num, n_den;
+    int n_num, n_den, status;
     coefficients(V(inst), num, &n_num, den, &n_den);
-    if (tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt) != 0) {
-        tcpa_invalid_parameter(inst, "e^(A dt) overflows: the model's coefficients are too large for this step");
+    status = tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt);
+    if (status != 0) {
+        tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
         return 1;
     }
     return 0;
@@ -124,7 +125,7 @@ void model_derivatives(Instance *inst, double *dx) {
     v->der_x3 = dx[2];
 }
 
-void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+TCPA_NO_EVENT_INDICATORS
 
 double model_event(Instance *inst) {
     (void)inst;

@@ -272,7 +272,7 @@ TcpaStatus tcpa_update_discrete_states(Instance *inst, int *states_changed, int 
     const double t = inst->core.time;
     *states_changed = 0;
     /* a time event is due when t reaches it up to rounding of the importer's time arithmetic */
-    if (t >= inst->core.next_event - 1e-12 * (1.0 + fabs(t)) || N_EVENT_INDICATORS > 0) {
+    if (tcpa_time_reached(t, inst->core.next_event) || N_EVENT_INDICATORS > 0) {
         double before[N_STATES > 0 ? N_STATES : 1], after[N_STATES > 0 ? N_STATES : 1];
         int i;
         if (N_STATES > 0) model_get_states(inst, before);

@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 
+#include "clock.h"
 #include "model_interface.h"
 #include "tcpa_math.h"
 
@@ -79,7 +80,8 @@ void model_outputs(Instance *inst);
 /* Co-simulation: advance the state from t to t + h with the inputs held; outputs are current. */
 int model_advance(Instance *inst, double t, double h);
 
-/* Model exchange (N_STATES may be 0: then only the event hooks matter). */
+/* Model exchange (N_STATES may be 0: then only the event hooks matter, the four below come from
+ * TCPA_NO_CONTINUOUS_STATES; a model with states but no event indicators uses TCPA_NO_EVENT_INDICATORS). */
 void model_get_states(Instance *inst, double *x);
 void model_set_states(Instance *inst, const double *x);
 void model_derivatives(Instance *inst, double *dx);
@@ -92,6 +94,16 @@ double model_event(Instance *inst);
 /* Outputs in ME continuous-time mode: continuous models compute them as model_outputs does;
  * discrete blocks keep the values of their last sample. */
 void model_me_outputs(Instance *inst);
+
+/* The empty hooks of a model without event indicators, and of one without continuous states (at file
+ * scope in model.c, no semicolon after). */
+#define TCPA_NO_EVENT_INDICATORS \
+    void model_event_indicators(Instance *inst, double *z) { (void)inst; (void)z; }
+#define TCPA_NO_CONTINUOUS_STATES \
+    void model_get_states(Instance *inst, double *x) { (void)inst; (void)x; } \
+    void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; } \
+    void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; } \
+    TCPA_NO_EVENT_INDICATORS
 
 /* ---- services of the runtime ------------------------------------------------------ */
 

@@ -43,12 +43,13 @@ int tcpa_expm(const double *m, int n, double *out) {
     double tmp[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
     double norm = 0.0, scale;
     int i, j, k, squarings = 0;
+    /* the infinity norm as Python's max() of the row sums computes it: the first row, replaced by a larger one */
     for (i = 0; i < n; i++) {
         double row = 0.0;
         for (j = 0; j < n; j++) row += fabs(m[i * n + j]);
-        if (row > norm || isnan(row)) norm = row;
+        if (i == 0 || row > norm) norm = row;
     }
-    if (!isfinite(norm)) return -1;
+    if (!isfinite(norm)) return TCPA_ZOH_NOT_FINITE;
     while (norm > 0.5 && squarings < MAX_SQUARINGS) {
         norm *= 0.5;
         squarings++;
@@ -70,13 +71,13 @@ int tcpa_expm(const double *m, int n, double *out) {
         memcpy(out, tmp, sizeof(double) * n * n);
     }
     for (i = 0; i < n * n; i++)
-        if (!isfinite(out[i])) return -1;
+        if (!isfinite(out[i])) return TCPA_ZOH_OVERFLOW;
     return 0;
 }
 
 int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
     double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
-    int n, m, i, j;
+    int n, m, i, j, status;
     while (n_num > 1 && num[0] == 0.0) {
         num++;
         n_num--;
@@ -91,7 +92,8 @@ int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double
         for (j = 0; j < n; j++) aug[i * m + j] = sys->ac[i][j] * dt;
         aug[i * m + n] = sys->bc[i] * dt;
     }
-    if (tcpa_expm(aug, m, e) != 0) return -1;
+    status = tcpa_expm(aug, m, e);
+    if (status != 0) return status;
     for (i = 0; i < n; i++) {
         for (j = 0; j < n; j++) sys->a[i][j] = e[i * m + j];
         sys->b[i] = e[i * m + n];
@@ -105,6 +107,17 @@ int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double
         for (i = 0; i < n - 1; i++) sys->rest[i + 1] = -sys->ac[i][0] * x0 - sys->bc[i];
     }
     return 0;
+}
+
+const char *tcpa_zoh_problem(int code) {
+    switch (code) {
+    case TCPA_ZOH_NOT_FINITE:
+        return "the system matrix is not finite: no discretisation";
+    case TCPA_ZOH_OVERFLOW:
+        return "e^(A dt) overflows: the model's coefficients are too large for this step";
+    default:
+        return NULL;
+    }
 }
 
 double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) {

@@ -30,8 +30,16 @@ typedef struct {
     double bc[TCPA_MAX_ORDER];
 } TcpaLti;
 
+/* Why a discretisation failed, the two errors of tcpa_fmi.models.lti.expm. */
+#define TCPA_ZOH_NOT_FINITE (-1)    /* the infinity norm of the matrix is not finite */
+#define TCPA_ZOH_OVERFLOW (-2)      /* e^(A dt) is not finite: the coefficients are too large for the step */
+
+/* Python's message for a failure code of tcpa_expm or tcpa_zoh_discretize; NULL for any other code. */
+const char *tcpa_zoh_problem(int code);
+
 /* Discretise num(s)/den(s) (descending powers, len(num) <= len(den), den[0] != 0) for a held
- * input over dt [s].  Returns 0, or -1 if e^(A dt) is not finite (coefficients too large). */
+ * input over dt [s].  Returns 0, TCPA_ZOH_NOT_FINITE or TCPA_ZOH_OVERFLOW (sys->ac, sys->bc, sys->n
+ * and sys->dt are set even then). */
 int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt);
 
 /* Observable canonical form of num/den: A (n x n, row-major in a[][]), B, D; C = e1. */
@@ -39,7 +47,8 @@ void tcpa_realize(const double *num, int n_num, const double *den, int n_den,
                   double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], double *b, double *d, int *n);
 
 /* Matrix exponential of the n x n matrix m (row-major, n <= TCPA_MAX_MATRIX) into out.
- * Returns 0, or -1 if the input or the result is not finite. */
+ * Returns 0, TCPA_ZOH_NOT_FINITE if the input's infinity norm (as Python's max() over the row sums
+ * computes it) is not finite, or TCPA_ZOH_OVERFLOW if the result is not. */
 int tcpa_expm(const double *m, int n, double *out);
 
 double tcpa_lti_output(const TcpaLti *sys, const double *x, double u);

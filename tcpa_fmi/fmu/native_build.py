@@ -42,7 +42,7 @@ FMI_VERSIONS = (2, 3)
 RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c"),
                    3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c")}
 """The runtime's C files per FMI version: the version's face, the shared instance, the numerics."""
-RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h")
+RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "pi_checks.h")
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 MODEL_SOURCE = "model.c"
