@@ -1,0 +1,370 @@
+"""The loop plan: what the loop FMU's C (``loop.c``) does for one case, computed in Python.
+
+:func:`make_plan` turns a scenario case into the calls of
+:class:`orchestration.master.Master`'s communication step, as data:
+
+- the components in the master's signal-flow order, each with the start
+  values the master sets (preset, scenario, case, in that order, one call per
+  value), the outputs it reads before the flow (state only: no direct
+  dependency on an input), the inputs it sets and the feedthrough outputs it
+  reads after them;
+- the *slots*, the doubles the values move through (one per output read, one
+  per loop input);
+- the loop FMU's outputs (the master's recorded Real signals,
+  :attr:`Master.columns`, in that order: the columns of the CSV
+  ``tcpa-fmi run`` writes) and inputs;
+- the scenario's events as (communication point, component, value), grouped
+  and ordered as the master applies them.
+
+``--input component.variable`` (``inputs``) makes a component input an input
+of the loop FMU: its connection, if any, is removed.  Components that only
+produced what the inputs now bring in are left out, with their connections,
+recorded signals and events:
+
+1. a component whose connections out all end at replaced inputs
+   (``--input controller.r`` drops the Reference of a closed loop,
+   ``--input plant.v`` the controller);
+2. then, repeatedly, a component whose connections out all end at replaced
+   inputs or left-out components, unless it is downstream of an input (fed,
+   through the remaining connections, by a component that takes an input):
+   with ``--input plant.v`` the Reference goes too, leaving the plant alone,
+   while with ``--input actuator1.v --input actuator2.v`` the arm, whose only
+   connection out fed the dropped controller, stays, driven by the actuators.
+
+A component without any connection out (a sink) is kept.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from orchestration.errors import ScenarioError
+from orchestration.scenario import Case, Scenario
+
+logger = logging.getLogger(__name__)
+
+TYPE_CODES = {"Real": "R", "Float64": "R", "Integer": "I", "Int32": "I", "Enumeration": "I", "Boolean": "B",
+              "String": "S"}
+"""Code in loop.cfg of each FMI 2.0 / FMI 3.0 variable type the components use."""
+
+
+class ExportOptionError(ScenarioError):
+    """A command-line option of ``export-fmu`` (``--case``, ``--input``) names something the scenario lacks.
+
+    The message names the scenario file, the option and its value.
+    """
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A value set on a component variable (start value or event)."""
+
+    variable: str
+    type: str
+    """loop.cfg type code: R, I, B or S."""
+    vr: int
+    value: Any
+
+
+@dataclass(frozen=True)
+class Port:
+    """A component variable and the slot its value comes from (input) or goes to (output)."""
+
+    variable: str
+    vr: int
+    slot: int
+
+
+@dataclass(frozen=True)
+class PlanComponent:
+    """One component of the loop, with the calls the master makes on it."""
+
+    name: str
+    fmu: str
+    starts: tuple[Setting, ...]
+    state: tuple[Port, ...]
+    inputs: tuple[Port, ...]
+    feedthrough: tuple[Port, ...]
+
+
+@dataclass(frozen=True)
+class LoopVariable:
+    """An output or input of the loop FMU, named ``component.variable``."""
+
+    name: str
+    slot: int
+    unit: str | None
+    description: str
+    start: float | None = None
+    """Inputs: the component input's start value."""
+    depends_on: tuple[str, ...] = ()
+    """Outputs: the loop inputs it depends on directly (through feedthrough)."""
+
+
+@dataclass(frozen=True)
+class PlanEvent:
+    """A value set on component ``component`` (an index into the plan's components) at point ``k``."""
+
+    k: int
+    component: int
+    setting: Setting
+
+
+@dataclass(frozen=True)
+class LoopPlan:
+    """Everything the loop FMU needs to run one case (see the module docstring)."""
+
+    scenario: str
+    case: str
+    step_size: float
+    stop_time: float
+    components: tuple[PlanComponent, ...]
+    n_slots: int
+    outputs: tuple[LoopVariable, ...]
+    inputs: tuple[LoopVariable, ...]
+    events: tuple[PlanEvent, ...]
+    dropped: tuple[str, ...]
+    """Components left out (see the module docstring)."""
+    dropped_events: tuple[tuple[float, str], ...]
+    """(time [s], component.variable) of event values on dropped components."""
+
+
+def _split(signal: str) -> tuple[str, str]:
+    component, variable = signal.split(".")
+    return component, variable
+
+
+def check_inputs(scenario: Scenario, variables: dict[str, dict[str, Any]], inputs: Sequence[str]) -> list[str]:
+    """The ``--input`` values, checked: ``component.variable`` naming a component input, each once.
+
+    Raises
+    ------
+    ExportOptionError
+        Naming the option and the value.
+    """
+    checked: list[str] = []
+    for signal in inputs:
+        def fail(reason: str) -> ExportOptionError:
+            return ExportOptionError(scenario.path, "--input", signal, reason)
+
+        if not isinstance(signal, str) or signal.count(".") != 1 or "" in signal.split("."):
+            raise fail("must be COMPONENT.VARIABLE")
+        component, variable = _split(signal)
+        if component not in scenario.components:
+            raise fail(f"unknown component {component!r} (have: {', '.join(scenario.components)})")
+        table = variables[component]
+        if variable not in table:
+            raise fail(f"FMU {scenario.components[component].fmu} has no variable {variable!r} "
+                       f"(inputs: {', '.join(v for v, var in table.items() if var.causality == 'input')})")
+        if table[variable].causality != "input":
+            raise fail(f"{variable} is not an input of {component} (its causality is {table[variable].causality})")
+        if signal in checked:
+            raise fail("given twice")
+        checked.append(signal)
+    return checked
+
+
+def dropped_components(scenario: Scenario, inputs: Sequence[str]) -> list[str]:
+    """Components left out when ``inputs`` become loop inputs (see the module docstring)."""
+    outgoing: dict[str, list[str]] = {name: [] for name in scenario.components}
+    for source, target in scenario.connections:
+        outgoing[_split(source)[0]].append(target)
+    edges = [(_split(s)[0], _split(t)[0]) for s, t in scenario.connections if t not in inputs]
+    downstream = {_split(signal)[0] for signal in inputs}
+    grown = True
+    while grown:
+        new = {b for a, b in edges if a in downstream and b not in downstream}
+        downstream |= new
+        grown = bool(new)
+    dropped = [name for name, targets in outgoing.items() if targets and all(t in inputs for t in targets)]
+    grown = True
+    while grown:
+        new = [name for name, targets in outgoing.items()
+               if name not in dropped and name not in downstream and targets
+               and all(t in inputs or _split(t)[0] in dropped for t in targets)]
+        dropped += new
+        grown = bool(new)
+    return [name for name in scenario.components if name in dropped]
+
+
+def _depends_on_inputs(var: Any, dependencies: dict[str, Any]) -> bool:
+    """The master's rule: an output with no direct input dependency is read before the flow."""
+    deps = dependencies.get(var.name)
+    return var.causality != "output" or deps is None or len(deps) > 0
+
+
+def make_plan(scenario: Scenario, case: Case, order: Sequence[str], columns: Sequence[str],
+              start_values: dict[str, dict[str, Any]], descriptions: dict[str, Any],
+              inputs: Sequence[str] = ()) -> LoopPlan:
+    """The loop plan of one case.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    case : Case
+    order : sequence of str
+        The master's signal-flow order of the components (:attr:`Master.order`).
+    columns : sequence of str
+        The master's recorded Real signals (:attr:`Master.columns`).
+    start_values : dict
+        Component -> {variable -> value} (:meth:`Master.start_values` of the case).
+    descriptions : dict
+        Component -> FMPy ``ModelDescription`` of the FMU embedded for it.
+    inputs : sequence of str
+        ``component.variable`` inputs of components that become inputs of the loop FMU.
+
+    Raises
+    ------
+    ExportOptionError
+        If an input is malformed or belongs to a component that is left out.
+    ScenarioError
+        If an event sets a variable that an input replaces.
+    """
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+    dependencies = {name: {u.variable.name: u.dependencies for u in md.outputs} for name, md in descriptions.items()}
+    inputs = check_inputs(scenario, variables, inputs)
+    dropped = dropped_components(scenario, inputs)
+    for signal in inputs:
+        owner = _split(signal)[0]
+        if owner in dropped:
+            raise ExportOptionError(scenario.path, "--input", signal,
+                                    f"component {owner} would be left out: its outputs only feed "
+                                    f"--input {', '.join(i for i in inputs if i != signal)}")
+    for i, event in enumerate(scenario.events):
+        for key in event.values:
+            if key in inputs:
+                raise ScenarioError(scenario.path, f"events[{i}].set", key,
+                                    f"scenario {scenario.id}: the event at t = {event.time:g} s sets {key}, which "
+                                    f"--input makes an input of the loop FMU; the loop FMU could not carry it")
+    kept = [name for name in order if name not in dropped]
+    connections = [(s, t) for s, t in scenario.connections
+                   if t not in inputs and _split(s)[0] not in dropped and _split(t)[0] not in dropped]
+    recorded = [sig for sig in columns if _split(sig)[0] not in dropped]
+
+    # every output a component must deliver, in the master's order: connected sources, then recorded signals
+    needed: dict[str, list[str]] = {name: [] for name in kept}
+    for signal in [s for s, _ in connections] + recorded:
+        component, variable = _split(signal)
+        if variable not in needed[component]:
+            needed[component].append(variable)
+    slot: dict[str, int] = {}
+    split: dict[str, tuple[list[str], list[str]]] = {}
+    for name in kept:
+        state = [v for v in needed[name] if not _depends_on_inputs(variables[name][v], dependencies[name])]
+        feedthrough = [v for v in needed[name] if v not in state]
+        split[name] = (state, feedthrough)
+        for v in state + feedthrough:
+            slot[f"{name}.{v}"] = len(slot)
+    input_slot = {signal: len(slot) + i for i, signal in enumerate(inputs)}
+
+    components = []
+    for name in kept:
+        table = variables[name]
+        state, feedthrough = split[name]
+        ports = []
+        for source, target in scenario.connections:
+            if _split(target)[0] != name:
+                continue
+            if target in inputs:
+                ports.append(Port(_split(target)[1], table[_split(target)[1]].valueReference, input_slot[target]))
+            elif (source, target) in connections:
+                ports.append(Port(_split(target)[1], table[_split(target)[1]].valueReference, slot[source]))
+        for signal in inputs:
+            variable = _split(signal)[1]
+            if _split(signal)[0] == name and all(p.variable != variable for p in ports):
+                ports.append(Port(variable, table[variable].valueReference, input_slot[signal]))
+        starts = tuple(_setting(table[variable], value) for variable, value in start_values[name].items())
+        components.append(PlanComponent(
+            name=name, fmu=scenario.components[name].fmu, starts=starts,
+            state=tuple(Port(v, table[v].valueReference, slot[f"{name}.{v}"]) for v in state),
+            inputs=tuple(ports),
+            feedthrough=tuple(Port(v, table[v].valueReference, slot[f"{name}.{v}"]) for v in feedthrough)))
+
+    depends = _input_dependencies(connections, inputs, variables, dependencies)
+    outputs = tuple(
+        LoopVariable(signal, slot[signal], variables[_split(signal)[0]][_split(signal)[1]].unit,
+                     _describe(scenario, signal, variables), depends_on=depends(signal))
+        for signal in recorded)
+    loop_inputs = tuple(
+        LoopVariable(signal, input_slot[signal], variables[_split(signal)[0]][_split(signal)[1]].unit,
+                     _describe(scenario, signal, variables),
+                     start=float(variables[_split(signal)[0]][_split(signal)[1]].start or 0.0))
+        for signal in inputs)
+    events, dropped_events = _events(scenario, kept, variables)
+    if dropped:
+        logger.info("%s: left out %s (outputs only feed --input %s)", scenario.id, ", ".join(dropped),
+                    ", ".join(inputs))
+    return LoopPlan(scenario.id, case.name, scenario.step_size, scenario.stop_time, tuple(components),
+                    len(slot) + len(inputs), outputs, loop_inputs, events, tuple(dropped), dropped_events)
+
+
+def _setting(var: Any, value: Any) -> Setting:
+    """A start or event value, converted as the master's ``_set_values`` converts it."""
+    code = TYPE_CODES.get(var.type)
+    if code is None:
+        raise ValueError(f"variable {var.name} has type {var.type}, which the loop FMU cannot set")
+    convert = {"R": float, "I": int, "B": bool, "S": str}[code]
+    return Setting(var.name, code, var.valueReference, convert(value))
+
+
+def _describe(scenario: Scenario, signal: str, variables: dict[str, dict[str, Any]]) -> str:
+    component, variable = _split(signal)
+    text = variables[component][variable].description or variable
+    return f"{component} ({scenario.components[component].fmu}): {text}"
+
+
+def _events(scenario: Scenario, kept: list[str], variables: dict[str, dict[str, Any]]):
+    """Events as the master applies them: per point k = ceil(t / h - 1e-9), values of one point merged
+    (a later event wins), then per component in order of first appearance, one call per value."""
+    merged: dict[int, dict[str, Any]] = {}
+    times: dict[int, float] = {}
+    for event in scenario.events:
+        k = math.ceil(event.time / scenario.step_size - 1e-9)
+        merged.setdefault(k, {}).update(event.values)
+        times.setdefault(k, event.time)
+    events, dropped = [], []
+    for k in sorted(merged):
+        per_component: dict[str, dict[str, Any]] = {}
+        for key, value in merged[k].items():
+            component, variable = _split(key)
+            per_component.setdefault(component, {})[variable] = value
+        for component, values in per_component.items():
+            if component not in kept:
+                dropped.extend((times[k], f"{component}.{v}") for v in values)
+                continue
+            for variable, value in values.items():
+                events.append(PlanEvent(k, kept.index(component), _setting(variables[component][variable], value)))
+    return tuple(events), tuple(dropped)
+
+
+def _input_dependencies(connections, inputs, variables, dependencies):
+    """signal -> the loop inputs it depends on directly, through feedthrough (memoised)."""
+    source_of = {target: source for source, target in connections}
+    memo: dict[str, tuple[str, ...]] = {}
+
+    def of_input(signal: str) -> set[str]:
+        if signal in inputs:
+            return {signal}
+        return set(depends(source_of[signal])) if signal in source_of else set()
+
+    def depends(signal: str) -> tuple[str, ...]:
+        if signal not in memo:
+            component, variable = _split(signal)
+            table = variables[component]
+            var = table[variable]
+            deps = dependencies[component].get(variable)
+            if var.causality == "output" and deps is not None:
+                named = [d.name for d in deps]
+            else:  # locals and outputs of unknown dependency: every input
+                named = [v for v, x in table.items() if x.causality == "input"]
+            found: set[str] = set()
+            for name in named:
+                if table[name].causality == "input":
+                    found |= of_input(f"{component}.{name}")
+            memo[signal] = tuple(i for i in inputs if i in found)
+        return memo[signal]
+
+    return depends
