@@ -1,27 +1,53 @@
-"""Session fixtures: build every FMU of ``fmus/`` once, in both flavors, into a temporary folder."""
+"""Session fixtures: build every FMU of ``fmus/`` once, in both flavors, into a temporary folder.
+
+The suite runs on several pytest-xdist workers (``-n auto`` in pyproject.toml); what a fixture makes
+(the FMU builds, a bare venv) is made once for all workers, under a file lock in the run's base
+temporary folder, and reused by the others.
+"""
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Callable
 
 import pytest
+from filelock import FileLock
 
 from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
 
 REPO = Path(__file__).resolve().parents[1]
 
 
+def shared_folder(tmp_path_factory, name: str, make: Callable[[Path], None]) -> Path:
+    """``name`` under the run's base temporary folder, made by ``make`` once for every xdist worker."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the workers' base folders share this parent
+    target = root / name
+    with FileLock(str(target) + ".lock"):
+        if not (target / ".complete").is_file():
+            shutil.rmtree(target, ignore_errors=True)
+            target.mkdir(parents=True)
+            make(target)
+            (target / ".complete").touch()
+    return target
+
+
+def _build_both_flavors(out: Path) -> None:
+    for source in fmu_sources(REPO / "fmus"):
+        build_fmu(source, flavor_dir(out, "python"))
+        build_native(source, flavor_dir(out, "native"))
+
+
 @pytest.fixture(scope="session")
 def fmu_build(tmp_path_factory) -> Path:
     """A build folder laid out as ``tcpa-fmi build`` lays out ``fmus/build``: native FMUs in it, pythonfmu
     ones in its ``python/``, every FMU source of ``fmus/`` built from this tree."""
-    out = tmp_path_factory.mktemp("build")
-    for source in fmu_sources(REPO / "fmus"):
-        build_fmu(source, flavor_dir(out, "python"))
-        build_native(source, flavor_dir(out, "native"))
-    return out
+    return shared_folder(tmp_path_factory, "build", _build_both_flavors)
 
 
 @pytest.fixture(scope="session")
@@ -39,8 +65,10 @@ def native_fmu_dir(fmu_build) -> Path:
 @pytest.fixture(scope="session")
 def bare_python(tmp_path_factory) -> Path:
     """Python of a fresh venv holding only fmpy, numpy and scipy (no tcpa-fmi, no pythonfmu)."""
-    venv = tmp_path_factory.mktemp("bare_venv")
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return venv / "bin" / "python"
+
+    def make(venv: Path) -> None:
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    return shared_folder(tmp_path_factory, "bare_venv", make) / "bin" / "python"

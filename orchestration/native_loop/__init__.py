@@ -22,7 +22,7 @@ import numpy as np
 
 from orchestration.native_loop.build import NativeLoopBuildError, build_library
 
-__all__ = ["CALLS", "LoopFailure", "NativeLoopBuildError", "SegmentRunner", "load_library"]
+__all__ = ["CALLS", "LoopFailure", "NativeLoopBuildError", "SegmentRunner", "build_library", "load_library"]
 
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
 """Names of the calls by the code ``loop.c`` reports in a failure."""

@@ -28,7 +28,7 @@ from fmpy.validation import validate_fmu
 from orchestration.cli.build import BuildOptionError, targets
 from tcpa_fmi.fmu.build import fmu_sources, load_slave_class, resolve_parameters
 from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, build_native_fmu, zig_executable
-from tests.conftest import REPO
+from tests.conftest import REPO, shared_folder
 from tests.fmus.fmu_stepper import LoggedFmu
 
 NATIVE = [s.name for s in fmu_sources(REPO / "fmus") if (s / "model.c").is_file()]
@@ -42,15 +42,17 @@ _BINARY_HEADERS = {
 }
 
 
-@pytest.fixture(scope="module")
-def fmi3_fmu_dir(tmp_path_factory) -> Path:
-    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``."""
-    out = tmp_path_factory.mktemp("native_fmi3")
+def _build_fmi3(out: Path) -> None:
     for name in NATIVE:
         source = REPO / "fmus" / name
         slave = load_slave_class(source)
         build_native_fmu(source, out, slave, resolve_parameters(slave), fmi_version=3)
-    return out
+
+
+@pytest.fixture(scope="module")
+def fmi3_fmu_dir(tmp_path_factory) -> Path:
+    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``."""
+    return shared_folder(tmp_path_factory, "native_fmi3", _build_fmi3)
 
 
 def _reference(name):
