@@ -134,3 +134,30 @@ def test_both_flavors_log_the_same_message_for_an_invalid_parameter(native_fmu_d
         fmu.fmu.freeInstance()
     assert messages[0] and messages[0] == messages[1]
     assert all(parameter in m for m in messages[0])
+
+
+@pytest.mark.parametrize("preset, v", [("ch3_2", 2.0), ("ch3_3_standing", 3.0), ("ch3_4", 2.5)])
+def test_tcpa_plant_in_model_exchange_follows_the_continuous_step_response(native_fmu_dir, preset, v):
+    """fmpy's CVode on the ME interface against scipy.signal's step response of G(s) v^2."""
+    from scipy import signal
+
+    from tcpa_fmi.presets import load_preset
+
+    p = load_preset(preset, "plant")
+    order = int(p["order"])
+    num = np.trim_zeros([p[f"b{i}"] for i in range(order)][::-1], "f")
+    den = [1.0] + [p[f"a{i}"] for i in range(order)][::-1]
+    start = {k: p[k] for k in ("order", "a0", "a1", "a2", "b0", "b1", "b2") if k in p}
+    t_step, stop = 0.5, 20.0
+    inputs = np.array([(0.0, 0.0), (t_step, 0.0), (t_step, v), (stop, v)], dtype=[("time", float), ("v", float)])
+    res = simulate_fmu(str(native_fmu_dir / "TcpaPlant.fmu"), fmi_type="ModelExchange", solver="CVode",
+                       relative_tolerance=1e-8, stop_time=stop, output_interval=0.01, input=inputs,
+                       start_values=start, output=["y"])
+    after = res["time"] >= t_step
+    grid = np.linspace(0.0, stop - t_step, 195_001)  # 0.1 ms; the ME output grid has extra points at events
+    _, response = signal.step((num, den), T=grid)
+    expected = np.interp(res["time"][after] - t_step, grid, response) * v * v
+    span = float(np.ptp(expected))
+    assert span > 0.1
+    assert np.max(np.abs(res["y"][after] - expected)) <= 1e-4 * span
+    assert np.all(res["y"][res["time"] < t_step] == 0.0)
