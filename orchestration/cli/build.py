@@ -40,15 +40,6 @@ def fmi3_dir(dest: Path) -> Path:
     return Path(dest) / FMI3_SUBDIR
 
 
-def build_native_fmi3(source: Path, dest: Path, preset: str | None = None) -> Path:
-    """Build the native flavor of ``source`` as FMI 3.0 into ``dest/<Name>.fmu``."""
-    from tcpa_fmi.fmu.build import load_slave_class, resolve_parameters
-    from tcpa_fmi.fmu.native_build import build_native_fmu
-
-    slave = load_slave_class(Path(source).resolve())
-    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset), fmi_version=3)
-
-
 def targets(flavors: tuple[str, ...], fmi_versions: tuple[int, ...]) -> list[tuple[str, int]]:
     """The (flavor, FMI version) pairs to build; the pythonfmu flavor exists as FMI 2.0 only.
 
@@ -72,10 +63,12 @@ def build_all(dest: Path, names: list[str] | None = None, preset: str | None = N
     ``dest/python``.  The default is what the scenarios run on (FMI 2.0); the ``build`` command
     asks for both versions unless told ``--fmi``.  Returns the paths of the built FMUs.
     """
+    from functools import partial
+
     from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
 
     builders = {("native", 2): (build_native, flavor_dir(dest, "native")),
-                ("native", 3): (build_native_fmi3, fmi3_dir(dest)),
+                ("native", 3): (partial(build_native, fmi_version=3), fmi3_dir(dest)),
                 ("python", 2): (build_fmu, flavor_dir(dest, "python"))}
     pairs = targets(flavors, fmi_versions)
     if not FMU_SOURCES.is_dir():

@@ -64,12 +64,15 @@ def flavor_dir(dest: Path, flavor: str) -> Path:
     return Path(dest) if flavor == "native" else Path(dest) / "python"
 
 
-def build_native(source: Path, dest: Path, preset: str | Path | None = None) -> Path:
-    """Build the native flavor of ``source`` into ``dest/<Name>.fmu`` (see :mod:`tcpa_fmi.fmu.native_build`)."""
+def build_native(source: Path, dest: Path, preset: str | Path | None = None, fmi_version: int = 2) -> Path:
+    """Build the native flavor of ``source`` (FMI 2.0 or 3.0) into ``dest/<Name>.fmu``.
+
+    See :mod:`tcpa_fmi.fmu.native_build`.
+    """
     from tcpa_fmi.fmu.native_build import build_native_fmu
 
     slave = load_slave_class(Path(source).resolve())
-    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset))
+    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset), fmi_version=fmi_version)
 
 
 def load_slave_class(source: Path) -> type[ModelSlave]:
