@@ -35,7 +35,7 @@ from tcpa_fmi.fmu.variables import Variable
 STRING_SIZE = 256
 """Capacity of a String variable in the native flavor [bytes, including the terminating 0]."""
 
-_C_TYPES = {"Real": "double", "Integer": "int", "Boolean": "int", "String": f"char"}
+_C_TYPES = {"Real": "double", "Integer": "int", "Boolean": "int", "String": "char"}
 _TCPA_TYPES = {"Real": "TCPA_REAL", "Integer": "TCPA_INTEGER", "Boolean": "TCPA_BOOLEAN", "String": "TCPA_STRING"}
 _TCPA_CAUSALITY = {"input": "TCPA_INPUT", "output": "TCPA_OUTPUT", "parameter": "TCPA_PARAMETER", "local": "TCPA_LOCAL"}
 
