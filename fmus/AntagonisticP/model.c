@@ -34,14 +34,9 @@ int model_configure(Instance *inst) {
 
 void model_restart(Instance *inst) { tcpa_clock_start(&S(inst)->clock, inst->core.time); }
 
-/* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
-static double saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
-}
-
 void model_outputs(Instance *inst) {
     Variables *v = V(inst);
-    double u = saturate(v->Kp * (v->r - v->y), v->antagonistic ? -v->v_max : 0.0, v->v_max);
+    double u = tcpa_saturate(v->Kp * (v->r - v->y), v->antagonistic ? -v->v_max : 0.0, v->v_max);
     v->u = u;
     v->v1 = u > 0.0 ? u : 0.0;
     v->v2 = u < 0.0 ? -u : 0.0;

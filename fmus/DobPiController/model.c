@@ -91,11 +91,6 @@ void model_restart(Instance *inst) {
     tcpa_clock_start(&s->clock, inst->core.time);
 }
 
-/* tcpa_fmi.controllers.saturation.saturate: the same comparisons in the same order */
-static double saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
-}
-
 /* tcpa_fmi.controllers.dob.dob_output */
 void model_outputs(Instance *inst) {
     Variables *v = V(inst);
@@ -104,7 +99,7 @@ void model_outputs(Instance *inst) {
     double d_hat = v->observer ? tcpa_lti_output(&s->q_ginv, s->x_y, v->y) - tcpa_lti_output(&s->q, s->x_u, 0.0)
                                : 0.0;
     double u_c = u_fb - d_hat;
-    double u = saturate(u_c, v->u_min, v->u_max);
+    double u = tcpa_saturate(u_c, v->u_min, v->u_max);
     v->u_fb = u_fb;
     v->d_hat = d_hat;
     v->u_c = u_c;

@@ -594,18 +594,13 @@ void model_restart(Instance *inst) {
     tcpa_clock_start(&s->clock, inst->core.time);
 }
 
-/* tcpa_fmi.controllers.saturation.saturate: the same comparisons in the same order */
-static double saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
-}
-
 /* tcpa_fmi.controllers.imc.imc_output */
 void model_outputs(Instance *inst) {
     Variables *v = V(inst);
     const ModelState *s = S(inst);
     double e_m = v->feedforward ? 0.0 : v->y - tcpa_lti_output(&s->g_d, s->x_m, 0.0);
     double u_c = tcpa_lti_output(&s->g_c, s->x_c, v->r - e_m);
-    double u = saturate(u_c, v->u_min, v->u_max);
+    double u = tcpa_saturate(u_c, v->u_min, v->u_max);
     v->e_M = e_m;
     v->u_c = u_c;
     v->u = u;

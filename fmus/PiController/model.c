@@ -36,16 +36,11 @@ void model_restart(Instance *inst) {
     V(inst)->integral = 0.0;
 }
 
-/* tcpa_fmi.controllers.saturation.saturate: the same comparisons in the same order */
-static double saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
-}
-
 /* tcpa_fmi.controllers.pi.pi_output */
 void model_outputs(Instance *inst) {
     Variables *v = V(inst);
     double u_c = v->Kp * (v->r - v->y) + v->Ki * S(inst)->integral;
-    double u = saturate(u_c, v->u_min, v->u_max);
+    double u = tcpa_saturate(u_c, v->u_min, v->u_max);
     v->u_c = u_c;
     v->u = u;
     v->v = v->sqrt_compensation ? sqrt(u) : u;

@@ -291,11 +291,6 @@ void model_restart(Instance *inst) {
     tcpa_clock_start(&s->clock, inst->core.time);
 }
 
-/* tcpa_fmi.controllers.saturation.saturate, the same comparisons in the same order */
-static double saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
-}
-
 /* pid2dof.pid2dof_output */
 void model_outputs(Instance *inst) {
     ModelState *s = S(inst);
@@ -305,7 +300,7 @@ void model_outputs(Instance *inst) {
     double e = y_ref - v->y;
     double u_fb = 0.0, u;
     if (v->feedback) u_fb = s->d.kp * e + s->d.ki * s->integral + tcpa_lti_output(&s->d.deriv, s->x_d, e);
-    u = saturate(u_ff + u_fb, -v->v_max, v->v_max);
+    u = tcpa_saturate(u_ff + u_fb, -v->v_max, v->v_max);
     s->e = e;
     v->y_ref = y_ref;
     v->u_ff = u_ff;

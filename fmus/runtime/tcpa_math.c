@@ -203,6 +203,6 @@ const char *tcpa_repr(char *buf, size_t size, double value) {
     return buf;
 }
 
-double tcpa_clamp(double value, double lo, double hi) {
-    return value < lo ? lo : (value > hi ? hi : value);
+double tcpa_saturate(double u_c, double u_min, double u_max) {
+    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
 }

@@ -63,6 +63,7 @@ double tcpa_noise_gauss(TcpaNoise *g, double sigma);
 /* Python's repr() of a float ("1.0", "-2.5e-05", "nan", "inf") into buf (>= 32 chars). */
 const char *tcpa_repr(char *buf, size_t size, double value);
 
-double tcpa_clamp(double value, double lo, double hi);
+/* u_c clamped to [u_min, u_max] (eq. 14): tcpa_fmi.controllers.saturation.saturate, same comparisons, same order. */
+double tcpa_saturate(double u_c, double u_min, double u_max);
 
 #endif
