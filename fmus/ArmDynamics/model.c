@@ -16,46 +16,42 @@ typedef struct {
     /* derived parameters (arm.ArmParams properties), as Python computes them */
     double r_p, inertia, damping, stiffness, gravity_torque, rate;
     double theta, omega;
-} ModelState;
+} ModelData;
 
-const size_t MODEL_STATE_SIZE = sizeof(ModelState);
-
-#define S(inst) ((ModelState *)(inst)->model)
+const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
-    const Variables *v = V(inst);
+    const Variables *v = VARS(inst);
     const char *finite_names[10] = {"J", "m", "l", "c", "g", "r_p", "m_a", "d", "k", "theta0"};
     const double finite_values[10] = {v->J, v->m, v->l, v->c, v->g, v->r_p, v->m_a, v->d, v->k, v->theta0};
     const char *nonneg_names[8] = {"J", "m", "l", "c", "g", "m_a", "d", "k"};
     const double nonneg_values[8] = {v->J, v->m, v->l, v->c, v->g, v->m_a, v->d, v->k};
-    ModelState *s = S(inst);
+    ModelData *s = DATA(inst);
     double inertia, damping, stiffness, gravity_torque, rate;
     int i, problems = 0;
     for (i = 0; i < 10; i++) {
         if (!isfinite(finite_values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", finite_names[i], TCPA_REPR(finite_values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", finite_names[i], TCPA_NUMBER(finite_values[i]));
             problems++;
         }
     }
     if (problems) return problems;
     for (i = 0; i < 8; i++) {
         if (nonneg_values[i] < 0) {
-            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", nonneg_names[i], TCPA_REPR(nonneg_values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", nonneg_names[i], TCPA_NUMBER(nonneg_values[i]));
             problems++;
         }
     }
     if (v->r_p <= 0) {
         tcpa_invalid_parameter(inst, "r_p = %s must be > 0 (the pulley transmits the actuator forces)",
-                               TCPA_REPR(v->r_p));
+                               TCPA_NUMBER(v->r_p));
         problems++;
     }
     inertia = v->J + v->m * pow(v->l, 2.0) + 2.0 * v->m_a * pow(v->r_p, 2.0);
     if (!problems && inertia <= 0) {
-        char j[40], m[40], l[40], m_a[40];
         tcpa_invalid_parameter(inst, "J = %s, m = %s, l = %s, m_a = %s: "
                                "the equivalent inertia J + m l^2 + 2 m_a r_p^2 must be > 0",
-                               tcpa_repr(j, sizeof(j), v->J), tcpa_repr(m, sizeof(m), v->m),
-                               tcpa_repr(l, sizeof(l), v->l), tcpa_repr(m_a, sizeof(m_a), v->m_a));
+                               TCPA_NUMBER(v->J), TCPA_NUMBER(v->m), TCPA_NUMBER(v->l), TCPA_NUMBER(v->m_a));
         problems++;
     }
     if (problems) return problems;
@@ -64,15 +60,14 @@ int model_configure(Instance *inst) {
     gravity_torque = v->m * v->g * v->l;
     rate = damping / inertia + sqrt((stiffness + gravity_torque) / inertia); /* ArmParams.rate */
     if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) { /* nan (inf/inf) too */
-        char c[40], d[40], k[40], g[40], j[40], m[40], l[40], m_a[40], r_p[40], r[40];
         tcpa_invalid_parameter(inst, "c = %s, d = %s, k = %s, g = %s, J = %s, m = %s, l = %s, m_a = %s, r_p = %s: "
                                "the rate c_eq/J_eq + sqrt((k_eq + m g l)/J_eq) = %s 1/s needs more than %d RK4 "
                                "steps per 1 ms step",
-                               tcpa_repr(c, sizeof(c), v->c), tcpa_repr(d, sizeof(d), v->d),
-                               tcpa_repr(k, sizeof(k), v->k), tcpa_repr(g, sizeof(g), v->g),
-                               tcpa_repr(j, sizeof(j), v->J), tcpa_repr(m, sizeof(m), v->m),
-                               tcpa_repr(l, sizeof(l), v->l), tcpa_repr(m_a, sizeof(m_a), v->m_a),
-                               tcpa_repr(r_p, sizeof(r_p), v->r_p), tcpa_repr(r, sizeof(r), rate), MAX_SUBSTEPS);
+                               TCPA_NUMBER(v->c), TCPA_NUMBER(v->d),
+                               TCPA_NUMBER(v->k), TCPA_NUMBER(v->g),
+                               TCPA_NUMBER(v->J), TCPA_NUMBER(v->m),
+                               TCPA_NUMBER(v->l), TCPA_NUMBER(v->m_a),
+                               TCPA_NUMBER(v->r_p), TCPA_NUMBER(rate), MAX_SUBSTEPS);
         return 1;
     }
     s->r_p = v->r_p;
@@ -85,20 +80,20 @@ int model_configure(Instance *inst) {
 }
 
 static void publish_states(Instance *inst) {
-    Variables *v = V(inst);
-    v->x_theta = S(inst)->theta;
-    v->x_omega = S(inst)->omega;
+    Variables *v = VARS(inst);
+    v->x_theta = DATA(inst)->theta;
+    v->x_omega = DATA(inst)->omega;
 }
 
 void model_restart(Instance *inst) {
-    S(inst)->theta = V(inst)->theta0;
-    S(inst)->omega = 0.0;
+    DATA(inst)->theta = VARS(inst)->theta0;
+    DATA(inst)->omega = 0.0;
     publish_states(inst);
 }
 
 void model_outputs(Instance *inst) {
-    Variables *v = V(inst);
-    const ModelState *s = S(inst);
+    Variables *v = VARS(inst);
+    const ModelData *s = DATA(inst);
     v->theta = s->theta;
     v->omega = s->omega;
     v->y1 = s->r_p * 1000.0 * v->theta; /* arm.displacements */
@@ -107,14 +102,14 @@ void model_outputs(Instance *inst) {
 }
 
 /* arm.acceleration: theta'' [rad/s^2] */
-static double acceleration(const ModelState *s, double theta, double omega, double f1, double f2) {
+static double acceleration(const ModelData *s, double theta, double omega, double f1, double f2) {
     double torque = s->r_p * (f1 - f2);
     return (torque - s->damping * omega - s->stiffness * theta - s->gravity_torque * sin(theta)) / s->inertia;
 }
 
 int model_advance(Instance *inst, double t, double h) {
-    ModelState *s = S(inst);
-    const double f1 = V(inst)->f1, f2 = V(inst)->f2;
+    ModelData *s = DATA(inst);
+    const double f1 = VARS(inst)->f1, f2 = VARS(inst)->f2;
     double n_steps = ceil(h / MAX_STEP - 1e-9), n_rate = ceil(h * s->rate / RK4_RATE_STEP), dt;
     double theta = s->theta, omega = s->omega, i;
     (void)t;
@@ -146,19 +141,19 @@ int model_advance(Instance *inst, double t, double h) {
 }
 
 void model_get_states(Instance *inst, double *x) {
-    x[0] = S(inst)->theta;
-    x[1] = S(inst)->omega;
+    x[0] = DATA(inst)->theta;
+    x[1] = DATA(inst)->omega;
 }
 
 void model_set_states(Instance *inst, const double *x) {
-    S(inst)->theta = x[0];
-    S(inst)->omega = x[1];
+    DATA(inst)->theta = x[0];
+    DATA(inst)->omega = x[1];
     publish_states(inst);
 }
 
 void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = V(inst);
-    const ModelState *s = S(inst);
+    Variables *v = VARS(inst);
+    const ModelData *s = DATA(inst);
     dx[0] = s->omega;
     dx[1] = acceleration(s, s->theta, s->omega, v->f1, v->f2);
     v->der_x_theta = dx[0];
@@ -166,10 +161,4 @@ void model_derivatives(Instance *inst, double *dx) {
 }
 
 TCPA_NO_EVENT_INDICATORS
-
-double model_event(Instance *inst) {
-    (void)inst;
-    return INFINITY;
-}
-
-void model_me_outputs(Instance *inst) { model_outputs(inst); }
+TCPA_CONTINUOUS_MODEL

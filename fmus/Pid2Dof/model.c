@@ -4,16 +4,14 @@
  *   u_ff  = G_FF r, G_FF = (s^2 + a1 s + a0)/(b0 (Ts_r s + 1)^2)    step average (mean output over the step)
  *   e = y_ref - y,  u_fb = Kp e + Ki I + Kd s/(Tf s + 1) [e]        D filter ZOH, I <- I + h e
  *   u = sat(u_ff + u_fb) in [-v_max, v_max], v1 = clamp(u, 0, v_max), v2 = clamp(-u, 0, v_max)
- * Kp, Ki, Kd in closed form from the model and the poles (eqs. 49-51).
- * In ME a discrete block: every Ts it samples r and y, holds its outputs and updates its state with h = Ts. */
+ * Kp, Ki, Kd in closed form from the model and the poles (eqs. 49-51), the filters discretised for Ts.
+ * A discrete block sampling r and y every Ts (CS: h = k Ts runs k samples; ME: time events). */
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
+#include "controllers.h"
 #include "runtime.h"
-
-#define STEP_SIZE 0.001 /* tcpa_fmi.fmu.slave.STEP_SIZE: the design step before the first doStep */
 
 typedef struct {
     double kp, ki, kd;      /* gains (eqs. 49-51) */
@@ -24,52 +22,11 @@ typedef struct {
 
 typedef struct {
     Design d;
-    double dt_request;      /* the slave's _dt: last communication step that differed from the design's, 0 = none */
     double x_ref[2], x_ff[2], integral, x_d[1];
     double e;               /* tracking error of the current outputs, used by the update */
-    TcpaClock clock;        /* ME samples */
-} ModelState;
+} ModelData;
 
-const size_t MODEL_STATE_SIZE = sizeof(ModelState);
-
-#define S(inst) ((ModelState *)(inst)->model)
-
-/* ---- messages ---------------------------------------------------------------------- */
-
-/* Python's format(x, ".6g") (plus: "+.6g"), independent of the C library's exponent style. */
-static const char *fmt_g6(char *buf, size_t size, double x, int plus) {
-    char digits[48];
-    char *e, *end;
-    int exponent;
-    if (isnan(x)) {
-        snprintf(buf, size, "%s", plus ? "+nan" : "nan");
-        return buf;
-    }
-    if (isinf(x)) {
-        snprintf(buf, size, "%s", x < 0 ? "-inf" : (plus ? "+inf" : "inf"));
-        return buf;
-    }
-    snprintf(digits, sizeof(digits), plus ? "%+.5e" : "%.5e", x);
-    e = strchr(digits, 'e');
-    exponent = atoi(e + 1);
-    if (exponent >= -4 && exponent < 6) {
-        snprintf(buf, size, plus ? "%+.*f" : "%.*f", 5 - exponent, x);
-        if (strchr(buf, '.')) {
-            end = buf + strlen(buf) - 1;
-            while (*end == '0') *end-- = '\0';
-            if (*end == '.') *end = '\0';
-        }
-    } else {
-        *e = '\0';
-        if (strchr(digits, '.')) {
-            end = e - 1;
-            while (*end == '0') *end-- = '\0';
-            if (*end == '.') *end = '\0';
-        }
-        snprintf(buf, size, "%se%c%02d", digits, exponent < 0 ? '-' : '+', abs(exponent));
-    }
-    return buf;
-}
+const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 typedef struct {
     double re, im;
@@ -77,9 +34,7 @@ typedef struct {
 
 /* pole_placement._label: "p1 = re+imj (p1_re, p1_im)" for the pole of 0-based index i */
 static const char *label(char *buf, size_t size, int i, Complex p) {
-    char re[40], im[40];
-    snprintf(buf, size, "p%d = %s%sj (p%d_re, p%d_im)", i + 1, fmt_g6(re, sizeof(re), p.re, 0),
-             fmt_g6(im, sizeof(im), p.im, 1), i + 1, i + 1);
+    snprintf(buf, size, "p%d = %.6g%+.6gj (p%d_re, p%d_im)", i + 1, p.re, p.im, i + 1, i + 1);
     return buf;
 }
 
@@ -131,13 +86,11 @@ static Complex pole(double re, double im) {
     return p;
 }
 
-static Complex cmul(Complex a, Complex b) { /* CPython's _Py_c_prod */
+static Complex cmul(Complex a, Complex b) {
     return pole(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re);
 }
 
-static double cabs_py(Complex p) { return hypot(p.re, p.im); } /* abs() of a finite complex */
-
-static double max1(double x) { return x > 1.0 ? x : 1.0; }      /* max(1.0, x) */
+static double magnitude(Complex p) { return hypot(p.re, p.im); }
 
 /* The poles p1..p3 from the parameters, as complex(p_re, p_im). */
 static void poles_of(const Variables *v, Complex p[3]) {
@@ -157,7 +110,7 @@ static int design_problems(Instance *inst, const Variables *v) {
     int i, n_bad = 0, n_remaining = 3, found = 0;
     for (i = 0; i < 3; i++) {
         if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_REPR(values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
             found++;
         }
     }
@@ -186,11 +139,11 @@ static int design_problems(Instance *inst, const Variables *v) {
         double limit, best = 0.0;
         for (i = 1; i < n_remaining; i++) remaining[i - 1] = remaining[i];
         n_remaining--;
-        limit = tol * max1(cabs_py(q));
+        limit = tol * fmax(1.0, magnitude(q));
         if (fabs(q.im) <= limit) continue;
         for (i = 0; i < n_remaining; i++) {
             /* abs(poles[remaining[i]] - q.conjugate()) */
-            double distance = cabs_py(pole(p[remaining[i]].re - q.re, p[remaining[i]].im - -q.im));
+            double distance = magnitude(pole(p[remaining[i]].re - q.re, p[remaining[i]].im - -q.im));
             if (match < 0 || distance < best) {
                 match = i;
                 best = distance;
@@ -245,56 +198,45 @@ static int design(Instance *inst, const Variables *v, double dt, Design *out) {
 }
 
 static void publish_gains(Instance *inst) {
-    Variables *v = V(inst);
-    v->Kp = S(inst)->d.kp;
-    v->Ki = S(inst)->d.ki;
-    v->Kd = S(inst)->d.kd;
+    Variables *v = VARS(inst);
+    v->Kp = DATA(inst)->d.kp;
+    v->Ki = DATA(inst)->d.ki;
+    v->Kd = DATA(inst)->d.kd;
 }
 
 int model_configure(Instance *inst) {
-    const Variables *v = V(inst);
+    const Variables *v = VARS(inst);
     const char *names[3] = {"Ts_r", "Tf", "v_max"};
     const double values[3] = {v->Ts_r, v->Tf, v->v_max};
-    ModelState *s = S(inst);
+    const int sample = tcpa_sample_period_problems(inst, v->Ts);
     Design d;
-    int i, problems = 0, found;
-    double dt;
-    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {
-        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
-        problems++;
-    }
-    found = design_problems(inst, v);
+    int i, found = design_problems(inst, v);
     for (i = 0; i < 3; i++) {
         if (!(isfinite(values[i]) && values[i] > 0.0)) {
-            tcpa_invalid_parameter(inst, "%s = %s must be a finite number > 0", names[i], TCPA_REPR(values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be a finite number > 0", names[i], TCPA_NUMBER(values[i]));
             found++;
         }
     }
-    if (found) return problems + found;
-    /* model exchange always samples every Ts; co-simulation designs for the last step size */
-    if (inst->is_me) dt = problems ? STEP_SIZE : v->Ts;
-    else dt = s->dt_request > 0.0 ? s->dt_request : STEP_SIZE;
-    if (design(inst, v, dt, &d)) return problems + 1;
-    if (problems) return problems;
-    s->d = d;
+    if (found || sample) return sample + found;
+    if (design(inst, v, v->Ts, &d)) return 1;
+    DATA(inst)->d = d;
     publish_gains(inst);
     return 0;
 }
 
 void model_restart(Instance *inst) {
-    ModelState *s = S(inst);
-    memset(s->x_ref, 0, sizeof(s->x_ref));
-    memset(s->x_ff, 0, sizeof(s->x_ff));
-    memset(s->x_d, 0, sizeof(s->x_d));
-    s->integral = 0.0;
-    s->e = 0.0;
-    tcpa_clock_start(&s->clock, inst->core.time);
+    ModelData *data = DATA(inst);
+    memset(data->x_ref, 0, sizeof(data->x_ref));
+    memset(data->x_ff, 0, sizeof(data->x_ff));
+    memset(data->x_d, 0, sizeof(data->x_d));
+    data->integral = 0.0;
+    data->e = 0.0;
 }
 
 /* pid2dof.pid2dof_output */
 void model_outputs(Instance *inst) {
-    ModelState *s = S(inst);
-    Variables *v = V(inst);
+    ModelData *s = DATA(inst);
+    Variables *v = VARS(inst);
     double y_ref = tcpa_lti_output(&s->d.ref, s->x_ref, 0.0);
     double u_ff = tcpa_lti_output(&s->d.ff, s->x_ff, v->r);
     double e = y_ref - v->y;
@@ -306,36 +248,22 @@ void model_outputs(Instance *inst) {
     v->u_ff = u_ff;
     v->u_fb = u_fb;
     v->u = u;
-    v->v1 = u > 0.0 ? u : 0.0;
-    v->v2 = u < 0.0 ? -u : 0.0;
+    tcpa_split_pair(u, &v->v1, &v->v2);
     publish_gains(inst);
 }
 
-/* The slave's advance: redesign for a new step size, then pid2dof.pid2dof_update. */
+/* pid2dof.pid2dof_update with this sample's tracking error */
 int model_advance(Instance *inst, double t, double h) {
-    ModelState *s = S(inst);
-    const Variables *v = V(inst);
+    ModelData *data = DATA(inst);
+    const Variables *v = VARS(inst);
     (void)t;
-    if (h != s->d.ref.dt) {
-        Design d;
-        s->dt_request = h;
-        if (design(inst, v, h, &d)) return 1;
-        s->d = d;
-    }
-    tcpa_lti_step(&s->d.ref, s->x_ref, v->r);
-    tcpa_lti_step(&s->d.ff, s->x_ff, v->r);
-    s->integral = s->integral + h * s->e;
-    tcpa_lti_step(&s->d.deriv, s->x_d, s->e);
+    tcpa_lti_step(&data->d.ref, data->x_ref, v->r);
+    tcpa_lti_step(&data->d.ff, data->x_ff, v->r);
+    data->integral = data->integral + h * data->e;
+    tcpa_lti_step(&data->d.deriv, data->x_d, data->e);
     return 0;
 }
 
-TCPA_NO_CONTINUOUS_STATES
+double model_sample_period(Instance *inst) { return VARS(inst)->Ts; }
 
-/* A sample: outputs of this sample held until the next, then the state advances by Ts. */
-double model_event(Instance *inst) {
-    model_outputs(inst);
-    if (model_advance(inst, inst->core.time, V(inst)->Ts) != 0) return INFINITY;
-    return tcpa_clock_advance(&S(inst)->clock, V(inst)->Ts, inst->core.time);
-}
-
-void model_me_outputs(Instance *inst) { (void)inst; }
+TCPA_DISCRETE_BLOCK

@@ -2,14 +2,16 @@
  * seeded sensor noise).
  *
  * CS: classical RK4 with the inputs held, substeps(h) sub-steps per step, the coil-contact clamp after each
- * sub-step, one noise sample at the restart and one per step (lab_update, operation for operation).
+ * sub-step (lab_update); the sensor noise is sampled at t0 + k Ts (sample 0 at the restart), in CS the samples
+ * due in (t, t + h].
  * ME: states dT, y, y_dot of the same equations; the coil contact is a mode: free, event indicator
  * y_max - y; at y >= y_max the state is clamped (y = y_max, a contracting y_dot = 0) and, if the net force
  * still contracts, the coil is solid (y' = y'' = 0) until the contact acceleration, its event indicator
- * then, falls below 0.  The sensor noise is sampled at time events start + k Ts. */
+ * then, falls below 0; the noise samples are time events. */
 #include <math.h>
 #include <string.h>
 
+#include "controllers.h"
 #include "runtime.h"
 
 typedef struct {
@@ -19,12 +21,9 @@ typedef struct {
     double w;           /* displacement rate [%/s] */
     double noise;       /* sensor noise of this sample [%] */
     int contact;        /* ME: the coil is solid (y = y_max, y' = 0) */
-    TcpaClock clock;    /* ME: the noise samples */
-} ModelState;
+} ModelData;
 
-const size_t MODEL_STATE_SIZE = sizeof(ModelState);
-
-#define S(inst) ((ModelState *)(inst)->model)
+const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 #define RK4_RATE_STEP 0.25  /* largest h |lambda| of the fastest mode per RK4 sub-step */
 #define MAX_SUBSTEPS 10000  /* lab_plant.MAX_SUBSTEPS: most RK4 sub-steps per 1 ms step */
@@ -47,68 +46,59 @@ static double thermal_rate_bound(const Variables *v) {
 
 /* LabPlantParams._rate_problems: rates needing more than MAX_SUBSTEPS RK4 sub-steps per 1 ms step */
 static int rate_problems(Instance *inst) {
-    const Variables *v = V(inst);
+    const Variables *v = VARS(inst);
     int found = 0;
     double rate = mechanical_rate(v);
     if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) {
-        char d[40], k[40], m[40];
         tcpa_invalid_parameter(inst, "d = %s, k = %s, m = %s: the mechanical rate d/m + sqrt(k/m) = %s 1/s "
-                               "needs more than %d RK4 sub-steps per 1 ms step",
-                               tcpa_repr(d, sizeof(d), v->d), tcpa_repr(k, sizeof(k), v->k),
-                               tcpa_repr(m, sizeof(m), v->m), TCPA_REPR(rate), MAX_SUBSTEPS);
+                               "needs more than %d RK4 sub-steps per 1 ms step", TCPA_NUMBER(v->d),
+                               TCPA_NUMBER(v->k), TCPA_NUMBER(v->m), TCPA_NUMBER(rate), MAX_SUBSTEPS);
         found++;
     }
     rate = thermal_rate_bound(v);
     if (!(CAP_STEP * rate / RK4_RATE_STEP <= MAX_SUBSTEPS)) {
-        char sc[40], h0[40], hn[40], hw[40], ar[40], r0[40], cv[40], r[40], dt[40], u[40], w[40];
         tcpa_invalid_parameter(inst, "Sc = %s, h0 = %s, h_nat = %s, h_wind = %s, alpha_R = %s, R0 = %s, Cv = %s: "
                                "the thermal rate reaches %s 1/s (dT <= %s K, v^2 <= %s V^2, wind <= %s m/s) "
                                "and needs more than %d RK4 sub-steps per 1 ms step",
-                               tcpa_repr(sc, sizeof(sc), v->Sc), tcpa_repr(h0, sizeof(h0), v->h0),
-                               tcpa_repr(hn, sizeof(hn), v->h_nat), tcpa_repr(hw, sizeof(hw), v->h_wind),
-                               tcpa_repr(ar, sizeof(ar), v->alpha_R), tcpa_repr(r0, sizeof(r0), v->R0),
-                               tcpa_repr(cv, sizeof(cv), v->Cv), tcpa_repr(r, sizeof(r), rate),
-                               tcpa_repr(dt, sizeof(dt), DT_RANGE), tcpa_repr(u, sizeof(u), U_RANGE),
-                               tcpa_repr(w, sizeof(w), WIND_RANGE), MAX_SUBSTEPS);
+                               TCPA_NUMBER(v->Sc), TCPA_NUMBER(v->h0), TCPA_NUMBER(v->h_nat), TCPA_NUMBER(v->h_wind),
+                               TCPA_NUMBER(v->alpha_R), TCPA_NUMBER(v->R0), TCPA_NUMBER(v->Cv), TCPA_NUMBER(rate),
+                               TCPA_NUMBER(DT_RANGE), TCPA_NUMBER(U_RANGE), TCPA_NUMBER(WIND_RANGE), MAX_SUBSTEPS);
         found++;
     }
     return found;
 }
 
 int model_configure(Instance *inst) {
-    const Variables *v = V(inst);
+    const Variables *v = VARS(inst);
     /* LabPlantParams._POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb") */
     const char *names[14] = {"Cv", "R0", "Sc", "m", "k", "c", "y_max", "h0", "h_nat", "h_wind", "d", "sigma",
                              "alpha_R", "T_amb"};
     const double values[14] = {v->Cv, v->R0, v->Sc, v->m, v->k, v->c, v->y_max, v->h0, v->h_nat, v->h_wind,
                                v->d, v->sigma, v->alpha_R, v->T_amb};
-    int i, sample = 0, problems = 0, not_finite = 0;
-    if (!(isfinite(v->Ts) && v->Ts > 0.0)) {  /* the slave base class checks Ts first */
-        tcpa_invalid_parameter(inst, "Ts = %s must be finite and > 0", TCPA_REPR(v->Ts));
-        sample = 1;
-    }
+    const int sample = tcpa_sample_period_problems(inst, v->Ts);
+    int i, problems = 0, not_finite = 0;
     for (i = 0; i < 14; i++) {
         if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_REPR(values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
             not_finite++;
         }
     }
     if (not_finite) return sample + not_finite;
     for (i = 0; i < 7; i++) {
         if (values[i] <= 0) {
-            tcpa_invalid_parameter(inst, "%s = %s must be > 0", names[i], TCPA_REPR(values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be > 0", names[i], TCPA_NUMBER(values[i]));
             problems++;
         }
     }
     for (i = 7; i < 12; i++) {
         if (values[i] < 0) {
-            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", names[i], TCPA_REPR(values[i]));
+            tcpa_invalid_parameter(inst, "%s = %s must be >= 0", names[i], TCPA_NUMBER(values[i]));
             problems++;
         }
     }
     if (fabs(v->alpha_R) > 0.002) {
         tcpa_invalid_parameter(inst, "alpha_R = %s must be within +/-0.002 1/K (a few %% over ~100 K)",
-                               TCPA_REPR(v->alpha_R));
+                               TCPA_NUMBER(v->alpha_R));
         problems++;
     }
     if (v->h0 == 0 && v->h_nat == 0) {
@@ -134,35 +124,40 @@ static long long substeps(const Variables *v, double dt) {
 }
 
 static void publish(Instance *inst) {
-    Variables *v = V(inst);
-    const ModelState *s = S(inst);
+    Variables *v = VARS(inst);
+    const ModelData *s = DATA(inst);
     v->x_dT = s->dT;
     v->x_y = s->y;
     v->x_y_dot = s->w;
 }
 
 void model_restart(Instance *inst) {
-    ModelState *s = S(inst);
-    const Variables *v = V(inst);
+    ModelData *s = DATA(inst);
+    const Variables *v = VARS(inst);
     tcpa_noise_seed(&s->rng, v->seed);
     s->dT = 0.0;
     s->y = 0.0;
     s->w = 0.0;
     s->noise = tcpa_noise_gauss(&s->rng, v->sigma);  /* initial_state draws the first sample */
     s->contact = 0;
-    tcpa_clock_start(&s->clock, inst->core.time);
     publish(inst);
 }
 
 void model_outputs(Instance *inst) {
-    Variables *v = V(inst);
-    const ModelState *s = S(inst);
+    Variables *v = VARS(inst);
+    const ModelData *s = DATA(inst);
     v->y = s->y + s->noise;
     v->y_true = s->y;
     v->T = v->T_amb + s->dT;
     v->dT = s->dT;
     v->y_dot = s->w;
     publish(inst);
+}
+
+/* The noise samples due at t. */
+static void sample_noise(Instance *inst, double t) {
+    while (tcpa_clock_take_due(&inst->core.samples, VARS(inst)->Ts, t))
+        DATA(inst)->noise = tcpa_noise_gauss(&DATA(inst)->rng, VARS(inst)->sigma);
 }
 
 /* The right-hand sides of lab_update with the inputs held (same operation order). */
@@ -196,8 +191,8 @@ static double f_w(const Rates *r, double T, double y, double w) {
 }
 
 int model_advance(Instance *inst, double t, double dt) {
-    ModelState *s = S(inst);
-    const Variables *v = V(inst);
+    ModelData *s = DATA(inst);
+    const Variables *v = VARS(inst);
     const Rates r = rates(v);
     const long long n = substeps(v, dt);
     const double h = dt / (double)n, half = 0.5 * h, y_max = v->y_max;
@@ -240,21 +235,21 @@ int model_advance(Instance *inst, double t, double dt) {
     s->dT = T;
     s->y = y;
     s->w = w;
-    s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
+    sample_noise(inst, t + dt);
     return 0;
 }
 
 /* ---- model exchange ----------------------------------------------------------------- */
 
 void model_get_states(Instance *inst, double *x) {
-    const ModelState *s = S(inst);
+    const ModelData *s = DATA(inst);
     x[0] = s->dT;
     x[1] = s->y;
     x[2] = s->w;
 }
 
 void model_set_states(Instance *inst, const double *x) {
-    ModelState *s = S(inst);
+    ModelData *s = DATA(inst);
     s->dT = x[0];
     s->y = x[1];
     s->w = x[2];
@@ -263,13 +258,13 @@ void model_set_states(Instance *inst, const double *x) {
 
 /* Acceleration [%/s^2] of the coil held at y_max at rest: > 0 presses it solid, < 0 pulls it free. */
 static double contact_acceleration(Instance *inst) {
-    const Rates r = rates(V(inst));
-    return f_w(&r, S(inst)->dT, V(inst)->y_max, 0.0);
+    const Rates r = rates(VARS(inst));
+    return f_w(&r, DATA(inst)->dT, VARS(inst)->y_max, 0.0);
 }
 
 void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = V(inst);
-    const ModelState *s = S(inst);
+    Variables *v = VARS(inst);
+    const ModelData *s = DATA(inst);
     const Rates r = rates(v);
     dx[0] = f_T(&r, s->dT);
     if (s->contact) {
@@ -285,15 +280,15 @@ void model_derivatives(Instance *inst, double *dx) {
 }
 
 void model_event_indicators(Instance *inst, double *z) {
-    const ModelState *s = S(inst);
-    z[0] = s->contact ? contact_acceleration(inst) : V(inst)->y_max - s->y;
+    const ModelData *s = DATA(inst);
+    z[0] = s->contact ? contact_acceleration(inst) : VARS(inst)->y_max - s->y;
 }
 
 double model_event(Instance *inst) {
-    ModelState *s = S(inst);
-    const Variables *v = V(inst);
+    ModelData *s = DATA(inst);
+    const Variables *v = VARS(inst);
     /* every event of the event iteration comes here (state events too): the samples due */
-    while (tcpa_clock_take_due(&s->clock, v->Ts, inst->core.time)) s->noise = tcpa_noise_gauss(&s->rng, v->sigma);
+    sample_noise(inst, inst->core.time);
     if (s->contact) {
         if (contact_acceleration(inst) < 0.0) s->contact = 0;  /* released: starts free at y_max, at rest */
     } else if (s->y >= v->y_max) {
@@ -302,7 +297,13 @@ double model_event(Instance *inst) {
         if (s->w == 0.0 && contact_acceleration(inst) > 0.0) s->contact = 1;
     }
     publish(inst);
-    return tcpa_clock_next(&s->clock, v->Ts);
+    return tcpa_clock_next(&inst->core.samples, v->Ts);
 }
 
 void model_me_outputs(Instance *inst) { model_outputs(inst); }
+
+/* A continuous plant: any h in CS; its sensor's samples are time events in ME. */
+double model_sample_period(Instance *inst) {
+    (void)inst;
+    return 0.0;
+}

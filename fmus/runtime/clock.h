@@ -1,6 +1,6 @@
-/* The model-exchange sample clock of the discrete blocks and sampled sensors: sample k at t0 + k Ts,
- * k counted, never accumulated (no drift over a long run).  Plain data, part of a model's state (copied
- * by FMU state get/set).  Sample 0 is at the start: a discrete block takes it at the initial event, a
+/* The sample clock of the discrete blocks and sampled sensors: sample k at t0 + k Ts, k counted, never
+ * accumulated (no drift over a long run).  Plain data, inst->core.samples (copied by FMU state get/set),
+ * started at the start time.  Sample 0 is at the start: a discrete block takes it at the initial event, a
  * sampled sensor at its restart. */
 #ifndef TCPA_CLOCK_H
 #define TCPA_CLOCK_H
@@ -34,10 +34,11 @@ static inline double tcpa_clock_advance(TcpaClock *c, double ts, double t) {
     return next;
 }
 
-/* A model whose events are not only its samples (event indicators, state events): takes the next sample
- * if it is due at t and returns 1, else returns 0.  Loop on it to take every sample due. */
+/* A sampled sensor (CS at the end of a step, ME at every event, state events too): takes the next sample if it
+ * is due at t, up to 1e-6 Ts of rounding in the importer's time, and returns 1, else returns 0.  Loop on it to
+ * take every sample due. */
 static inline int tcpa_clock_take_due(TcpaClock *c, double ts, double t) {
-    if (!tcpa_time_reached(t, tcpa_clock_next(c, ts))) return 0;
+    if (!(t >= tcpa_clock_next(c, ts) - 1e-6 * ts)) return 0;
     c->k++;
     return 1;
 }

@@ -40,7 +40,6 @@ static void load_boolean(void *values, size_t i, const void *field) {
 }
 static void load_string(void *values, size_t i, const void *field) { ((fmi2String *)values)[i] = (fmi2String)field; }
 
-#define SET_MODES (M(MODE_INSTANTIATED) | M(MODE_INITIALIZATION) | M(MODE_STEP) | M(MODE_EVENT) | M(MODE_CONTINUOUS))
 
 #define SETTER(NAME, CTYPE, TYPE, STORE)                                                              \
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CTYPE value[]) { \
@@ -55,7 +54,7 @@ SETTER(fmi2SetString, fmi2String, TCPA_STRING, store_string)
 
 #define GETTER(NAME, CTYPE, TYPE, LOAD)                                                          \
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CTYPE value[]) { \
-        CHECK(#NAME, MASK_ANY & ~M(MODE_ERROR));                                                 \
+        CHECK(#NAME, ANY_MODE);                                                 \
         return (fmi2Status)tcpa_get(inst, #NAME, vr, nvr, TYPE, value, LOAD);                    \
     }
 
@@ -93,7 +92,7 @@ void fmi2FreeInstance(fmi2Component c) { tcpa_free_instance((Instance *)c); }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    CHECK("fmi2SetDebugLogging", MASK_ANY);
+    CHECK("fmi2SetDebugLogging", ANY_MODE);
     (void)nCategories;
     (void)categories;
     inst->logging_on = loggingOn;
@@ -102,7 +101,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    CHECK("fmi2SetupExperiment", M(MODE_INSTANTIATED));
+    CHECK("fmi2SetupExperiment", MODE_MASK(MODE_INSTANTIATED));
     (void)toleranceDefined;
     (void)tolerance;
     (void)stopTimeDefined;
@@ -111,18 +110,18 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    CHECK("fmi2EnterInitializationMode", M(MODE_INSTANTIATED));
+    CHECK("fmi2EnterInitializationMode", MODE_MASK(MODE_INSTANTIATED));
     inst->mode = MODE_INITIALIZATION;
     return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    CHECK("fmi2ExitInitializationMode", M(MODE_INITIALIZATION));
+    CHECK("fmi2ExitInitializationMode", MODE_MASK(MODE_INITIALIZATION));
     return (fmi2Status)tcpa_exit_initialization(inst);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    CHECK("fmi2Terminate", M(MODE_STEP) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_ERROR));
+    CHECK("fmi2Terminate", MODE_MASK(MODE_STEP) | MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     inst->mode = MODE_TERMINATED;
     return fmi2OK;
 }
@@ -137,23 +136,23 @@ fmi2Status fmi2Reset(fmi2Component c) {
 /* ---- FMU state -------------------------------------------------------------------- */
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    CHECK("fmi2GetFMUstate", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi2GetFMUstate", ANY_MODE);
     return (fmi2Status)tcpa_get_fmu_state(inst, state);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    CHECK("fmi2SetFMUstate", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi2SetFMUstate", ANY_MODE);
     return (fmi2Status)tcpa_set_fmu_state(inst, state);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    CHECK("fmi2FreeFMUstate", MASK_ANY);
+    CHECK("fmi2FreeFMUstate", ANY_MODE);
     tcpa_free_fmu_state(state);
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    CHECK("fmi2SerializedFMUstateSize", MASK_ANY);
+    CHECK("fmi2SerializedFMUstateSize", ANY_MODE);
     (void)state;
     if (!size) return fmi2Error;
     *size = tcpa_fmu_state_size();
@@ -161,19 +160,19 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    CHECK("fmi2SerializeFMUstate", MASK_ANY);
+    CHECK("fmi2SerializeFMUstate", ANY_MODE);
     return (fmi2Status)tcpa_serialize_fmu_state(state, (unsigned char *)bytes, size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    CHECK("fmi2DeSerializeFMUstate", MASK_ANY);
+    CHECK("fmi2DeSerializeFMUstate", ANY_MODE);
     return (fmi2Status)tcpa_deserialize_fmu_state(inst, (const unsigned char *)bytes, size, state);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-    CHECK("fmi2GetDirectionalDerivative", MASK_ANY);
+    CHECK("fmi2GetDirectionalDerivative", ANY_MODE);
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
     tcpa_log_error(inst, "%s: fmi2GetDirectionalDerivative is not supported (providesDirectionalDerivative=false)",
                    inst->name);
@@ -184,14 +183,14 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    CHECK("fmi2DoStep", M(MODE_STEP));
+    CHECK("fmi2DoStep", MODE_MASK(MODE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
     return (fmi2Status)tcpa_do_step(inst, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    CHECK("fmi2SetRealInputDerivatives", MASK_ANY);
+    CHECK("fmi2SetRealInputDerivatives", ANY_MODE);
     (void)vr; (void)nvr; (void)order; (void)value;
     tcpa_log_error(inst, "%s: input derivatives are not supported (canInterpolateInputs=false)", inst->name);
     return fmi2Error;
@@ -199,14 +198,14 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    CHECK("fmi2GetRealOutputDerivatives", MASK_ANY);
+    CHECK("fmi2GetRealOutputDerivatives", ANY_MODE);
     (void)vr; (void)nvr; (void)order; (void)value;
     tcpa_log_error(inst, "%s: output derivatives are not supported (maxOutputDerivativeOrder=0)", inst->name);
     return fmi2Error;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
-    CHECK("fmi2CancelStep", M(MODE_STEP));
+    CHECK("fmi2CancelStep", MODE_MASK(MODE_STEP));
     tcpa_log_error(inst, "%s: fmi2CancelStep: steps are synchronous, there is nothing to cancel", inst->name);
     return fmi2Error;
 }
@@ -214,7 +213,7 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 static fmi2Status no_async_status(fmi2Component c, const char *function) {
     Instance *inst = (Instance *)c;
     if (!inst) return fmi2Error;
-    tcpa_log_error(inst, "%s: %s: fmi2DoStep never returns fmi2Pending, no status to ask for", inst->name, function);
+    tcpa_log_info(inst, "%s: %s: fmi2DoStep never returns fmi2Pending, no status to ask for", inst->name, function);
     return fmi2Discard;
 }
 
@@ -250,7 +249,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 /* ---- model exchange --------------------------------------------------------------- */
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    CHECK("fmi2EnterEventMode", M(MODE_EVENT) | M(MODE_CONTINUOUS));
+    CHECK("fmi2EnterEventMode", MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     inst->mode = MODE_EVENT;
     return fmi2OK;
 }
@@ -259,7 +258,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     int states_changed, next_defined;
     double next_time;
     fmi2Status status;
-    CHECK("fmi2NewDiscreteStates", M(MODE_EVENT));
+    CHECK("fmi2NewDiscreteStates", MODE_MASK(MODE_EVENT));
     if (!info) return fmi2Error;
     status = (fmi2Status)tcpa_update_discrete_states(inst, &states_changed, &next_defined, &next_time);
     info->newDiscreteStatesNeeded = fmi2False;
@@ -272,14 +271,14 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    CHECK("fmi2EnterContinuousTimeMode", M(MODE_EVENT));
+    CHECK("fmi2EnterContinuousTimeMode", MODE_MASK(MODE_EVENT));
     inst->mode = MODE_CONTINUOUS;
     return fmi2OK;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
-    CHECK("fmi2CompletedIntegratorStep", M(MODE_CONTINUOUS));
+    CHECK("fmi2CompletedIntegratorStep", MODE_MASK(MODE_CONTINUOUS));
     (void)noSetFMUStatePriorToCurrentPoint;
     if (enterEventMode) *enterEventMode = fmi2False;
     if (terminateSimulation) *terminateSimulation = fmi2False;
@@ -287,31 +286,31 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 }
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
-    CHECK("fmi2SetTime", M(MODE_EVENT) | M(MODE_CONTINUOUS));
+    CHECK("fmi2SetTime", MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     return (fmi2Status)tcpa_set_time(inst, "fmi2SetTime", time);
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    CHECK("fmi2SetContinuousStates", M(MODE_CONTINUOUS));
+    CHECK("fmi2SetContinuousStates", MODE_MASK(MODE_CONTINUOUS));
     return (fmi2Status)tcpa_set_states(inst, "fmi2SetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
-    CHECK("fmi2GetDerivatives", M(MODE_INITIALIZATION) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_TERMINATED));
+    CHECK("fmi2GetDerivatives", DERIVATIVE_MODES);
     return (fmi2Status)tcpa_get_derivatives(inst, "fmi2GetDerivatives", dx, nx);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {
-    CHECK("fmi2GetEventIndicators", M(MODE_INITIALIZATION) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_TERMINATED));
+    CHECK("fmi2GetEventIndicators", DERIVATIVE_MODES);
     return (fmi2Status)tcpa_get_event_indicators(inst, "fmi2GetEventIndicators", z, nz);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    CHECK("fmi2GetContinuousStates", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi2GetContinuousStates", ANY_MODE);
     return (fmi2Status)tcpa_get_states(inst, "fmi2GetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-    CHECK("fmi2GetNominalsOfContinuousStates", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi2GetNominalsOfContinuousStates", ANY_MODE);
     return (fmi2Status)tcpa_get_nominals(inst, x_nominal, nx);
 }

@@ -84,8 +84,6 @@ static fmi3Status get_beyond_table(Instance *inst, fmi3ValueReference vr, fmi3Fl
     return fmi3OK;
 }
 
-#define SET_MODES (M(MODE_INSTANTIATED) | M(MODE_INITIALIZATION) | M(MODE_STEP) | M(MODE_EVENT) | M(MODE_CONTINUOUS))
-#define GET_MODES (MASK_ANY & ~M(MODE_ERROR))
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
@@ -106,7 +104,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
                           size_t nValues) {
     size_t i;
     fmi3Status status = fmi3OK, s;
-    CHECK("fmi3GetFloat64", GET_MODES);
+    CHECK("fmi3GetFloat64", ANY_MODE);
     if (!scalars(inst, "fmi3GetFloat64", nvr, nValues)) return fmi3Error;
     for (i = 0; vr && i < nvr; i++)
         if (beyond_table(vr[i])) break;
@@ -132,7 +130,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
 #define GETTER(NAME, CTYPE, TYPE, LOAD)                                                                     \
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, CTYPE values[],       \
                     size_t nValues) {                                                                       \
-        CHECK(#NAME, GET_MODES);                                                                            \
+        CHECK(#NAME, ANY_MODE);                                                                            \
         if (!scalars(inst, #NAME, nvr, nValues)) return fmi3Error;                                          \
         return (fmi3Status)tcpa_get(inst, #NAME, vr, nvr, TYPE, values, LOAD);                              \
     }
@@ -151,7 +149,7 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], s
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3String values[],
                          size_t nValues) {
-    CHECK("fmi3GetString", GET_MODES);
+    CHECK("fmi3GetString", ANY_MODE);
     if (!scalars(inst, "fmi3GetString", nvr, nValues)) return fmi3Error;
     return (fmi3Status)tcpa_get(inst, "fmi3GetString", vr, nvr, TCPA_STRING, values, load_string);
 }
@@ -170,7 +168,7 @@ static fmi3Status no_such_type(fmi3Instance instance, const char *function, int 
     fmi3Status fmi3Get##TYPE(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,              \
                              fmi3##TYPE values[], size_t nValues) {                                         \
         (void)values; (void)nValues;                                                                         \
-        return no_such_type(instance, "fmi3Get" #TYPE, GET_MODES, vr, nvr);                                  \
+        return no_such_type(instance, "fmi3Get" #TYPE, ANY_MODE, vr, nvr);                                  \
     }                                                                                                        \
     fmi3Status fmi3Set##TYPE(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,              \
                              const fmi3##TYPE values[], size_t nValues) {                                   \
@@ -190,7 +188,7 @@ NO_SUCH_TYPE(UInt64)
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, size_t valueSizes[],
                          fmi3Binary values[], size_t nValues) {
     (void)valueSizes; (void)values; (void)nValues;
-    return no_such_type(instance, "fmi3GetBinary", GET_MODES, vr, nvr);
+    return no_such_type(instance, "fmi3GetBinary", ANY_MODE, vr, nvr);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const size_t valueSizes[],
@@ -232,7 +230,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    CHECK("fmi3SetDebugLogging", MASK_ANY);
+    CHECK("fmi3SetDebugLogging", ANY_MODE);
     (void)nCategories;
     (void)categories;
     inst->logging_on = loggingOn;
@@ -315,7 +313,7 @@ void fmi3FreeInstance(fmi3Instance instance) { tcpa_free_instance((Instance *)in
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-    CHECK("fmi3EnterInitializationMode", M(MODE_INSTANTIATED));
+    CHECK("fmi3EnterInitializationMode", MODE_MASK(MODE_INSTANTIATED));
     (void)toleranceDefined;
     (void)tolerance;
     (void)stopTimeDefined;
@@ -326,18 +324,18 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    CHECK("fmi3ExitInitializationMode", M(MODE_INITIALIZATION));
+    CHECK("fmi3ExitInitializationMode", MODE_MASK(MODE_INITIALIZATION));
     return (fmi3Status)tcpa_exit_initialization(inst);
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    CHECK("fmi3EnterEventMode", M(MODE_EVENT) | M(MODE_CONTINUOUS));
+    CHECK("fmi3EnterEventMode", MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     inst->mode = MODE_EVENT;
     return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    CHECK("fmi3Terminate", M(MODE_STEP) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_ERROR));
+    CHECK("fmi3Terminate", MODE_MASK(MODE_STEP) | MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     inst->mode = MODE_TERMINATED;
     return fmi3OK;
 }
@@ -352,23 +350,23 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 /* ---- FMU state -------------------------------------------------------------------- */
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    CHECK("fmi3GetFMUState", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi3GetFMUState", ANY_MODE);
     return (fmi3Status)tcpa_get_fmu_state(inst, FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    CHECK("fmi3SetFMUState", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi3SetFMUState", ANY_MODE);
     return (fmi3Status)tcpa_set_fmu_state(inst, FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    CHECK("fmi3FreeFMUState", MASK_ANY);
+    CHECK("fmi3FreeFMUState", ANY_MODE);
     tcpa_free_fmu_state(FMUState);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
-    CHECK("fmi3SerializedFMUStateSize", MASK_ANY);
+    CHECK("fmi3SerializedFMUStateSize", ANY_MODE);
     (void)FMUState;
     if (!size) return fmi3Error;
     *size = tcpa_fmu_state_size();
@@ -377,13 +375,13 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
-    CHECK("fmi3SerializeFMUState", MASK_ANY);
+    CHECK("fmi3SerializeFMUState", ANY_MODE);
     return (fmi3Status)tcpa_serialize_fmu_state(FMUState, serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-    CHECK("fmi3DeserializeFMUState", MASK_ANY);
+    CHECK("fmi3DeserializeFMUState", ANY_MODE);
     return (fmi3Status)tcpa_deserialize_fmu_state(inst, serializedState, size, FMUState);
 }
 
@@ -488,7 +486,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime) {
     fmi3Status status;
-    CHECK("fmi3DoStep", M(MODE_STEP));
+    CHECK("fmi3DoStep", MODE_MASK(MODE_STEP));
     (void)noSetFMUStatePriorToCurrentPoint;
     status = (fmi3Status)tcpa_do_step(inst, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
@@ -507,7 +505,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     int states_changed, next_defined;
     double next_time;
     fmi3Status status;
-    CHECK("fmi3UpdateDiscreteStates", M(MODE_EVENT));
+    CHECK("fmi3UpdateDiscreteStates", MODE_MASK(MODE_EVENT));
     status = (fmi3Status)tcpa_update_discrete_states(inst, &states_changed, &next_defined, &next_time);
     if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
@@ -519,14 +517,14 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 }
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    CHECK("fmi3EnterContinuousTimeMode", M(MODE_EVENT));
+    CHECK("fmi3EnterContinuousTimeMode", MODE_MASK(MODE_EVENT));
     inst->mode = MODE_CONTINUOUS;
     return fmi3OK;
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    CHECK("fmi3CompletedIntegratorStep", M(MODE_CONTINUOUS));
+    CHECK("fmi3CompletedIntegratorStep", MODE_MASK(MODE_CONTINUOUS));
     (void)noSetFMUStatePriorToCurrentPoint;
     if (enterEventMode) *enterEventMode = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
@@ -534,48 +532,47 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetF
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    CHECK("fmi3SetTime", M(MODE_EVENT) | M(MODE_CONTINUOUS));
+    CHECK("fmi3SetTime", MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS));
     return (fmi3Status)tcpa_set_time(inst, "fmi3SetTime", time);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-    CHECK("fmi3SetContinuousStates", M(MODE_CONTINUOUS));
+    CHECK("fmi3SetContinuousStates", MODE_MASK(MODE_CONTINUOUS));
     return (fmi3Status)tcpa_set_states(inst, "fmi3SetContinuousStates", continuousStates, nContinuousStates);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates) {
-    CHECK("fmi3GetContinuousStateDerivatives",
-          M(MODE_INITIALIZATION) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_TERMINATED));
+    CHECK("fmi3GetContinuousStateDerivatives", DERIVATIVE_MODES);
     return (fmi3Status)tcpa_get_derivatives(inst, "fmi3GetContinuousStateDerivatives", derivatives,
                                             nContinuousStates);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
-    CHECK("fmi3GetEventIndicators", M(MODE_INITIALIZATION) | M(MODE_EVENT) | M(MODE_CONTINUOUS) | M(MODE_TERMINATED));
+    CHECK("fmi3GetEventIndicators", DERIVATIVE_MODES);
     return (fmi3Status)tcpa_get_event_indicators(inst, "fmi3GetEventIndicators", eventIndicators, nEventIndicators);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
-    CHECK("fmi3GetContinuousStates", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi3GetContinuousStates", ANY_MODE);
     return (fmi3Status)tcpa_get_states(inst, "fmi3GetContinuousStates", continuousStates, nContinuousStates);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
-    CHECK("fmi3GetNominalsOfContinuousStates", MASK_ANY & ~M(MODE_ERROR));
+    CHECK("fmi3GetNominalsOfContinuousStates", ANY_MODE);
     return (fmi3Status)tcpa_get_nominals(inst, nominals, nContinuousStates);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    CHECK("fmi3GetNumberOfEventIndicators", MASK_ANY);
+    CHECK("fmi3GetNumberOfEventIndicators", ANY_MODE);
     if (!nEventIndicators) return fmi3Error;
     *nEventIndicators = N_EVENT_INDICATORS;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    CHECK("fmi3GetNumberOfContinuousStates", MASK_ANY);
+    CHECK("fmi3GetNumberOfContinuousStates", ANY_MODE);
     if (!nContinuousStates) return fmi3Error;
     *nContinuousStates = N_STATES;
     return fmi3OK;

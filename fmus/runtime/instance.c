@@ -18,12 +18,18 @@ static const char *MODE_NAMES[] = {"Instantiated", "InitializationMode", "StepMo
 
 /* ---- logging ---------------------------------------------------------------------- */
 
+/* An error enters the error state (FMI 2.0 section 2.1.5, FMI 3.0 section 4.2.4): every error status of the
+ * runtime is logged here first, and its message kept for the refusals that follow. */
 static void vlog(Instance *inst, TcpaStatus status, const char *category, const char *format, va_list args) {
     char message[1024];
-    if (!inst->logger || !inst->emit) return;
+    if (inst->quiet) return;
     if (status == TCPA_OK && !inst->logging_on) return;
     vsnprintf(message, sizeof(message), format, args);
-    inst->emit(inst, status, category, message);
+    if (status == TCPA_ERROR && inst->mode != MODE_ERROR) {
+        snprintf(inst->first_error, sizeof(inst->first_error), "%s", message);
+        inst->mode = MODE_ERROR;
+    }
+    if (inst->logger && inst->emit) inst->emit(inst, status, category, message);
 }
 
 void tcpa_log_error(Instance *inst, const char *format, ...) {
@@ -51,9 +57,26 @@ void tcpa_invalid_parameter(Instance *inst, const char *format, ...) {
 
 int tcpa_allowed(Instance *inst, const char *function, int modes) {
     if (!inst) return 0;
-    if (modes & M(inst->mode)) return 1;
-    tcpa_log_error(inst, "%s: %s must not be called in %s", inst->name, function, MODE_NAMES[inst->mode]);
+    if (modes & MODE_MASK(inst->mode)) return 1;
+    if (inst->mode == MODE_ERROR)
+        tcpa_log_error(inst, "%s: %s: instance is in the error state after: %s", inst->name, function,
+                       inst->first_error);
+    else
+        tcpa_log_error(inst, "%s: %s must not be called in %s", inst->name, function, MODE_NAMES[inst->mode]);
     return 0;
+}
+
+double tcpa_sample_event(Instance *inst) {
+    const double ts = model_sample_period(inst);
+    model_outputs(inst);
+    model_advance(inst, inst->core.time, ts);
+    return tcpa_clock_advance(&inst->core.samples, ts, inst->core.time);
+}
+
+/* An argument the importer passed as NULL: an error. */
+static TcpaStatus missing(Instance *inst, const char *what) {
+    tcpa_log_error(inst, "%s: %s is NULL", inst->name, what);
+    return TCPA_ERROR;
 }
 
 /* ---- variables ---------------------------------------------------------------------- */
@@ -79,7 +102,7 @@ static TcpaStatus refresh_outputs(Instance *inst) {
         const TcpaVariable *v = &TCPA_VARIABLES[i];
         if (v->type == TCPA_REAL && v->causality == TCPA_OUTPUT && !isfinite(*(double *)field(inst, i))) {
             tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, v->name,
-                           TCPA_REPR(*(double *)field(inst, i)), TCPA_REPR(inst->core.time));
+                           TCPA_NUMBER(*(double *)field(inst, i)), TCPA_NUMBER(inst->core.time));
             return TCPA_ERROR;
         }
     }
@@ -93,17 +116,16 @@ static int live(Instance *inst) {
 /* Outputs readable in initialisation mode: from the values set so far, if they are valid. */
 static void initial_outputs(Instance *inst) {
     void *saved = malloc(MODEL_STATE_SIZE ? MODEL_STATE_SIZE : 1);
-    void *logger = inst->logger;
     if (!saved) return;
     memcpy(saved, inst->model, MODEL_STATE_SIZE);
-    inst->logger = NULL; /* problems are reported by the exit from initialisation mode */
+    inst->quiet = 1; /* problems are reported by the exit from initialisation mode */
     if (model_configure(inst) == 0) {
         model_restart(inst);
         model_outputs(inst);
     } else {
         memcpy(inst->model, saved, MODEL_STATE_SIZE);
     }
-    inst->logger = logger;
+    inst->quiet = 0;
     free(saved);
 }
 
@@ -133,7 +155,7 @@ static int finite_input(Instance *inst, uint32_t vr) {
     if (v->type != TCPA_REAL || v->causality != TCPA_INPUT) return 1;
     value = *(double *)field(inst, vr);
     if (isfinite(value)) return 1;
-    tcpa_log_error(inst, "%s: input %s = %s is not finite", inst->name, v->name, TCPA_REPR(value));
+    tcpa_log_error(inst, "%s: input %s = %s is not finite", inst->name, v->name, TCPA_NUMBER(value));
     return 0;
 }
 
@@ -152,7 +174,7 @@ TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], s
     Variables before;
     int parameters = 0;
     size_t i;
-    if (nvr > 0 && (!vr || !values)) return TCPA_ERROR;
+    if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
     before = inst->core.var;
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type) || !accept(inst, vr[i])) goto refuse;
@@ -172,9 +194,9 @@ TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], s
                     void *values, TcpaLoad load) {
     TcpaStatus status = TCPA_OK;
     size_t i;
-    if (nvr > 0 && (!vr || !values)) return TCPA_ERROR;
+    if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
     if (inst->mode == MODE_INITIALIZATION) initial_outputs(inst);
-    else status = refresh_outputs(inst);
+    else if (inst->mode != MODE_ERROR) status = refresh_outputs(inst); /* the error state: values as they are */
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type)) return TCPA_ERROR;
         load(values, i, field(inst, vr[i]));
@@ -195,6 +217,7 @@ void tcpa_reset(Instance *inst) {
     inst->core.next_event = INFINITY;
     inst->core.outputs_stale = 1;
     inst->mode = MODE_INSTANTIATED;
+    inst->first_error[0] = '\0';
 }
 
 Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *logger, void *env,
@@ -228,7 +251,7 @@ void tcpa_free_instance(Instance *inst) {
 
 TcpaStatus tcpa_set_start_time(Instance *inst, double start_time) {
     if (!isfinite(start_time)) {
-        tcpa_log_error(inst, "%s: start time %s is not finite", inst->name, TCPA_REPR(start_time));
+        tcpa_log_error(inst, "%s: start time %s is not finite", inst->name, TCPA_NUMBER(start_time));
         return TCPA_ERROR;
     }
     inst->core.time = start_time;
@@ -236,7 +259,8 @@ TcpaStatus tcpa_set_start_time(Instance *inst, double start_time) {
 }
 
 TcpaStatus tcpa_exit_initialization(Instance *inst) {
-    if (model_configure(inst) != 0) return TCPA_ERROR; /* stays in initialisation mode */
+    if (model_configure(inst) != 0) return TCPA_ERROR; /* the error state: the importer resets */
+    tcpa_clock_start(&inst->core.samples, inst->core.time);
     model_restart(inst);
     model_outputs(inst);
     inst->core.outputs_stale = 0;
@@ -248,6 +272,7 @@ TcpaStatus tcpa_exit_initialization(Instance *inst) {
 /* ---- co-simulation ---------------------------------------------------------------- */
 
 TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
+    const double ts = model_sample_period(inst);
     TcpaStatus status;
     if (inst->is_me) {
         tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
@@ -255,12 +280,26 @@ TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h
     }
     if (!(h > 0.0) || !isfinite(h) || !isfinite(t)) {
         tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name,
-                       function, TCPA_REPR(h), TCPA_REPR(t));
+                       function, TCPA_NUMBER(h), TCPA_NUMBER(t));
         return TCPA_ERROR;
     }
     status = refresh_outputs(inst);
     if (status != TCPA_OK) return status;
-    if (model_advance(inst, t, h) != 0) return TCPA_ERROR;
+    if (ts > 0.0) { /* a discrete block: k samples of Ts with the inputs held, as k time events in ME */
+        const double samples = nearbyint(h / ts);
+        double k;
+        if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) {
+            tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s",
+                           inst->name, TCPA_NUMBER(h), TCPA_NUMBER(ts));
+            return TCPA_ERROR;
+        }
+        for (k = 0.0; k < samples; k += 1.0) {
+            if (k > 0.0) model_outputs(inst);
+            if (model_advance(inst, t + k * ts, ts) != 0) return TCPA_ERROR;
+        }
+    } else if (model_advance(inst, t, h) != 0) {
+        return TCPA_ERROR;
+    }
     inst->core.time = t + h;
     inst->core.outputs_stale = 1;
     return TCPA_OK;
@@ -291,7 +330,7 @@ TcpaStatus tcpa_update_discrete_states(Instance *inst, int *states_changed, int 
 
 TcpaStatus tcpa_set_time(Instance *inst, const char *function, double time) {
     if (!isfinite(time)) {
-        tcpa_log_error(inst, "%s: %s: time %s is not finite", inst->name, function, TCPA_REPR(time));
+        tcpa_log_error(inst, "%s: %s: time %s is not finite", inst->name, function, TCPA_NUMBER(time));
         return TCPA_ERROR;
     }
     inst->core.time = time;
@@ -309,7 +348,7 @@ TcpaStatus tcpa_set_states(Instance *inst, const char *function, const double x[
     for (i = 0; i < nx; i++) {
         if (!isfinite(x[i])) {
             tcpa_log_error(inst, "%s: continuous state %u = %s is not finite", inst->name, (unsigned)i,
-                           TCPA_REPR(x[i]));
+                           TCPA_NUMBER(x[i]));
             return TCPA_ERROR;
         }
     }
@@ -348,7 +387,7 @@ TcpaStatus tcpa_get_derivatives(Instance *inst, const char *function, double dx[
     for (i = 0; i < nx; i++) {
         if (!isfinite(dx[i])) {
             tcpa_log_error(inst, "%s: derivative %u = %s is not finite at t = %s", inst->name, (unsigned)i,
-                           TCPA_REPR(dx[i]), TCPA_REPR(inst->core.time));
+                           TCPA_NUMBER(dx[i]), TCPA_NUMBER(inst->core.time));
             return TCPA_ERROR;
         }
     }
@@ -377,9 +416,9 @@ size_t tcpa_fmu_state_size(void) { return sizeof(Snapshot) + MODEL_STATE_SIZE; }
 
 TcpaStatus tcpa_get_fmu_state(Instance *inst, void **state) {
     Snapshot *snap;
-    if (!state) return TCPA_ERROR;
+    if (!state) return missing(inst, "the FMU state pointer");
     snap = (Snapshot *)(*state ? *state : malloc(tcpa_fmu_state_size()));
-    if (!snap) return TCPA_ERROR;
+    if (!snap) return missing(inst, "the memory for an FMU state");
     snap->mode = inst->mode;
     snap->core = inst->core;
     memcpy(snap + 1, inst->model, MODEL_STATE_SIZE);
@@ -389,7 +428,7 @@ TcpaStatus tcpa_get_fmu_state(Instance *inst, void **state) {
 
 TcpaStatus tcpa_set_fmu_state(Instance *inst, const void *state) {
     const Snapshot *snap = (const Snapshot *)state;
-    if (!snap) return TCPA_ERROR;
+    if (!snap) return missing(inst, "the FMU state");
     inst->mode = snap->mode;
     inst->core = snap->core;
     memcpy(inst->model, snap + 1, MODEL_STATE_SIZE);

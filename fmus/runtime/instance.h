@@ -15,11 +15,22 @@
 /* The same numbers as fmi2Status and fmi3Status. */
 typedef enum { TCPA_OK = 0, TCPA_WARNING = 1, TCPA_DISCARD = 2, TCPA_ERROR = 3 } TcpaStatus;
 
-#define MASK_ANY 0x7F
-#define M(mode) (1 << (mode))
+#define MODE_MASK(mode) (1 << (mode))
+#define ANY_MODE 0x7F                                       /* the seven modes of TcpaMode */
+#define SET_MODES (MODE_MASK(MODE_INSTANTIATED) | MODE_MASK(MODE_INITIALIZATION) | MODE_MASK(MODE_STEP) | \
+                   MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS))
+/* ME derivatives and event indicators: from initialisation on (getters, so in the error state too) */
+#define DERIVATIVE_MODES (MODE_MASK(MODE_INITIALIZATION) | MODE_MASK(MODE_EVENT) | MODE_MASK(MODE_CONTINUOUS) | \
+                          MODE_MASK(MODE_TERMINATED) | MODE_MASK(MODE_ERROR))
 
-/* 1 if inst is in one of modes (a mask of M(MODE_...)); otherwise logs
- * "<name>: <function> must not be called in <mode>" and returns 0 (also for inst == NULL). */
+/* 1 if inst is in one of modes (a mask of MODE_MASK(MODE_...)); otherwise logs
+ * "<name>: <function> must not be called in <mode>" (in the error state: "<name>: <function>: instance is in
+ * the error state after: <first error>") and returns 0 (also for inst == NULL).
+ *
+ * The error state: any error logged (tcpa_log_error, tcpa_invalid_parameter), hence any fmi2Error or
+ * fmi3Error returned, enters MODE_ERROR.  There only what the standard allows is allowed: free, reset,
+ * get/set/free/serialize/deserialize an FMU state (a state saved before the error restores its mode),
+ * debug logging and the getters (values for debugging only). */
 int tcpa_allowed(Instance *inst, const char *function, int modes);
 
 /* ---- life cycle ------------------------------------------------------------------- */
@@ -32,8 +43,8 @@ void tcpa_free_instance(Instance *inst);
 /* Back to Instantiated with the start values (fmi2Reset, fmi3Reset). */
 void tcpa_reset(Instance *inst);
 TcpaStatus tcpa_set_start_time(Instance *inst, double start_time);
-/* Configure, restart, compute the outputs; step mode (CS) or event mode (ME).  With invalid
- * parameters the instance stays in initialisation mode. */
+/* Configure, restart, compute the outputs; step mode (CS) or event mode (ME).  Invalid parameters are an
+ * error (the error state). */
 TcpaStatus tcpa_exit_initialization(Instance *inst);
 
 /* ---- variables ---------------------------------------------------------------------- */
@@ -54,7 +65,9 @@ void tcpa_store_string(void *field, const char *text);
 
 /* ---- co-simulation ---------------------------------------------------------------- */
 
-/* Advance from t by h > 0 with the inputs held. */
+/* Advance from t by h > 0 with the inputs held: a discrete block (model_sample_period Ts > 0) runs
+ * k = h/Ts samples (h/Ts within 1e-9 of an integer k >= 1, another h is an error), a continuous model one
+ * model_advance over h. */
 TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h);
 
 /* ---- model exchange --------------------------------------------------------------- */

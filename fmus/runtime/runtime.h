@@ -6,7 +6,7 @@
  * hooks below.
  *
  * The generated model_interface.h (from the Python variable table,
- * tcpa_fmi/fmu/native.py) defines MODEL_IDENTIFIER, the Variables struct with
+ * tcpa_fmi/fmu/fmi2.py) defines MODEL_IDENTIFIER, the Variables struct with
  * one field per FMU variable, the value references VR_<name>, N_STATES and
  * N_EVENT_INDICATORS; model_interface.c holds the variable table and the
  * start values.
@@ -45,6 +45,7 @@ typedef struct {
     double time;            /* current time [s] */
     double next_event;      /* next time event [s] (ME), INFINITY if none */
     int outputs_stale;      /* outputs must be recomputed before they are read or used */
+    TcpaClock samples;      /* samples of a discrete block or a sampled sensor, started at the start time */
     Variables var;
 } TcpaCore;
 
@@ -59,15 +60,17 @@ struct Instance {
     void (*emit)(Instance *inst, int status, const char *category, const char *message);
     void (*free_memory)(void *);
     TcpaCore core;
-    void *model;            /* model.c's private state, MODEL_STATE_SIZE bytes, plain data */
+    void *model;            /* model.c's private data (ModelData), MODEL_STATE_SIZE bytes, plain data */
+    int quiet;              /* logs nothing and keeps the mode (initialisation outputs from unchecked values) */
+    char first_error[512];  /* MODE_ERROR: the message of the error that entered it */
 };
 
 /* ---- hooks each model.c implements ------------------------------------------------ */
 
 extern const size_t MODEL_STATE_SIZE;
 
-/* Check the parameters (log each problem with tcpa_invalid_parameter, the same text as the
- * Python model's problems()) and precompute what the equations need.  Returns the number of
+/* Check the parameters (log each problem with tcpa_invalid_parameter, naming the parameter and its value
+ * as the Python model's problems() does) and precompute what the equations need.  Returns the number of
  * problems; with problems the model state must stay as it was (the runtime keeps the old
  * parameters).  Called at fmi2ExitInitializationMode and after every accepted set of a tunable
  * parameter; in ME a block whose time events depend on a parameter (Reference) may move
@@ -77,8 +80,12 @@ int model_configure(Instance *inst);
 void model_restart(Instance *inst);
 /* Outputs (and local variables) from the state and the inputs. */
 void model_outputs(Instance *inst);
-/* Co-simulation: advance the state from t to t + h with the inputs held; outputs are current. */
+/* Co-simulation: advance the state from t to t + h with the inputs held; outputs are current.  A discrete
+ * block is only called with h = its sample period (the runtime runs k samples for a step of k Ts). */
 int model_advance(Instance *inst, double t, double h);
+/* The sample period Ts [s] of a discrete block (its CS step h = k Ts runs k samples with the inputs held,
+ * another h is refused; ME samples at time events t0 + k Ts), or 0 for a continuous model (any h). */
+double model_sample_period(Instance *inst);
 
 /* Model exchange (N_STATES may be 0: then only the event hooks matter, the four below come from
  * TCPA_NO_CONTINUOUS_STATES; a model with states but no event indicators uses TCPA_NO_EVENT_INDICATORS). */
@@ -105,14 +112,33 @@ void model_me_outputs(Instance *inst);
     void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; } \
     TCPA_NO_EVENT_INDICATORS
 
+/* The ME hooks of a discrete block without continuous states (model_sample_period > 0): each time event
+ * t0 + k Ts is one sample (model_outputs, then model_advance over Ts, as a CS step of h = Ts), the outputs
+ * held in between. */
+#define TCPA_DISCRETE_BLOCK \
+    TCPA_NO_CONTINUOUS_STATES \
+    double model_event(Instance *inst) { return tcpa_sample_event(inst); } \
+    void model_me_outputs(Instance *inst) { (void)inst; }
+
+/* The hooks of a continuous model without time events or a sample period. */
+#define TCPA_CONTINUOUS_MODEL \
+    double model_sample_period(Instance *inst) { (void)inst; return 0.0; } \
+    double model_event(Instance *inst) { (void)inst; return INFINITY; } \
+    void model_me_outputs(Instance *inst) { model_outputs(inst); }
+
 /* ---- services of the runtime ------------------------------------------------------ */
 
 void tcpa_log_error(Instance *inst, const char *format, ...);
 void tcpa_log_info(Instance *inst, const char *format, ...);
 /* Logs "invalid parameter: <text>" with status error (text formatted as printf). */
 void tcpa_invalid_parameter(Instance *inst, const char *format, ...);
+/* A discrete block's sample at inst->core.time (TCPA_DISCRETE_BLOCK); returns the next sample time [s]. */
+double tcpa_sample_event(Instance *inst);
 
-#define V(inst) (&(inst)->core.var)
-#define TCPA_REPR(x) tcpa_repr((char[40]){0}, 40, (x))
+/* The model's variables, and its private data (ModelData, declared in model.c). */
+#define VARS(inst) (&(inst)->core.var)
+#define DATA(inst) ((ModelData *)(inst)->model)
+/* A number in a message: the shortest of %.15g, %.16g, %.17g that reads back as x. */
+#define TCPA_NUMBER(x) tcpa_format_number((char[32]){0}, 32, (x))
 
 #endif

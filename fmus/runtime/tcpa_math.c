@@ -43,8 +43,7 @@ int tcpa_expm(const double *m, int n, double *out) {
     double tmp[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
     double norm = 0.0, scale;
     int i, j, k, squarings = 0;
-    /* the infinity norm as Python's max() of the row sums computes it: the first row, replaced by a larger one */
-    for (i = 0; i < n; i++) {
+    for (i = 0; i < n; i++) { /* the infinity norm: the largest row sum of |m| */
         double row = 0.0;
         for (j = 0; j < n; j++) row += fabs(m[i * n + j]);
         if (i == 0 || row > norm) norm = row;
@@ -75,9 +74,8 @@ int tcpa_expm(const double *m, int n, double *out) {
     return 0;
 }
 
-int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
-    double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
-    int n, m, i, j, status;
+void tcpa_lti_realize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den) {
+    int n, i;
     while (n_num > 1 && num[0] == 0.0) {
         num++;
         n_num--;
@@ -85,8 +83,19 @@ int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double
     memset(sys, 0, sizeof(*sys));
     tcpa_realize(num, n_num, den, n_den, sys->ac, sys->bc, &sys->d, &n);
     sys->n = n;
-    sys->dt = dt;
-    m = n + 1;
+    for (i = 0; i < n; i++) sys->c[i] = (i == 0) ? 1.0 : 0.0;
+    /* rest state per unit input: dx = 0 with the last row x[0] = -bc[n-1]/ac[n-1][0] (tcpa_fmi.models.lti.rest_state) */
+    sys->has_rest = n == 0 || sys->ac[n - 1][0] != 0.0;
+    if (n > 0 && sys->has_rest) {
+        double x0 = sys->bc[n - 1] / -sys->ac[n - 1][0];
+        sys->rest[0] = x0;
+        for (i = 0; i < n - 1; i++) sys->rest[i + 1] = -sys->ac[i][0] * x0 - sys->bc[i];
+    }
+}
+
+int tcpa_lti_discretize(TcpaLti *sys, double dt) {
+    double aug[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
+    int n = sys->n, m = n + 1, i, j, status;
     for (i = 0; i < m * m; i++) aug[i] = 0.0;
     for (i = 0; i < n; i++) {
         for (j = 0; j < n; j++) aug[i * m + j] = sys->ac[i][j] * dt;
@@ -97,16 +106,14 @@ int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double
     for (i = 0; i < n; i++) {
         for (j = 0; j < n; j++) sys->a[i][j] = e[i * m + j];
         sys->b[i] = e[i * m + n];
-        sys->c[i] = (i == 0) ? 1.0 : 0.0;
     }
-    /* rest state per unit input (tcpa_fmi.models.lti.rest_state) */
-    sys->has_rest = n == 0 || sys->ac[n - 1][0] != 0.0;
-    if (n > 0 && sys->has_rest) {
-        double x0 = sys->bc[n - 1] / -sys->ac[n - 1][0];
-        sys->rest[0] = x0;
-        for (i = 0; i < n - 1; i++) sys->rest[i + 1] = -sys->ac[i][0] * x0 - sys->bc[i];
-    }
+    sys->dt = dt;
     return 0;
+}
+
+int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
+    tcpa_lti_realize(sys, num, n_num, den, n_den);
+    return tcpa_lti_discretize(sys, dt);
 }
 
 const char *tcpa_zoh_problem(int code) {
@@ -121,7 +128,6 @@ const char *tcpa_zoh_problem(int code) {
 }
 
 double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) {
-    /* Python: sum(map(mul, c, x)) + d * u, summed left to right from 0 */
     double acc = 0.0;
     int i;
     for (i = 0; i < sys->n; i++) acc += sys->c[i] * x[i];
@@ -166,43 +172,12 @@ double tcpa_noise_gauss(TcpaNoise *g, double sigma) {
     return sigma * (sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2));
 }
 
-const char *tcpa_repr(char *buf, size_t size, double value) {
-    char digits[40], *p;
-    int precision, exponent;
-    if (isnan(value)) {
-        snprintf(buf, size, "nan");
-        return buf;
+const char *tcpa_format_number(char *buf, size_t size, double value) {
+    int precision;
+    for (precision = 15; precision < 17; precision++) {
+        snprintf(buf, size, "%.*g", precision, value);
+        if (strtod(buf, NULL) == value) return buf;
     }
-    if (isinf(value)) {
-        snprintf(buf, size, value > 0 ? "inf" : "-inf");
-        return buf;
-    }
-    /* shortest round-tripping number of significant digits, as Python's repr */
-    for (precision = 1; precision < 17; precision++) {
-        snprintf(digits, sizeof(digits), "%.*e", precision - 1, value);
-        if (strtod(digits, NULL) == value) break;
-    }
-    snprintf(digits, sizeof(digits), "%.*e", precision - 1, value);
-    exponent = atoi(strchr(digits, 'e') + 1);
-    if (exponent >= -4 && exponent < 16) {
-        int decimals = precision - 1 - exponent;
-        snprintf(buf, size, "%.*f", decimals > 0 ? decimals : 0, value);
-        if (!strchr(buf, '.')) strncat(buf, ".0", size - strlen(buf) - 1);
-    } else {
-        /* mantissa without a trailing ".", exponent with sign and at least two digits */
-        char mantissa[32];
-        const char *e = strchr(digits, 'e');
-        size_t len = (size_t)(e - digits);
-        memcpy(mantissa, digits, len);
-        mantissa[len] = '\0';
-        snprintf(buf, size, "%se%c%02d", mantissa, exponent < 0 ? '-' : '+', abs(exponent));
-    }
-    /* printf writes the host's decimal separator (a host may run with LC_NUMERIC=de_DE): Python's is '.' */
-    for (p = buf; *p; p++)
-        if (*p == ',') *p = '.';
+    snprintf(buf, size, "%.17g", value);
     return buf;
-}
-
-double tcpa_saturate(double u_c, double u_min, double u_max) {
-    return u_c > u_max ? u_max : (u_c < u_min ? u_min : u_c);
 }

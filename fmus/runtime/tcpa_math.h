@@ -1,10 +1,8 @@
-/* Numerics shared by the native tcpa-fmi FMUs.
- *
- * Each function mirrors, operation for operation, its Python counterpart so
- * that the native and the pythonfmu flavor compute the same numbers:
- *   tcpa_zoh_discretize  <-> tcpa_fmi.models.lti.zoh_discretize (realize, expm, rest_state)
- *   tcpa_noise_*         <-> tcpa_fmi.models.noise.NoiseGenerator
- *   tcpa_repr            <-> Python's repr(float), for identical error messages
+/* Numerics shared by the native tcpa-fmi FMUs:
+ *   tcpa_zoh_discretize  exact zero-order-hold discretisation of num(s)/den(s) (observable canonical form,
+ *                        scaling-and-squaring Taylor expm), the model's numerics (tcpa_fmi.models.lti)
+ *   tcpa_noise_*         the documented sensor-noise generator (tcpa_fmi.models.noise)
+ *   tcpa_format_number   a double in a message
  */
 #ifndef TCPA_MATH_H
 #define TCPA_MATH_H
@@ -34,21 +32,26 @@ typedef struct {
 #define TCPA_ZOH_NOT_FINITE (-1)    /* the infinity norm of the matrix is not finite */
 #define TCPA_ZOH_OVERFLOW (-2)      /* e^(A dt) is not finite: the coefficients are too large for the step */
 
-/* Python's message for a failure code of tcpa_expm or tcpa_zoh_discretize; NULL for any other code. */
+/* The message of a failure code of tcpa_expm or tcpa_zoh_discretize; NULL for any other code. */
 const char *tcpa_zoh_problem(int code);
 
 /* Discretise num(s)/den(s) (descending powers, len(num) <= len(den), den[0] != 0) for a held
- * input over dt [s].  Returns 0, TCPA_ZOH_NOT_FINITE or TCPA_ZOH_OVERFLOW (sys->ac, sys->bc, sys->n
- * and sys->dt are set even then). */
+ * input over dt [s]: tcpa_lti_realize, then tcpa_lti_discretize. */
 int tcpa_zoh_discretize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt);
+/* The continuous part of sys: the realisation of num/den (n, ac, bc, c = e1, d), its rest state;
+ * sys->dt = 0 (not discretised yet). */
+void tcpa_lti_realize(TcpaLti *sys, const double *num, int n_num, const double *den, int n_den);
+/* a, b of the continuous part for a held input over dt [s]: 0, TCPA_ZOH_NOT_FINITE or TCPA_ZOH_OVERFLOW
+ * (then sys is not changed). */
+int tcpa_lti_discretize(TcpaLti *sys, double dt);
 
 /* Observable canonical form of num/den: A (n x n, row-major in a[][]), B, D; C = e1. */
 void tcpa_realize(const double *num, int n_num, const double *den, int n_den,
                   double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], double *b, double *d, int *n);
 
 /* Matrix exponential of the n x n matrix m (row-major, n <= TCPA_MAX_MATRIX) into out.
- * Returns 0, TCPA_ZOH_NOT_FINITE if the input's infinity norm (as Python's max() over the row sums
- * computes it) is not finite, or TCPA_ZOH_OVERFLOW if the result is not. */
+ * Returns 0, TCPA_ZOH_NOT_FINITE if the input's infinity norm is not finite, or TCPA_ZOH_OVERFLOW if the
+ * result is not. */
 int tcpa_expm(const double *m, int n, double *out);
 
 double tcpa_lti_output(const TcpaLti *sys, const double *x, double u);
@@ -60,10 +63,8 @@ typedef struct { uint64_t state; } TcpaNoise;
 void tcpa_noise_seed(TcpaNoise *g, int64_t seed);
 double tcpa_noise_gauss(TcpaNoise *g, double sigma);
 
-/* Python's repr() of a float ("1.0", "-2.5e-05", "nan", "inf") into buf (>= 32 chars). */
-const char *tcpa_repr(char *buf, size_t size, double value);
-
-/* u_c clamped to [u_min, u_max] (eq. 14): tcpa_fmi.controllers.saturation.saturate, same comparisons, same order. */
-double tcpa_saturate(double u_c, double u_min, double u_max);
+/* value as the shortest of "%.15g", "%.16g", "%.17g" that reads back as value ("0.001", "nan", "-inf"),
+ * into buf (>= 32 chars). */
+const char *tcpa_format_number(char *buf, size_t size, double value);
 
 #endif

@@ -2,12 +2,12 @@
 
 For ``fmus/<Name>/`` :func:`build_native_fmu` stages ``sources/`` (the FMI
 headers shipped with FMPy, ``fmus/runtime/*`` with the FMI 2.0 or FMI 3.0
-face, ``model.c`` and the generated ``model_interface.h/.c``, see
-:mod:`tcpa_fmi.fmu.native`), compiles one shared library per platform with
+face, the controllers' ``fmus/common/*``, ``model.c`` and the generated
+``model_interface.h/.c``, see :mod:`tcpa_fmi.fmu.fmi2`), compiles one shared library per platform with
 ``zig cc`` from the ``ziglang`` PyPI package (no system compiler needed),
 writes modelDescription.xml with both interfaces (FMI 2.0:
-:func:`tcpa_fmi.fmu.native.model_description`; FMI 3.0:
-:mod:`tcpa_fmi.fmu.native_fmi3`, plus ``sources/buildDescription.xml``), the
+:func:`tcpa_fmi.fmu.fmi2.model_description`; FMI 3.0:
+:mod:`tcpa_fmi.fmu.fmi3`, plus ``sources/buildDescription.xml``), the
 readme and the reference case as documentation, and moves the zip into place
 atomically.  The model and its interface are the same C in both versions.
 
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tcpa_fmi.fmu import native, native_fmi3
+from tcpa_fmi.fmu import fmi2, fmi3
 from tcpa_fmi.fmu.build import toml_table
 from tcpa_fmi.fmu.slave import PARAMETERS_FILE
 
@@ -37,12 +37,15 @@ logger = logging.getLogger(__name__)
 
 RUNTIME_DIR = Path(__file__).resolve().parents[2] / "fmus" / "runtime"
 """The shared C runtime (a source checkout's ``fmus/runtime``)."""
+COMMON_DIR = RUNTIME_DIR.parent / "common"
+"""C the models share that is not FMI plumbing (``fmus/common``: the controllers' helpers)."""
+COMMON_HEADERS = ("controllers.h",)
 
 FMI_VERSIONS = (2, 3)
-RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c"),
-                   3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c")}
-"""The runtime's C files per FMI version: the version's face, the shared instance, the numerics."""
-RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "pi_checks.h")
+RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c"),
+                   3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c")}
+"""The runtime's C files per FMI version: the version's face, the shared instance, the numerics, the LTI block."""
+RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "lti_block.h")
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 MODEL_SOURCE = "model.c"
@@ -110,16 +113,18 @@ def source_files(name: str, fmi_version: int = 2) -> list[str]:
     return ["model_interface.c", MODEL_SOURCE, *RUNTIME_SOURCES[_check_version(fmi_version)]]
 
 
-def stage_sources(source: Path, interface: native.NativeInterface, dest: Path, fmi_version: int = 2) -> None:
+def stage_sources(source: Path, interface: fmi2.NativeInterface, dest: Path, fmi_version: int = 2) -> None:
     """Write everything needed to compile the FMU into ``dest`` (the FMU's ``sources/``)."""
     dest.mkdir(parents=True, exist_ok=True)
     for name in RUNTIME_SOURCES[_check_version(fmi_version)] + RUNTIME_HEADERS:
         shutil.copy2(RUNTIME_DIR / name, dest / name)
+    for name in COMMON_HEADERS:
+        shutil.copy2(COMMON_DIR / name, dest / name)
     for name in FMI_HEADERS[fmi_version]:
         shutil.copy2(fmi2_headers_dir() / name, dest / name)
     shutil.copy2(source / MODEL_SOURCE, dest / MODEL_SOURCE)
-    (dest / "model_interface.h").write_text(native.interface_header(interface), encoding="utf-8")
-    (dest / "model_interface.c").write_text(native.interface_source(interface), encoding="utf-8")
+    (dest / "model_interface.h").write_text(fmi2.interface_header(interface), encoding="utf-8")
+    (dest / "model_interface.c").write_text(fmi2.interface_source(interface), encoding="utf-8")
 
 
 def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path, fmi_version: int = 2) -> Path:
@@ -145,9 +150,9 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     return target
 
 
-def interface_of(slave: type, starts: dict[str, Any]) -> native.NativeInterface:
-    """The :class:`~tcpa_fmi.fmu.native.NativeInterface` of a pythonfmu slave class."""
-    return native.NativeInterface(
+def interface_of(slave: type, starts: dict[str, Any]) -> fmi2.NativeInterface:
+    """The :class:`~tcpa_fmi.fmu.fmi2.NativeInterface` of a pythonfmu slave class."""
+    return fmi2.NativeInterface(
         name=slave.__name__,
         description=getattr(slave, "description", ""),
         variables=tuple(slave.variables),
@@ -192,10 +197,10 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
                                                     fmi_version), platforms))
         files = source_files(name, fmi_version)
         if fmi_version == 2:
-            description = native.model_description(interface, files)
+            description = fmi2.model_description(interface, files)
         else:
-            description = native_fmi3.model_description(interface)
-            (stage / "sources" / BUILD_DESCRIPTION).write_bytes(native_fmi3.build_description(interface, files, ["m"]))
+            description = fmi3.model_description(interface)
+            (stage / "sources" / BUILD_DESCRIPTION).write_bytes(fmi3.build_description(interface, files, ["m"]))
         (stage / "modelDescription.xml").write_bytes(description)
         # the start values of this build, under the slave's preset table (as in the pythonfmu flavor):
         # documentation for a user, and how tcpa-fmi's master maps a --preset onto the FMU

@@ -1,7 +1,7 @@
 """The FMI 3.0 face of the native flavor: modelDescription.xml and buildDescription.xml.
 
-Generated from the same :class:`~tcpa_fmi.fmu.native.NativeInterface` as the
-FMI 2.0 description (:func:`tcpa_fmi.fmu.native.model_description`), for the
+Generated from the same :class:`~tcpa_fmi.fmu.fmi2.NativeInterface` as the
+FMI 2.0 description (:func:`tcpa_fmi.fmu.fmi2.model_description`), for the
 same C sources compiled with ``fmus/runtime/fmi3_runtime.c``:
 
 - both ``<ModelExchange>`` and ``<CoSimulation>`` (``canGetAndSetFMUState``,
@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import tcpa_fmi
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
-from tcpa_fmi.fmu.native import NativeInterface
+from tcpa_fmi.fmu.fmi2 import NativeInterface
 from tcpa_fmi.fmu.variables import Variable
 
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}

@@ -1,0 +1,27 @@
+/* A continuous linear block G(s) = num(s)/den(s) with its input held over each step, shared by the linear
+ * FMUs (TcpaPlant, TcpaForce, ArmActuator, AntagonisticMechanics): exact (ZOH) in CS for any communication
+ * step h, rediscretised when h changes; its states x1..xn (observable canonical form, y = x1 + D u) in ME.
+ * Plain data, part of a model's ModelData (copied by FMU state get/set). */
+#ifndef TCPA_LTI_BLOCK_H
+#define TCPA_LTI_BLOCK_H
+
+#include "runtime.h"
+
+typedef struct {
+    TcpaLti sys;                /* sys.dt: the step a, b are for, 0 until the first step */
+    double x[TCPA_MAX_ORDER];
+} TcpaLtiBlock;
+
+/* G(s) = num/den (descending powers, den[0] != 0) from the checked parameters; keeps the states. */
+void tcpa_lti_block_configure(TcpaLtiBlock *block, const double *num, int n_num, const double *den, int n_den);
+/* States at rest for the held input u (0 if G has a pole at s = 0). */
+void tcpa_lti_block_rest(TcpaLtiBlock *block, double u);
+double tcpa_lti_block_output(const TcpaLtiBlock *block, double u);
+/* x over h [s] with u held: 0, or 1 with the reason logged (the coefficients are too large for h). */
+int tcpa_lti_block_advance(Instance *inst, TcpaLtiBlock *block, double h, double u);
+void tcpa_lti_block_derivatives(const TcpaLtiBlock *block, double u, double *dx); /* N_STATES of them */
+/* The model's N_STATES states (the block's n, then zeros), to and from the importer's array. */
+void tcpa_lti_block_get_states(const TcpaLtiBlock *block, double *x);
+void tcpa_lti_block_set_states(TcpaLtiBlock *block, const double *x);
+
+#endif
