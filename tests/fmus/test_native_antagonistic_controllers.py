@@ -4,10 +4,12 @@
     in between and updates its state with h = Ts: with step inputs, the outputs change only at
     multiples of Ts, and there they equal the co-simulation outputs (same inputs, step Ts).
 (b) Every parameter set to NaN or to a value its Python problems() rejects makes
-    fmi2ExitInitializationMode fail with exactly the Python messages; a tunable parameter set invalid
-    after initialisation fails and the FMU keeps running with the old value.
-(c) Pid2Dof against the in-process Python model on random conjugate-pair poles and step sizes
-    (the generic random test perturbs p1 and p2 independently, which breaks the conjugate pair).
+    fmi2ExitInitializationMode fail with the Python messages (numbers compared as numbers); a tunable
+    parameter set invalid after initialisation is an error (the error state, the old value kept), and
+    restoring the FMU state saved before it runs on as if nothing happened.
+(c) Pid2Dof against the in-process Python model on random conjugate-pair poles and communication
+    steps of 1, 2 or 3 samples (the generic random test perturbs p1 and p2 independently, which breaks
+    the conjugate pair).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from tcpa_fmi.fmu.build import load_slave_class, resolve_parameters
 from tcpa_fmi.fmu.variables import sample_period_problems
 from tests.conftest import REPO
 from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
+from tests.fmus.messages import assert_same_messages
 
 NAMES = ["AntagonisticP", "Pid2Dof", "ArmPiAw"]
 
@@ -159,8 +162,8 @@ def test_invalid_parameter_fails_initialisation_with_the_python_messages(native_
         with pytest.raises(FMICallException) as error:
             fmu.fmu.exitInitializationMode()
         assert error.value.status == fmi2Error
-        assert [m for m in fmu.messages if "invalid parameter" in m] == [f"bad: invalid parameter: {p}"
-                                                                         for p in expected]
+        assert_same_messages([m for m in fmu.messages if m.startswith("bad: invalid parameter")],
+                             [f"bad: invalid parameter: {p}" for p in expected])
     finally:
         fmu.fmu.freeInstance()
 
@@ -170,7 +173,8 @@ LIVE = [("AntagonisticP", "Kp", -1.0), ("AntagonisticP", "v_max", math.nan), ("A
 
 
 @pytest.mark.parametrize("name, parameter, value", LIVE, ids=[f"{n}-{p}={v!r}" for n, p, v in LIVE])
-def test_invalid_tunable_parameter_after_initialisation_keeps_the_old_value(native_fmu_dir, name, parameter, value):
+def test_invalid_tunable_parameter_after_initialisation_is_an_error_a_saved_state_recovers(native_fmu_dir, name,
+                                                                                          parameter, value):
     path = native_fmu_dir / f"{name}.fmu"
     outputs = _outputs(name)
     bad = LoggedFmu(path)
@@ -187,12 +191,18 @@ def test_invalid_tunable_parameter_after_initialisation_keeps_the_old_value(nati
                 bad.set(key, x)
             twin.set(inputs)
             if k == 50:
+                saved = bad.fmu.getFMUstate()
                 with pytest.raises(FMICallException) as error:
                     bad.set(parameter, value)
                 assert error.value.status == fmi2Error
-                assert [m for m in bad.messages if "invalid parameter" in m] == [f"bad: invalid parameter: {p}"
-                                                                                 for p in expected]
+                assert_same_messages([m for m in bad.messages if m.startswith("bad: invalid parameter")],
+                                     [f"bad: invalid parameter: {p}" for p in expected])
                 assert bad.fmu.getReal([vr])[0] == old
+                with pytest.raises(FMICallException):
+                    bad.fmu.doStep(currentCommunicationPoint=k * 0.001, communicationStepSize=0.001)
+                assert bad.messages[-1].startswith("bad: fmi2DoStep: instance is in the error state after: ")
+                bad.fmu.setFMUstate(saved)
+                bad.fmu.freeFMUstate(saved)
             got = bad.fmu.getReal([bad.vars[n].valueReference for n in outputs])
             assert got == twin.get(*outputs), f"{name} at k = {k}"
             bad.fmu.doStep(currentCommunicationPoint=k * 0.001, communicationStepSize=0.001)
@@ -212,8 +222,7 @@ def test_sample_period_is_fixed_after_initialisation(native_fmu_dir):
             fmu.set("Ts", 0.002)
         assert any("parameter Ts is fixed" in m for m in fmu.messages)
     finally:
-        fmu.fmu.terminate()
-        fmu.fmu.freeInstance()
+        fmu.fmu.freeInstance()  # in the error state: no fmi2Terminate
 
 
 # ---- (c) Pid2Dof against the Python model ------------------------------------------------------------
@@ -230,7 +239,8 @@ def test_pid2dof_matches_the_python_model_on_random_conjugate_poles(native_fmu_d
         poles=(complex(values["p1_re"], values["p1_im"]), complex(values["p2_re"], values["p2_im"]),
                complex(values["p3_re"], 0.0)),
         Ts_r=values["Ts_r"], Tf=values["Tf"], v_max=values["v_max"], feedback=values["feedback"])
-    ctrl = pid2dof.design(params, 0.001)
+    ts = 0.001
+    ctrl = pid2dof.design(params, ts)
     state = pid2dof.initial_state(ctrl)
     fmu = FmuStepper(native_fmu_dir / "Pid2Dof.fmu", values, "twin")
     names = ("y_ref", "u_ff", "u_fb", "u", "v1", "v2")
@@ -239,15 +249,16 @@ def test_pid2dof_matches_the_python_model_on_random_conjugate_poles(native_fmu_d
         assert fmu.get("Kp", "Ki", "Kd") == [ctrl.gains.Kp, ctrl.gains.Ki, ctrl.gains.Kd]
         for k in range(1500):
             if k % 150 == 0:
-                r, y, h = rng.uniform(0.0, 3.0), rng.uniform(0.0, 3.0), rng.choice([0.001, 0.0005, 0.002])
+                r, y, samples = rng.uniform(0.0, 3.0), rng.uniform(0.0, 3.0), rng.choice([1, 2, 3])
             fmu.set({"r": r, "y": y})
             out = pid2dof.pid2dof_output(ctrl, state, r, y)
             for got, want in zip(fmu.get(*names), (out.y_ref, out.u_ff, out.u_fb, out.u, out.v1, out.v2)):
                 worst = max(worst, abs(got - want) / max(1.0, abs(want)))
-            fmu.step(h)
-            if h != ctrl.dt:
-                ctrl = pid2dof.design(ctrl.params, h)
-            state = pid2dof.pid2dof_update(ctrl, state, out, r, h)
+            fmu.step(samples * ts)  # h = k Ts: k samples with the inputs held
+            for i in range(samples):
+                if i:
+                    out = pid2dof.pid2dof_output(ctrl, state, r, y)
+                state = pid2dof.pid2dof_update(ctrl, state, out, r, ts)
     finally:
         fmu.close()
     assert worst <= 1e-12

@@ -25,6 +25,7 @@ from scipy.integrate import solve_ivp
 from tcpa_fmi.models import arm
 from tcpa_fmi.presets import load_preset
 from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
+from tests.fmus.messages import assert_same_messages
 
 STOP = 5.0
 INTERVAL = 0.01
@@ -131,12 +132,12 @@ def test_invalid_parameter_fails_initialisation_with_the_python_message(native_f
         with pytest.raises(FMICallException) as error:
             fmu.fmu.exitInitializationMode()
         assert error.value.status == fmi2Error
-        assert fmu.messages == _expected_messages(params_class, preset, values)
+        assert_same_messages(fmu.messages, _expected_messages(params_class, preset, values))
     finally:
         fmu.fmu.freeInstance()
 
 
-def test_rate_message_prints_the_preset_inertia_as_python(native_fmu_dir):
+def test_rate_message_names_the_preset_inertia_with_its_value(native_fmu_dir):
     values = {"c": 1e12}
     fmu = LoggedFmu(native_fmu_dir / "ArmDynamics.fmu")
     try:
@@ -144,7 +145,7 @@ def test_rate_message_prints_the_preset_inertia_as_python(native_fmu_dir):
         fmu.fmu.enterInitializationMode()
         with pytest.raises(FMICallException):
             fmu.fmu.exitInitializationMode()
-        assert fmu.messages == _expected_messages(arm.ArmParams, ARM_PRESET, values)
+        assert_same_messages(fmu.messages, _expected_messages(arm.ArmParams, ARM_PRESET, values))
     finally:
         fmu.fmu.freeInstance()
 
@@ -157,8 +158,8 @@ TUNABLE = [("ArmDynamics", "r_p", -0.005, {"f1": 0.6, "f2": 0.1}, ("theta", "ome
 
 @pytest.mark.parametrize("name, parameter, value, inputs, outputs", TUNABLE,
                          ids=[f"{t[0]}-{t[1]}={t[2]!r}" for t in TUNABLE])
-def test_invalid_tunable_parameter_after_initialisation_keeps_the_old_value(native_fmu_dir, name, parameter,
-                                                                            value, inputs, outputs):
+def test_invalid_tunable_parameter_after_initialisation_is_an_error_a_saved_state_recovers(
+        native_fmu_dir, name, parameter, value, inputs, outputs):
     params_class, preset = ((arm.ArmParams, ARM_PRESET) if name == "ArmDynamics"
                             else (arm.ActuatorParams, ACTUATOR_PRESET))
     # FMPy's logger proxy is process-global: the last instance created gets every message, so the
@@ -174,11 +175,17 @@ def test_invalid_tunable_parameter_after_initialisation_keeps_the_old_value(nati
         vrs = [changed.vars[o].valueReference for o in outputs]
         for k in range(600):
             if k == 300:
+                saved = changed.fmu.getFMUstate()
                 with pytest.raises(FMICallException) as error:
                     changed.set(parameter, value)
                 assert error.value.status == fmi2Error
-                assert changed.messages == _expected_messages(params_class, preset, {parameter: value})
+                assert_same_messages(changed.messages, _expected_messages(params_class, preset, {parameter: value}))
                 assert changed.fmu.getReal([changed.vars[parameter].valueReference]) == [preset[parameter]]
+                with pytest.raises(FMICallException):
+                    changed.fmu.doStep(currentCommunicationPoint=untouched.time, communicationStepSize=0.001)
+                assert changed.messages[-1].startswith("bad: fmi2DoStep: instance is in the error state after: ")
+                changed.fmu.setFMUstate(saved)
+                changed.fmu.freeFMUstate(saved)
             a, b = changed.fmu.getReal(vrs), untouched.get(*outputs)
             assert a == b, f"step {k}"
             changed.fmu.doStep(currentCommunicationPoint=untouched.time, communicationStepSize=0.001)
@@ -201,5 +208,4 @@ def test_fixed_parameter_cannot_change_after_initialisation(native_fmu_dir):
         assert fmu.messages == ["bad: parameter theta0 is fixed: it cannot change after initialisation"]
         assert fmu.fmu.getReal([fmu.vars["theta0"].valueReference]) == [ARM_PRESET["theta0"]]
     finally:
-        fmu.fmu.terminate()
-        fmu.fmu.freeInstance()
+        fmu.fmu.freeInstance()  # in the error state: no fmi2Terminate

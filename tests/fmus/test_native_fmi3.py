@@ -237,7 +237,7 @@ def test_invalid_parameter_fails_with_fmi3error_and_the_fmi2_message(native_fmu_
 
 
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
-def test_invalid_tunable_parameter_after_initialisation_is_refused_as_in_fmi2(native_fmu_dir, fmi3_fmu_dir, name):
+def test_invalid_tunable_parameter_after_initialisation_is_an_error_as_in_fmi2(native_fmu_dir, fmi3_fmu_dir, name):
     parameter = next(v.name for v in _real_parameters(name) if v.tunable)
     fmu2, fmu3 = LoggedFmu(native_fmu_dir / f"{name}.fmu"), LoggedFmu3(fmi3_fmu_dir / f"{name}.fmu")
     try:
@@ -253,7 +253,14 @@ def test_invalid_tunable_parameter_after_initialisation_is_refused_as_in_fmi2(na
         assert (error2.value.status, error3.value.status) == (fmi2Error, fmi3Error)
         assert fmu3.messages == fmu2.messages and fmu3.messages
         assert fmu3.get(parameter) == before
-        fmu3.fmu.doStep(0.0, 0.001)  # runs on with the old value
+        with pytest.raises(FMICallException):  # the error state
+            fmu3.fmu.doStep(0.0, 0.001)
+        assert fmu3.messages[-1].startswith("bad: fmi3DoStep: instance is in the error state after: bad: invalid "
+                                            "parameter: ")
+        fmu3.fmu.reset()  # and out of it
+        fmu3.fmu.enterInitializationMode()
+        fmu3.fmu.exitInitializationMode()
+        fmu3.fmu.doStep(0.0, 0.001)
     finally:
         fmu2.fmu.freeInstance()
         fmu3.fmu.freeInstance()
@@ -308,6 +315,12 @@ def test_fmi3_fmu_state_round_trip(fmi3_fmu_dir, name):
 
 def test_fmi3_calls_it_does_not_provide_fail_with_a_message(fmi3_fmu_dir):
     fmu = LoggedFmu3(fmi3_fmu_dir / "TcpaPlant.fmu", "plant")
+
+    def initialised():  # each refusal below is an error: out of the error state by reset
+        fmu.fmu.reset()
+        fmu.fmu.enterInitializationMode()
+        fmu.fmu.exitInitializationMode()
+
     try:
         fmu.fmu.enterInitializationMode()
         fmu.fmu.exitInitializationMode()
@@ -319,20 +332,24 @@ def test_fmi3_calls_it_does_not_provide_fail_with_a_message(fmi3_fmu_dir):
             "fmi3GetOutputDerivatives": lambda: fmu.fmu.getOutputDerivatives([2], [1]),
         }
         for function, call in calls.items():
+            initialised()
             fmu.messages.clear()
             with pytest.raises(FMICallException) as error:
                 call()
             assert error.value.status == fmi3Error, function
             assert len(fmu.messages) == 1 and fmu.messages[0].startswith(f"plant: {function} is not supported"), \
                 fmu.messages
+        initialised()
         fmu.messages.clear()
         with pytest.raises(FMICallException):
             fmu.fmu.getFloat32([0])
         assert fmu.messages == ["plant: fmi3GetFloat32: no variable of this type has value reference 0"]
+        initialised()
         fmu.messages.clear()
         with pytest.raises(FMICallException):
             fmu.fmu.updateDiscreteStates()
         assert fmu.messages == ["plant: fmi3UpdateDiscreteStates must not be called in StepMode"]
+        initialised()
         assert fmu.fmu.getFloat64([fmu.vars["time"].valueReference]) == [0.0]
         fmu.fmu.doStep(0.0, 0.5)
         assert fmu.fmu.getFloat64([fmu.vars["time"].valueReference]) == [0.5]

@@ -20,6 +20,7 @@ from tcpa_fmi.fmu.variables import sample_period_problems
 from tcpa_fmi.models import antagonistic, lab_plant
 from tests.conftest import REPO
 from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
+from tests.fmus.messages import assert_same_messages
 
 TS = 0.001
 
@@ -211,7 +212,7 @@ def test_invalid_parameter_fails_initialisation_with_the_python_message(native_f
             fmu.fmu.exitInitializationMode()
         assert error.value.status == fmi2Error
         logged = [m for m in fmu.messages if "invalid parameter: " in m]
-        assert logged == [f"bad: invalid parameter: {p}" for p in expected]
+        assert_same_messages(logged, [f"bad: invalid parameter: {p}" for p in expected])
     finally:
         fmu.fmu.freeInstance()
 
@@ -222,8 +223,8 @@ TUNED = [("TcpaLabPlant", "Cv", -1.0, {"v": 5.0}, "y_true"),
 
 
 @pytest.mark.parametrize("name, parameter, value, inputs, output", TUNED, ids=[t[0] for t in TUNED])
-def test_invalid_tunable_parameter_is_refused_and_the_fmu_runs_on(native_fmu_dir, name, parameter, value, inputs,
-                                                                    output):
+def test_invalid_tunable_parameter_is_an_error_and_a_saved_state_recovers(native_fmu_dir, name, parameter, value,
+                                                                          inputs, output):
     path = native_fmu_dir / f"{name}.fmu"
     start = {"noise_sigma": 0.002} if name == "AntagonisticMechanics" else {}
     refused, plain = LoggedFmu(path), FmuStepper(path, start, "plain")
@@ -240,16 +241,23 @@ def test_invalid_tunable_parameter_is_refused_and_the_fmu_runs_on(native_fmu_dir
                 refused.set(key, v)
             plain.set(inputs)
             if k == 100:
+                saved = refused.fmu.getFMUstate()
                 with pytest.raises(FMICallException) as error:
                     refused.set(parameter, value)
                 assert error.value.status == fmi2Error
                 assert refused.fmu.getReal([vr[parameter]])[0] == old
+                with pytest.raises(FMICallException):  # the error state
+                    refused.fmu.doStep(currentCommunicationPoint=k * TS, communicationStepSize=TS)
+                assert "bad: fmi2DoStep: instance is in the error state after: bad: invalid parameter: " \
+                    in refused.messages[-1]
+                refused.fmu.setFMUstate(saved)
+                refused.fmu.freeFMUstate(saved)
             trace.append((refused.fmu.getReal([vr[output]])[0], plain.get(output)[0]))
             refused.fmu.doStep(currentCommunicationPoint=k * TS, communicationStepSize=TS)
             plain.step(TS)
         expected = _python_problems(name, {parameter: value})
-        assert [m for m in refused.messages if "invalid parameter" in m] == [f"bad: invalid parameter: {p}"
-                                                                             for p in expected]
+        assert_same_messages([m for m in refused.messages if m.startswith("bad: invalid parameter")],
+                             [f"bad: invalid parameter: {p}" for p in expected])
         assert all(a == b for a, b in trace) and trace[-1][0] != trace[0][0]
     finally:
         refused.fmu.terminate()
