@@ -19,15 +19,9 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[4] = {"b0_fy", "a1_fy", "a0_fy", "noise_sigma"};
+    const char *const names[4] = {"b0_fy", "a1_fy", "a0_fy", "noise_sigma"};
     const double values[4] = {v->b0_fy, v->a1_fy, v->a0_fy, v->noise_sigma};
-    int i, problems = tcpa_sample_period_problems(inst, v->Ts), found = 0;
-    for (i = 0; i < 4; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            found++;
-        }
-    }
+    int problems = tcpa_sample_period_problems(inst, v->Ts), found = tcpa_not_finite_problems(inst, names, values, 4);
     if (v->elements != 1 && v->elements != 2) {
         tcpa_invalid_parameter(inst, "elements = %d must be 1 (single actuator) or 2 (antagonistic pair)",
                                v->elements);
@@ -70,51 +64,31 @@ static void sample_noise(Instance *inst, double t) {
     while (tcpa_clock_take_due(&inst->core.samples, VARS(inst)->Ts, t)) DATA(inst)->noise = sensor_noise(inst);
 }
 
-static void publish_states(Instance *inst) {
-    VARS(inst)->x1 = DATA(inst)->g.x[0];
-    VARS(inst)->x2 = DATA(inst)->g.x[1];
-}
-
 void model_restart(Instance *inst) {
     tcpa_lti_block_rest(&DATA(inst)->g, 0.0);
     tcpa_noise_seed(&DATA(inst)->rng, VARS(inst)->seed);
     DATA(inst)->noise = sensor_noise(inst); /* sample 0 */
-    publish_states(inst);
 }
 
 void model_outputs(Instance *inst) {
     Variables *v = VARS(inst);
     v->y_true = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
     v->y = v->y_true + DATA(inst)->noise;
-    publish_states(inst);
 }
 
-/* antagonistic.net_force */
-static double net_force(const Variables *v) {
+/* the net force (antagonistic.net_force) */
+static double block_input(Instance *inst) {
+    const Variables *v = VARS(inst);
     return v->elements == 2 ? v->f1 - v->f2 + v->f_load : v->f1 + v->f_load;
 }
 
 int model_advance(Instance *inst, double t, double h) {
-    if (tcpa_lti_block_advance(inst, &DATA(inst)->g, h, net_force(VARS(inst)))) return 1;
+    if (tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst))) return 1;
     sample_noise(inst, t + h);
     return 0;
 }
 
-void model_get_states(Instance *inst, double *x) { tcpa_lti_block_get_states(&DATA(inst)->g, x); }
-
-void model_set_states(Instance *inst, const double *x) {
-    tcpa_lti_block_set_states(&DATA(inst)->g, x);
-    publish_states(inst);
-}
-
-void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
-    tcpa_lti_block_derivatives(&DATA(inst)->g, net_force(v), dx);
-    v->der_x1 = dx[0];
-    v->der_x2 = dx[1];
-}
-
-TCPA_NO_EVENT_INDICATORS
+TCPA_LTI_BLOCK_STATES
 
 /* A continuous plant: any h in CS; its sensor's samples are time events in ME. */
 double model_sample_period(Instance *inst) {

@@ -23,40 +23,24 @@ int model_configure(Instance *inst) {
             problems++;
         }
     }
-    if (problems) return problems;
-    tcpa_lti_block_configure(&DATA(inst)->g, num, 1, den, 2);
-    return 0;
+    if (!problems) tcpa_lti_block_configure(&DATA(inst)->g, num, 1, den, 2);
+    return problems;
 }
 
-void model_restart(Instance *inst) {
-    tcpa_lti_block_rest(&DATA(inst)->g, 0.0);
-    VARS(inst)->x1 = 0.0;
-}
+/* p = v^2: the heating power */
+static double block_input(Instance *inst) { return VARS(inst)->v * VARS(inst)->v; }
+
+void model_restart(Instance *inst) { tcpa_lti_block_rest(&DATA(inst)->g, 0.0); }
 
 void model_outputs(Instance *inst) {
-    Variables *v = VARS(inst);
-    v->p = v->v * v->v;
-    v->f = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
-    v->x1 = DATA(inst)->g.x[0];
+    VARS(inst)->p = block_input(inst);
+    VARS(inst)->f = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
 }
 
 int model_advance(Instance *inst, double t, double h) {
     (void)t;
-    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, VARS(inst)->p);
+    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst));
 }
 
-void model_get_states(Instance *inst, double *x) { tcpa_lti_block_get_states(&DATA(inst)->g, x); }
-
-void model_set_states(Instance *inst, const double *x) {
-    tcpa_lti_block_set_states(&DATA(inst)->g, x);
-    VARS(inst)->x1 = x[0];
-}
-
-void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
-    tcpa_lti_block_derivatives(&DATA(inst)->g, v->v * v->v, dx);
-    v->der_x1 = dx[0];
-}
-
-TCPA_NO_EVENT_INDICATORS
+TCPA_LTI_BLOCK_STATES
 TCPA_CONTINUOUS_MODEL

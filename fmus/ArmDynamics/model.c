@@ -79,16 +79,9 @@ int model_configure(Instance *inst) {
     return 0;
 }
 
-static void publish_states(Instance *inst) {
-    Variables *v = VARS(inst);
-    v->x_theta = DATA(inst)->theta;
-    v->x_omega = DATA(inst)->omega;
-}
-
 void model_restart(Instance *inst) {
     DATA(inst)->theta = VARS(inst)->theta0;
     DATA(inst)->omega = 0.0;
-    publish_states(inst);
 }
 
 void model_outputs(Instance *inst) {
@@ -98,7 +91,6 @@ void model_outputs(Instance *inst) {
     v->omega = s->omega;
     v->y1 = s->r_p * 1000.0 * v->theta; /* arm.displacements */
     v->y2 = -v->y1;
-    publish_states(inst);
 }
 
 /* arm.acceleration: theta'' [rad/s^2] */
@@ -148,16 +140,13 @@ void model_get_states(Instance *inst, double *x) {
 void model_set_states(Instance *inst, const double *x) {
     DATA(inst)->theta = x[0];
     DATA(inst)->omega = x[1];
-    publish_states(inst);
 }
 
 void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
+    const Variables *v = VARS(inst);
     const ModelData *s = DATA(inst);
     dx[0] = s->omega;
     dx[1] = acceleration(s, s->theta, s->omega, v->f1, v->f2);
-    v->der_x_theta = dx[0];
-    v->der_x_omega = dx[1];
 }
 
 TCPA_NO_EVENT_INDICATORS

@@ -14,15 +14,9 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[6] = {"b0_vy", "a1_vy", "a0_vy", "b0_fy", "a1_fy", "a0_fy"};
+    const char *const names[6] = {"b0_vy", "a1_vy", "a0_vy", "b0_fy", "a1_fy", "a0_fy"};
     const double values[6] = {v->b0_vy, v->a1_vy, v->a0_vy, v->b0_fy, v->a1_fy, v->a0_fy};
-    int i, problems = 0;
-    for (i = 0; i < 6; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            problems++;
-        }
-    }
+    int problems = tcpa_not_finite_problems(inst, names, values, 6);
     if (problems) return problems;
     if (v->b0_vy == 0.0) {
         tcpa_invalid_parameter(inst, "b0_vy = 0: the model has no input");
@@ -46,48 +40,24 @@ int model_configure(Instance *inst) {
                                "for G_VF to be minimum phase", TCPA_NUMBER(v->a1_fy), TCPA_NUMBER(v->a0_fy));
         problems++;
     }
-    if (problems) return problems;
-    {
+    if (!problems) {
         const double g = v->b0_vy / v->b0_fy; /* ForceParams.numerator */
         const double num[3] = {g, g * v->a1_fy, g * v->a0_fy}, den[3] = {1.0, v->a1_vy, v->a0_vy};
         tcpa_lti_block_configure(&DATA(inst)->g, num, 3, den, 3);
     }
-    return 0;
+    return problems;
 }
 
-static void publish_states(Instance *inst) {
-    VARS(inst)->x1 = DATA(inst)->g.x[0];
-    VARS(inst)->x2 = DATA(inst)->g.x[1];
-}
+static double block_input(Instance *inst) { return VARS(inst)->v; }
 
-void model_restart(Instance *inst) {
-    tcpa_lti_block_rest(&DATA(inst)->g, 0.0);
-    publish_states(inst);
-}
+void model_restart(Instance *inst) { tcpa_lti_block_rest(&DATA(inst)->g, 0.0); }
 
-void model_outputs(Instance *inst) {
-    VARS(inst)->f = tcpa_lti_block_output(&DATA(inst)->g, VARS(inst)->v);
-    publish_states(inst);
-}
+void model_outputs(Instance *inst) { VARS(inst)->f = tcpa_lti_block_output(&DATA(inst)->g, block_input(inst)); }
 
 int model_advance(Instance *inst, double t, double h) {
     (void)t;
-    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, VARS(inst)->v);
+    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst));
 }
 
-void model_get_states(Instance *inst, double *x) { tcpa_lti_block_get_states(&DATA(inst)->g, x); }
-
-void model_set_states(Instance *inst, const double *x) {
-    tcpa_lti_block_set_states(&DATA(inst)->g, x);
-    publish_states(inst);
-}
-
-void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
-    tcpa_lti_block_derivatives(&DATA(inst)->g, v->v, dx);
-    v->der_x1 = dx[0];
-    v->der_x2 = dx[1];
-}
-
-TCPA_NO_EVENT_INDICATORS
+TCPA_LTI_BLOCK_STATES
 TCPA_CONTINUOUS_MODEL

@@ -123,14 +123,6 @@ static long long substeps(const Variables *v, double dt) {
     return n > 1.0 ? (long long)n : 1;
 }
 
-static void publish(Instance *inst) {
-    Variables *v = VARS(inst);
-    const ModelData *s = DATA(inst);
-    v->x_dT = s->dT;
-    v->x_y = s->y;
-    v->x_y_dot = s->w;
-}
-
 void model_restart(Instance *inst) {
     ModelData *s = DATA(inst);
     const Variables *v = VARS(inst);
@@ -140,7 +132,6 @@ void model_restart(Instance *inst) {
     s->w = 0.0;
     s->noise = tcpa_noise_gauss(&s->rng, v->sigma);  /* initial_state draws the first sample */
     s->contact = 0;
-    publish(inst);
 }
 
 void model_outputs(Instance *inst) {
@@ -151,7 +142,6 @@ void model_outputs(Instance *inst) {
     v->T = v->T_amb + s->dT;
     v->dT = s->dT;
     v->y_dot = s->w;
-    publish(inst);
 }
 
 /* The noise samples due at t. */
@@ -253,7 +243,6 @@ void model_set_states(Instance *inst, const double *x) {
     s->dT = x[0];
     s->y = x[1];
     s->w = x[2];
-    publish(inst);
 }
 
 /* Acceleration [%/s^2] of the coil held at y_max at rest: > 0 presses it solid, < 0 pulls it free. */
@@ -263,7 +252,7 @@ static double contact_acceleration(Instance *inst) {
 }
 
 void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
+    const Variables *v = VARS(inst);
     const ModelData *s = DATA(inst);
     const Rates r = rates(v);
     dx[0] = f_T(&r, s->dT);
@@ -274,9 +263,6 @@ void model_derivatives(Instance *inst, double *dx) {
         dx[1] = s->w;
         dx[2] = f_w(&r, s->dT, s->y, s->w);
     }
-    v->der_x_dT = dx[0];
-    v->der_x_y = dx[1];
-    v->der_x_y_dot = dx[2];
 }
 
 void model_event_indicators(Instance *inst, double *z) {
@@ -296,7 +282,6 @@ double model_event(Instance *inst) {
         if (s->w > 0.0) s->w = 0.0;
         if (s->w == 0.0 && contact_acceleration(inst) > 0.0) s->contact = 1;
     }
-    publish(inst);
     return tcpa_clock_next(&inst->core.samples, v->Ts);
 }
 

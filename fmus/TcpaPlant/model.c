@@ -13,22 +13,17 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[7] = {"a0", "a1", "a2", "b0", "b1", "b2", "y0"};
+    const char *const names[7] = {"a0", "a1", "a2", "b0", "b1", "b2", "y0"};
     const double values[7] = {v->a0, v->a1, v->a2, v->b0, v->b1, v->b2, v->y0};
     const double b[3] = {v->b2, v->b1, v->b0}, a[3] = {v->a2, v->a1, v->a0};
     double num[3], den[4] = {1.0};
-    int i, problems = 0, all_zero = 1;
+    int i, problems, all_zero = 1;
     const int n = v->order;
     if (n < 1 || n > 3) {
         tcpa_invalid_parameter(inst, "order = %d must be 1, 2 or 3", n);
         return 1;
     }
-    for (i = 0; i < 7; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            problems++;
-        }
-    }
+    problems = tcpa_not_finite_problems(inst, names, values, 7);
     if (problems) return problems;
     for (i = 0; i < n; i++) {
         num[i] = b[3 - n + i];
@@ -48,45 +43,23 @@ int model_configure(Instance *inst) {
     return 0;
 }
 
-static void publish_states(Instance *inst) {
-    Variables *v = VARS(inst);
-    v->x1 = DATA(inst)->g.x[0];
-    v->x2 = DATA(inst)->g.x[1];
-    v->x3 = DATA(inst)->g.x[2];
-}
+/* u = v^2 + d: the heating power and the disturbance */
+static double block_input(Instance *inst) { return VARS(inst)->v * VARS(inst)->v + VARS(inst)->d; }
 
 void model_restart(Instance *inst) {
     const Variables *v = VARS(inst);
     tcpa_lti_block_rest(&DATA(inst)->g, v->y0 != 0.0 ? v->y0 / (v->b0 / v->a0) : 0.0); /* y0 / dc_gain */
-    publish_states(inst);
 }
 
 void model_outputs(Instance *inst) {
-    Variables *v = VARS(inst);
-    v->u = v->v * v->v + v->d;
-    v->y = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
-    publish_states(inst);
+    VARS(inst)->u = block_input(inst);
+    VARS(inst)->y = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
 }
 
 int model_advance(Instance *inst, double t, double h) {
     (void)t;
-    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, VARS(inst)->u);
+    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst));
 }
 
-void model_get_states(Instance *inst, double *x) { tcpa_lti_block_get_states(&DATA(inst)->g, x); }
-
-void model_set_states(Instance *inst, const double *x) {
-    tcpa_lti_block_set_states(&DATA(inst)->g, x);
-    publish_states(inst);
-}
-
-void model_derivatives(Instance *inst, double *dx) {
-    Variables *v = VARS(inst);
-    tcpa_lti_block_derivatives(&DATA(inst)->g, v->v * v->v + v->d, dx);
-    v->der_x1 = dx[0];
-    v->der_x2 = dx[1];
-    v->der_x3 = dx[2];
-}
-
-TCPA_NO_EVENT_INDICATORS
+TCPA_LTI_BLOCK_STATES
 TCPA_CONTINUOUS_MODEL

@@ -55,6 +55,16 @@ void tcpa_invalid_parameter(Instance *inst, const char *format, ...) {
     tcpa_log_error(inst, "%s: invalid parameter: %s", inst->name, text);
 }
 
+int tcpa_not_finite_problems(Instance *inst, const char *const names[], const double values[], int n) {
+    int i, found = 0;
+    for (i = 0; i < n; i++) {
+        if (isfinite(values[i])) continue;
+        tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
+        found++;
+    }
+    return found;
+}
+
 int tcpa_allowed(Instance *inst, const char *function, int modes) {
     if (!inst) return 0;
     if (modes & MODE_MASK(inst->mode)) return 1;
@@ -92,11 +102,25 @@ static int valid_vr(Instance *inst, const char *function, uint32_t vr, TcpaType 
     return 0;
 }
 
+/* The continuous states (and derivatives) into their variables x.. (der(x..)), VR_FIRST_STATE on. */
+static void publish(Instance *inst, const double *values, int first) {
+    int i;
+    for (i = 0; i < N_STATES; i++) *(double *)field(inst, (uint32_t)(first + i)) = values[i];
+}
+
+static void publish_states(Instance *inst) {
+    double x[N_STATES > 0 ? N_STATES : 1];
+    if (N_STATES == 0) return;
+    model_get_states(inst, x);
+    publish(inst, x, VR_FIRST_STATE);
+}
+
 static TcpaStatus refresh_outputs(Instance *inst) {
     int i;
     if (!inst->core.outputs_stale) return TCPA_OK;
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
+    publish_states(inst);
     inst->core.outputs_stale = 0;
     for (i = 0; i < TCPA_N_VARIABLES; i++) {
         const TcpaVariable *v = &TCPA_VARIABLES[i];
@@ -122,6 +146,7 @@ static void initial_outputs(Instance *inst) {
     if (model_configure(inst) == 0) {
         model_restart(inst);
         model_outputs(inst);
+        publish_states(inst);
     } else {
         memcpy(inst->model, saved, MODEL_STATE_SIZE);
     }
@@ -263,6 +288,7 @@ TcpaStatus tcpa_exit_initialization(Instance *inst) {
     tcpa_clock_start(&inst->core.samples, inst->core.time);
     model_restart(inst);
     model_outputs(inst);
+    publish_states(inst);
     inst->core.outputs_stale = 0;
     inst->core.next_event = inst->core.time; /* ME: the initial event samples the discrete blocks */
     inst->mode = inst->is_me ? MODE_EVENT : MODE_STEP;
@@ -353,6 +379,7 @@ TcpaStatus tcpa_set_states(Instance *inst, const char *function, const double x[
         }
     }
     if (nx > 0) model_set_states(inst, x);
+    publish_states(inst);
     inst->core.outputs_stale = 1;
     return TCPA_OK;
 }
@@ -384,6 +411,7 @@ TcpaStatus tcpa_get_derivatives(Instance *inst, const char *function, double dx[
     }
     if (nx == 0) return TCPA_OK;
     model_derivatives(inst, dx);
+    publish(inst, dx, VR_FIRST_STATE + N_STATES);
     for (i = 0; i < nx; i++) {
         if (!isfinite(dx[i])) {
             tcpa_log_error(inst, "%s: derivative %u = %s is not finite at t = %s", inst->name, (unsigned)i,

@@ -24,4 +24,14 @@ void tcpa_lti_block_derivatives(const TcpaLtiBlock *block, double u, double *dx)
 void tcpa_lti_block_get_states(const TcpaLtiBlock *block, double *x);
 void tcpa_lti_block_set_states(TcpaLtiBlock *block, const double *x);
 
+/* The ME state hooks of a model whose continuous states are those of the block DATA(inst)->g, driven by
+ * block_input(inst) (a function model.c defines before; model_advance uses it too). */
+#define TCPA_LTI_BLOCK_STATES \
+    void model_get_states(Instance *inst, double *x) { tcpa_lti_block_get_states(&DATA(inst)->g, x); } \
+    void model_set_states(Instance *inst, const double *x) { tcpa_lti_block_set_states(&DATA(inst)->g, x); } \
+    void model_derivatives(Instance *inst, double *dx) { \
+        tcpa_lti_block_derivatives(&DATA(inst)->g, block_input(inst), dx); \
+    } \
+    TCPA_NO_EVENT_INDICATORS
+
 #endif

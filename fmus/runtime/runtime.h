@@ -88,7 +88,9 @@ int model_advance(Instance *inst, double t, double h);
 double model_sample_period(Instance *inst);
 
 /* Model exchange (N_STATES may be 0: then only the event hooks matter, the four below come from
- * TCPA_NO_CONTINUOUS_STATES; a model with states but no event indicators uses TCPA_NO_EVENT_INDICATORS). */
+ * TCPA_NO_CONTINUOUS_STATES; a model with states but no event indicators uses TCPA_NO_EVENT_INDICATORS).
+ * The runtime copies the states (model_get_states) into their variables after every change and the
+ * derivatives into der(..) after model_derivatives: model.c does not publish them. */
 void model_get_states(Instance *inst, double *x);
 void model_set_states(Instance *inst, const double *x);
 void model_derivatives(Instance *inst, double *dx);
@@ -132,6 +134,8 @@ void tcpa_log_error(Instance *inst, const char *format, ...);
 void tcpa_log_info(Instance *inst, const char *format, ...);
 /* Logs "invalid parameter: <text>" with status error (text formatted as printf). */
 void tcpa_invalid_parameter(Instance *inst, const char *format, ...);
+/* "<name> = <value> must be finite" for each of the n values that is not; returns their number. */
+int tcpa_not_finite_problems(Instance *inst, const char *const names[], const double values[], int n);
 /* A discrete block's sample at inst->core.time (TCPA_DISCRETE_BLOCK); returns the next sample time [s]. */
 double tcpa_sample_event(Instance *inst);
 

@@ -5,7 +5,8 @@ of an FMU's interface.  From it this module generates
 
 - ``model_interface.h``: the ``Variables`` struct (one field per variable, in
   value-reference order), ``VR_<name>`` value references, ``N_STATES``,
-  ``N_EVENT_INDICATORS``, ``MODEL_IDENTIFIER`` and ``MODEL_GUID``;
+  ``N_EVENT_INDICATORS``, ``VR_FIRST_STATE`` (where the states and their
+  derivatives start), ``MODEL_IDENTIFIER`` and ``MODEL_GUID``;
 - ``model_interface.c``: the variable table the runtime dispatches on
   (type, causality, tunability, offset) and the start values;
 - ``modelDescription.xml`` with both ``<ModelExchange>`` and ``<CoSimulation>``:
@@ -119,6 +120,7 @@ def interface_header(fmu: NativeInterface) -> str:
         f'#define MODEL_GUID "{fmu.guid}"',
         f"#define N_STATES {len(fmu.continuous_states)}",
         f"#define N_EVENT_INDICATORS {fmu.event_indicators}",
+        f"#define VR_FIRST_STATE {len(fmu.variables)} /* the N_STATES states, then their N_STATES derivatives */",
         f"#define TCPA_STRING_SIZE {STRING_SIZE}",
         "",
         "typedef struct {",
