@@ -22,19 +22,14 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *finite_names[10] = {"J", "m", "l", "c", "g", "r_p", "m_a", "d", "k", "theta0"};
+    const char *const finite_names[10] = {"J", "m", "l", "c", "g", "r_p", "m_a", "d", "k", "theta0"};
     const double finite_values[10] = {v->J, v->m, v->l, v->c, v->g, v->r_p, v->m_a, v->d, v->k, v->theta0};
-    const char *nonneg_names[8] = {"J", "m", "l", "c", "g", "m_a", "d", "k"};
+    const char *const nonneg_names[8] = {"J", "m", "l", "c", "g", "m_a", "d", "k"};
     const double nonneg_values[8] = {v->J, v->m, v->l, v->c, v->g, v->m_a, v->d, v->k};
     ModelData *s = DATA(inst);
     double inertia, damping, stiffness, gravity_torque, rate;
     int i, problems = 0;
-    for (i = 0; i < 10; i++) {
-        if (!isfinite(finite_values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", finite_names[i], TCPA_NUMBER(finite_values[i]));
-            problems++;
-        }
-    }
+    problems += tcpa_not_finite_problems(inst, finite_names, finite_values, 10);
     if (problems) return problems;
     for (i = 0; i < 8; i++) {
         if (nonneg_values[i] < 0) {

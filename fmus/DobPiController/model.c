@@ -31,17 +31,12 @@ static int discretize(Instance *inst, ModelData *data, double ts) {
 /* tcpa_fmi.controllers.dob.DobParams.problems(Ts), then the discretisation for Ts */
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[3] = {"a", "b", "Tc"};
+    const char *const names[3] = {"a", "b", "Tc"};
     const double values[3] = {v->a, v->b, v->Tc};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
-    int i, found = 0;
+    int found = 0;
     ModelData next;
-    for (i = 0; i < 3; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            found++;
-        }
-    }
+    found += tcpa_not_finite_problems(inst, names, values, 3);
     if (!found) {
         if (v->b <= 0.0) {
             tcpa_invalid_parameter(inst, "b = %s must be > 0: the nominal model G = b/(s + a) needs a positive gain",

@@ -59,17 +59,12 @@ static int discretize(Instance *inst, ModelData *data, double ts) {
 /* tcpa_fmi.controllers.imc.ImcParams.problems, then the discretisation for Ts */
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[7] = {"lambda", "a0", "a1", "a2", "b0", "u_min", "u_max"};
+    const char *const names[7] = {"lambda", "a0", "a1", "a2", "b0", "u_min", "u_max"};
     const double values[7] = {v->lambda, v->a0, v->a1, v->a2, v->b0, v->u_min, v->u_max};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
-    int i, found = 0;
+    int found = 0;
     ModelData next;
-    for (i = 0; i < 7; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            found++;
-        }
-    }
+    found += tcpa_not_finite_problems(inst, names, values, 7);
     if (found) return sample + found;
     if (v->lambda <= 0.0) {
         tcpa_invalid_parameter(inst, "lambda = %s must be > 0 (time constant of F = 1/(lambda s + 1)^3)",

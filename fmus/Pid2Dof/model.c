@@ -101,19 +101,14 @@ static void poles_of(const Variables *v, Complex p[3]) {
 
 /* OpenLoopModel.problems + pole_placement.pole_problems, logged; returns their number. */
 static int design_problems(Instance *inst, const Variables *v) {
-    const char *names[3] = {"b0", "a1", "a0"};
+    const char *const names[3] = {"b0", "a1", "a0"};
     const double values[3] = {v->b0, v->a1, v->a0};
     const double tol = 1e-9;
     char text[96];
     Complex p[3];
     int remaining[3] = {0, 1, 2};
     int i, n_bad = 0, n_remaining = 3, found = 0;
-    for (i = 0; i < 3; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            found++;
-        }
-    }
+    found += tcpa_not_finite_problems(inst, names, values, 3);
     if (!found && v->b0 == 0.0) {
         tcpa_invalid_parameter(inst, "b0 = 0: the model has no input, the gains divide by b0");
         found++;
@@ -206,7 +201,7 @@ static void publish_gains(Instance *inst) {
 
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
-    const char *names[3] = {"Ts_r", "Tf", "v_max"};
+    const char *const names[3] = {"Ts_r", "Tf", "v_max"};
     const double values[3] = {v->Ts_r, v->Tf, v->v_max};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
     Design d;

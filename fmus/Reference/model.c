@@ -56,7 +56,7 @@ static double schedule(Instance *inst, int scheduled);
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
     ModelData *s = DATA(inst);
-    const char *names[10] = {"offset", "amplitude", "start_time", "period", "duty",
+    const char *const names[10] = {"offset", "amplitude", "start_time", "period", "duty",
                              "frequency", "phase", "amplitude2", "frequency2", "hold"};
     const double values[10] = {v->offset, v->amplitude, v->start_time, v->period, v->duty,
                                v->frequency, v->phase, v->amplitude2, v->frequency2, v->hold};
@@ -68,12 +68,7 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "kind = '%s' must be one of step, pulse, sine, composite, multistep", v->kind);
         found++;
     }
-    for (i = 0; i < 10; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            found++;
-        }
-    }
+    found += tcpa_not_finite_problems(inst, names, values, 10);
     if (found) return found;
     if (kind == KIND_PULSE) {
         if (v->period <= 0.0) {

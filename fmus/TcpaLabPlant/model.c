@@ -71,18 +71,13 @@ static int rate_problems(Instance *inst) {
 int model_configure(Instance *inst) {
     const Variables *v = VARS(inst);
     /* LabPlantParams._POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb") */
-    const char *names[14] = {"Cv", "R0", "Sc", "m", "k", "c", "y_max", "h0", "h_nat", "h_wind", "d", "sigma",
+    const char *const names[14] = {"Cv", "R0", "Sc", "m", "k", "c", "y_max", "h0", "h_nat", "h_wind", "d", "sigma",
                              "alpha_R", "T_amb"};
     const double values[14] = {v->Cv, v->R0, v->Sc, v->m, v->k, v->c, v->y_max, v->h0, v->h_nat, v->h_wind,
                                v->d, v->sigma, v->alpha_R, v->T_amb};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
     int i, problems = 0, not_finite = 0;
-    for (i = 0; i < 14; i++) {
-        if (!isfinite(values[i])) {
-            tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-            not_finite++;
-        }
-    }
+    not_finite += tcpa_not_finite_problems(inst, names, values, 14);
     if (not_finite) return sample + not_finite;
     for (i = 0; i < 7; i++) {
         if (values[i] <= 0) {
