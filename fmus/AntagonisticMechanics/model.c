@@ -32,15 +32,7 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "b0_fy = 0: the model has no input");
         problems++;
     }
-    if (v->a1_fy <= 0.0) {
-        tcpa_invalid_parameter(inst, "a1_fy = %s must be > 0 (a stable, damped model)", TCPA_NUMBER(v->a1_fy));
-        problems++;
-    }
-    if (v->a0_fy <= 0.0) {
-        tcpa_invalid_parameter(inst, "a0_fy = %s must be > 0 (a stable model with a static gain)",
-                               TCPA_NUMBER(v->a0_fy));
-        problems++;
-    }
+    problems += tcpa_damped_problems(inst, "a1_fy", v->a1_fy, "a0_fy", v->a0_fy);
     if (v->noise_sigma < 0.0) {
         tcpa_invalid_parameter(inst, "noise_sigma = %s must be >= 0", TCPA_NUMBER(v->noise_sigma));
         problems++;
@@ -91,10 +83,7 @@ int model_advance(Instance *inst, double t, double h) {
 TCPA_LTI_BLOCK_STATES
 
 /* A continuous plant: any h in CS; its sensor's samples are time events in ME. */
-double model_sample_period(Instance *inst) {
-    (void)inst;
-    return 0.0;
-}
+TCPA_ANY_STEP
 
 double model_event(Instance *inst) {
     sample_noise(inst, inst->core.time);

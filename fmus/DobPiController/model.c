@@ -5,6 +5,7 @@
 #include <math.h>
 
 #include "controllers.h"
+#include "lti_block.h"
 #include "runtime.h"
 
 typedef struct {
@@ -21,11 +22,8 @@ static int discretize(Instance *inst, ModelData *data, double ts) {
     const Variables *v = VARS(inst);
     const double num_qg[2] = {1.0, v->a}, den_qg[2] = {v->b * v->Tc, v->b};
     const double num_q[1] = {1.0}, den_q[2] = {v->Tc, 1.0};
-    int status = tcpa_zoh_discretize(&data->q_ginv, num_qg, 2, den_qg, 2, ts);
-    if (status == 0) status = tcpa_zoh_discretize(&data->q, num_q, 1, den_q, 2, ts);
-    if (status == 0) return 0;
-    tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
-    return 1;
+    return tcpa_discretize(inst, &data->q_ginv, num_qg, 2, den_qg, 2, ts) ||
+           tcpa_discretize(inst, &data->q, num_q, 1, den_q, 2, ts);
 }
 
 /* tcpa_fmi.controllers.dob.DobParams.problems(Ts), then the discretisation for Ts */

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "controllers.h"
+#include "lti_block.h"
 #include "runtime.h"
 
 typedef struct {
@@ -47,13 +48,10 @@ static int discretize(Instance *inst, ModelData *data, double ts) {
     const double plant_num[1] = {v->b0}, plant_den[4] = {1.0, v->a2, v->a1, v->a0};
     const double f_den[4] = {(lam * lam) * lam, lam * lam + (2.0 * lam) * lam, 2.0 * lam + lam, 1.0};
     double c_den[4];
-    int i, status;
+    int i;
     for (i = 0; i < 4; i++) c_den[i] = v->b0 * f_den[i];
-    status = tcpa_zoh_discretize(&data->g_c, plant_den, 4, c_den, 4, ts);
-    if (status == 0) status = tcpa_zoh_discretize(&data->g_d, plant_num, 1, plant_den, 4, ts);
-    if (status == 0) return 0;
-    tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
-    return 1;
+    return tcpa_discretize(inst, &data->g_c, plant_den, 4, c_den, 4, ts) ||
+           tcpa_discretize(inst, &data->g_d, plant_num, 1, plant_den, 4, ts);
 }
 
 /* tcpa_fmi.controllers.imc.ImcParams.problems, then the discretisation for Ts */

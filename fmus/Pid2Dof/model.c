@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "controllers.h"
+#include "lti_block.h"
 #include "runtime.h"
 
 typedef struct {
@@ -38,21 +39,13 @@ static const char *label(char *buf, size_t size, int i, Complex p) {
     return buf;
 }
 
-/* tcpa_fmi.models.lti.zoh_discretize; on failure logs the message Python raises. */
-static int zoh(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den, double dt) {
-    int status = tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt);
-    if (status == 0) return 0;
-    tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
-    return 1;
-}
-
 /* pid2dof.step_average_discretize: ZOH state update, output = mean of the continuous output over the step. */
 static int step_average(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den,
                         double dt) {
     double a[TCPA_MAX_ORDER][TCPA_MAX_ORDER], b[TCPA_MAX_ORDER], d, acc;
     double block[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX], e[TCPA_MAX_MATRIX * TCPA_MAX_MATRIX];
     int n, size, i, j, k, status;
-    if (zoh(inst, sys, num, n_num, den, n_den, dt)) return 1;
+    if (tcpa_discretize(inst, sys, num, n_num, den, n_den, dt)) return 1;
     while (n_num > 1 && num[0] == 0.0) {
         num++;
         n_num--;
@@ -185,9 +178,9 @@ static int design(Instance *inst, const Variables *v, double dt, Design *out) {
     d_num[1] = 0.0;
     d_den[0] = v->Tf;
     d_den[1] = 1.0;
-    if (zoh(inst, &d.ref, gr_num, 1, gr_den, 3, dt)) return 1;
+    if (tcpa_discretize(inst, &d.ref, gr_num, 1, gr_den, 3, dt)) return 1;
     if (step_average(inst, &d.ff, ff_num, 3, ff_den, 3, dt)) return 1;
-    if (zoh(inst, &d.deriv, d_num, 2, d_den, 2, dt)) return 1;
+    if (tcpa_discretize(inst, &d.deriv, d_num, 2, d_den, 2, dt)) return 1;
     *out = d;
     return 0;
 }

@@ -213,10 +213,7 @@ int model_advance(Instance *inst, double t, double h) {
 TCPA_NO_CONTINUOUS_STATES
 
 /* A function of time, not a sampled block: any communication step. */
-double model_sample_period(Instance *inst) {
-    (void)inst;
-    return 0.0;
-}
+TCPA_ANY_STEP
 
 double model_event(Instance *inst) {
     const ModelData *s = DATA(inst);

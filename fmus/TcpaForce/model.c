@@ -22,15 +22,7 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "b0_vy = 0: the model has no input");
         problems++;
     }
-    if (v->a1_vy <= 0.0) {
-        tcpa_invalid_parameter(inst, "a1_vy = %s must be > 0 (a stable, damped model)", TCPA_NUMBER(v->a1_vy));
-        problems++;
-    }
-    if (v->a0_vy <= 0.0) {
-        tcpa_invalid_parameter(inst, "a0_vy = %s must be > 0 (a stable model with a static gain)",
-                               TCPA_NUMBER(v->a0_vy));
-        problems++;
-    }
+    problems += tcpa_damped_problems(inst, "a1_vy", v->a1_vy, "a0_vy", v->a0_vy);
     if (v->b0_fy == 0.0) {
         tcpa_invalid_parameter(inst, "b0_fy = 0: G_FY has no input and G_VF = G_VY/G_FY is undefined");
         problems++;
@@ -54,10 +46,4 @@ void model_restart(Instance *inst) { tcpa_lti_block_rest(&DATA(inst)->g, 0.0); }
 
 void model_outputs(Instance *inst) { VARS(inst)->f = tcpa_lti_block_output(&DATA(inst)->g, block_input(inst)); }
 
-int model_advance(Instance *inst, double t, double h) {
-    (void)t;
-    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst));
-}
-
-TCPA_LTI_BLOCK_STATES
-TCPA_CONTINUOUS_MODEL
+TCPA_LTI_MODEL

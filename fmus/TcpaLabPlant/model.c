@@ -283,7 +283,4 @@ double model_event(Instance *inst) {
 void model_me_outputs(Instance *inst) { model_outputs(inst); }
 
 /* A continuous plant: any h in CS; its sensor's samples are time events in ME. */
-double model_sample_period(Instance *inst) {
-    (void)inst;
-    return 0.0;
-}
+TCPA_ANY_STEP

@@ -56,10 +56,4 @@ void model_outputs(Instance *inst) {
     VARS(inst)->y = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
 }
 
-int model_advance(Instance *inst, double t, double h) {
-    (void)t;
-    return tcpa_lti_block_advance(inst, &DATA(inst)->g, h, block_input(inst));
-}
-
-TCPA_LTI_BLOCK_STATES
-TCPA_CONTINUOUS_MODEL
+TCPA_LTI_MODEL

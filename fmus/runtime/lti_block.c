@@ -3,6 +3,28 @@
 
 #include <string.h>
 
+int tcpa_damped_problems(Instance *inst, const char *a1_name, double a1, const char *a0_name, double a0) {
+    int found = 0;
+    if (!(a1 > 0.0)) {
+        tcpa_invalid_parameter(inst, "%s = %s must be > 0 (a stable, damped model)", a1_name, TCPA_NUMBER(a1));
+        found++;
+    }
+    if (!(a0 > 0.0)) {
+        tcpa_invalid_parameter(inst, "%s = %s must be > 0 (a stable model with a static gain)", a0_name,
+                               TCPA_NUMBER(a0));
+        found++;
+    }
+    return found;
+}
+
+int tcpa_discretize(Instance *inst, TcpaLti *sys, const double *num, int n_num, const double *den, int n_den,
+                    double dt) {
+    const int status = tcpa_zoh_discretize(sys, num, n_num, den, n_den, dt);
+    if (status == 0) return 0;
+    tcpa_invalid_parameter(inst, "%s", tcpa_zoh_problem(status));
+    return 1;
+}
+
 void tcpa_lti_block_configure(TcpaLtiBlock *block, const double *num, int n_num, const double *den, int n_den) {
     tcpa_lti_realize(&block->sys, num, n_num, den, n_den);
 }

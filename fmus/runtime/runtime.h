@@ -122,9 +122,13 @@ void model_me_outputs(Instance *inst);
     double model_event(Instance *inst) { return tcpa_sample_event(inst); } \
     void model_me_outputs(Instance *inst) { (void)inst; }
 
+/* model_sample_period of a model that is not a discrete block: any communication step. */
+#define TCPA_ANY_STEP \
+    double model_sample_period(Instance *inst) { (void)inst; return 0.0; }
+
 /* The hooks of a continuous model without time events or a sample period. */
 #define TCPA_CONTINUOUS_MODEL \
-    double model_sample_period(Instance *inst) { (void)inst; return 0.0; } \
+    TCPA_ANY_STEP \
     double model_event(Instance *inst) { (void)inst; return INFINITY; } \
     void model_me_outputs(Instance *inst) { model_outputs(inst); }
 
