@@ -5,10 +5,7 @@
 #include "lti_block.h"
 #include "runtime.h"
 
-typedef struct {
-    TcpaLtiBlock g;
-} ModelData;
-
+typedef TcpaLtiData ModelData;
 const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {

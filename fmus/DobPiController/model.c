@@ -17,13 +17,17 @@ typedef struct {
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
-/* tcpa_fmi.controllers.dob.discretize for Ts; 0, or 1 with the failure logged */
-static int discretize(Instance *inst, ModelData *data, double ts) {
+/* tcpa_fmi.controllers.dob.discretize for Ts; 0, or 1 with the failure logged (the filters unchanged) */
+static int discretize(Instance *inst, double ts) {
     const Variables *v = VARS(inst);
     const double num_qg[2] = {1.0, v->a}, den_qg[2] = {v->b * v->Tc, v->b};
     const double num_q[1] = {1.0}, den_q[2] = {v->Tc, 1.0};
-    return tcpa_discretize(inst, &data->q_ginv, num_qg, 2, den_qg, 2, ts) ||
-           tcpa_discretize(inst, &data->q, num_q, 1, den_q, 2, ts);
+    TcpaLti q_ginv, q;
+    if (tcpa_discretize(inst, &q_ginv, num_qg, 2, den_qg, 2, ts) || tcpa_discretize(inst, &q, num_q, 1, den_q, 2, ts))
+        return 1;
+    DATA(inst)->q_ginv = q_ginv;
+    DATA(inst)->q = q;
+    return 0;
 }
 
 /* tcpa_fmi.controllers.dob.DobParams.problems(Ts), then the discretisation for Ts */
@@ -33,7 +37,6 @@ int model_configure(Instance *inst) {
     const double values[3] = {v->a, v->b, v->Tc};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
     int found = 0;
-    ModelData next;
     found += tcpa_not_finite_problems(inst, names, values, 3);
     if (!found) {
         if (v->b <= 0.0) {
@@ -49,11 +52,7 @@ int model_configure(Instance *inst) {
     }
     /* the feedback PI's PiParams, with the sqrt compensator */
     found += tcpa_pi_problems(inst, v->Kp, v->Ki, v->u_min, v->u_max, v->anti_windup, 1, v->Ts);
-    if (found || sample) return sample + found;
-    next = *DATA(inst);
-    if (discretize(inst, &next, v->Ts)) return 1;
-    *DATA(inst) = next;
-    return 0;
+    return found || sample ? sample + found : discretize(inst, v->Ts);
 }
 
 void model_restart(Instance *inst) {

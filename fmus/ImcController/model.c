@@ -41,17 +41,22 @@ static int stability_problems(Instance *inst) {
 }
 
 /* tcpa_fmi.controllers.imc.discretize for Ts: design_imc (F = 1/(lambda s + 1)^3, G_C = den / (b0 F_den)),
- * then the ZOH of G_C and G_D; 0, or 1 with the failure logged */
-static int discretize(Instance *inst, ModelData *data, double ts) {
+ * then the ZOH of G_C and G_D; 0, or 1 with the failure logged (the blocks unchanged) */
+static int discretize(Instance *inst, double ts) {
     const Variables *v = VARS(inst);
     const double lam = v->lambda;
     const double plant_num[1] = {v->b0}, plant_den[4] = {1.0, v->a2, v->a1, v->a0};
     const double f_den[4] = {(lam * lam) * lam, lam * lam + (2.0 * lam) * lam, 2.0 * lam + lam, 1.0};
     double c_den[4];
+    TcpaLti g_c, g_d;
     int i;
     for (i = 0; i < 4; i++) c_den[i] = v->b0 * f_den[i];
-    return tcpa_discretize(inst, &data->g_c, plant_den, 4, c_den, 4, ts) ||
-           tcpa_discretize(inst, &data->g_d, plant_num, 1, plant_den, 4, ts);
+    if (tcpa_discretize(inst, &g_c, plant_den, 4, c_den, 4, ts) ||
+        tcpa_discretize(inst, &g_d, plant_num, 1, plant_den, 4, ts))
+        return 1;
+    DATA(inst)->g_c = g_c;
+    DATA(inst)->g_d = g_d;
+    return 0;
 }
 
 /* tcpa_fmi.controllers.imc.ImcParams.problems, then the discretisation for Ts */
@@ -61,7 +66,6 @@ int model_configure(Instance *inst) {
     const double values[7] = {v->lambda, v->a0, v->a1, v->a2, v->b0, v->u_min, v->u_max};
     const int sample = tcpa_sample_period_problems(inst, v->Ts);
     int found = 0;
-    ModelData next;
     found += tcpa_not_finite_problems(inst, names, values, 7);
     if (found) return sample + found;
     if (v->lambda <= 0.0) {
@@ -84,11 +88,7 @@ int model_configure(Instance *inst) {
         tcpa_invalid_parameter(inst, "u_min = %s must be >= 0 (v = sqrt(u))", TCPA_NUMBER(v->u_min));
         found++;
     }
-    if (found || sample) return sample + found;
-    next = *DATA(inst);
-    if (discretize(inst, &next, v->Ts)) return 1;
-    *DATA(inst) = next;
-    return 0;
+    return found || sample ? sample + found : discretize(inst, v->Ts);
 }
 
 void model_restart(Instance *inst) {

@@ -5,10 +5,7 @@
 #include "lti_block.h"
 #include "runtime.h"
 
-typedef struct {
-    TcpaLtiBlock g;
-} ModelData;
-
+typedef TcpaLtiData ModelData;
 const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 int model_configure(Instance *inst) {
@@ -35,7 +32,8 @@ int model_configure(Instance *inst) {
         problems++;
     }
     if (v->a0 == 0.0 && v->y0 != 0.0) {
-        tcpa_invalid_parameter(inst, "y0 = %s needs a0 != 0 (a pure integrator has no equilibrium)", TCPA_NUMBER(v->y0));
+        tcpa_invalid_parameter(inst, "y0 = %s needs a0 != 0 (a pure integrator has no equilibrium)",
+                               TCPA_NUMBER(v->y0));
         problems++;
     }
     if (problems) return problems;

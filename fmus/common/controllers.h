@@ -61,7 +61,8 @@ static inline int tcpa_pi_problems(Instance *inst, double kp, double ki, double 
         found++;
     }
     if (!(u_max > u_min)) {
-        tcpa_invalid_parameter(inst, "u_max = %s must be greater than u_min = %s", TCPA_NUMBER(u_max), TCPA_NUMBER(u_min));
+        tcpa_invalid_parameter(inst, "u_max = %s must be greater than u_min = %s", TCPA_NUMBER(u_max),
+                               TCPA_NUMBER(u_min));
         found++;
     }
     if (sqrt_compensation && u_min < 0.0) {

@@ -13,6 +13,11 @@ typedef struct {
     double x[TCPA_MAX_ORDER];
 } TcpaLtiBlock;
 
+/* The ModelData of a model that is one block g (typedef TcpaLtiData ModelData;). */
+typedef struct {
+    TcpaLtiBlock g;
+} TcpaLtiData;
+
 /* The stability of a second-order denominator s^2 + a1 s + a0 (a1 > 0: damped, a0 > 0: a static gain), one
  * problem per violated inequality, each naming its coefficient; returns their number. */
 int tcpa_damped_problems(Instance *inst, const char *a1_name, double a1, const char *a0_name, double a0);

@@ -84,7 +84,7 @@ void tcpa_lti_realize(TcpaLti *sys, const double *num, int n_num, const double *
     tcpa_realize(num, n_num, den, n_den, sys->ac, sys->bc, &sys->d, &n);
     sys->n = n;
     for (i = 0; i < n; i++) sys->c[i] = (i == 0) ? 1.0 : 0.0;
-    /* rest state per unit input: dx = 0 with the last row x[0] = -bc[n-1]/ac[n-1][0] (tcpa_fmi.models.lti.rest_state) */
+    /* rest state per unit input (dx = 0; tcpa_fmi.models.lti.rest_state) */
     sys->has_rest = n == 0 || sys->ac[n - 1][0] != 0.0;
     if (n > 0 && sys->has_rest) {
         double x0 = sys->bc[n - 1] / -sys->ac[n - 1][0];
