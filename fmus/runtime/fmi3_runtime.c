@@ -9,7 +9,7 @@
  * and partial derivatives are not provided: those calls return fmi3Error with a logged message.
  *
  * Variables: Real -> Float64, Integer -> Int32, Boolean, String, with the value references of the
- * variable table.  Two kinds of variables exist only in FMI 3.0 (tcpa_fmi/fmu/native_fmi3.py
+ * variable table.  Two kinds of variables exist only in FMI 3.0 (tcpa_fmi/fmu/fmi3.py
  * declares them after the table): the independent variable time (value reference
  * TCPA_N_VARIABLES) and the event indicators z1..zN (TCPA_N_VARIABLES + 1 ...), which FMI 3.0
  * lists in ModelStructure.
