@@ -31,8 +31,9 @@ const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
 static const double PI = 3.141592653589793;
 
-/* The levels of a multistep: numbers separated by spaces or commas (tcpa_fmi.signals.parse_levels).
- * Returns their count, or -1 if a token is not a number or there are more than capacity. */
+/* The levels of a multistep: decimal numbers separated by spaces or commas (tcpa_fmi.signals.parse_levels).
+ * Returns their count, or -1 if a token is not a decimal number (strtod's hex floats included) or there are
+ * more than capacity. */
 static int parse_levels(const char *text, double *levels, int capacity) {
     const char *separators = " \t\n\r\f\v,";
     int count = 0;
@@ -43,6 +44,8 @@ static int parse_levels(const char *text, double *levels, int capacity) {
         if (count == capacity) return -1;
         levels[count] = strtod(text, &end);
         if (end == text || (*end && !strchr(separators, *end))) return -1;
+        for (; text < end; text++)
+            if (*text == 'x' || *text == 'X') return -1;
         count++;
         text = end;
     }

@@ -5,7 +5,7 @@
  *   instantiated --fmi2EnterInitializationMode--> initialization --fmi2ExitInitializationMode-->
  *   step (CS) | event (ME) <--> continuous (ME) --fmi2Terminate--> terminated; fmi2Reset -> instantiated.
  * Every call checks the mode it is allowed in and returns fmi2Error with a logged message
- * otherwise; nothing here aborts the importer.
+ * otherwise; any fmi2Error enters the error state (instance.h); nothing here aborts the importer.
  */
 #include <math.h>
 #include <stdio.h>
@@ -40,7 +40,6 @@ static void load_boolean(void *values, size_t i, const void *field) {
 }
 static void load_string(void *values, size_t i, const void *field) { ((fmi2String *)values)[i] = (fmi2String)field; }
 
-
 #define SETTER(NAME, CTYPE, TYPE, STORE)                                                              \
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CTYPE value[]) { \
         CHECK(#NAME, SET_MODES);                                                                      \
@@ -54,7 +53,7 @@ SETTER(fmi2SetString, fmi2String, TCPA_STRING, store_string)
 
 #define GETTER(NAME, CTYPE, TYPE, LOAD)                                                          \
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CTYPE value[]) { \
-        CHECK(#NAME, ANY_MODE);                                                 \
+        CHECK(#NAME, ANY_MODE);                                                                  \
         return (fmi2Status)tcpa_get(inst, #NAME, vr, nvr, TYPE, value, LOAD);                    \
     }
 

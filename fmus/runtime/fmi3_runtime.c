@@ -3,7 +3,8 @@
  *
  * State machine (FMI 3.0 figures 22 and 23):
  *   instantiated --fmi3EnterInitializationMode--> initialization --fmi3ExitInitializationMode-->
- *   step (CS) | event (ME) <--> continuous (ME) --fmi3Terminate--> terminated; fmi3Reset -> instantiated.
+ *   step (CS) | event (ME) <--> continuous (ME) --fmi3Terminate--> terminated; fmi3Reset -> instantiated;
+ *   any fmi3Error -> the error state (instance.h).
  * Discrete blocks sample at time events (fmi3UpdateDiscreteStates returns the next one); clocks,
  * scheduled execution, CS event mode, intermediate update, array variables, configuration mode
  * and partial derivatives are not provided: those calls return fmi3Error with a logged message.
@@ -84,7 +85,6 @@ static fmi3Status get_beyond_table(Instance *inst, fmi3ValueReference vr, fmi3Fl
     return fmi3OK;
 }
 
-
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
     size_t i;
@@ -130,7 +130,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
 #define GETTER(NAME, CTYPE, TYPE, LOAD)                                                                     \
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, CTYPE values[],       \
                     size_t nValues) {                                                                       \
-        CHECK(#NAME, ANY_MODE);                                                                            \
+        CHECK(#NAME, ANY_MODE);                                                                             \
         if (!scalars(inst, #NAME, nvr, nValues)) return fmi3Error;                                          \
         return (fmi3Status)tcpa_get(inst, #NAME, vr, nvr, TYPE, values, LOAD);                              \
     }

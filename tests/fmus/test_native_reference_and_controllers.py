@@ -259,7 +259,7 @@ INVALID = {
         {"kind": "multistep", "levels": "2 x 4"}, {"kind": "multistep", "levels": ""},
         {"kind": "multistep", "levels": "1 nan"}, {"kind": "multistep", "levels": "1e 2"},
         {"kind": "multistep", "levels": " , ,"}, {"kind": "multistep", "levels": "1__0"},
-        {"kind": "multistep", "levels": "inf"},
+        {"kind": "multistep", "levels": "0x10"}, {"kind": "multistep", "levels": "inf"},
         {"offset": inf}, {"amplitude": -inf}, {"start_time": inf}, {"phase": inf}, {"amplitude2": inf},
         {"kind": "nope", "hold": nan},
     ] + [{name: nan} for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency", "phase",
