@@ -3,30 +3,14 @@
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
 from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
-from tcpa_fmi.fmu.variables import Variable, parameter, real_input, real_output, sample_period
+from tcpa_fmi.fmu import interfaces
 from tcpa_fmi.controllers import pi
 
 
 class PiController(Fmi2Slave):
     """u_c = Kp e + Ki I, u = sat(u_c), v = sqrt(u); anti-windup z = e - (u_c - u)/Kp (eqs. 13-16)."""
 
-    description = "Discrete PI controller with optional anti-windup (eq. 16) and inverse Joule compensator v = sqrt(u)"
-    preset = ("ch3_2", "pi")
-    variables = (
-        real_input("r", "%", "reference displacement"),
-        real_input("y", "%", "measured displacement"),
-        real_output("v", "V", "voltage to apply: sqrt(u) with the compensator, else u", depends_on=("r", "y")),
-        real_output("u", "V2", "saturated control signal", depends_on=("r", "y")),
-        real_output("u_c", "V2", "computed control signal before saturation", depends_on=("r", "y")),
-        Variable("integral", "local", "Real", "%.s", "integrator state I of the error"),
-        parameter("Kp", "Real", "V2/%", "proportional gain"),
-        parameter("Ki", "Real", "V2/(%.s)", "integral gain"),
-        parameter("u_min", "Real", "V2", "lower saturation limit of u"),
-        parameter("u_max", "Real", "V2", "upper saturation limit of u"),
-        parameter("anti_windup", "Boolean", "", "use the anti-windup feedback of eq. 16"),
-        parameter("sqrt_compensation", "Boolean", "", "output v = sqrt(u) (eq. 13) instead of v = u"),
-        sample_period(),
-    )
+    interface = interfaces.load("PiController")
 
     def configure(self):
         params = pi.PiParams(

@@ -1,9 +1,12 @@
-"""Build the FMUs of ``fmus/`` with pythonfmu.
+"""Build the FMUs of ``fmus/``: the native flavor (:func:`build_native`) and the pythonfmu flavor (:func:`build_fmu`).
+
+Both read the FMU's variable table from :mod:`tcpa_fmi.fmu.interfaces`; the
+native build imports neither pythonfmu nor the slave files.
 
 For each FMU source folder ``fmus/<Name>/`` holding the thin slave
 ``<Name>.py`` and ``readme.md``, :func:`build_fmu`
 
-1. resolves the parameter start values (the slave's thesis preset, or a
+1. resolves the parameter start values (the FMU's thesis preset, or a
    user preset such as one written by ``tcpa-fmi identify``) and writes them
    to ``parameters.toml``, which the slave reads at instantiation;
 2. calls :meth:`pythonfmu.builder.FmuBuilder.build_FMU`, bundling a copy of
@@ -34,11 +37,9 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from pythonfmu.builder import FmuBuilder
-
 import tcpa_fmi
-from tcpa_fmi.fmu import model_description
-from tcpa_fmi.fmu.slave import PARAMETERS_FILE, ModelSlave
+from tcpa_fmi.fmu import interfaces, model_description
+from tcpa_fmi.fmu.variables import PARAMETERS_FILE, FmuInterface
 from tcpa_fmi.presets import load_preset
 
 logger = logging.getLogger(__name__)
@@ -71,12 +72,29 @@ def build_native(source: Path, dest: Path, preset: str | Path | None = None, fmi
     """
     from tcpa_fmi.fmu.native_build import build_native_fmu
 
-    slave = load_slave_class(Path(source).resolve())
-    return build_native_fmu(source, dest, slave, resolve_parameters(slave, preset), fmi_version=fmi_version)
+    interface = load_interface(Path(source))
+    return build_native_fmu(source, dest, interface, resolve_parameters(interface, preset), fmi_version=fmi_version)
 
 
-def load_slave_class(source: Path) -> type[ModelSlave]:
-    """Import the slave class ``<Name>`` from ``source/<Name>.py``."""
+def load_interface(source: Path) -> FmuInterface:
+    """The variable table of the FMU whose source folder is ``source`` (``fmus/<Name>``).
+
+    Raises
+    ------
+    FmuSourceError
+        If :mod:`tcpa_fmi.fmu.interfaces` has no table for ``<Name>``.
+    """
+    name = Path(source).resolve().name
+    try:
+        return interfaces.load(name)
+    except interfaces.UnknownFmuError as error:
+        raise FmuSourceError(f"{source}: {error.args[0]}") from None
+
+
+def load_slave_class(source: Path) -> type:
+    """Import the pythonfmu slave class ``<Name>`` from ``source/<Name>.py`` (imports pythonfmu)."""
+    from tcpa_fmi.fmu.slave import ModelSlave
+
     script = source / f"{source.name}.py"
     if not script.is_file():
         raise FmuSourceError(f"{source}: no slave script {script.name}")
@@ -89,13 +107,15 @@ def load_slave_class(source: Path) -> type[ModelSlave]:
     return cls
 
 
-def resolve_parameters(slave: type[ModelSlave], preset: str | Path | None = None) -> dict[str, Any]:
-    """Parameter start values for a build: the slave's default preset updated with ``preset``.
+def resolve_parameters(fmu: FmuInterface | type, preset: str | Path | None = None) -> dict[str, Any]:
+    """Parameter start values for a build: the FMU's default preset updated with ``preset``.
 
-    Only tables and names the slave declares are taken from ``preset``; an
-    FMU whose table the preset lacks keeps its thesis defaults.
+    ``fmu`` is the FMU's :class:`~tcpa_fmi.fmu.variables.FmuInterface` (or its
+    slave class, which carries the same ``preset`` and ``variables``).  Only
+    tables and names the FMU declares are taken from ``preset``; an FMU whose
+    table the preset lacks keeps its thesis defaults.
     """
-    name, table = slave.preset
+    name, table = fmu.preset
     values = load_preset(name, table)
     if preset is not None:
         from tcpa_fmi.errors import PresetError
@@ -104,7 +124,7 @@ def resolve_parameters(slave: type[ModelSlave], preset: str | Path | None = None
             override = load_preset(preset, table)
         except PresetError:
             override = {}
-        declared = {var.name for var in slave.variables if var.causality == "parameter"}
+        declared = {var.name for var in fmu.variables if var.causality == "parameter"}
         values.update({k: v for k, v in override.items() if k in declared})
     return values
 
@@ -163,11 +183,13 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
     Path
         The built FMU.
     """
+    from pythonfmu.builder import FmuBuilder
+
     source = Path(source).resolve()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    slave = load_slave_class(source)
-    values = resolve_parameters(slave, preset)
+    interface = load_interface(source)
+    values = resolve_parameters(interface, preset)
     package_dir = Path(tcpa_fmi.__file__).parent
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_build_") as tmp:
         stage = Path(tmp)
@@ -176,7 +198,7 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
         _copy_package(package_dir, stage / "src" / bundle, bundle)
         script = (source / f"{source.name}.py").read_text(encoding="utf-8")
         (stage / "src" / f"{source.name}.py").write_text(_rename_imports(script, bundle), encoding="utf-8")
-        (stage / "src" / PARAMETERS_FILE).write_text(toml_table(slave.preset[1], values), encoding="utf-8")
+        (stage / "src" / PARAMETERS_FILE).write_text(toml_table(interface.preset[1], values), encoding="utf-8")
         docs = stage / "documentation"
         docs.mkdir()
         if (source / "readme.md").is_file():
@@ -195,7 +217,7 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
-                    data = model_description.complete(data, slave.variables)
+                    data = model_description.complete(data, interface.variables)
                 zout.writestr(item, data)
         target = dest / f"{source.name}.fmu"
         partial = dest / f".{source.name}.fmu.partial"

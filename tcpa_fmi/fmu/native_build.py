@@ -31,7 +31,7 @@ from typing import Any
 
 from tcpa_fmi.fmu import native, native_fmi3
 from tcpa_fmi.fmu.build import toml_table
-from tcpa_fmi.fmu.slave import PARAMETERS_FILE
+from tcpa_fmi.fmu.variables import PARAMETERS_FILE
 
 logger = logging.getLogger(__name__)
 

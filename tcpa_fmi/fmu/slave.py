@@ -1,8 +1,9 @@
 """Shared pythonfmu slave base class: a variable table in, FMI plumbing out.
 
-A concrete slave (``fmus/<Name>/<Name>.py``) declares ``variables`` and the
-preset it takes its parameter start values from, and implements four hooks
-that call the model code of :mod:`tcpa_fmi`:
+A concrete slave (``fmus/<Name>/<Name>.py``) names its ``interface``, the
+plain-data table of :mod:`tcpa_fmi.fmu.interfaces` (variables, the preset it
+takes its parameter start values from, description), and implements four
+hooks that call the model code of :mod:`tcpa_fmi`:
 
 ``configure()``
     Build the model's parameter object from the parameter variables and
@@ -17,6 +18,13 @@ that call the model code of :mod:`tcpa_fmi`:
     comes first, so a step costs one evaluation, not two.
 ``advance(t, h)``
     Move the state from t to t + h with the inputs held.
+
+One behaviour per model: a discrete block (``interface.sampled``, the
+controllers) samples at its own ``Ts`` whatever the communication step.  A
+``do_step`` of h = k Ts (h/Ts within 1e-9 of an integer k >= 1) runs k
+samples, each ``outputs()`` then ``advance(t_i, Ts)`` with the inputs held;
+another h is refused with a logged error.  A continuous model is advanced
+once, exactly over h.
 
 Invalid parameters are logged with status error, each message naming the
 parameter, and then raised as :class:`~tcpa_fmi.errors.ParameterError`;
@@ -42,11 +50,11 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.fmu.variables import Variable, sample_period_problems
+from tcpa_fmi.fmu.variables import (PARAMETERS_FILE, FmuInterface, Variable, sample_period_problems, samples_per_step,
+                                    step_size_problem)
 from tcpa_fmi.presets import load_preset
 
-PARAMETERS_FILE = "parameters.toml"
-"""Resource file holding the parameter start values an FMU was built with."""
+__all__ = ["PARAMETERS_FILE", "STEP_SIZE", "ModelSlave", "read_start_values"]
 
 STEP_SIZE = 0.001
 """Default communication step [s]: the thesis's 1 ms controller sample time."""
@@ -79,11 +87,26 @@ def read_start_values(resources: str | None, preset: str, table: str) -> dict[st
 class ModelSlave(Fmi2Slave):
     """Base class of every tcpa-fmi FMU slave (see the module docstring)."""
 
+    interface: ClassVar[FmuInterface]
+    """The FMU's variable table (:mod:`tcpa_fmi.fmu.interfaces`)."""
     variables: ClassVar[tuple[Variable, ...]] = ()
     preset: ClassVar[tuple[str, str]] = ("ch3_2", "plant")
     """(preset name, table) the parameter start values come from."""
     stop_time: ClassVar[float] = 20.0
     """DefaultExperiment stop time [s]."""
+    description: ClassVar[str] = ""
+
+    def __init_subclass__(cls, **kwargs):
+        """Copy the interface's declarations onto the class (pythonfmu and callers read them there)."""
+        super().__init_subclass__(**kwargs)
+        interface = cls.__dict__.get("interface")
+        if interface is not None:
+            cls.variables = interface.variables
+            cls.preset = interface.preset
+            cls.stop_time = interface.stop_time
+            cls.description = interface.description
+            cls.continuous_states = interface.continuous_states
+            cls.event_indicators = interface.event_indicators
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -128,6 +151,10 @@ class ModelSlave(Fmi2Slave):
     def advance(self, current_time: float, step_size: float) -> None:
         """Advance the state over one communication step."""
 
+    def sample_period_valid(self) -> bool:
+        """True if the FMU has no ``Ts`` or its ``Ts`` is valid (a slave may discretise for it)."""
+        return "Ts" not in self._names or not sample_period_problems(self.Ts)
+
     # -- FMI plumbing -----------------------------------------------------------------
 
     def _fail(self, problems: list[str], prefix: str) -> None:
@@ -165,7 +192,7 @@ class ModelSlave(Fmi2Slave):
     def _initial_outputs(self) -> None:
         """Outputs from the values set so far, for an importer reading them in initialisation mode."""
         try:
-            valid = not self.configure()
+            valid = not self.configure() and self.sample_period_valid()
         except ParameterError:
             valid = False
         if valid:
@@ -182,7 +209,16 @@ class ModelSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._stale:
             self.outputs()
-        self.advance(current_time, step_size)
+        if self.interface.sampled:
+            samples = samples_per_step(step_size, self.Ts)
+            if samples is None:
+                self._fail([step_size_problem(step_size, self.Ts)], "")
+            for i in range(samples):
+                if i:
+                    self.outputs()
+                self.advance(current_time + i * self.Ts, self.Ts)
+        else:
+            self.advance(current_time, step_size)
         self._now = current_time + step_size
         self._stale = True
         return True
