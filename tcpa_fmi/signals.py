@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.bounds import Bound, Check, Checked, Choice, bound_problems
 
 KINDS = ("step", "pulse", "sine", "composite", "multistep")
 
@@ -33,7 +33,7 @@ def parse_levels(text: str) -> tuple[float, ...]:
 
 
 @dataclass(frozen=True)
-class ReferenceParams:
+class ReferenceParams(Checked):
     """Parameters of a reference signal (units of the signal, here %, and s).
 
     Attributes
@@ -79,41 +79,43 @@ class ReferenceParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        if self.kind not in KINDS:
-            found.append(f"kind = {str(self.kind)!r} must be one of {', '.join(KINDS)}")
-        for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency",
-                     "phase", "amplitude2", "frequency2", "hold"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                found.append(f"{name} = {float(value)} must be finite")
-        if found:
-            return found
-        if self.kind == "pulse":
-            if self.period <= 0:
-                found.append(f"period = {float(self.period)} must be > 0")
-            if not 0 < self.duty < 1:
-                found.append(f"duty = {float(self.duty)} must be in (0, 1)")
-        if self.kind in ("sine", "composite") and (self.frequency < 0 or self.frequency2 < 0):
-            found.append(f"frequency = {float(self.frequency)}, frequency2 = {float(self.frequency2)} must be >= 0")
-        if self.kind == "multistep":
-            if self.hold <= 0:
-                found.append(f"hold = {float(self.hold)} must be > 0")
-            try:
-                levels = parse_levels(self.levels)
-            except ValueError:
-                found.append(f"levels = {str(self.levels)!r} must be numbers separated by spaces")
-            else:
-                if not levels or not all(math.isfinite(x) for x in levels):
-                    found.append(f"levels = {str(self.levels)!r} must hold at least one finite number")
-        return found
+        return bound_problems(self, REFERENCE_BOUNDS)
 
-    def validated(self) -> "ReferenceParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+def _levels_problems(params: ReferenceParams) -> list[str]:
+    try:
+        levels = parse_levels(params.levels)
+    except ValueError:
+        return [f"levels = {str(params.levels)!r} must be numbers separated by spaces"]
+    if not levels or not all(math.isfinite(x) for x in levels):
+        return [f"levels = {str(params.levels)!r} must hold at least one finite number"]
+    return []
+
+
+def _when(kind: str | tuple[str, ...], *checks: Check) -> tuple[Check, ...]:
+    """``checks`` applied only to the signal kinds ``kind``."""
+    kinds = (kind,) if isinstance(kind, str) else kind
+
+    def only(check: Check) -> Check:
+        if isinstance(check, Bound):
+            return lambda p: [] if p.kind not in kinds or check.holds(getattr(p, check.name)) else [
+                f"{check.name} = {float(getattr(p, check.name))} must be {check.rule}"]
+        return lambda p: check(p) if p.kind in kinds else []
+
+    return tuple(only(c) for c in checks)
+
+
+REFERENCE_BOUNDS = (
+    Choice("kind", KINDS, f"one of {', '.join(KINDS)}"),
+    *(Bound(name) for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency",
+                               "phase", "amplitude2", "frequency2", "hold")),
+    *_when("pulse", Bound("period", "> 0"),
+           lambda p: [] if 0 < p.duty < 1 else [f"duty = {float(p.duty)} must be in (0, 1)"]),
+    *_when(("sine", "composite"), lambda p: [] if p.frequency >= 0 and p.frequency2 >= 0 else [
+        f"frequency = {float(p.frequency)}, frequency2 = {float(p.frequency2)} must be >= 0"]),
+    *_when("multistep", Bound("hold", "> 0"), _levels_problems),
+)
+"""The rules of :class:`ReferenceParams`; period, duty, frequencies, hold and levels only for the kinds using them."""
 
 
 def reference_value(params: ReferenceParams, t: float, levels: tuple[float, ...] = ()) -> float:

@@ -14,12 +14,11 @@ Memoryless: the outputs depend on r and y of the current sample only.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, bound_problems
 from tcpa_fmi.controllers.saturation import saturate
-from tcpa_fmi.errors import ParameterError
 
 
 class SplitOutput(NamedTuple):
@@ -50,7 +49,7 @@ def split(u_c: float, v_max: float, antagonistic: bool = True) -> SplitOutput:
 
 
 @dataclass(frozen=True)
-class AntagonisticPParams:
+class AntagonisticPParams(Checked):
     """Parameters of the antagonistic P controller.
 
     Attributes
@@ -69,20 +68,7 @@ class AntagonisticPParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        if not (math.isfinite(self.Kp) and self.Kp >= 0):
-            found.append(f"Kp = {self.Kp!r} must be a finite number >= 0")
-        if not (math.isfinite(self.v_max) and self.v_max > 0):
-            found.append(f"v_max = {self.v_max!r} must be a finite number > 0")
-        return found
-
-    def validated(self) -> "AntagonisticPParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
-
+        return bound_problems(self, (Bound("Kp", ">= 0"), Bound("v_max", "> 0")), combined=True)
 
 def antagonistic_p_output(params: AntagonisticPParams, r: float, y: float) -> SplitOutput:
     """Outputs at the current sample for reference ``r`` and measured displacement ``y`` [%]."""

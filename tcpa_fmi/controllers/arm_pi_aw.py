@@ -16,13 +16,12 @@ Actuator 1 pulls theta positive (counter-clockwise), actuator 2 negative.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, bound_problems
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.controllers.pi import anti_windup_problems
-from tcpa_fmi.errors import ParameterError
 
 
 class ArmPiAwOutput(NamedTuple):
@@ -39,7 +38,7 @@ class ArmPiAwOutput(NamedTuple):
 
 
 @dataclass(frozen=True)
-class ArmPiAwParams:
+class ArmPiAwParams(Checked):
     """Parameters of the arm PI-AW controller.
 
     Attributes
@@ -68,26 +67,10 @@ class ArmPiAwParams:
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        found = []
-        for name in ("Kp", "Ki"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                found.append(f"{name} = {value!r} must be a finite number >= 0")
-        if not (math.isfinite(self.v_max) and self.v_max > 0):
-            found.append(f"v_max = {self.v_max!r} must be a finite number > 0")
+        found = bound_problems(self, (Bound("Kp", ">= 0"), Bound("Ki", ">= 0"), Bound("v_max", "> 0")), combined=True)
         if not found and self.anti_windup and self.Kp == 0:
             found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
-        if self.anti_windup and Ts is not None:
-            found += anti_windup_problems(self.Kp, self.Ki, Ts)
-        return found
-
-    def validated(self) -> "ArmPiAwParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
-
+        return found + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
 
 def arm_pi_aw_output(params: ArmPiAwParams, integral: float, r: float, theta: float) -> ArmPiAwOutput:
     """Outputs at the current sample.

@@ -27,13 +27,12 @@ Integrator: forward Euler, I <- I + h z, as in the PI module.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, bound_problems
 from tcpa_fmi.controllers import pi
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
 
 
@@ -64,7 +63,7 @@ class DobState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class DobParams:
+class DobParams(Checked):
     """Parameters of the PI + disturbance observer (defaults: preset ``ch3_3``).
 
     Attributes
@@ -117,24 +116,15 @@ class DobParams:
             saturates, d_hat independent of I: the PI's pole 1 - Ts Ki/Kp
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        found = []
-        for name in ("a", "b", "Tc"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                found.append(f"{name} = {value!r} must be finite")
-        if not found:
-            if self.b <= 0:
-                found.append(f"b = {self.b!r} must be > 0: the nominal model G = b/(s + a) needs a positive gain")
-            if self.Tc <= 0:
-                found.append(f"Tc = {self.Tc!r} must be > 0: Q = 1/(Tc s + 1) needs a positive time constant")
-        return found + self.pi.problems(Ts)
+        return bound_problems(self, DOB_BOUNDS) + self.pi.problems(Ts)
 
-    def validated(self) -> "DobParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+DOB_BOUNDS = (
+    Bound("a"),
+    Bound("b", "> 0", ": the nominal model G = b/(s + a) needs a positive gain"),
+    Bound("Tc", "> 0", ": Q = 1/(Tc s + 1) needs a positive time constant"),
+)
+"""The rules of the observer's parameters (the PI's are :data:`tcpa_fmi.controllers.pi.PI_BOUNDS`)."""
 
 
 @dataclass(frozen=True)

@@ -25,14 +25,13 @@ step height at 1 ms and lambda = 0.5 s (measured in the tests).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
 from tcpa_fmi.design import imc as imc_design
-from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, routh_hurwitz_problems, zoh_discretize
 
 
 class ImcOutput(NamedTuple):
@@ -64,7 +63,7 @@ class ImcState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class ImcParams:
+class ImcParams(Checked):
     """Parameters of the IMC / feedforward controller (defaults: preset ``ch3_4``).
 
     Attributes
@@ -72,7 +71,8 @@ class ImcParams:
     lam : float
         Time constant lambda of F = 1/(lambda s + 1)^3 [s], > 0 (FMU variable ``lambda``).
     a0, a1, a2 : float
-        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane.
+        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane, checked by
+        the Routh-Hurwitz inequalities a0 > 0, a2 > 0, a2 a1 > a0 (no root finding).
     b0 : float
         Numerator of G_D [%/(V^2 s^3)], != 0.
     u_min, u_max : float
@@ -102,32 +102,19 @@ class ImcParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        for name in ("lam", "a0", "a1", "a2", "b0", "u_min", "u_max"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                label = "lambda" if name == "lam" else name
-                found.append(f"{label} = {value!r} must be finite")
-        if found:
-            return found
-        if self.lam <= 0:
-            found.append(f"lambda = {self.lam!r} must be > 0 (time constant of F = 1/(lambda s + 1)^3)")
-        if self.b0 == 0:
-            found.append("b0 = 0: the model G_D has no input")
-        else:
-            found += imc_design.model_problems(self.numerator, self.denominator, label="a0, a1, a2")
-        if not self.u_max > self.u_min:
-            found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
-        if self.u_min < 0:
-            found.append(f"u_min = {self.u_min!r} must be >= 0 (v = sqrt(u))")
-        return found
+        return bound_problems(self, IMC_BOUNDS)
 
-    def validated(self) -> "ImcParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+IMC_BOUNDS = (
+    Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^3)", label="lambda"),
+    Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"),
+    lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
+               else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
+    Bound("u_min"), Bound("u_max"),
+    lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+    Bound("u_min", ">= 0", " (v = sqrt(u))"),
+)
+"""The rules of :class:`ImcParams`: lambda > 0, G_D stable by Routh-Hurwitz, 0 <= u_min < u_max."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +130,7 @@ class ImcFilters:
 
 def discretize(params: ImcParams, dt: float) -> ImcFilters:
     """Design G_C for ``params`` and ZOH-discretise G_C and G_D for the sample time ``dt`` [s]."""
-    design = imc_design.design_imc(params.numerator, params.denominator, params.lam, label="a0, a1, a2")
+    design = imc_design.imc_controller(params.numerator, params.denominator, params.lam)
     return ImcFilters(
         design=design,
         g_c=zoh_discretize(design.controller_num, design.controller_den, dt),

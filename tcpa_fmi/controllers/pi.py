@@ -14,7 +14,9 @@ While the output is saturated the anti-windup feedback turns the integrand
 into z = (u_sat - Ki I)/Kp: the integral term stops growing with the error
 and settles at the saturation limit instead of winding up.  Sampled every h
 this loop, I <- I + h (u_sat - Ki I)/Kp, has the pole 1 - h Ki/Kp and diverges
-for h Ki/Kp >= 2 (:func:`anti_windup_problems`).
+for h Ki/Kp >= 2 (:func:`anti_windup_problems`).  h is the block's sample
+period ``Ts`` in co-simulation and model exchange alike: the FMU samples at
+Ts whatever the communication step.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
 
 
 class PiOutput(NamedTuple):
@@ -39,7 +41,7 @@ class PiOutput(NamedTuple):
 
 
 @dataclass(frozen=True)
-class PiParams:
+class PiParams(Checked):
     """Parameters of the PI / PI-AW controller.
 
     Attributes
@@ -72,33 +74,19 @@ class PiParams:
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`anti_windup_problems`).
         """
-        found = []
-        for name in ("Kp", "Ki", "u_min", "u_max"):
-            value = getattr(self, name)
-            if math.isnan(value) or (name in ("Kp", "Ki") and not math.isfinite(value)):
-                found.append(f"{name} = {value!r} must be a finite number")
-        if found:
-            return found
-        if self.Kp < 0:
-            found.append(f"Kp = {self.Kp!r} must be >= 0")
-        if self.Ki < 0:
-            found.append(f"Ki = {self.Ki!r} must be >= 0")
-        if self.anti_windup and self.Kp == 0:
-            found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
-        if not self.u_max > self.u_min:
-            found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
-        if self.sqrt_compensation and self.u_min < 0:
-            found.append(f"u_min = {self.u_min!r} must be >= 0 with sqrt_compensation = true")
-        if self.anti_windup and Ts is not None:
-            found += anti_windup_problems(self.Kp, self.Ki, Ts)
-        return found
+        found = bound_problems(self, PI_BOUNDS, finite="a finite number")
+        return found + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
 
-    def validated(self) -> "PiParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+PI_BOUNDS = (
+    Bound("Kp", ">= 0"), Bound("Ki", ">= 0"),
+    Bound("u_min", allow_infinite=True), Bound("u_max", allow_infinite=True),
+    lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
+    lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+    lambda p: ([f"u_min = {show(p.u_min)} must be >= 0 with sqrt_compensation = true"]
+               if p.sqrt_compensation and p.u_min < 0 else []),
+)
+"""The rules of :class:`PiParams`: gains >= 0, limits not NaN (+/-inf: no limit), u_min < u_max."""
 
 
 def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
@@ -117,7 +105,7 @@ def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
     Ki : float
         Integral gain [V^2/(% s)], or [V/(rad s)].
     Ts : float
-        Sample time [s]: the ME sample period, the nominal CS step.
+        Sample period [s] of the block, the same in co-simulation and model exchange.
     """
     if not (math.isfinite(Kp) and Kp > 0 and math.isfinite(Ki) and Ki >= 0 and math.isfinite(Ts) and Ts > 0):
         return []

@@ -30,14 +30,15 @@ about 7 V and the output stays inside [-10, 10] V after the first samples.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
+
+from tcpa_fmi.bounds import Bound, Checked, bound_problems
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.design import pole_placement
-from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, zoh_discretize
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, trim_leading_zeros, zoh_discretize
 
 
 class Pid2DofState(NamedTuple):
@@ -73,7 +74,7 @@ class Pid2DofOutput(NamedTuple):
 
 
 @dataclass(frozen=True)
-class Pid2DofParams:
+class Pid2DofParams(Checked):
     """Parameters of the 2-DOF PID controller.
 
     Attributes
@@ -104,19 +105,8 @@ class Pid2DofParams:
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
         model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
-        found = model.problems() + pole_placement.pole_problems(self.poles)
-        for name in ("Ts_r", "Tf", "v_max"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                found.append(f"{name} = {value!r} must be a finite number > 0")
-        return found
-
-    def validated(self) -> "Pid2DofParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+        return (model.problems() + pole_placement.pole_problems(self.poles)
+                + bound_problems(self, (Bound("Ts_r", "> 0"), Bound("Tf", "> 0"), Bound("v_max", "> 0")), combined=True))
 
     @property
     def model(self) -> pole_placement.OpenLoopModel:
@@ -185,22 +175,16 @@ def step_average_discretize(num, den, dt: float) -> DiscreteStateSpace:
     """
     zoh = zoh_discretize(num, den, dt)
     n = zoh.order
-    num = list(num)
-    while len(num) > 1 and num[0] == 0.0:
-        num.pop(0)
-    a, b, c, d = realize(num, den)   # the observable form zoh_discretize builds
-    size = 3 * n
-    block = [[0.0] * size for _ in range(size)]
-    for i in range(n):
-        for j in range(n):
-            block[i][j] = a[i][j] * dt
-        block[i][n + i] = dt
-        block[n + i][2 * n + i] = dt
+    a, b, _, d = realize(trim_leading_zeros(num), den)   # the observable form zoh_discretize builds
+    block = np.zeros((3 * n, 3 * n))
+    block[:n, :n] = a * dt
+    block[:n, n:2 * n] = np.eye(n) * dt
+    block[n:2 * n, 2 * n:] = np.eye(n) * dt
     e = expm(block)
     # e[:n, n:2n] = integral_0^h e^{A t} dt; e[:n, 2n:] = integral_0^h integral_0^t e^{A s} ds dt;
     # with c = (1, 0, ..., 0) the averaged output row is the first row of each block.
-    c_avg = tuple(e[0][n + j] / dt for j in range(n))
-    d_avg = d + sum(e[0][2 * n + k] * b[k] for k in range(n)) / dt
+    c_avg = tuple(float(v) / dt for v in e[0, n:2 * n])
+    d_avg = d + float(e[0, 2 * n:] @ b) / dt
     return DiscreteStateSpace(a=zoh.a, b=zoh.b, c=c_avg, d=d_avg, dt=float(dt), rest=zoh.rest)
 
 

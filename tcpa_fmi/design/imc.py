@@ -123,6 +123,15 @@ def design_imc(num: Sequence[float], den: Sequence[float], lam: float, label: st
     found += model_problems(num, den, label)
     if found:
         raise ParameterError(found)
+    return imc_controller(num, den, lam)
+
+
+def imc_controller(num: Sequence[float], den: Sequence[float], lam: float) -> ImcDesign:
+    """The IMC design of :func:`design_imc` without its checks, for a model already known to be invertible.
+
+    The ImcController checks its model with the Routh-Hurwitz inequalities
+    (:func:`tcpa_fmi.models.lti.routh_hurwitz_problems`) instead of the roots.
+    """
     n_poly, d_poly = _trim(num), _trim(den)
     n = relative_degree(n_poly, d_poly)
     f_num, f_den = reference_model(lam, n)

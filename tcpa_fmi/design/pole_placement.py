@@ -36,6 +36,7 @@ from typing import Sequence
 
 import numpy as np
 
+from tcpa_fmi.bounds import Bound, bound_problems
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.antagonistic import A0_VY, A1_VY, B_VY
 
@@ -69,11 +70,8 @@ class OpenLoopModel:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = [f"{n} = {float(getattr(self, n))} must be finite" for n in ("b0", "a1", "a0")
-                 if not math.isfinite(getattr(self, n))]
-        if not found and self.b0 == 0.0:
-            found.append("b0 = 0: the model has no input, the gains divide by b0")
-        return found
+        return bound_problems(self, (Bound("b0"), Bound("a1"), Bound("a0"), lambda m: (
+            ["b0 = 0: the model has no input, the gains divide by b0"] if m.b0 == 0.0 else [])))
 
     @property
     def denominator(self) -> tuple[float, float, float]:

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from tcpa_fmi.bounds import Bound, Checked, Choice, bound_problems, show
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
 from tcpa_fmi.models.noise import NoiseGenerator
@@ -57,23 +58,14 @@ EQ43_FACTOR = 1.0e4
 """Eq. 43 as printed divided by G_VY/G_FY from eqs. 41-42 (the dropped 1e4)."""
 
 
-def _finite_problems(obj, names) -> list[str]:
-    return [f"{n} = {getattr(obj, n)!r} must be finite" for n in names if not math.isfinite(getattr(obj, n))]
-
-
-def _second_order_problems(obj, b: str, a1: str, a0: str) -> list[str]:
-    found = []
-    if getattr(obj, b) == 0.0:
-        found.append(f"{b} = 0: the model has no input")
-    if getattr(obj, a1) <= 0.0:
-        found.append(f"{a1} = {getattr(obj, a1)!r} must be > 0 (a stable, damped model)")
-    if getattr(obj, a0) <= 0.0:
-        found.append(f"{a0} = {getattr(obj, a0)!r} must be > 0 (a stable model with a static gain)")
-    return found
+def second_order_bounds(b: str, a1: str, a0: str) -> tuple:
+    """The rules of b / (s^2 + a1 s + a0) named by its parameters: an input, stable (Routh-Hurwitz), a static gain."""
+    return (Bound(b), lambda p: [f"{b} = 0: the model has no input"] if getattr(p, b) == 0.0 else [],
+            Bound(a1, "> 0", " (a stable, damped model)"), Bound(a0, "> 0", " (a stable model with a static gain)"))
 
 
 @dataclass(frozen=True)
-class ForceParams:
+class ForceParams(Checked):
     """Generated-force model G_VF = G_VY / G_FY of one TCPA element.
 
     Attributes
@@ -93,23 +85,7 @@ class ForceParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = _finite_problems(self, ("b0_vy", "a1_vy", "a0_vy", "b0_fy", "a1_fy", "a0_fy"))
-        if found:
-            return found
-        found += _second_order_problems(self, "b0_vy", "a1_vy", "a0_vy")
-        if self.b0_fy == 0.0:
-            found.append("b0_fy = 0: G_FY has no input and G_VF = G_VY/G_FY is undefined")
-        if self.a1_fy < 0.0 or self.a0_fy <= 0.0:
-            found.append(f"a1_fy = {self.a1_fy!r}, a0_fy = {self.a0_fy!r}: G_FY must be stable "
-                         "(a1_fy >= 0, a0_fy > 0) for G_VF to be minimum phase")
-        return found
-
-    def validated(self) -> "ForceParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+        return bound_problems(self, FORCE_BOUNDS)
 
     @property
     def numerator(self) -> tuple[float, float, float]:
@@ -129,7 +105,7 @@ class ForceParams:
 
 
 @dataclass(frozen=True)
-class MechanicsParams:
+class MechanicsParams(Checked):
     """Mechanical model G_FY of one element or of the antagonistic pair, with a noisy sensor.
 
     Attributes
@@ -153,22 +129,7 @@ class MechanicsParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = _finite_problems(self, ("b0_fy", "a1_fy", "a0_fy", "noise_sigma"))
-        if self.elements not in (1, 2):
-            found.append(f"elements = {self.elements!r} must be 1 (single actuator) or 2 (antagonistic pair)")
-        if found:
-            return found
-        found += _second_order_problems(self, "b0_fy", "a1_fy", "a0_fy")
-        if self.noise_sigma < 0.0:
-            found.append(f"noise_sigma = {self.noise_sigma!r} must be >= 0")
-        return found
-
-    def validated(self) -> "MechanicsParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+        return bound_problems(self, MECHANICS_BOUNDS)
 
     @property
     def numerator(self) -> tuple[float]:
@@ -179,6 +140,22 @@ class MechanicsParams:
     def denominator(self) -> tuple[float, float, float]:
         """Denominator of G_FY, descending powers of s (monic)."""
         return (1.0, self.a1_fy, self.a0_fy)
+
+
+FORCE_BOUNDS = (
+    *second_order_bounds("b0_vy", "a1_vy", "a0_vy"), Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"),
+    lambda p: ["b0_fy = 0: G_FY has no input and G_VF = G_VY/G_FY is undefined"] if p.b0_fy == 0.0 else [],
+    lambda p: [f"a1_fy = {show(p.a1_fy)}, a0_fy = {show(p.a0_fy)}: G_FY must be stable "
+               "(a1_fy >= 0, a0_fy > 0) for G_VF to be minimum phase"] if p.a1_fy < 0.0 or p.a0_fy <= 0.0 else [],
+)
+"""The rules of :class:`ForceParams`: G_VY stable with a static gain, G_FY stable (G_VF minimum phase)."""
+
+MECHANICS_BOUNDS = (
+    Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"), Bound("noise_sigma"),
+    Choice("elements", (1, 2), "1 (single actuator) or 2 (antagonistic pair)"),
+    *second_order_bounds("b0_fy", "a1_fy", "a0_fy"), Bound("noise_sigma", ">= 0"),
+)
+"""The rules of :class:`MechanicsParams`."""
 
 
 def force_system(params: ForceParams, dt: float) -> DiscreteStateSpace:

@@ -47,7 +47,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.bounds import Bound, Checked, bound_problems
 from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
 
 MAX_STEP = 2.5e-4
@@ -72,7 +72,7 @@ class ArmState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class ArmParams:
+class ArmParams(Checked):
     """Parameters of the arm with its two actuators' mechanics.
 
     Attributes
@@ -112,15 +112,7 @@ class ArmParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        names = ("J", "m", "l", "c", "g", "r_p", "m_a", "d", "k", "theta0")
-        found = [f"{n} = {getattr(self, n)!r} must be finite" for n in names if not math.isfinite(getattr(self, n))]
-        if found:
-            return found
-        for name in ("J", "m", "l", "c", "g", "m_a", "d", "k"):
-            if getattr(self, name) < 0:
-                found.append(f"{name} = {getattr(self, name)!r} must be >= 0")
-        if self.r_p <= 0:
-            found.append(f"r_p = {self.r_p!r} must be > 0 (the pulley transmits the actuator forces)")
+        found = bound_problems(self, ARM_BOUNDS)
         if not found and self.inertia <= 0:
             found.append(f"J = {self.J!r}, m = {self.m!r}, l = {self.l!r}, m_a = {self.m_a!r}: "
                          "the equivalent inertia J + m l^2 + 2 m_a r_p^2 must be > 0")
@@ -130,13 +122,6 @@ class ArmParams:
                          f"c_eq/J_eq + sqrt((k_eq + m g l)/J_eq) = {self.rate!r} 1/s needs more than "
                          f"{MAX_SUBSTEPS} RK4 steps per 1 ms step")
         return found
-
-    def validated(self) -> "ArmParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
 
     @property
     def inertia(self) -> float:
@@ -166,6 +151,14 @@ class ArmParams:
         """
         inertia = self.inertia
         return self.damping / inertia + math.sqrt((self.stiffness + self.gravity_torque) / inertia)
+
+
+ARM_BOUNDS = (
+    *(Bound(name, ">= 0") for name in ("J", "m", "l", "c", "g")), Bound("r_p"),
+    *(Bound(name, ">= 0") for name in ("m_a", "d", "k")), Bound("theta0"),
+    Bound("r_p", "> 0", " (the pulley transmits the actuator forces)"),
+)
+"""The rules of :class:`ArmParams` (then: a positive inertia, a rate RK4 can follow)."""
 
 
 def initial_state(params: ArmParams) -> ArmState:
@@ -240,7 +233,7 @@ def linearized(params: ArmParams) -> tuple[tuple[float], tuple[float, float, flo
 
 
 @dataclass(frozen=True)
-class ActuatorParams:
+class ActuatorParams(Checked):
     """Generated-force model of one arm actuator: tau_th f' + f = K_f v^2.
 
     Attributes
@@ -256,19 +249,7 @@ class ActuatorParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        for name in ("K_f", "tau_th"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                found.append(f"{name} = {value!r} must be a finite number > 0")
-        return found
-
-    def validated(self) -> "ActuatorParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+        return bound_problems(self, (Bound("K_f", "> 0"), Bound("tau_th", "> 0")), combined=True)
 
 
 def actuator_system(params: ActuatorParams, dt: float) -> DiscreteStateSpace:

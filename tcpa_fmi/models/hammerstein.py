@@ -13,15 +13,14 @@ so y depends on the state only, never directly on v.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
 
 
 @dataclass(frozen=True)
-class HammersteinParams:
+class HammersteinParams(Checked):
     """Parameters of the Hammerstein TCPA model.
 
     Attributes
@@ -48,28 +47,9 @@ class HammersteinParams:
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
         if self.order not in (1, 2, 3):
-            found.append(f"order = {self.order!r} must be 1, 2 or 3")
-            return found
-        for name in ("a0", "a1", "a2", "b0", "b1", "b2", "y0"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                found.append(f"{name} = {value!r} must be finite")
-        if found:
-            return found
-        if all(b == 0.0 for b in self.numerator):
-            found.append("b0..b{} are all 0: the model has no input".format(self.order - 1))
-        if self.a0 == 0.0 and self.y0 != 0.0:
-            found.append(f"y0 = {self.y0!r} needs a0 != 0 (a pure integrator has no equilibrium)")
-        return found
-
-    def validated(self) -> "HammersteinParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+            return [f"order = {self.order!r} must be 1, 2 or 3"]
+        return bound_problems(self, HAMMERSTEIN_BOUNDS)
 
     @property
     def numerator(self) -> tuple[float, ...]:
@@ -85,6 +65,16 @@ class HammersteinParams:
     def dc_gain(self) -> float:
         """G(0) = b0/a0 [%/V^2]."""
         return self.b0 / self.a0
+
+
+HAMMERSTEIN_BOUNDS = (
+    Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"), Bound("b1"), Bound("b2"), Bound("y0"),
+    lambda p: ([f"b0..b{p.order - 1} are all 0: the model has no input"]
+               if all(b == 0.0 for b in p.numerator) else []),
+    lambda p: [f"y0 = {show(p.y0)} needs a0 != 0 (a pure integrator has no equilibrium)"]
+    if p.a0 == 0.0 and p.y0 != 0.0 else [],
+)
+"""The rules of :class:`HammersteinParams` (after ``order`` in 1..3): finite coefficients, an input, an equilibrium."""
 
 
 def discretize(params: HammersteinParams, dt: float) -> DiscreteStateSpace:

@@ -47,7 +47,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.errors import ParameterError
+from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
 from tcpa_fmi.models.noise import NoiseGenerator
 
 MM_PER_PCT = 1.0
@@ -75,7 +75,7 @@ WIND_RANGE = 20.0
 
 
 @dataclass(frozen=True)
-class LabPlantParams:
+class LabPlantParams(Checked):
     """Parameters of the lab plant (defaults: preset ``lab_ch3_2``).
 
     Attributes
@@ -128,32 +128,9 @@ class LabPlantParams:
     seed: int = 1
     T_amb: float = 23.0
 
-    _POSITIVE = ("Cv", "R0", "Sc", "m", "k", "c", "y_max")
-    _NON_NEGATIVE = ("h0", "h_nat", "h_wind", "d", "sigma")
-
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        for name in self._POSITIVE + self._NON_NEGATIVE + ("alpha_R", "T_amb"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                found.append(f"{name} = {value!r} must be finite")
-        if found:
-            return found
-        for name in self._POSITIVE:
-            value = getattr(self, name)
-            if value <= 0:
-                found.append(f"{name} = {value!r} must be > 0")
-        for name in self._NON_NEGATIVE:
-            value = getattr(self, name)
-            if value < 0:
-                found.append(f"{name} = {value!r} must be >= 0")
-        if abs(self.alpha_R) > 0.002:
-            found.append(f"alpha_R = {self.alpha_R!r} must be within +/-0.002 1/K (a few % over ~100 K)")
-        if self.h0 == 0 and self.h_nat == 0:
-            found.append("h0 = 0 and h_nat = 0: no cooling in standing air, the temperature would not settle")
-        if self.seed < 0:
-            found.append(f"seed = {self.seed!r} must be >= 0")
+        found = bound_problems(self, LAB_PLANT_BOUNDS)
         if not found:
             found += self._rate_problems()
         return found
@@ -174,12 +151,19 @@ class LabPlantParams:
                          f"wind <= {WIND_RANGE!r} m/s) and {tail}")
         return found
 
-    def validated(self) -> "LabPlantParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+_POSITIVE = ("Cv", "R0", "Sc", "m", "k", "c", "y_max")
+_NON_NEGATIVE = ("h0", "h_nat", "h_wind", "d", "sigma")
+LAB_PLANT_BOUNDS = (
+    *(Bound(name) for name in _POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb")),
+    *(Bound(name, "> 0") for name in _POSITIVE), *(Bound(name, ">= 0") for name in _NON_NEGATIVE),
+    lambda p: ([f"alpha_R = {show(p.alpha_R)} must be within +/-0.002 1/K (a few % over ~100 K)"]
+               if abs(p.alpha_R) > 0.002 else []),
+    lambda p: (["h0 = 0 and h_nat = 0: no cooling in standing air, the temperature would not settle"]
+               if p.h0 == 0 and p.h_nat == 0 else []),
+    lambda p: [f"seed = {p.seed!r} must be >= 0"] if p.seed < 0 else [],
+)
+"""The rules of :class:`LabPlantParams` (then: rates RK4 can follow in :data:`MAX_SUBSTEPS` sub-steps)."""
 
 
 class LabState(NamedTuple):

@@ -6,20 +6,22 @@ augmented system [[A, B], [0, 0]] dt.  Stepping the discrete system is then
 exact for a piecewise-constant input: the result does not depend on the step
 size.
 
-Everything here is plain Python on floats, with no NumPy or SciPy: the
-pythonfmu FMUs run it inside foreign host processes (where importing SciPy
-from an FMU call made one host in ten abort at exit, see ``fmus/README.md``),
-and ``fmus/runtime/tcpa_math.c`` implements the same algorithms operation
-for operation, so both FMU flavors compute the same matrices:
+The matrix exponential, :func:`expm`, is scaling and squaring of an 18-term
+Taylor series on NumPy arrays (infinity norm scaled to <= 0.5, truncation
+error below 1e-22, so the result is exact to rounding).  It is written here
+rather than taken from ``scipy.linalg.expm`` because this module runs inside
+the pythonfmu FMUs, which must not import SciPy (importing it from an FMU call
+made one host in ten abort at exit, see ``fmus/README.md``); code outside the
+FMUs (design, identification, tests) uses ``scipy.linalg.expm``, which agrees
+with it to rounding.  The native flavor's C (``fmus/runtime``) computes the
+same exponential; the two flavors agree as numbers (1e-12 of the range), not
+bit for bit.
 
-- :func:`realize`: observable canonical form, y = x[0] for a strictly proper G;
-- :func:`expm`: scaling and squaring with an 18-term Taylor series
-  (infinity norm scaled to <= 0.5, truncation error below 1e-22);
-- the steady state per unit input in closed form from the continuous
-  realisation (A x + B = 0), not by solving the ill-conditioned (I - A_d) x = B_d.
-
-For the orders used here (<= 3) stepping with tuples of floats is several
-times faster than a NumPy call per step.
+The steady state per unit input comes in closed form from the continuous
+realisation (A x + B = 0), not by solving the ill-conditioned (I - A_d) x = B_d.
+The discrete matrices are stored as tuples of floats: for the orders used
+here (<= 3) stepping with tuples is several times faster than a NumPy call
+per step.
 """
 
 from __future__ import annotations
@@ -29,10 +31,11 @@ from dataclasses import dataclass
 from operator import mul
 from typing import Sequence
 
+import numpy as np
+
 from tcpa_fmi.errors import ParameterError
 
 State = tuple[float, ...]
-Matrix = list[list[float]]
 
 _TAYLOR_TERMS = 18
 _MAX_SQUARINGS = 1100
@@ -95,7 +98,7 @@ class DiscreteStateSpace:
         return tuple(r * u for r in self.rest)
 
 
-def realize(num: Sequence[float], den: Sequence[float]) -> tuple[Matrix, list[float], list[float], float]:
+def realize(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Observable canonical form (A, B, C, D) of a proper G(s) = num(s)/den(s).
 
     Parameters
@@ -106,45 +109,26 @@ def realize(num: Sequence[float], den: Sequence[float]) -> tuple[Matrix, list[fl
 
     Returns
     -------
-    a : list of list of float
+    a : ndarray
         n x n, first column -den[1:]/den[0], ones on the superdiagonal.
-    b : list of float
+    b : ndarray
         num[i+1] - den[i+1] num[0] (after normalisation and padding of num).
-    c : list of float
+    c : ndarray
         (1, 0, ..., 0): y = x[0] + D u.
     d : float
         High-frequency gain num[0] (0 for a strictly proper G).
     """
-    n = len(den) - 1
-    lead = den[0]
-    dn = [v / lead for v in den]
-    nm = [0.0] * (n + 1 - len(num)) + [v / lead for v in num]
-    d = nm[0]
-    a = [[0.0] * n for _ in range(n)]
-    for i in range(n):
-        a[i][0] = -dn[i + 1]
-        if i + 1 < n:
-            a[i][i + 1] = 1.0
-    b = [nm[i + 1] - dn[i + 1] * d for i in range(n)]
-    c = [1.0] + [0.0] * (n - 1)
-    return a, b, c, d
+    den = np.asarray(den, dtype=float)
+    n = den.size - 1
+    dn = den / den[0]
+    nm = np.concatenate([np.zeros(n + 1 - len(num)), np.asarray(num, dtype=float) / den[0]])
+    d = float(nm[0])
+    a = np.eye(n, k=1)
+    a[:, 0] = -dn[1:]
+    return a, nm[1:] - dn[1:] * d, np.eye(1, n)[0], d
 
 
-def matmul(x: Matrix, y: Matrix) -> Matrix:
-    """Product of two square matrices, accumulated in index order (as in C)."""
-    n = len(x)
-    out = [[0.0] * n for _ in range(n)]
-    for i in range(n):
-        xi, oi = x[i], out[i]
-        for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += xi[k] * y[k][j]
-            oi[j] = acc
-    return out
-
-
-def expm(m: Matrix) -> Matrix:
+def expm(m: np.ndarray) -> np.ndarray:
     """Matrix exponential by scaling and squaring of an 18-term Taylor series.
 
     Raises
@@ -152,34 +136,29 @@ def expm(m: Matrix) -> Matrix:
     ParameterError
         If the result is not finite (coefficients so large that e^(A dt) overflows).
     """
-    n = len(m)
-    norm = max(sum(abs(v) for v in row) for row in m) if n else 0.0
+    m = np.asarray(m, dtype=float)
+    norm = float(np.abs(m).sum(axis=1).max()) if m.size else 0.0
     if not math.isfinite(norm):
         raise ParameterError(["the system matrix is not finite: no discretisation"])
     squarings = 0
     while norm > 0.5 and squarings < _MAX_SQUARINGS:
         norm *= 0.5
         squarings += 1
-    scale = math.ldexp(1.0, -squarings)
-    a = [[v * scale for v in row] for row in m]
-    result = [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
-    term = [row[:] for row in result]
+    a = m * math.ldexp(1.0, -squarings)
+    result = np.eye(len(m))
+    term = np.eye(len(m))
     for k in range(1, _TAYLOR_TERMS + 1):
-        term = matmul(term, a)
-        inv_k = 1.0 / k
-        for i in range(n):
-            ti, ri = term[i], result[i]
-            for j in range(n):
-                ti[j] *= inv_k
-                ri[j] += ti[j]
-    for _ in range(squarings):
-        result = matmul(result, result)
-    if not all(math.isfinite(v) for row in result for v in row):
+        term = (term @ a) * (1.0 / k)
+        result = result + term
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(squarings):
+            result = result @ result
+    if not np.all(np.isfinite(result)):
         raise ParameterError(["e^(A dt) overflows: the model's coefficients are too large for this step"])
     return result
 
 
-def rest_state(a: Matrix, b: Sequence[float]) -> tuple[float, ...] | None:
+def rest_state(a: np.ndarray, b: np.ndarray) -> tuple[float, ...] | None:
     """State at rest per unit input of an observable canonical form (A x + B = 0), None if a0 = 0.
 
     Row n-1 gives x[0] = b[n-1] / den_n, then row i gives x[i+1] = den_{i+1} x[0] - b[i].
@@ -189,8 +168,8 @@ def rest_state(a: Matrix, b: Sequence[float]) -> tuple[float, ...] | None:
         return ()
     if a[n - 1][0] == 0.0:
         return None
-    x0 = b[n - 1] / -a[n - 1][0]
-    return (x0,) + tuple(-a[i][0] * x0 - b[i] for i in range(n - 1))
+    x0 = float(b[n - 1] / -a[n - 1][0])
+    return (x0,) + tuple(float(-a[i][0] * x0 - b[i]) for i in range(n - 1))
 
 
 def zoh_discretize(num: Sequence[float], den: Sequence[float], dt: float) -> DiscreteStateSpace:
@@ -210,22 +189,50 @@ def zoh_discretize(num: Sequence[float], den: Sequence[float], dt: float) -> Dis
     -------
     DiscreteStateSpace
     """
-    num = list(num)
-    while len(num) > 1 and num[0] == 0.0:
-        num.pop(0)
-    a, b, c, d = realize(num, den)
+    a, b, c, d = realize(trim_leading_zeros(num), den)
     n = len(b)
-    aug = [[0.0] * (n + 1) for _ in range(n + 1)]
-    for i in range(n):
-        for j in range(n):
-            aug[i][j] = a[i][j] * dt
-        aug[i][n] = b[i] * dt
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n] = a * dt
+    aug[:n, n] = b * dt
     e = expm(aug)
     return DiscreteStateSpace(
-        a=tuple(tuple(e[i][:n]) for i in range(n)),
-        b=tuple(e[i][n] for i in range(n)),
-        c=tuple(c),
+        a=tuple(tuple(float(v) for v in e[i, :n]) for i in range(n)),
+        b=tuple(float(v) for v in e[:n, n]),
+        c=tuple(float(v) for v in c),
         d=float(d),
         dt=float(dt),
         rest=rest_state(a, b),
     )
+
+
+def trim_leading_zeros(poly: Sequence[float]) -> list[float]:
+    """The coefficients without leading zeros (at least one coefficient kept)."""
+    poly = list(poly)
+    while len(poly) > 1 and poly[0] == 0.0:
+        poly.pop(0)
+    return poly
+
+
+def routh_hurwitz_problems(coefficients: Sequence[float], names: Sequence[str]) -> list[str]:
+    """Why the monic s^n + a_{n-1} s^{n-1} + ... + a_0 (n = 1..3) has a root outside the open left half plane.
+
+    The Routh-Hurwitz inequalities, one problem per violated inequality:
+    n = 1: a0 > 0; n = 2: a1 > 0, a0 > 0; n = 3: a0 > 0, a2 > 0, a2 a1 > a0.
+    The native flavor checks the same inequalities with the same words.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        (a_0, ..., a_{n-1}), finite.
+    names : sequence of str
+        How the messages name each coefficient (e.g. ``("a0", "a1", "a2")``).
+    """
+    a = [float(v) for v in coefficients]
+    order = len(a)
+    checks = {1: (0,), 2: (1, 0), 3: (0, 2)}[order]
+    found = [f"{names[i]} = {a[i]!r}: the model is unstable (Routh-Hurwitz: {names[i]} > 0)"
+             for i in checks if not a[i] > 0.0]
+    if order == 3 and not a[2] * a[1] > a[0]:
+        found.append(f"{names[2]} {names[1]} = {a[2] * a[1]!r} <= {names[0]} = {a[0]!r}: the model is unstable "
+                     f"(Routh-Hurwitz: {names[2]} {names[1]} > {names[0]})")
+    return found

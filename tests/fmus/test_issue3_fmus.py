@@ -132,7 +132,8 @@ def test_unstable_imc_model_message_names_the_coefficients(fmu_dir):
     fmu.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.fmu.exitInitializationMode()
-    assert any("a0, a1, a2: pole at s =" in m for m in fmu.messages), fmu.messages
+    assert any("a2 a1 = " in m and "the model is unstable (Routh-Hurwitz: a2 a1 > a0)" in m
+               for m in fmu.messages), fmu.messages
 
 
 def test_two_lab_plant_instances_coexist(fmu_dir):

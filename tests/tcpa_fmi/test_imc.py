@@ -133,9 +133,9 @@ def test_saturation_and_sqrt_compensator():
 @pytest.mark.parametrize("changes, needle", [
     ({"lam": 0.0}, "lambda = 0"),
     ({"lam": -0.5}, "lambda = -0.5"),
-    ({"a0": -44.09}, "a0, a1, a2: pole"),
-    ({"a1": -1003.0}, "a0, a1, a2: pole"),
-    ({"a0": 0.0}, "a0, a1, a2: pole at s = 0"),
+    ({"a0": -44.09}, "a0 = -44.09: the model is unstable (Routh-Hurwitz: a0 > 0)"),
+    ({"a1": -1003.0}, "<= a0 = 44.09: the model is unstable (Routh-Hurwitz: a2 a1 > a0)"),
+    ({"a0": 0.0}, "a0 = 0.0: the model is unstable (Routh-Hurwitz: a0 > 0)"),
     ({"b0": 0.0}, "b0 = 0"),
     ({"u_max": -1.0}, "u_max"),
     ({"lam": float("nan")}, "lambda = nan"),
@@ -156,3 +156,35 @@ def test_design_rejects_right_half_plane_zeros_and_poles():
     with pytest.raises(ParameterError, match="lambda"):
         design.design_imc((1.0,), (1.0, 1.0), 0.0)
     assert design.design_imc((1.0, 2.0), (1.0, 3.0, 2.0), 0.5).n == 1
+
+
+def _roots_stable(a0, a1, a2):
+    return bool(np.all(np.roots([1.0, a2, a1, a0]).real < 0))
+
+
+def test_routh_hurwitz_agrees_with_the_roots_away_from_the_boundary():
+    """The controller's check (inequalities, no roots) against the roots of s^3 + a2 s^2 + a1 s + a0."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(2000):
+        a0, a1, a2 = rng.choice([-1.0, 1.0], 3) * 10 ** rng.uniform(-2, 3, 3)
+        margin = min(abs(a0), abs(a2), abs(a2 * a1 - a0) / max(abs(a2 * a1), abs(a0)))
+        if margin < 1e-6:
+            continue
+        checked += 1
+        problems = imc.ImcParams(a0=a0, a1=a1, a2=a2).problems()
+        assert (not problems) == _roots_stable(a0, a1, a2), (a0, a1, a2, problems)
+    assert checked > 1500
+
+
+@pytest.mark.parametrize("a, expected", [
+    ((1.0, 2.0, 3.0), []),
+    ((-2.0, 1.0, 1.0), ["a0 = -2.0: the model is unstable (Routh-Hurwitz: a0 > 0)"]),
+    ((1.0, 1.0, -3.0), ["a2 = -3.0: the model is unstable (Routh-Hurwitz: a2 > 0)",
+                        "a2 a1 = -3.0 <= a0 = 1.0: the model is unstable (Routh-Hurwitz: a2 a1 > a0)"]),
+    ((6.0, 2.0, 3.0), ["a2 a1 = 6.0 <= a0 = 6.0: the model is unstable (Routh-Hurwitz: a2 a1 > a0)"]),
+], ids=["stable", "a0", "a2-and-product", "marginal"])
+def test_imc_stability_problems_are_one_per_violated_inequality(a, expected):
+    a0, a1, a2 = a
+    params = imc.ImcParams(a0=a0, a1=a1, a2=a2)
+    assert [p for p in params.problems() if "Routh" in p] == expected
