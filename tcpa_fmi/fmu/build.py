@@ -87,7 +87,7 @@ def load_interface(source: Path) -> FmuInterface:
     name = Path(source).resolve().name
     try:
         return interfaces.load(name)
-    except interfaces.UnknownFmuError as error:
+    except interfaces.InterfaceError as error:
         raise FmuSourceError(f"{source}: {error.args[0]}") from None
 
 

@@ -120,27 +120,8 @@ class FmuInterface:
         return [v.name for v in self.variables if v.causality == causality and type_ in (None, v.type)]
 
 
-def real_input(name: str, unit: str, description: str, start: float = 0.0) -> Variable:
-    """A Real input."""
-    return Variable(name, "input", "Real", unit, description, start)
-
-
-def real_output(name: str, unit: str, description: str, depends_on: tuple[str, ...]) -> Variable:
-    """A Real output with its direct input dependencies."""
-    return Variable(name, "output", "Real", unit, description, 0.0, depends_on=depends_on)
-
-
-def parameter(name: str, type_: TypeName, unit: str, description: str, tunable: bool = True) -> Variable:
-    """A parameter whose start value comes from the FMU's preset."""
-    return Variable(name, "parameter", type_, unit, description, start=_DEFAULTS[type_], tunable=tunable)
-
-
-_DEFAULTS: dict[str, Value] = {"Real": 0.0, "Integer": 0, "Boolean": False, "String": ""}
-
-
-def state(name: str, unit: str, description: str) -> Variable:
-    """A continuous state of the native flavor's model exchange (declared in a slave's ``continuous_states``)."""
-    return Variable(name, "local", "Real", unit, description)
+PARAMETER_DEFAULTS: dict[str, Value] = {"Real": 0.0, "Integer": 0, "Boolean": False, "String": ""}
+"""Start value of a parameter of each type when the table gives none (the thesis value comes from the preset)."""
 
 
 SAMPLE_PERIOD_DESCRIPTION = ("sample period of the discrete block: in co-simulation a communication step "

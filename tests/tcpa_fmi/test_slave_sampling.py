@@ -112,7 +112,7 @@ def test_a_continuous_plant_still_integrates_over_any_step():
 
 def test_the_slave_base_class_reads_the_interface():
     cls = load_slave_class(REPO / "fmus" / "PiController")
-    assert cls.variables is interfaces.load("PiController").variables
+    assert cls.variables == interfaces.load("PiController").variables
     assert cls.preset == ("ch3_2", "pi")
 
 
