@@ -1,23 +1,25 @@
 """Declarative parameter bounds: each parameter's rule written once, one checker producing the problems.
 
-A parameter class lists its rules as a tuple of :class:`Bound` (and, where a
-rule involves several parameters, functions of the parameter object) and
-gets ``problems()`` from :func:`bound_problems`, ``validated()`` from
-:class:`Checked`.  The messages name the parameter and its value, in the
+A parameter dataclass derives from :class:`Checked` and names its rules,
+``bounds``: a tuple of :class:`Bound` and :class:`Choice` (and, where a rule
+involves several parameters, functions of the parameter object returning
+problems).  ``problems()`` (:func:`bound_problems`) and ``validated()`` come
+from :class:`Checked`.  The messages name the parameter and its value, in the
 words the native flavor logs too:
 
-- ``"<name> = <value> must be finite"`` (first, for every parameter; if any
-  value is not finite, nothing else is checked);
-- ``"<name> = <value> must be > 0<note>"`` / ``">= 0"`` for a range rule;
-- ``"<name> = <value> must be a finite number > 0"`` in one pass for the
-  classes that state both at once (``combined=True``).
+- first pass: ``"<name> = <value> must be finite"`` for every bound, ``"<name>
+  = <value> must be a finite number > 0"`` for a bound stating both at once
+  (``together``), ``"<name> = <value> must be <text>"`` for a choice; if this
+  finds anything, nothing else is checked;
+- second pass, in order: ``"<name> = <value> must be > 0<note>"`` / ``">=
+  0"`` for a range rule, and the functions.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Literal, Sequence, Union
+from typing import Any, Callable, ClassVar, Literal, Sequence, Union
 
 from tcpa_fmi.errors import ParameterError
 
@@ -40,6 +42,10 @@ class Bound:
         Name in the message if not ``name`` (``lambda`` for the attribute ``lam``).
     allow_infinite : bool
         Accept +/-inf (a saturation limit), refuse only NaN.
+    together : bool
+        Check finiteness and the rule in the first pass, as "must be a finite number <rule>".
+    finite : str
+        Wording of the finiteness requirement (``"finite"``, or ``"a finite number"``).
     """
 
     name: str
@@ -47,6 +53,8 @@ class Bound:
     note: str = ""
     label: str | None = None
     allow_infinite: bool = False
+    together: bool = False
+    finite: str = "finite"
 
     @property
     def shown(self) -> str:
@@ -95,53 +103,51 @@ def show(value: Any) -> str:
     return repr(value) if isinstance(value, int) and not isinstance(value, bool) else repr(float(value))
 
 
-def bound_problems(obj: Any, checks: Sequence[Check], combined: bool = False,
-                   finite: str = "finite") -> list[str]:
+def bound_problems(obj: Any, checks: Sequence[Check]) -> list[str]:
     """Problems of the parameter object ``obj`` against ``checks``, in their order.
 
     Parameters
     ----------
     obj : object
         Parameter dataclass; each bound's ``name`` is one of its attributes.
-    checks : sequence of Bound or callable
-        The rules.  The first pass checks the choices and the finiteness of each
-        bound's name once, at its first bound; if it finds a problem, that is all.
-        The second pass runs the range rules and the callables in sequence order
-        (so a parameter may be listed early without a rule and again later with one).
-    combined : bool
-        One pass, ``"must be a finite number > 0"`` (no callables then).
-    finite : str
-        Wording of the finiteness requirement (``"finite"`` or ``"a finite number"``).
+    checks : sequence of Bound, Choice or callable
+        The rules (see the module docstring).  The first pass takes each bound's
+        name once, at its first bound, so a parameter may be listed early without
+        a rule (its place in the first pass) and again later with one (its place
+        in the second).
     """
     bounds = [c for i, c in enumerate(checks) if isinstance(c, Bound)
               and not any(isinstance(d, Bound) and d.name == c.name for d in checks[:i])]
-    if combined:
-        return [f"{b.shown} = {show(getattr(obj, b.name))} must be a finite number {b.rule}{b.note}"
-                for b in bounds if not (b.defined(getattr(obj, b.name)) and b.holds(getattr(obj, b.name)))]
     found = []
     for check in checks:
         if isinstance(check, Choice):
             found += check.problem(obj)
-        elif any(check is b for b in bounds) and not check.defined(getattr(obj, check.name)):
-            found.append(f"{check.shown} = {show(getattr(obj, check.name))} must be {finite}")
+        elif not any(check is b for b in bounds):
+            continue
+        elif check.together and not (check.defined(value := getattr(obj, check.name)) and check.holds(value)):
+            found.append(f"{check.shown} = {show(value)} must be a finite number {check.rule}{check.note}")
+        elif not check.defined(value := getattr(obj, check.name)):
+            found.append(f"{check.shown} = {show(value)} must be {check.finite}")
     if found:
         return found
     for check in checks:
-        if isinstance(check, Choice):
-            continue
-        if not isinstance(check, Bound):
+        if isinstance(check, Bound):
+            if not check.together and not check.holds(value := getattr(obj, check.name)):
+                found.append(f"{check.shown} = {show(value)} must be {check.rule}{check.note}")
+        elif not isinstance(check, Choice):
             found += check(obj)
-        elif not check.holds(getattr(obj, check.name)):
-            found.append(f"{check.shown} = {show(getattr(obj, check.name))} must be {check.rule}{check.note}")
     return found
 
 
 class Checked:
-    """Mixin of the parameter dataclasses: ``validated()`` from ``problems()``."""
+    """Base of the parameter dataclasses: ``problems()`` from the class's ``bounds``, ``validated()`` from it."""
+
+    bounds: ClassVar[tuple[Check, ...]] = ()
+    """The rules of the class's parameters (see :func:`bound_problems`)."""
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        raise NotImplementedError
+        return bound_problems(self, self.bounds)
 
     def validated(self):
         """Return self, or raise :class:`~tcpa_fmi.errors.ParameterError` listing every problem."""

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tcpa_fmi.bounds import Bound, Check, Checked, Choice, bound_problems
+from tcpa_fmi.bounds import Bound, Check, Checked, Choice
 
 KINDS = ("step", "pulse", "sine", "composite", "multistep")
 
@@ -30,6 +30,29 @@ def parse_levels(text: str) -> tuple[float, ...]:
     """Parse the ``levels`` string (numbers separated by spaces or commas) of a multistep."""
     parts = text.replace(",", " ").split()
     return tuple(float(p) for p in parts)
+
+
+def _levels_problems(params: "ReferenceParams") -> list[str]:
+    try:
+        levels = parse_levels(params.levels)
+    except ValueError:
+        return [f"levels = {str(params.levels)!r} must be numbers separated by spaces"]
+    if not levels or not all(math.isfinite(x) for x in levels):
+        return [f"levels = {str(params.levels)!r} must hold at least one finite number"]
+    return []
+
+
+def _when(kind: str | tuple[str, ...], *checks: Check) -> tuple[Check, ...]:
+    """``checks`` applied only to the signal kinds ``kind``."""
+    kinds = (kind,) if isinstance(kind, str) else kind
+
+    def only(check: Check) -> Check:
+        if isinstance(check, Bound):
+            return lambda p: [] if p.kind not in kinds or check.holds(getattr(p, check.name)) else [
+                f"{check.name} = {float(getattr(p, check.name))} must be {check.rule}"]
+        return lambda p: check(p) if p.kind in kinds else []
+
+    return tuple(only(c) for c in checks)
 
 
 @dataclass(frozen=True)
@@ -77,45 +100,16 @@ class ReferenceParams(Checked):
     levels: str = "2 4 6 4 2"
     hold: float = 15.0
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, REFERENCE_BOUNDS)
-
-
-def _levels_problems(params: ReferenceParams) -> list[str]:
-    try:
-        levels = parse_levels(params.levels)
-    except ValueError:
-        return [f"levels = {str(params.levels)!r} must be numbers separated by spaces"]
-    if not levels or not all(math.isfinite(x) for x in levels):
-        return [f"levels = {str(params.levels)!r} must hold at least one finite number"]
-    return []
-
-
-def _when(kind: str | tuple[str, ...], *checks: Check) -> tuple[Check, ...]:
-    """``checks`` applied only to the signal kinds ``kind``."""
-    kinds = (kind,) if isinstance(kind, str) else kind
-
-    def only(check: Check) -> Check:
-        if isinstance(check, Bound):
-            return lambda p: [] if p.kind not in kinds or check.holds(getattr(p, check.name)) else [
-                f"{check.name} = {float(getattr(p, check.name))} must be {check.rule}"]
-        return lambda p: check(p) if p.kind in kinds else []
-
-    return tuple(only(c) for c in checks)
-
-
-REFERENCE_BOUNDS = (
-    Choice("kind", KINDS, f"one of {', '.join(KINDS)}"),
-    *(Bound(name) for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency",
-                               "phase", "amplitude2", "frequency2", "hold")),
-    *_when("pulse", Bound("period", "> 0"),
-           lambda p: [] if 0 < p.duty < 1 else [f"duty = {float(p.duty)} must be in (0, 1)"]),
-    *_when(("sine", "composite"), lambda p: [] if p.frequency >= 0 and p.frequency2 >= 0 else [
-        f"frequency = {float(p.frequency)}, frequency2 = {float(p.frequency2)} must be >= 0"]),
-    *_when("multistep", Bound("hold", "> 0"), _levels_problems),
-)
-"""The rules of :class:`ReferenceParams`; period, duty, frequencies, hold and levels only for the kinds using them."""
+    bounds = (
+        Choice("kind", KINDS, f"one of {', '.join(KINDS)}"),
+        *(Bound(name) for name in ("offset", "amplitude", "start_time", "period", "duty", "frequency",
+                                   "phase", "amplitude2", "frequency2", "hold")),
+        *_when("pulse", Bound("period", "> 0"),
+               lambda p: [] if 0 < p.duty < 1 else [f"duty = {float(p.duty)} must be in (0, 1)"]),
+        *_when(("sine", "composite"), lambda p: [] if p.frequency >= 0 and p.frequency2 >= 0 else [
+            f"frequency = {float(p.frequency)}, frequency2 = {float(p.frequency2)} must be >= 0"]),
+        *_when("multistep", Bound("hold", "> 0"), _levels_problems),
+    )
 
 
 def reference_value(params: ReferenceParams, t: float, levels: tuple[float, ...] = ()) -> float:

@@ -17,8 +17,29 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.saturation import saturate
+
+
+@dataclass(frozen=True)
+class AntagonisticPParams(Checked):
+    """Parameters of the antagonistic P controller.
+
+    Attributes
+    ----------
+    Kp : float
+        Proportional gain [V/%], >= 0.
+    v_max : float
+        Voltage limit of each element [V], > 0 (eq. 40: v_max = -v_min = 10 V).
+    antagonistic : bool
+        Drive both elements; false = single actuator (v2 = 0).
+    """
+
+    Kp: float = 40.0
+    v_max: float = 10.0
+    antagonistic: bool = True
+
+    bounds = (Bound("Kp", ">= 0", together=True), Bound("v_max", "> 0", together=True))
 
 
 class SplitOutput(NamedTuple):
@@ -47,28 +68,6 @@ def split(u_c: float, v_max: float, antagonistic: bool = True) -> SplitOutput:
     u = saturate(u_c, -v_max if antagonistic else 0.0, v_max)
     return SplitOutput(u, u if u > 0.0 else 0.0, -u if u < 0.0 else 0.0)
 
-
-@dataclass(frozen=True)
-class AntagonisticPParams(Checked):
-    """Parameters of the antagonistic P controller.
-
-    Attributes
-    ----------
-    Kp : float
-        Proportional gain [V/%], >= 0.
-    v_max : float
-        Voltage limit of each element [V], > 0 (eq. 40: v_max = -v_min = 10 V).
-    antagonistic : bool
-        Drive both elements; false = single actuator (v2 = 0).
-    """
-
-    Kp: float = 40.0
-    v_max: float = 10.0
-    antagonistic: bool = True
-
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, (Bound("Kp", ">= 0"), Bound("v_max", "> 0")), combined=True)
 
 def antagonistic_p_output(params: AntagonisticPParams, r: float, y: float) -> SplitOutput:
     """Outputs at the current sample for reference ``r`` and measured displacement ``y`` [%]."""

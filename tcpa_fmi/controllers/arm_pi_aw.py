@@ -19,22 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.controllers.pi import anti_windup_problems
-
-
-class ArmPiAwOutput(NamedTuple):
-    """Controller outputs of one sample [V]."""
-
-    u_c: float
-    """Computed (unsaturated) control signal."""
-    u: float
-    """Saturated control signal, u = v1 - v2."""
-    v1: float
-    """Voltage of actuator 1 (positive torque)."""
-    v2: float
-    """Voltage of actuator 2 (negative torque)."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +44,10 @@ class ArmPiAwParams(Checked):
     Ki: float = 50.0
     v_max: float = 10.0
     anti_windup: bool = True
+    bounds = (
+        Bound("Kp", ">= 0", together=True), Bound("Ki", ">= 0", together=True), Bound("v_max", "> 0", together=True),
+        lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
+    )
 
     def problems(self, Ts: float | None = None) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid).
@@ -67,10 +58,21 @@ class ArmPiAwParams(Checked):
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        found = bound_problems(self, (Bound("Kp", ">= 0"), Bound("Ki", ">= 0"), Bound("v_max", "> 0")), combined=True)
-        if not found and self.anti_windup and self.Kp == 0:
-            found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
-        return found + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
+        return super().problems() + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
+
+
+class ArmPiAwOutput(NamedTuple):
+    """Controller outputs of one sample [V]."""
+
+    u_c: float
+    """Computed (unsaturated) control signal."""
+    u: float
+    """Saturated control signal, u = v1 - v2."""
+    v1: float
+    """Voltage of actuator 1 (positive torque)."""
+    v2: float
+    """Voltage of actuator 2 (negative torque)."""
+
 
 def arm_pi_aw_output(params: ArmPiAwParams, integral: float, r: float, theta: float) -> ArmPiAwOutput:
     """Outputs at the current sample.

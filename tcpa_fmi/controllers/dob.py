@@ -30,36 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers import pi
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
-
-
-class DobOutput(NamedTuple):
-    """Controller outputs of one sample."""
-
-    u_fb: float
-    """PI feedback signal u_FB [V^2]."""
-    d_hat: float
-    """Estimated input disturbance [V^2]."""
-    u_c: float
-    """Computed control signal u_FB - d_hat before saturation [V^2]."""
-    u: float
-    """Saturated control signal [V^2]."""
-    v: float
-    """Voltage to apply, sqrt(u) [V]."""
-
-
-class DobState(NamedTuple):
-    """Controller state at one sample."""
-
-    integral: float
-    """PI integrator state I [% s]."""
-    x_y: State
-    """State of [Q G^-1]_d driven by y."""
-    x_u: State
-    """State of [Q]_d driven by u."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +72,11 @@ class DobParams(Checked):
     observer: bool = True
     pi: pi.PiParams = field(init=False, repr=False, compare=False)
     """The feedback PI's parameters (with the sqrt compensator), derived from the above."""
+    bounds = (
+        Bound("a"),
+        Bound("b", "> 0", ": the nominal model G = b/(s + a) needs a positive gain"),
+        Bound("Tc", "> 0", ": Q = 1/(Tc s + 1) needs a positive time constant"),
+    )
 
     def __post_init__(self):
         object.__setattr__(self, "pi", pi.PiParams(
@@ -116,15 +95,33 @@ class DobParams(Checked):
             saturates, d_hat independent of I: the PI's pole 1 - Ts Ki/Kp
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        return bound_problems(self, DOB_BOUNDS) + self.pi.problems(Ts)
+        return super().problems() + self.pi.problems(Ts)
 
 
-DOB_BOUNDS = (
-    Bound("a"),
-    Bound("b", "> 0", ": the nominal model G = b/(s + a) needs a positive gain"),
-    Bound("Tc", "> 0", ": Q = 1/(Tc s + 1) needs a positive time constant"),
-)
-"""The rules of the observer's parameters (the PI's are :data:`tcpa_fmi.controllers.pi.PI_BOUNDS`)."""
+class DobOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    u_fb: float
+    """PI feedback signal u_FB [V^2]."""
+    d_hat: float
+    """Estimated input disturbance [V^2]."""
+    u_c: float
+    """Computed control signal u_FB - d_hat before saturation [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply, sqrt(u) [V]."""
+
+
+class DobState(NamedTuple):
+    """Controller state at one sample."""
+
+    integral: float
+    """PI integrator state I [% s]."""
+    x_y: State
+    """State of [Q G^-1]_d driven by y."""
+    x_u: State
+    """State of [Q]_d driven by u."""
 
 
 @dataclass(frozen=True)

@@ -28,38 +28,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
+from tcpa_fmi.bounds import Bound, Checked, show
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
 from tcpa_fmi.design import imc as imc_design
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, routh_hurwitz_problems, zoh_discretize
-
-
-class ImcOutput(NamedTuple):
-    """Controller outputs of one sample."""
-
-    e_M: float
-    """Model error y - G_D u [%] (0 in feedforward mode)."""
-    u_c: float
-    """Computed control signal before saturation [V^2]."""
-    u: float
-    """Saturated control signal [V^2]."""
-    v: float
-    """Voltage to apply, sqrt(u) [V]."""
-    y_desired: float
-    """Desired displacement G_D,d G_C,d r [%]."""
-
-
-class ImcState(NamedTuple):
-    """Controller state at one sample."""
-
-    x_c: State
-    """G_C,d driven by r - e_M."""
-    x_m: State
-    """Internal model G_D,d driven by the applied u."""
-    x_ff: State
-    """Reference-model copy of G_C,d driven by r."""
-    x_yd: State
-    """Reference-model copy of G_D,d driven by G_C,d r."""
 
 
 @dataclass(frozen=True)
@@ -100,21 +72,43 @@ class ImcParams(Checked):
         """Denominator of G_D, descending powers of s (monic)."""
         return (1.0, self.a2, self.a1, self.a0)
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, IMC_BOUNDS)
+    bounds = (
+        Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^3)", label="lambda"),
+        Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"),
+        lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
+                   else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
+        Bound("u_min"), Bound("u_max"),
+        lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+        Bound("u_min", ">= 0", " (v = sqrt(u))"),
+    )
 
 
-IMC_BOUNDS = (
-    Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^3)", label="lambda"),
-    Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"),
-    lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
-               else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
-    Bound("u_min"), Bound("u_max"),
-    lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
-    Bound("u_min", ">= 0", " (v = sqrt(u))"),
-)
-"""The rules of :class:`ImcParams`: lambda > 0, G_D stable by Routh-Hurwitz, 0 <= u_min < u_max."""
+class ImcOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    e_M: float
+    """Model error y - G_D u [%] (0 in feedforward mode)."""
+    u_c: float
+    """Computed control signal before saturation [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply, sqrt(u) [V]."""
+    y_desired: float
+    """Desired displacement G_D,d G_C,d r [%]."""
+
+
+class ImcState(NamedTuple):
+    """Controller state at one sample."""
+
+    x_c: State
+    """G_C,d driven by r - e_M."""
+    x_m: State
+    """Internal model G_D,d driven by the applied u."""
+    x_ff: State
+    """Reference-model copy of G_C,d driven by r."""
+    x_yd: State
+    """Reference-model copy of G_D,d driven by G_C,d r."""
 
 
 @dataclass(frozen=True)

@@ -26,18 +26,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
-
-
-class PiOutput(NamedTuple):
-    """Controller outputs of one sample."""
-
-    u_c: float
-    """Computed (unsaturated) control signal [V^2]."""
-    u: float
-    """Saturated control signal [V^2]."""
-    v: float
-    """Voltage to apply [V]: sqrt(u) with the compensator, else u."""
+from tcpa_fmi.bounds import Bound, Checked, show
 
 
 @dataclass(frozen=True)
@@ -64,6 +53,15 @@ class PiParams(Checked):
     u_max: float = 100.0
     anti_windup: bool = True
     sqrt_compensation: bool = True
+    bounds = (
+        Bound("Kp", ">= 0", finite="a finite number"), Bound("Ki", ">= 0", finite="a finite number"),
+        Bound("u_min", allow_infinite=True, finite="a finite number"),
+        Bound("u_max", allow_infinite=True, finite="a finite number"),
+        lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
+        lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+        lambda p: ([f"u_min = {show(p.u_min)} must be >= 0 with sqrt_compensation = true"]
+                   if p.sqrt_compensation and p.u_min < 0 else []),
+    )
 
     def problems(self, Ts: float | None = None) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid).
@@ -74,19 +72,18 @@ class PiParams(Checked):
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`anti_windup_problems`).
         """
-        found = bound_problems(self, PI_BOUNDS, finite="a finite number")
-        return found + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
+        return super().problems() + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
 
 
-PI_BOUNDS = (
-    Bound("Kp", ">= 0"), Bound("Ki", ">= 0"),
-    Bound("u_min", allow_infinite=True), Bound("u_max", allow_infinite=True),
-    lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
-    lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
-    lambda p: ([f"u_min = {show(p.u_min)} must be >= 0 with sqrt_compensation = true"]
-               if p.sqrt_compensation and p.u_min < 0 else []),
-)
-"""The rules of :class:`PiParams`: gains >= 0, limits not NaN (+/-inf: no limit), u_min < u_max."""
+class PiOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    u_c: float
+    """Computed (unsaturated) control signal [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply [V]: sqrt(u) with the compensator, else u."""
 
 
 def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:

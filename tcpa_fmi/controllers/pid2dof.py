@@ -35,10 +35,51 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.design import pole_placement
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, trim_leading_zeros, zoh_discretize
+
+
+@dataclass(frozen=True)
+class Pid2DofParams(Checked):
+    """Parameters of the 2-DOF PID controller.
+
+    Attributes
+    ----------
+    b0, a1, a0 : float
+        Design model G_OL = b0/(s^2 + a1 s + a0) (eq. 45) [%/(V s^2)], [1/s], [1/s^2].
+    poles : tuple of 3 complex
+        Desired closed-loop poles [1/s] (eqs. 49-51).
+    Ts_r : float
+        Time constant of G_r [s], > 0.
+    Tf : float
+        Derivative filter time constant [s], > 0.
+    v_max : float
+        Voltage limit of each element [V], > 0.
+    feedback : bool
+        Add the PID; false = feedforward alone (Fig. 57).
+    """
+
+    b0: float = pole_placement.OpenLoopModel().b0
+    a1: float = pole_placement.OpenLoopModel().a1
+    a0: float = pole_placement.OpenLoopModel().a0
+    poles: tuple[complex, complex, complex] = pole_placement.THESIS_POLES
+    Ts_r: float = pole_placement.THESIS_TS_R
+    Tf: float = 0.005
+    v_max: float = 10.0
+    feedback: bool = True
+    bounds = (Bound("Ts_r", "> 0", together=True), Bound("Tf", "> 0", together=True), Bound("v_max", "> 0", together=True))
+
+    def problems(self) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid)."""
+        model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
+        return model.problems() + pole_placement.pole_problems(self.poles) + super().problems()
+
+    @property
+    def model(self) -> pole_placement.OpenLoopModel:
+        """The design model G_OL."""
+        return pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
 
 
 class Pid2DofState(NamedTuple):
@@ -71,47 +112,6 @@ class Pid2DofOutput(NamedTuple):
     """Voltage of element 2 [V]."""
     e: float
     """Tracking error y_ref - y [%]."""
-
-
-@dataclass(frozen=True)
-class Pid2DofParams(Checked):
-    """Parameters of the 2-DOF PID controller.
-
-    Attributes
-    ----------
-    b0, a1, a0 : float
-        Design model G_OL = b0/(s^2 + a1 s + a0) (eq. 45) [%/(V s^2)], [1/s], [1/s^2].
-    poles : tuple of 3 complex
-        Desired closed-loop poles [1/s] (eqs. 49-51).
-    Ts_r : float
-        Time constant of G_r [s], > 0.
-    Tf : float
-        Derivative filter time constant [s], > 0.
-    v_max : float
-        Voltage limit of each element [V], > 0.
-    feedback : bool
-        Add the PID; false = feedforward alone (Fig. 57).
-    """
-
-    b0: float = pole_placement.OpenLoopModel().b0
-    a1: float = pole_placement.OpenLoopModel().a1
-    a0: float = pole_placement.OpenLoopModel().a0
-    poles: tuple[complex, complex, complex] = pole_placement.THESIS_POLES
-    Ts_r: float = pole_placement.THESIS_TS_R
-    Tf: float = 0.005
-    v_max: float = 10.0
-    feedback: bool = True
-
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
-        return (model.problems() + pole_placement.pole_problems(self.poles)
-                + bound_problems(self, (Bound("Ts_r", "> 0"), Bound("Tf", "> 0"), Bound("v_max", "> 0")), combined=True))
-
-    @property
-    def model(self) -> pole_placement.OpenLoopModel:
-        """The design model G_OL."""
-        return pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from typing import Sequence
 
 import numpy as np
 
-from tcpa_fmi.bounds import Bound, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.antagonistic import A0_VY, A1_VY, B_VY
 
@@ -51,7 +51,7 @@ class PolePlacementError(ParameterError):
 
 
 @dataclass(frozen=True)
-class OpenLoopModel:
+class OpenLoopModel(Checked):
     """G_OL = b0 / (s^2 + a1 s + a0) (eq. 45).
 
     Attributes
@@ -68,10 +68,8 @@ class OpenLoopModel:
     a1: float = A1_VY
     a0: float = A0_VY
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, (Bound("b0"), Bound("a1"), Bound("a0"), lambda m: (
-            ["b0 = 0: the model has no input, the gains divide by b0"] if m.b0 == 0.0 else [])))
+    bounds = (Bound("b0"), Bound("a1"), Bound("a0"),
+              lambda m: ["b0 = 0: the model has no input, the gains divide by b0"] if m.b0 == 0.0 else [])
 
     @property
     def denominator(self) -> tuple[float, float, float]:

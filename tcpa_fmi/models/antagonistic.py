@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tcpa_fmi.bounds import Bound, Checked, Choice, bound_problems, show
+from tcpa_fmi.bounds import Bound, Checked, Choice, show
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
 from tcpa_fmi.models.noise import NoiseGenerator
@@ -83,9 +83,12 @@ class ForceParams(Checked):
     a1_fy: float = A1_FY
     a0_fy: float = A0_FY
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, FORCE_BOUNDS)
+    bounds = (
+        *second_order_bounds("b0_vy", "a1_vy", "a0_vy"), Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"),
+        lambda p: ["b0_fy = 0: G_FY has no input and G_VF = G_VY/G_FY is undefined"] if p.b0_fy == 0.0 else [],
+        lambda p: [f"a1_fy = {show(p.a1_fy)}, a0_fy = {show(p.a0_fy)}: G_FY must be stable "
+                   "(a1_fy >= 0, a0_fy > 0) for G_VF to be minimum phase"] if p.a1_fy < 0.0 or p.a0_fy <= 0.0 else [],
+    )
 
     @property
     def numerator(self) -> tuple[float, float, float]:
@@ -127,9 +130,11 @@ class MechanicsParams(Checked):
     noise_sigma: float = 0.0
     seed: int = 1
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, MECHANICS_BOUNDS)
+    bounds = (
+        Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"), Bound("noise_sigma"),
+        Choice("elements", (1, 2), "1 (single actuator) or 2 (antagonistic pair)"),
+        *second_order_bounds("b0_fy", "a1_fy", "a0_fy"), Bound("noise_sigma", ">= 0"),
+    )
 
     @property
     def numerator(self) -> tuple[float]:
@@ -140,22 +145,6 @@ class MechanicsParams(Checked):
     def denominator(self) -> tuple[float, float, float]:
         """Denominator of G_FY, descending powers of s (monic)."""
         return (1.0, self.a1_fy, self.a0_fy)
-
-
-FORCE_BOUNDS = (
-    *second_order_bounds("b0_vy", "a1_vy", "a0_vy"), Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"),
-    lambda p: ["b0_fy = 0: G_FY has no input and G_VF = G_VY/G_FY is undefined"] if p.b0_fy == 0.0 else [],
-    lambda p: [f"a1_fy = {show(p.a1_fy)}, a0_fy = {show(p.a0_fy)}: G_FY must be stable "
-               "(a1_fy >= 0, a0_fy > 0) for G_VF to be minimum phase"] if p.a1_fy < 0.0 or p.a0_fy <= 0.0 else [],
-)
-"""The rules of :class:`ForceParams`: G_VY stable with a static gain, G_FY stable (G_VF minimum phase)."""
-
-MECHANICS_BOUNDS = (
-    Bound("b0_fy"), Bound("a1_fy"), Bound("a0_fy"), Bound("noise_sigma"),
-    Choice("elements", (1, 2), "1 (single actuator) or 2 (antagonistic pair)"),
-    *second_order_bounds("b0_fy", "a1_fy", "a0_fy"), Bound("noise_sigma", ">= 0"),
-)
-"""The rules of :class:`MechanicsParams`."""
 
 
 def force_system(params: ForceParams, dt: float) -> DiscreteStateSpace:

@@ -47,7 +47,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.models.lti import DiscreteStateSpace, zoh_discretize
 
 MAX_STEP = 2.5e-4
@@ -60,15 +60,6 @@ _CAP_STEP = 0.001
 """The step [s] :data:`MAX_SUBSTEPS` refers to (the 1 ms communication step)."""
 ACTUATOR_LENGTH_MM = 100.0
 """Length of each TCPA [mm]: the contraction in % equals the contraction in mm (SPEC 0)."""
-
-
-class ArmState(NamedTuple):
-    """Arm state."""
-
-    theta: float
-    """Link angle [rad], 0 hanging straight down."""
-    omega: float
-    """Angular velocity [rad/s]."""
 
 
 @dataclass(frozen=True)
@@ -110,9 +101,15 @@ class ArmParams(Checked):
     k: float = 82.0
     theta0: float = 0.0
 
+    bounds = (
+        *(Bound(name, ">= 0") for name in ("J", "m", "l", "c", "g")), Bound("r_p"),
+        *(Bound(name, ">= 0") for name in ("m_a", "d", "k")), Bound("theta0"),
+        Bound("r_p", "> 0", " (the pulley transmits the actuator forces)"),
+    )
+
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = bound_problems(self, ARM_BOUNDS)
+        found = super().problems()
         if not found and self.inertia <= 0:
             found.append(f"J = {self.J!r}, m = {self.m!r}, l = {self.l!r}, m_a = {self.m_a!r}: "
                          "the equivalent inertia J + m l^2 + 2 m_a r_p^2 must be > 0")
@@ -153,12 +150,13 @@ class ArmParams(Checked):
         return self.damping / inertia + math.sqrt((self.stiffness + self.gravity_torque) / inertia)
 
 
-ARM_BOUNDS = (
-    *(Bound(name, ">= 0") for name in ("J", "m", "l", "c", "g")), Bound("r_p"),
-    *(Bound(name, ">= 0") for name in ("m_a", "d", "k")), Bound("theta0"),
-    Bound("r_p", "> 0", " (the pulley transmits the actuator forces)"),
-)
-"""The rules of :class:`ArmParams` (then: a positive inertia, a rate RK4 can follow)."""
+class ArmState(NamedTuple):
+    """Arm state."""
+
+    theta: float
+    """Link angle [rad], 0 hanging straight down."""
+    omega: float
+    """Angular velocity [rad/s]."""
 
 
 def initial_state(params: ArmParams) -> ArmState:
@@ -247,9 +245,7 @@ class ActuatorParams(Checked):
     K_f: float = 0.01
     tau_th: float = 2.67
 
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        return bound_problems(self, (Bound("K_f", "> 0"), Bound("tau_th", "> 0")), combined=True)
+    bounds = (Bound("K_f", "> 0", together=True), Bound("tau_th", "> 0", together=True))
 
 
 def actuator_system(params: ActuatorParams, dt: float) -> DiscreteStateSpace:

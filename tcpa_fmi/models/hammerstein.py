@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
+from tcpa_fmi.bounds import Bound, Checked, show
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
 
 
@@ -44,12 +44,19 @@ class HammersteinParams(Checked):
     b1: float = 0.0
     b2: float = 0.0
     y0: float = 0.0
+    bounds = (
+        Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"), Bound("b1"), Bound("b2"), Bound("y0"),
+        lambda p: ([f"b0..b{p.order - 1} are all 0: the model has no input"]
+                   if all(b == 0.0 for b in p.numerator) else []),
+        lambda p: [f"y0 = {show(p.y0)} needs a0 != 0 (a pure integrator has no equilibrium)"]
+        if p.a0 == 0.0 and p.y0 != 0.0 else [],
+    )
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
         if self.order not in (1, 2, 3):
             return [f"order = {self.order!r} must be 1, 2 or 3"]
-        return bound_problems(self, HAMMERSTEIN_BOUNDS)
+        return super().problems()
 
     @property
     def numerator(self) -> tuple[float, ...]:
@@ -65,16 +72,6 @@ class HammersteinParams(Checked):
     def dc_gain(self) -> float:
         """G(0) = b0/a0 [%/V^2]."""
         return self.b0 / self.a0
-
-
-HAMMERSTEIN_BOUNDS = (
-    Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"), Bound("b1"), Bound("b2"), Bound("y0"),
-    lambda p: ([f"b0..b{p.order - 1} are all 0: the model has no input"]
-               if all(b == 0.0 for b in p.numerator) else []),
-    lambda p: [f"y0 = {show(p.y0)} needs a0 != 0 (a pure integrator has no equilibrium)"]
-    if p.a0 == 0.0 and p.y0 != 0.0 else [],
-)
-"""The rules of :class:`HammersteinParams` (after ``order`` in 1..3): finite coefficients, an input, an equilibrium."""
 
 
 def discretize(params: HammersteinParams, dt: float) -> DiscreteStateSpace:

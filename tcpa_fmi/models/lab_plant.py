@@ -47,7 +47,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, bound_problems, show
+from tcpa_fmi.bounds import Bound, Checked, show
 from tcpa_fmi.models.noise import NoiseGenerator
 
 MM_PER_PCT = 1.0
@@ -74,6 +74,8 @@ WIND_RANGE = 20.0
 """Largest wind speed [m/s] of the operating range (section 3.3 uses 1.5 m/s; 20 m/s is a gale)."""
 
 
+_POSITIVE = ("Cv", "R0", "Sc", "m", "k", "c", "y_max")
+_NON_NEGATIVE = ("h0", "h_nat", "h_wind", "d", "sigma")
 @dataclass(frozen=True)
 class LabPlantParams(Checked):
     """Parameters of the lab plant (defaults: preset ``lab_ch3_2``).
@@ -127,10 +129,19 @@ class LabPlantParams(Checked):
     sigma: float = 0.003
     seed: int = 1
     T_amb: float = 23.0
+    bounds = (
+        *(Bound(name) for name in _POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb")),
+        *(Bound(name, "> 0") for name in _POSITIVE), *(Bound(name, ">= 0") for name in _NON_NEGATIVE),
+        lambda p: ([f"alpha_R = {show(p.alpha_R)} must be within +/-0.002 1/K (a few % over ~100 K)"]
+                   if abs(p.alpha_R) > 0.002 else []),
+        lambda p: (["h0 = 0 and h_nat = 0: no cooling in standing air, the temperature would not settle"]
+                   if p.h0 == 0 and p.h_nat == 0 else []),
+        lambda p: [f"seed = {p.seed!r} must be >= 0"] if p.seed < 0 else [],
+    )
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = bound_problems(self, LAB_PLANT_BOUNDS)
+        found = super().problems()
         if not found:
             found += self._rate_problems()
         return found
@@ -150,20 +161,6 @@ class LabPlantParams(Checked):
                          f"reaches {rate!r} 1/s (dT <= {DT_RANGE!r} K, v^2 <= {U_RANGE!r} V^2, "
                          f"wind <= {WIND_RANGE!r} m/s) and {tail}")
         return found
-
-
-_POSITIVE = ("Cv", "R0", "Sc", "m", "k", "c", "y_max")
-_NON_NEGATIVE = ("h0", "h_nat", "h_wind", "d", "sigma")
-LAB_PLANT_BOUNDS = (
-    *(Bound(name) for name in _POSITIVE + _NON_NEGATIVE + ("alpha_R", "T_amb")),
-    *(Bound(name, "> 0") for name in _POSITIVE), *(Bound(name, ">= 0") for name in _NON_NEGATIVE),
-    lambda p: ([f"alpha_R = {show(p.alpha_R)} must be within +/-0.002 1/K (a few % over ~100 K)"]
-               if abs(p.alpha_R) > 0.002 else []),
-    lambda p: (["h0 = 0 and h_nat = 0: no cooling in standing air, the temperature would not settle"]
-               if p.h0 == 0 and p.h_nat == 0 else []),
-    lambda p: [f"seed = {p.seed!r} must be >= 0"] if p.seed < 0 else [],
-)
-"""The rules of :class:`LabPlantParams` (then: rates RK4 can follow in :data:`MAX_SUBSTEPS` sub-steps)."""
 
 
 class LabState(NamedTuple):
