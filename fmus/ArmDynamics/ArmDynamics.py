@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.models import arm
 
 
@@ -11,16 +11,7 @@ class ArmDynamics(Fmi2Slave):
     """J_eq theta'' + c_eq theta' + k_eq theta + m g l sin(theta) = r_p (f1 - f2), RK4 with f1, f2 held."""
 
     interface = interfaces.load("ArmDynamics")
-
-    def configure(self):
-        params = arm.ArmParams(
-            J=self.J, m=self.m, l=self.l, c=self.c, g=self.g, r_p=self.r_p,
-            m_a=self.m_a, d=self.d, k=self.k, theta0=self.theta0,
-        )
-        problems = params.problems()
-        if not problems:
-            self._params = params
-        return problems
+    params_class = arm.ArmParams
 
     def restart(self):
         self._state = arm.initial_state(self._params)

@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.controllers import arm_pi_aw
 
 
@@ -11,13 +11,10 @@ class ArmPiAw(Fmi2Slave):
     """u_c = Kp e + Ki I, u = sat(u_c) in [-v_max, v_max] split onto v1, v2; z = e - (u_c - u)/Kp."""
 
     interface = interfaces.load("ArmPiAw")
+    params_class = arm_pi_aw.ArmPiAwParams
 
-    def configure(self):
-        params = arm_pi_aw.ArmPiAwParams(Kp=self.Kp, Ki=self.Ki, v_max=self.v_max, anti_windup=self.anti_windup)
-        problems = params.problems(self.Ts)
-        if not problems:
-            self._params = params
-        return problems
+    def parameter_problems(self, params):
+        return params.problems(self.Ts)
 
     def restart(self):
         self.integral = 0.0

@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.controllers import dob
 
 
@@ -11,18 +11,13 @@ class DobPiController(Fmi2Slave):
     """u_c = u_FB - d_hat, d_hat = Q G^-1 y - Q u, u = sat(u_c), v = sqrt(u) (eqs. 20-28, 30)."""
 
     interface = interfaces.load("DobPiController")
+    params_class = dob.DobParams
 
-    def configure(self):
-        params = dob.DobParams(
-            a=self.a, b=self.b, Tc=self.Tc, Kp=self.Kp, Ki=self.Ki,
-            u_min=self.u_min, u_max=self.u_max, anti_windup=self.anti_windup,
-            observer=self.observer,
-        )
-        problems = params.problems(self.Ts)
-        if not problems and self.sample_period_valid():
-            self._params = params
-            self._filters = dob.discretize(params, self.Ts)
-        return problems
+    def parameter_problems(self, params):
+        return params.problems(self.Ts)
+
+    def prepare(self, params):
+        self._filters = dob.discretize(params, self.Ts)
 
     def restart(self):
         self._x = dob.initial_state(self._filters)

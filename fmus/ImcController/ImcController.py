@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.controllers import imc
 
 
@@ -11,17 +11,13 @@ class ImcController(Fmi2Slave):
     """e_M = y - G_D u, u_c = G_C (r - e_M), G_C = F G_D^-1, u = sat(u_c), v = sqrt(u) (eqs. 34-39)."""
 
     interface = interfaces.load("ImcController")
+    params_class = imc.ImcParams
 
-    def configure(self):
-        params = imc.ImcParams(
-            lam=getattr(self, "lambda"), a0=self.a0, a1=self.a1, a2=self.a2, b0=self.b0,
-            u_min=self.u_min, u_max=self.u_max, feedforward=self.feedforward,
-        )
-        problems = params.problems()
-        if not problems and self.sample_period_valid():
-            self._params = params
-            self._filters = imc.discretize(params, self.Ts)
-        return problems
+    def make_params(self):
+        return self.parameters(imc.ImcParams, lam="lambda")
+
+    def prepare(self, params):
+        self._filters = imc.discretize(params, self.Ts)
 
     def restart(self):
         self._x = imc.initial_state(self._filters)

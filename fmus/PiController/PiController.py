@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.controllers import pi
 
 
@@ -11,16 +11,10 @@ class PiController(Fmi2Slave):
     """u_c = Kp e + Ki I, u = sat(u_c), v = sqrt(u); anti-windup z = e - (u_c - u)/Kp (eqs. 13-16)."""
 
     interface = interfaces.load("PiController")
+    params_class = pi.PiParams
 
-    def configure(self):
-        params = pi.PiParams(
-            Kp=self.Kp, Ki=self.Ki, u_min=self.u_min, u_max=self.u_max,
-            anti_windup=self.anti_windup, sqrt_compensation=self.sqrt_compensation,
-        )
-        problems = params.problems(self.Ts)
-        if not problems:
-            self._params = params
-        return problems
+    def parameter_problems(self, params):
+        return params.problems(self.Ts)
 
     def restart(self):
         self.integral = 0.0

@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import ModelSlave as Fmi2Slave
 from tcpa_fmi import signals
 
 
@@ -11,18 +11,10 @@ class Reference(Fmi2Slave):
     """r(t) for the step, pulse, sine, composite and multistep references of the thesis."""
 
     interface = interfaces.load("Reference")
+    params_class = signals.ReferenceParams
 
-    def configure(self):
-        params = signals.ReferenceParams(
-            kind=self.kind, offset=self.offset, amplitude=self.amplitude, start_time=self.start_time,
-            period=self.period, duty=self.duty, frequency=self.frequency, phase=self.phase,
-            amplitude2=self.amplitude2, frequency2=self.frequency2, levels=self.levels, hold=self.hold,
-        )
-        problems = params.problems()
-        if not problems:
-            self._params = params
-            self._levels = signals.parse_levels(params.levels) if params.kind == "multistep" else ()
-        return problems
+    def prepare(self, params):
+        self._levels = signals.parse_levels(params.levels) if params.kind == "multistep" else ()
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._t0 = start_time

@@ -2,8 +2,8 @@
 
 # pythonfmu's loader finds the slave by the literal text "class <Name>(Fmi2Slave):",
 # so the shared base class is imported under that name.
-from tcpa_fmi.fmu.slave import STEP_SIZE, ModelSlave as Fmi2Slave
 from tcpa_fmi.fmu import interfaces
+from tcpa_fmi.fmu.slave import LtiSlave as Fmi2Slave
 from tcpa_fmi.models import hammerstein
 
 
@@ -11,17 +11,8 @@ class TcpaPlant(Fmi2Slave):
     """y = G(s)[v^2 + d], stepped exactly with v and d held over each step."""
 
     interface = interfaces.load("TcpaPlant")
-
-    def configure(self):
-        params = hammerstein.HammersteinParams(
-            order=self.order, a0=self.a0, a1=self.a1, a2=self.a2,
-            b0=self.b0, b1=self.b1, b2=self.b2, y0=self.y0,
-        )
-        problems = params.problems()
-        if not problems:
-            self._params = params
-            self._system = hammerstein.discretize(params, getattr(self, "_dt", STEP_SIZE))
-        return problems
+    params_class = hammerstein.HammersteinParams
+    discretize = staticmethod(hammerstein.discretize)
 
     def restart(self):
         self._x = hammerstein.initial_state(self._params, self._system)
@@ -31,7 +22,4 @@ class TcpaPlant(Fmi2Slave):
         self.y = self._system.output(self._x)
 
     def advance(self, current_time, step_size):
-        if step_size != self._system.dt:
-            self._dt = step_size
-            self._system = hammerstein.discretize(self._params, step_size)
-        self._x = self._system.step(self._x, self.u)
+        self.step_block(step_size, self.u)

@@ -8,7 +8,10 @@ hooks that call the model code of :mod:`tcpa_fmi`:
 ``configure()``
     Build the model's parameter object from the parameter variables and
     return the list of problems (empty if valid).  Called at the end of
-    initialisation and whenever a parameter is set afterwards.
+    initialisation and whenever a parameter is set afterwards.  The default
+    builds ``params_class`` from the variables of the same names, checks it
+    with ``parameter_problems`` and, if valid, keeps it as ``self._params``
+    and calls ``prepare``.
 ``restart()``
     Put the model in its initial state (after the first ``configure``).
 ``outputs()``
@@ -40,10 +43,11 @@ of a call small in a 1 ms co-simulation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
@@ -54,7 +58,7 @@ from tcpa_fmi.fmu.variables import (PARAMETERS_FILE, FmuInterface, Variable, sam
                                     step_size_problem)
 from tcpa_fmi.presets import load_preset
 
-__all__ = ["PARAMETERS_FILE", "STEP_SIZE", "ModelSlave", "read_start_values"]
+__all__ = ["PARAMETERS_FILE", "STEP_SIZE", "LtiSlave", "ModelSlave", "read_start_values"]
 
 STEP_SIZE = 0.001
 """Default communication step [s]: the thesis's 1 ms controller sample time."""
@@ -138,9 +142,34 @@ class ModelSlave(Fmi2Slave):
 
     # -- hooks for the concrete slave -------------------------------------------------
 
+    params_class: ClassVar[type | None] = None
+    """The model's parameter dataclass, built by :meth:`configure` from the variables of its field names."""
+
+    def parameters(self, cls: type, **renamed: str):
+        """An instance of the dataclass ``cls`` from the variables named like its fields (``renamed``: field -> variable)."""
+        return cls(**{f.name: getattr(self, renamed.get(f.name, f.name)) for f in dataclasses.fields(cls) if f.init})
+
+    def make_params(self):
+        """The model's parameter object (default: :attr:`params_class` from the variables)."""
+        return self.parameters(self.params_class)
+
+    def parameter_problems(self, params) -> list[str]:
+        """The problems of ``params`` (default: its ``problems()``)."""
+        return params.problems()
+
+    def prepare(self, params) -> None:
+        """Derive what the model needs from valid ``params`` (a discretisation, a design)."""
+
     def configure(self) -> list[str]:
         """Rebuild the model parameters from the parameter variables; return the problems."""
-        return []
+        if self.params_class is None:
+            return []
+        params = self.make_params()
+        problems = self.parameter_problems(params)
+        if not problems and self.sample_period_valid():
+            self._params = params
+            self.prepare(params)
+        return problems
 
     def restart(self) -> None:
         """Set the initial state."""
@@ -284,3 +313,29 @@ class ModelSlave(Fmi2Slave):
         self._refresh()
         names = self._names
         return [str(getattr(self, names[vr])) for vr in vrs]
+
+
+class LtiSlave(ModelSlave):
+    """Base class of a slave whose model is one exactly discretised LTI block (the four linear FMUs).
+
+    The concrete slave names ``params_class`` and ``discretize(params, dt)``
+    (a :class:`~tcpa_fmi.models.lti.DiscreteStateSpace`); the block is
+    discretised for the current communication step and again whenever the
+    step changes, so it integrates exactly over any h with the input held.
+    """
+
+    discretize: ClassVar[Callable]
+    """``discretize(params, dt)``: the block for a step ``dt`` [s] (a staticmethod)."""
+
+    def prepare(self, params) -> None:
+        self._system = self.discretize(params, getattr(self, "_dt", STEP_SIZE))
+
+    def restart(self) -> None:
+        self._x = self._system.zero_state()
+
+    def step_block(self, step_size: float, u: float) -> None:
+        """Advance the block over ``step_size`` [s] with the input ``u`` held."""
+        if step_size != self._system.dt:
+            self._dt = step_size
+            self._system = self.discretize(self._params, step_size)
+        self._x = self._system.step(self._x, u)
