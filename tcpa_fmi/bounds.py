@@ -139,6 +139,15 @@ def bound_problems(obj: Any, checks: Sequence[Check]) -> list[str]:
     return found
 
 
+def greater(high: str, low: str) -> Callable[[Any], list[str]]:
+    """The check that the parameter ``high`` is greater than ``low`` (a pair of saturation limits)."""
+    def check(p: Any) -> list[str]:
+        a, b = getattr(p, high), getattr(p, low)
+        return [] if a > b else [f"{high} = {show(a)} must be greater than {low} = {show(b)}"]
+
+    return check
+
+
 class Checked:
     """Base of the parameter dataclasses: ``problems()`` from the class's ``bounds``, ``validated()`` from it."""
 

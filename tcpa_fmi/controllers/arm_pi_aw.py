@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
-from tcpa_fmi.controllers.pi import anti_windup_problems
+from tcpa_fmi.controllers.pi import anti_windup_gain_problems, anti_windup_problems
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class ArmPiAwParams(Checked):
     anti_windup: bool = True
     bounds = (
         Bound("Kp", ">= 0", together=True), Bound("Ki", ">= 0", together=True), Bound("v_max", "> 0", together=True),
-        lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
+        lambda p: anti_windup_gain_problems(p.Kp, p.anti_windup),
     )
 
     def problems(self, Ts: float | None = None) -> list[str]:
@@ -58,7 +58,7 @@ class ArmPiAwParams(Checked):
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        return super().problems() + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
+        return super().problems() + anti_windup_problems(self.Kp, self.Ki, Ts, self.anti_windup)
 
 
 class ArmPiAwOutput(NamedTuple):

@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from tcpa_fmi.bounds import Bound, Checked, show
+from tcpa_fmi.bounds import Bound, Checked, greater
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
 from tcpa_fmi.design import imc as imc_design
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, routh_hurwitz_problems, zoh_discretize
@@ -78,7 +78,7 @@ class ImcParams(Checked):
         lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
                    else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
         Bound("u_min"), Bound("u_max"),
-        lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+        greater("u_max", "u_min"),
         Bound("u_min", ">= 0", " (v = sqrt(u))"),
     )
 

@@ -25,8 +25,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, greater, show
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.bounds import Bound, Checked, show
 
 
 @dataclass(frozen=True)
@@ -57,8 +57,8 @@ class PiParams(Checked):
         Bound("Kp", ">= 0", finite="a finite number"), Bound("Ki", ">= 0", finite="a finite number"),
         Bound("u_min", allow_infinite=True, finite="a finite number"),
         Bound("u_max", allow_infinite=True, finite="a finite number"),
-        lambda p: ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if p.anti_windup and p.Kp == 0 else [],
-        lambda p: [] if p.u_max > p.u_min else [f"u_max = {show(p.u_max)} must be greater than u_min = {show(p.u_min)}"],
+        lambda p: anti_windup_gain_problems(p.Kp, p.anti_windup),
+        greater("u_max", "u_min"),
         lambda p: ([f"u_min = {show(p.u_min)} must be >= 0 with sqrt_compensation = true"]
                    if p.sqrt_compensation and p.u_min < 0 else []),
     )
@@ -72,7 +72,7 @@ class PiParams(Checked):
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`anti_windup_problems`).
         """
-        return super().problems() + (anti_windup_problems(self.Kp, self.Ki, Ts) if self.anti_windup and Ts is not None else [])
+        return super().problems() + anti_windup_problems(self.Kp, self.Ki, Ts, self.anti_windup)
 
 
 class PiOutput(NamedTuple):
@@ -86,7 +86,12 @@ class PiOutput(NamedTuple):
     """Voltage to apply [V]: sqrt(u) with the compensator, else u."""
 
 
-def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
+def anti_windup_gain_problems(Kp: float, anti_windup: bool) -> list[str]:
+    """Kp = 0 with the anti-windup of eq. 16, which divides by Kp (empty otherwise)."""
+    return ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if anti_windup and Kp == 0 else []
+
+
+def anti_windup_problems(Kp: float, Ki: float, Ts: float | None, anti_windup: bool = True) -> list[str]:
     """Why the anti-windup loop of eq. 16 sampled every ``Ts`` diverges (empty if it converges).
 
     While u saturates, z = e - (u_c - u)/Kp with u_c = Kp e + Ki I makes the
@@ -101,9 +106,14 @@ def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
         Proportional gain [V^2/%], or [V/rad] for the arm.
     Ki : float
         Integral gain [V^2/(% s)], or [V/(rad s)].
-    Ts : float
-        Sample period [s] of the block, the same in co-simulation and model exchange.
+    Ts : float or None
+        Sample period [s] of the block, the same in co-simulation and model exchange
+        (None: not known, no problem).
+    anti_windup : bool
+        Whether the anti-windup is on (off: no problem).
     """
+    if not anti_windup or Ts is None:
+        return []
     if not (math.isfinite(Kp) and Kp > 0 and math.isfinite(Ki) and Ki >= 0 and math.isfinite(Ts) and Ts > 0):
         return []
     ratio = Ts * Ki / Kp

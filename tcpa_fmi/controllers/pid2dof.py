@@ -69,7 +69,7 @@ class Pid2DofParams(Checked):
     Tf: float = 0.005
     v_max: float = 10.0
     feedback: bool = True
-    bounds = (Bound("Ts_r", "> 0", together=True), Bound("Tf", "> 0", together=True), Bound("v_max", "> 0", together=True))
+    bounds = tuple(Bound(name, "> 0", together=True) for name in ("Ts_r", "Tf", "v_max"))
 
     def problems(self) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid)."""

@@ -146,7 +146,7 @@ class ModelSlave(Fmi2Slave):
     """The model's parameter dataclass, built by :meth:`configure` from the variables of its field names."""
 
     def parameters(self, cls: type, **renamed: str):
-        """An instance of the dataclass ``cls`` from the variables named like its fields (``renamed``: field -> variable)."""
+        """The dataclass ``cls`` built from the variables named like its fields (``renamed``: field -> variable)."""
         return cls(**{f.name: getattr(self, renamed.get(f.name, f.name)) for f in dataclasses.fields(cls) if f.init})
 
     def make_params(self):

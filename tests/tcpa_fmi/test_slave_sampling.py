@@ -117,7 +117,8 @@ def test_the_slave_base_class_reads_the_interface():
 
 
 def test_the_native_build_path_does_not_import_pythonfmu():
-    code = ("import sys; from pathlib import Path; import tcpa_fmi.fmu.build as b; import tcpa_fmi.fmu.native_build as n;"
+    code = ("import sys; from pathlib import Path; import tcpa_fmi.fmu.build as b;"
+            "import tcpa_fmi.fmu.native_build as n;"
             "i = b.load_interface(Path('fmus/PiController')); n.interface_of(i, b.resolve_parameters(i));"
             "assert 'pythonfmu' not in sys.modules, 'pythonfmu imported'")
     import subprocess

@@ -22,8 +22,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from tcpa_fmi.fmu.variables import (PARAMETER_DEFAULTS, SAMPLE_PERIOD_DESCRIPTION, SENSOR_PERIOD_DESCRIPTION, FmuInterface,
-                                    Variable, sample_period)
+from tcpa_fmi.fmu.variables import (PARAMETER_DEFAULTS, SAMPLE_PERIOD_DESCRIPTION, SENSOR_PERIOD_DESCRIPTION,
+                                    FmuInterface, Variable, sample_period)
 
 TABLES = Path(__file__).resolve().parent
 """Folder of the ``<Name>.toml`` tables."""
