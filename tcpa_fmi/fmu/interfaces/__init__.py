@@ -18,6 +18,7 @@ at Ts in co-simulation and model exchange alike, ``FmuInterface.sampled``),
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -54,8 +55,14 @@ def _variable(entry: dict[str, Any], where: str, causality: str | None = None) -
     return Variable(**fields)
 
 
+@functools.cache
 def load(name: str) -> FmuInterface:
     """The interface of the FMU called ``name`` (e.g. ``"PiController"``), from ``<name>.toml``.
+
+    Each table is read once per process and kept: inside a pythonfmu FMU this
+    package is a copy in the FMU's extracted resources, which an importer may
+    delete (after freeing the instance) while the copy stays imported, and a
+    later instance of the same FMU defines its slave class again.
 
     Raises
     ------
