@@ -34,7 +34,8 @@ parameter, and then raised as :class:`~tcpa_fmi.errors.ParameterError`;
 pythonfmu turns the exception into an error return of the FMI call (status
 fatal: pythonfmu has no other error path), so an importer sees the failure at
 initialisation instead of a NaN.  Non-finite inputs are rejected the same way
-when they are set.
+when they are set, and a communication step that is not a whole number of a
+discrete block's sample periods when it is asked for.
 
 The value getters and setters go through one list of names indexed by value
 reference instead of pythonfmu's per-variable closures, which keeps the cost
