@@ -69,6 +69,11 @@ class Bound:
         """True if ``value`` passes the range part of the rule."""
         return self.rule is None or (value > 0 if self.rule == "> 0" else value >= 0)
 
+    def range_problems(self, obj: Any) -> list[str]:
+        """The message if the parameter of ``obj`` breaks the range rule (second pass)."""
+        value = getattr(obj, self.name)
+        return [] if self.holds(value) else [f"{self.shown} = {show(value)} must be {self.rule}{self.note}"]
+
 
 @dataclass(frozen=True)
 class Choice:
@@ -132,8 +137,7 @@ def bound_problems(obj: Any, checks: Sequence[Check]) -> list[str]:
         return found
     for check in checks:
         if isinstance(check, Bound):
-            if not check.together and not check.holds(value := getattr(obj, check.name)):
-                found.append(f"{check.shown} = {show(value)} must be {check.rule}{check.note}")
+            found += [] if check.together else check.range_problems(obj)
         elif not isinstance(check, Choice):
             found += check(obj)
     return found

@@ -47,10 +47,8 @@ def _when(kind: str | tuple[str, ...], *checks: Check) -> tuple[Check, ...]:
     kinds = (kind,) if isinstance(kind, str) else kind
 
     def only(check: Check) -> Check:
-        if isinstance(check, Bound):
-            return lambda p: [] if p.kind not in kinds or check.holds(getattr(p, check.name)) else [
-                f"{check.name} = {float(getattr(p, check.name))} must be {check.rule}"]
-        return lambda p: check(p) if p.kind in kinds else []
+        test = check.range_problems if isinstance(check, Bound) else check
+        return lambda p: test(p) if p.kind in kinds else []
 
     return tuple(only(c) for c in checks)
 
