@@ -184,7 +184,7 @@ def step_average_discretize(num, den, dt: float) -> DiscreteStateSpace:
     # e[:n, n:2n] = integral_0^h e^{A t} dt; e[:n, 2n:] = integral_0^h integral_0^t e^{A s} ds dt;
     # with c = (1, 0, ..., 0) the averaged output row is the first row of each block.
     c_avg = tuple(float(v) / dt for v in e[0, n:2 * n])
-    d_avg = d + float(e[0, 2 * n:] @ b) / dt
+    d_avg = d + sum(float(e[0, 2 * n + k]) * float(b[k]) for k in range(n)) / dt
     return DiscreteStateSpace(a=zoh.a, b=zoh.b, c=c_avg, d=d_avg, dt=float(dt), rest=zoh.rest)
 
 

@@ -8,14 +8,15 @@ size.
 
 The matrix exponential, :func:`expm`, is scaling and squaring of an 18-term
 Taylor series on NumPy arrays (infinity norm scaled to <= 0.5, truncation
-error below 1e-22, so the result is exact to rounding).  It is written here
+error below 1e-22, so the result is exact to rounding), its products summed
+in index order (:func:`matmul`).  It is written here
 rather than taken from ``scipy.linalg.expm`` because this module runs inside
 the pythonfmu FMUs, which must not import SciPy (importing it from an FMU call
 made one host in ten abort at exit, see ``fmus/README.md``); code outside the
 FMUs (design, identification, tests) uses ``scipy.linalg.expm``, which agrees
 with it to rounding.  The native flavor's C (``fmus/runtime``) computes the
-same exponential; the two flavors agree as numbers (1e-12 of the range), not
-bit for bit.
+same exponential with the same operations, so the two flavors agree to
+rounding (compared as numbers, 1e-12 of the range).
 
 The steady state per unit input comes in closed form from the continuous
 realisation (A x + B = 0), not by solving the ill-conditioned (I - A_d) x = B_d.
@@ -128,6 +129,20 @@ def realize(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.
     return a, nm[1:] - dn[1:] * d, np.eye(1, n)[0], d
 
 
+def matmul(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x @ y summed over the inner index in order, one rounding per product and per sum.
+
+    ``np.matmul`` goes through BLAS, whose kernels sum in blocks and fuse
+    multiply-adds; this keeps the product the plain dot product that the
+    native flavor's C computes too, so both flavors discretise to the same
+    numbers (the orders here are at most 9).
+    """
+    out = np.zeros((x.shape[0], y.shape[1]))
+    for k in range(x.shape[1]):
+        out = out + x[:, k:k + 1] * y[k:k + 1, :]
+    return out
+
+
 def expm(m: np.ndarray) -> np.ndarray:
     """Matrix exponential by scaling and squaring of an 18-term Taylor series.
 
@@ -148,11 +163,11 @@ def expm(m: np.ndarray) -> np.ndarray:
     result = np.eye(len(m))
     term = np.eye(len(m))
     for k in range(1, _TAYLOR_TERMS + 1):
-        term = (term @ a) * (1.0 / k)
+        term = matmul(term, a) * (1.0 / k)
         result = result + term
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(squarings):
-            result = result @ result
+            result = matmul(result, result)
     if not np.all(np.isfinite(result)):
         raise ParameterError(["e^(A dt) overflows: the model's coefficients are too large for this step"])
     return result
