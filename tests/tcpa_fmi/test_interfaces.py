@@ -43,3 +43,16 @@ def test_a_pythonfmu_fmu_runs_again_after_its_first_extraction_is_deleted(tmp_pa
     first = simulate_fmu(str(fmu), stop_time=0.01, step_size=0.001)
     second = simulate_fmu(str(fmu), stop_time=0.01, step_size=0.001)
     assert list(first["u_c"]) == list(second["u_c"])
+
+
+def test_the_slaves_run_without_scipy():
+    """fmus/README "Known issues": an FMU importing SciPy can abort its host; the slaves use NumPy only."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from pathlib import Path; from tcpa_fmi.fmu.build import load_slave_class, fmu_sources\n"
+            "for source in fmu_sources(Path('fmus')):\n"
+            "    s = load_slave_class(source.resolve())(instance_name='x')\n"
+            "    s.enter_initialization_mode(); s.exit_initialization_mode(); s.do_step(0.0, 0.001)\n"
+            "assert not [m for m in sys.modules if m.split('.')[0] == 'scipy'], 'scipy imported'\n")
+    subprocess.run([sys.executable, "-c", code], cwd=REPO, check=True)
