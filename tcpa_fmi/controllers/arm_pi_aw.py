@@ -16,30 +16,16 @@ Actuator 1 pulls theta positive (counter-clockwise), actuator 2 negative.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
-from tcpa_fmi.controllers.pi import anti_windup_problems
-from tcpa_fmi.errors import ParameterError
-
-
-class ArmPiAwOutput(NamedTuple):
-    """Controller outputs of one sample [V]."""
-
-    u_c: float
-    """Computed (unsaturated) control signal."""
-    u: float
-    """Saturated control signal, u = v1 - v2."""
-    v1: float
-    """Voltage of actuator 1 (positive torque)."""
-    v2: float
-    """Voltage of actuator 2 (negative torque)."""
+from tcpa_fmi.controllers.pi import anti_windup_gain_problems, anti_windup_problems
 
 
 @dataclass(frozen=True)
-class ArmPiAwParams:
+class ArmPiAwParams(Checked):
     """Parameters of the arm PI-AW controller.
 
     Attributes
@@ -58,6 +44,10 @@ class ArmPiAwParams:
     Ki: float = 50.0
     v_max: float = 10.0
     anti_windup: bool = True
+    bounds = (
+        Bound("Kp", ">= 0", together=True), Bound("Ki", ">= 0", together=True), Bound("v_max", "> 0", together=True),
+        lambda p: anti_windup_gain_problems(p.Kp, p.anti_windup),
+    )
 
     def problems(self, Ts: float | None = None) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid).
@@ -68,25 +58,20 @@ class ArmPiAwParams:
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        found = []
-        for name in ("Kp", "Ki"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                found.append(f"{name} = {value!r} must be a finite number >= 0")
-        if not (math.isfinite(self.v_max) and self.v_max > 0):
-            found.append(f"v_max = {self.v_max!r} must be a finite number > 0")
-        if not found and self.anti_windup and self.Kp == 0:
-            found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
-        if self.anti_windup and Ts is not None:
-            found += anti_windup_problems(self.Kp, self.Ki, Ts)
-        return found
+        return super().problems() + anti_windup_problems(self.Kp, self.Ki, Ts, self.anti_windup)
 
-    def validated(self) -> "ArmPiAwParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+class ArmPiAwOutput(NamedTuple):
+    """Controller outputs of one sample [V]."""
+
+    u_c: float
+    """Computed (unsaturated) control signal."""
+    u: float
+    """Saturated control signal, u = v1 - v2."""
+    v1: float
+    """Voltage of actuator 1 (positive torque)."""
+    v2: float
+    """Voltage of actuator 2 (negative torque)."""
 
 
 def arm_pi_aw_output(params: ArmPiAwParams, integral: float, r: float, theta: float) -> ArmPiAwOutput:
