@@ -1,4 +1,4 @@
-"""Issue 4 end to end: identification data from the bench FMU, `tcpa-fmi identify`, presets into FMUs, FRA."""
+"""Identification end to end: data from the bench FMU, `tcpa-fmi identify`, presets into FMUs, FRA."""
 
 from __future__ import annotations
 
