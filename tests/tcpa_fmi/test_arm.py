@@ -1,38 +1,93 @@
-"""Robot arm (SPEC 1.4) and its PI-AW closed loop (SPEC 2.7)."""
+"""Robot arm (SPEC 1.4) and its PI-AW closed loop (SPEC 2.7).
+
+The expected values are computed here, by hand, from the preset file and SPEC 1.4's equations: the link
+(J + m l^2) theta'' + c theta' + m g l sin(theta) = r_p (f1 - f2) (eq. 57) carries two actuators, each a
+mass-damper-spring m_a y'' + d y' + k y (eq. 54) moved by y_i = +/- r_p theta (eq. 61), so each adds r_p^2
+times its coefficients to the link's:
+
+    J_eq = J + m l^2 + 2 m_a r_p^2,   c_eq = c + 2 d r_p^2,   k_eq = 2 k r_p^2,
+
+and the small-angle natural frequency is sqrt((k_eq + m g l) / J_eq) (14.4 rad/s, the preset's comment).
+"""
 
 import math
+import tomllib
 
 import control
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from tcpa_fmi.controllers import arm_pi_aw
 from tcpa_fmi.models import arm
 from tcpa_fmi.presets import load_preset
+from tests.conftest import REPO
 
 H = 0.001
 PARAMS = arm.ArmParams(**load_preset("ch4_3_arm", "arm"))
 ACTUATOR = arm.ActuatorParams(**load_preset("ch4_3_arm", "actuator"))
 
+_PRESET = tomllib.loads((REPO / "tcpa_fmi" / "presets" / "ch4_3_arm.toml").read_text(encoding="utf-8"))
+_ARM = {name: entry["value"] for name, entry in _PRESET["arm"].items()}
+J_EQ = _ARM["J"] + _ARM["m"] * _ARM["l"] ** 2 + 2 * _ARM["m_a"] * _ARM["r_p"] ** 2  # [kg m^2]
+C_EQ = _ARM["c"] + 2 * _ARM["d"] * _ARM["r_p"] ** 2  # [N m s/rad]
+K_EQ = 2 * _ARM["k"] * _ARM["r_p"] ** 2  # [N m/rad]
+MGL = _ARM["m"] * _ARM["g"] * _ARM["l"]  # [N m]
+OMEGA_N = math.sqrt((K_EQ + MGL) / J_EQ)  # [rad/s]
+ZETA = C_EQ / (2 * math.sqrt((K_EQ + MGL) * J_EQ))
+
+
+def test_hand_computed_arm_is_the_one_the_preset_describes():
+    """The preset's comment: resonance 14.4 rad/s damped with zeta = 0.53; J_eq = 6.705e-5 kg m^2 by hand."""
+    assert J_EQ == pytest.approx(1.7e-5 + 0.02 * 0.05 ** 2 + 2 * 0.001 * 0.005 ** 2, rel=1e-15)
+    assert J_EQ == pytest.approx(6.705e-5, rel=1e-12) and K_EQ == pytest.approx(4.1e-3, rel=1e-12)
+    assert OMEGA_N == pytest.approx(14.4, abs=0.05) and ZETA == pytest.approx(0.53, abs=0.005)
+
+
+def test_undamped_small_oscillation_has_the_natural_frequency():
+    """c = d = 0, theta0 = 1e-4 rad: the zero crossings over 10 s give sqrt((k_eq + m g l) / J_eq) to 1e-7.
+
+    Measured 6e-10 relative (RK4 at 0.25 ms, crossings interpolated linearly): the bound leaves 160x; a 1 %
+    error of J_eq or of k_eq + m g l moves the frequency by 0.5 %.
+    """
+    params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "c": 0.0, "d": 0.0, "theta0": 1e-4})
+    state, theta = arm.initial_state(params), [params.theta0]
+    for _ in range(10_000):
+        state = arm.arm_step(params, state, 0.0, 0.0, H)
+        theta.append(state.theta)
+    theta = np.array(theta)
+    k = np.flatnonzero(np.sign(theta[:-1]) != np.sign(theta[1:]))
+    crossings = (k + theta[k] / (theta[k] - theta[k + 1])) * H
+    omega = math.pi * (len(crossings) - 1) / (crossings[-1] - crossings[0])
+    assert len(crossings) > 40
+    assert omega == pytest.approx(OMEGA_N, rel=1e-7)
+
 
 def test_small_angle_step_matches_the_linear_model():
     force = 1e-4  # N: theta ~ 4e-5 rad, sin(theta) - theta ~ 1e-14
     t = np.arange(0, 3001) * H
-    _, want = control.step_response(control.tf(*arm.linearized(PARAMS)) * force, t)
+    _, want = control.step_response(control.tf([_ARM["r_p"]], [J_EQ, C_EQ, K_EQ + MGL]) * force, t)
     state, got = arm.initial_state(PARAMS), [0.0]
     for _ in range(3000):
         state = arm.arm_step(PARAMS, state, force, 0.0, H)
         got.append(state.theta)
+    # measured 2e-10 of the peak (RK4 at 0.25 ms against python-control's exact ZOH response): 50x margin
     np.testing.assert_allclose(got, want, atol=1e-8 * np.max(np.abs(want)))
+
+
+def energy(state: arm.ArmState) -> float:
+    """Kinetic + gravity (0 hanging down) + both actuator springs [J], by hand."""
+    theta, omega = state
+    return 0.5 * J_EQ * omega ** 2 + MGL * (1 - math.cos(theta)) + 0.5 * K_EQ * theta ** 2
 
 
 def test_energy_is_conserved_without_damping():
     params = arm.ArmParams(**{**load_preset("ch4_3_arm", "arm"), "c": 0.0, "d": 0.0, "theta0": 0.8})
     state = arm.initial_state(params)
-    e0 = arm.energy(params, state)
+    e0 = energy(state)
     for _ in range(10000):
         state = arm.arm_step(params, state, 0.0, 0.0, H)
-    assert abs(arm.energy(params, state) - e0) < 1e-8 * e0
+    assert abs(energy(state) - e0) < 1e-8 * e0
 
 
 def test_damping_dissipates_energy():
@@ -41,7 +96,7 @@ def test_damping_dissipates_energy():
     energies = []
     for _ in range(2000):
         state = arm.arm_step(params, state, 0.0, 0.0, H)
-        energies.append(arm.energy(params, state))
+        energies.append(energy(state))
     assert all(b <= a + 1e-15 for a, b in zip(energies, energies[1:]))
 
 
@@ -50,14 +105,13 @@ def test_settles_at_the_static_equilibrium(force):
     state = arm.initial_state(PARAMS)
     for _ in range(20000):
         state = arm.arm_step(PARAMS, state, max(force, 0.0), max(-force, 0.0), H)
-    want = arm.equilibrium(PARAMS, force)
+    want = brentq(lambda theta: K_EQ * theta + MGL * math.sin(theta) - _ARM["r_p"] * force, -1.5, 1.5, xtol=1e-15)
     assert state.theta == pytest.approx(want, rel=1e-6)
-    assert PARAMS.r_p * force == pytest.approx(PARAMS.stiffness * want + PARAMS.gravity_torque * math.sin(want))
 
 
 def test_displacements_follow_the_constraint():
     y1, y2 = arm.displacements(PARAMS, 0.2)
-    assert y1 == pytest.approx(1000 * PARAMS.r_p * 0.2) and y2 == -y1
+    assert y1 == pytest.approx(1000 * _ARM["r_p"] * 0.2) and y2 == -y1  # [mm]: r_p theta (eq. 61)
 
 
 @pytest.mark.parametrize("field, value", [("J", -1e-5), ("l", -0.05), ("r_p", 0.0), ("r_p", -0.005),

@@ -1,13 +1,13 @@
 """2-DOF PID controller (SPEC 2.6) on the antagonistic actuator: nominal model and bench."""
 
 import math
-from tcpa_fmi.models.noise import NoiseGenerator
 
 import pytest
 
 from tcpa_fmi.controllers import pid2dof
 from tcpa_fmi.design import pole_placement as pp
 from tcpa_fmi.models import antagonistic as a
+from tcpa_fmi.models.noise import NoiseGenerator
 from tcpa_fmi.presets import load_preset
 
 H = 0.001
@@ -40,9 +40,16 @@ def run(preset: str, feedback: bool, T: float = 30.0):
     return worst
 
 
-def test_design_uses_the_placed_gains():
-    ctrl = pid2dof.design(pid2dof.Pid2DofParams(), H)
-    assert ctrl.gains == pp.pid_gains(pp.OpenLoopModel(), pp.THESIS_POLES)
+def test_design_gives_the_thesis_gains():
+    """Section 4.2 (eqs. 49-51): Kp = 81.001, KI = 362.8407, KD = 4.0305 as printed, to the printed digits.
+
+    The printed Kp is a digit slip (SPEC 2.6): (p1 p2 + p2 p3 + p1 p3 - a0) / b0 with the thesis's poles and
+    b0 = 6.3809 / 2, a0 = 7.709 is 81.0103, so Kp is checked against 81.010.
+    """
+    gains = pid2dof.design(pid2dof.Pid2DofParams(), H).gains
+    assert gains.Kp == pytest.approx(81.010, abs=5e-4)
+    assert gains.Ki == pytest.approx(362.8407, abs=5e-5)
+    assert gains.Kd == pytest.approx(4.0305, abs=5e-5)
 
 
 def test_feedforward_alone_follows_the_reference_model_on_the_nominal_plant():
