@@ -20,22 +20,28 @@ def nominal() -> HammersteinParams:
     return HammersteinParams(**{k: values[k] for k in PLANT_KEYS})
 
 
-def sweep(amplitude, offset, seed=0):
-    """Run the analyser at all 21 frequencies on the exact ZOH model plus white noise."""
+def sweep(amplitude, offset, seed=0, noise_sigma=NOISE_SIGMA):
+    """Run the analyser at all 21 frequencies on the exact ZOH model plus white noise of ``noise_sigma`` [%]."""
     params = nominal()
     rng = np.random.default_rng(seed)
     points = []
     for f in FREQUENCIES:
         settle, measure = periods_for(f)
         t, v = excitation(f, amplitude, offset, settle, measure)
-        y = simulate(params, t, v) + rng.normal(0.0, NOISE_SIGMA, t.size)
+        y = simulate(params, t, v) + rng.normal(0.0, noise_sigma, t.size)
         points.append(analyse(t, v, y, f, amplitude, offset, settle, measure))
     return points
 
 
 def g_jw(f):
-    p = nominal()
-    return p.b0 / (2j * math.pi * f + p.a0)
+    """G(j 2 pi f) = b0 / (j 2 pi f + a0) of the preset, computed here [%/V^2]."""
+    p = load_preset("ch3_3_standing", "plant")
+    return p["b0"] / (2j * math.pi * f + p["a0"])
+
+
+def expected_phase_deg(f):
+    """arg G(j 2 pi f) plus the half-sample lag of the input's 1 ms hold, -180 f dt [deg]."""
+    return math.degrees(np.angle(g_jw(f))) - 180.0 * f * 0.001
 
 
 def test_frequencies_log_spaced():
@@ -55,11 +61,20 @@ def sweep_2v_1v():
     return sweep(1.0, 2.0)
 
 
+def test_noise_free_gain_and_phase_match_2voff_g():
+    """Without noise the analyser's own error: measured 4.2e-4 dB and 0.013 deg (its window is a fraction of a
+    sample off whole periods); bounds 0.005 dB (12x) and 0.1 deg (8x).  A 1 % gain error is 0.086 dB."""
+    for point in sweep(1.0, 2.0, noise_sigma=0.0):
+        assert point.gain_db == pytest.approx(20 * math.log10(2 * 2.0 * abs(g_jw(point.frequency))), abs=0.005), point
+        assert point.phase_deg == pytest.approx(expected_phase_deg(point.frequency), abs=0.1), point
+
+
 def test_gain_and_phase_match_2voff_g(sweep_2v_1v):
+    """With 0.005 % noise: measured 0.0063 dB and 0.065 deg at most over the 21 frequencies (1.7 times the
+    noise's standard deviation of the gain at 1 Hz); bounds 0.02 dB (3x) and 0.2 deg (3x)."""
     for point in sweep_2v_1v:
-        g = g_jw(point.frequency)
-        assert point.gain_db == pytest.approx(20 * math.log10(2 * 2.0 * abs(g)), abs=0.1), point
-        assert point.phase_deg == pytest.approx(math.degrees(np.angle(g)), abs=1.0), point
+        assert point.gain_db == pytest.approx(20 * math.log10(2 * 2.0 * abs(g_jw(point.frequency))), abs=0.02), point
+        assert point.phase_deg == pytest.approx(expected_phase_deg(point.frequency), abs=0.2), point
 
 
 def test_slope_minus_20_db_per_decade_above_corner(sweep_2v_1v):
@@ -90,15 +105,18 @@ def test_gain_grows_with_offset_and_normalised_curves_overlap():
         gains = [s[k].gain for s in sweeps]
         assert all(a < b for a, b in zip(gains, gains[1:]))
         normalised = [s[k].normalised_gain_db for s in sweeps]
-        assert max(normalised) - min(normalised) <= 0.5
-        assert normalised[0] == pytest.approx(20 * math.log10(abs(g_jw(FREQUENCIES[k]))), abs=0.1)
+        # measured: spread 0.012 dB, distance to |G| 0.020 dB at most (at V_off = 1 V, where the first
+        # harmonic 2 V_off A |G| is smallest against the noise); bounds 0.05 dB (4x and 2.5x)
+        assert max(normalised) - min(normalised) <= 0.05
+        for value in normalised:
+            assert value == pytest.approx(20 * math.log10(abs(g_jw(FREQUENCIES[k]))), abs=0.05)
 
 
 def test_amplitude_series_overlap():
     sweeps = [sweep(a, 2.0, seed=4) for a in (0.5, 1.0, 1.5, 2.0)]
     for k in range(len(FREQUENCIES)):
         gains = [s[k].gain_db for s in sweeps]
-        assert max(gains) - min(gains) <= 0.5
+        assert max(gains) - min(gains) <= 0.05  # measured 0.016 dB (3x)
 
 
 def test_rejects_wrong_amplitude_and_short_record():
