@@ -7,9 +7,23 @@ times fast real poles or a complex mechanical pair at 10-100 1/s, DC gain
 0-0.05 % of the output range.  The records are generated with
 :func:`scipy.signal.lsim` (ZOH input), independently of
 :mod:`tcpa_fmi.identification.fit`.  Each case is identified at its true order
-as ``tcpa-fmi identify`` does it (numerator b0 only unless stated) and must give
-the DC gain within 2 %, the slowest pole within 5 % and at least 95 % of the fit
-ratio the true model achieves on the same noisy record.
+as ``tcpa-fmi identify`` does it (numerator b0 only unless stated).
+
+Tolerances scale with the record's noise, sigma = its standard deviation as a
+fraction of the output range (0 for the clean records), from the errors
+measured on this matrix (2026-12-17; a 1 % error of any of them fails):
+
+- DC gain: relative error <= 1e-10 + 0.1 sigma.  Measured: 2.6e-13 at most
+  clean (400x below the floor), 6.2e-3 sigma at most noisy (16x).
+- every pole, each true pole matched to the nearest identified one:
+  relative error <= 1e-7 + 10 sigma |p| / p_slow.  A pole k times faster than
+  the thermal one has a mode k times smaller in the response, so the noise
+  moves it k times more.  Measured: 1.7e-9 clean (60x); noisy, 0.82 sigma
+  |p| / p_slow at most (the 80 +/- 20j pair, 12x) and 0.043 sigma for the slow
+  pole (230x), i.e. the slow pole within 0.5 % at the largest noise.
+- fit ratio: at least the true model's on the same record minus 1e-6
+  percentage points.  Measured: the identified model fits every record at
+  least as well as the true one (by up to 8e-6 points, it fits the noise).
 
 The last case is the record that made N4SID give up before SRIVC existed:
 thermal pole 0.25 1/s, mechanical pair -25 +/- 10j 1/s, 0.01 % sensor noise
@@ -33,6 +47,7 @@ from tcpa_fmi.identification.fit import model_fit
 from tcpa_fmi.identification.n4sid import METHOD_SRIVC_REFINED, identify
 from tcpa_fmi.models.hammerstein import HammersteinParams
 from tcpa_fmi.presets import load_preset
+from tests.tcpa_fmi.test_identification import matched_pole_errors
 
 DT = 0.001
 LEVELS = (0.0, 2.0, 4.0, 5.0, 6.0, 8.0, 10.0)
@@ -123,38 +138,50 @@ def multilevel_pulses(duration: float, slow: float, seed: int) -> tuple[np.ndarr
     return t, v
 
 
-def synthetic_record(case: Case) -> PulseResponse:
-    """Noisy response of ``case.plant`` to pulses, y = G(s)[v^2] with v held over each step."""
+def synthetic_record(case: Case) -> tuple[PulseResponse, float]:
+    """Noisy response of ``case.plant`` to pulses, y = G(s)[v^2] with v held over each step, and the
+    noise's standard deviation as a fraction of the noise-free output's range."""
     plant = case.plant
     t, v = multilevel_pulses(case.duration, case.slow, case.seed)
     numerator = np.trim_zeros(np.array(plant.numerator), "f")
     _, y, _ = signal.lsim((numerator, list(plant.denominator)), v * v, t, interp=False)
     sigma = case.noise / 100.0 * np.ptp(y) + case.sensor_noise
-    y = y + np.random.default_rng(case.seed + 1000).normal(0.0, sigma, t.size)
-    return from_arrays(t, v, y, source=f"synthetic seed {case.seed}")
+    y_noisy = y + np.random.default_rng(case.seed + 1000).normal(0.0, sigma, t.size)
+    return from_arrays(t, v, y_noisy, source=f"synthetic seed {case.seed}"), float(sigma / np.ptp(y))
 
 
-def slowest_pole(params: HammersteinParams) -> float:
-    """Magnitude of the pole nearest the origin [1/s]."""
-    poles = np.roots(params.denominator)
-    return float(np.min(np.abs(poles)))
+GAIN_FLOOR, GAIN_PER_SIGMA = 1e-10, 0.1
+POLE_FLOOR, POLE_PER_SIGMA = 1e-7, 10.0
+FIT_MARGIN = 1e-6
+"""Tolerances (module docstring): relative DC gain and pole errors, fit ratio [percentage points]."""
+
+
+def pole_bounds(true: HammersteinParams, sigma: float) -> list[float]:
+    """Relative error bound of each pole p of ``true`` (in :func:`numpy.roots` order, as
+    :func:`matched_pole_errors` gives the errors): 1e-7 + 10 sigma |p| / p_slow."""
+    poles = np.roots(true.denominator)
+    slow = float(np.min(np.abs(poles)))
+    return [POLE_FLOOR + POLE_PER_SIGMA * sigma * abs(p) / slow for p in poles]
 
 
 @pytest.mark.parametrize("name", list(CASES), ids=list(CASES))
-def test_identification_at_the_true_order_recovers_gain_slow_pole_and_fit(name):
+def test_identification_at_the_true_order_recovers_gain_every_pole_and_fit(name):
     case = CASES[name]
     true = case.plant
-    data = synthetic_record(case)
+    data, sigma = synthetic_record(case)
     result = identify(data, true.order, numerator_degree=case.numerator_degree)
     true_fit = model_fit(true, data.time, data.v, data.y)
+    true_poles = np.roots(true.denominator)
     gain_error = abs(result.params.dc_gain / true.dc_gain - 1.0)
-    pole_error = abs(slowest_pole(result.params) / slowest_pole(true) - 1.0)
-    summary = (f"{result.method}; DC gain error {gain_error:.2e}, slowest pole error {pole_error:.2e}, "
-               f"fit {result.fit_pct:.4f} % vs true {true_fit:.4f} %")
+    pole_errors = matched_pole_errors(result.params, true)
+    bounds = pole_bounds(true, sigma)
+    summary = (f"{result.method}; noise {sigma:.1e} of the range; DC gain error {gain_error:.2e}; pole errors "
+               + ", ".join(f"{p:.4g}: {e:.2e} (bound {b:.1e})" for p, e, b in zip(true_poles, pole_errors, bounds))
+               + f"; fit {result.fit_pct:.6f} % vs true {true_fit:.6f} %")
     assert result.params.order == true.order
-    assert gain_error <= 0.02, summary
-    assert pole_error <= 0.05, summary
-    assert result.fit_pct >= 0.95 * true_fit, summary
+    assert gain_error <= GAIN_FLOOR + GAIN_PER_SIGMA * sigma, summary
+    assert all(e <= b for e, b in zip(pole_errors, bounds)), summary
+    assert result.fit_pct >= true_fit - FIT_MARGIN, summary
     if case.no_zoh_equivalent:
         discrete = np.linalg.eigvals(result.discrete.a)
         assert np.any((np.abs(discrete.imag) < 1e-12) & (discrete.real < 0.0)), discrete
@@ -163,7 +190,8 @@ def test_identification_at_the_true_order_recovers_gain_slow_pole_and_fit(name):
 
 
 def test_identify_command_reports_the_srivc_path_and_writes_it_to_the_preset(tmp_path, capsys):
-    data = synthetic_record(CASES[NO_ZOH_CASE])
+    case = CASES[NO_ZOH_CASE]
+    data, sigma = synthetic_record(case)
     csv = tmp_path / "bench.csv"
     np.savetxt(csv, np.column_stack([data.time, data.v, data.y]), delimiter=",", header="time,v,y",
                comments="", fmt=("%.3f", "%.6g", "%.9g"))
@@ -176,5 +204,6 @@ def test_identify_command_reports_the_srivc_path_and_writes_it_to_the_preset(tmp
     values = load_preset(tmp_path / "bench.preset.toml", "plant")
     assert values["method"] == METHOD_SRIVC_REFINED
     assert values["order"] == 3
-    poles = np.roots([1.0, values["a2"], values["a1"], values["a0"]])
-    assert np.min(np.abs(poles)) == pytest.approx(0.25, rel=0.05)
+    identified = HammersteinParams(**{k: values[k] for k in ("order", "a0", "a1", "a2", "b0", "b1", "b2")})
+    # through the CSV's 9 digits the same as in process: slow pole measured 8.2e-7 off, pair 5.6e-3
+    assert all(e <= b for e, b in zip(matched_pole_errors(identified, case.plant), pole_bounds(case.plant, sigma)))
