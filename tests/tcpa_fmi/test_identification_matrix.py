@@ -11,7 +11,8 @@ as ``tcpa-fmi identify`` does it (numerator b0 only unless stated).
 
 Tolerances scale with the record's noise, sigma = its standard deviation as a
 fraction of the output range (0 for the clean records), from the errors
-measured on this matrix (2026-12-17; a 1 % error of any of them fails):
+measured on this matrix (2026-12-17; a 1 % error of the gain or of the
+slow pole fails in every case, one of a fast pole where the noise allows it):
 
 - DC gain: relative error <= 1e-10 + 0.1 sigma.  Measured: 2.6e-13 at most
   clean (400x below the floor), 6.2e-3 sigma at most noisy (16x).
