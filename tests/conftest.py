@@ -11,6 +11,7 @@ import os
 import shutil
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
@@ -62,13 +63,23 @@ def native_fmu_dir(fmu_build) -> Path:
     return flavor_dir(fmu_build, "native")
 
 
+BARE_PACKAGES = ("fmpy", "numpy", "scipy")
+"""What the bare venv holds: the FMU importer and its numerical dependencies."""
+
+
+def pinned(packages) -> list[str]:
+    """``name==version`` of each package as installed in the running test environment."""
+    return [f"{name}=={metadata.version(name)}" for name in packages]
+
+
 @pytest.fixture(scope="session")
 def bare_python(tmp_path_factory) -> Path:
-    """Python of a fresh venv holding only fmpy, numpy and scipy (no tcpa-fmi, no pythonfmu)."""
+    """Python of a fresh venv holding only fmpy, numpy and scipy (no tcpa-fmi, no pythonfmu), at the versions
+    of the running test environment, so that the result does not depend on the day the venv is made."""
 
     def make(venv: Path) -> None:
         subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-        subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "fmpy", "numpy", "scipy"], check=True,
+        subprocess.run([str(venv / "bin" / "pip"), "install", "-q", *pinned(BARE_PACKAGES)], check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     return shared_folder(tmp_path_factory, "bare_venv", make) / "bin" / "python"

@@ -38,6 +38,8 @@ def test_random_inputs_never_give_a_non_finite_output(fuzzed, flavor, name):
     ranges, _ = input_ranges(REPO / "fmus" / name)
     outcome = fmu.fuzz_inputs(INPUT_STEPS[flavor], seed=7, ranges=ranges)
     assert outcome.problem is None, outcome.problem
+    # every step done: no FMU stops on these inputs (fmus/README, the long fuzz), an error status would end the run
+    assert outcome.accepted and outcome.steps == INPUT_STEPS[flavor], outcome.messages[-3:]
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -63,4 +65,10 @@ def test_each_parameter_at_extreme_values_is_valid_or_refused_by_name(fuzzed, fl
             outcome = fmu.fuzz_parameter(var.name, value, PARAMETER_STEPS, typical)
             if outcome.problem:
                 problems.append(outcome.problem)
+            elif outcome.accepted and outcome.steps != PARAMETER_STEPS:
+                problems.append(f"{var.name} = {value!r} accepted, then {outcome.steps} of {PARAMETER_STEPS} steps")
+            elif not outcome.accepted and outcome.steps != 0:
+                problems.append(f"{var.name} = {value!r} refused after {outcome.steps} steps")
+            elif var.type == "Real" and math.isnan(value) and outcome.accepted:
+                problems.append(f"{var.name} = nan accepted: no Real parameter accepts NaN (fmus/README)")
     assert problems == []

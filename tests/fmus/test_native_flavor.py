@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 import random
+from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 from fmpy.util import read_csv
@@ -44,59 +45,116 @@ def test_native_fmu_reproduces_its_reference_case(native_fmu_dir, name):
         assert np.max(np.abs(res[column] - ref[column])) <= 1e-6 * span, column
 
 
-def _random_case(name, seed):
-    """Random valid tunable parameters (start +/- 10 %) and piecewise-constant inputs within the reference range."""
+FLAVOR_RTOL = 1e-12
+"""Native and pythonfmu outputs agree within this fraction of the output's range over the run (issue 17: the
+flavors' arithmetic is numerically, not bit-for-bit, the same)."""
+
+DISCRETE_VALUES = {
+    ("AntagonisticMechanics", "elements"): (1, 2),
+    ("AntagonisticMechanics", "seed"): (1, 12345),
+    ("AntagonisticP", "antagonistic"): (True, False),
+    ("ArmPiAw", "anti_windup"): (True, False),
+    ("DobPiController", "anti_windup"): (True, False),
+    ("DobPiController", "observer"): (True, False),
+    ("ImcController", "feedforward"): (True, False),
+    ("PiController", "anti_windup"): (True, False),
+    ("PiController", "sqrt_compensation"): (True, False),
+    ("Pid2Dof", "feedback"): (True, False),
+    ("Reference", "kind"): ("step", "pulse", "sine", "composite", "multistep"),
+    ("Reference", "levels"): ("2 4 6 4 2", "1.5, -3 0.25"),
+    ("TcpaLabPlant", "seed"): (1, 12345),
+    ("TcpaPlant", "order"): (1, 2, 3),
+}
+"""Every value compared across flavors of every Boolean, Integer and String parameter (Integers and Strings: each
+meaning, or two seeds)."""
+
+DISCRETE_EXTRA = {
+    "AntagonisticMechanics": {"noise_sigma": 0.01},  # the seed decides the noise only if there is some
+    "Reference": {"offset": 0.3, "period": 1.0, "frequency": 1.0, "phase": 0.2, "amplitude2": 0.5,
+                  "frequency2": 2.5, "hold": 0.4},  # every kind's features within the 3 s run
+}
+"""Real parameters set with the discrete values so that they show within a short run."""
+
+DISCRETE_CASES = [pytest.param(name, parameter, value, id=f"{name}-{parameter}={value}")
+                  for (name, parameter), values in DISCRETE_VALUES.items() for value in values]
+
+
+def _start_values(md) -> dict[str, object]:
+    """Parameter start values of a model description, typed."""
+    typed = {"Real": float, "Integer": int, "Boolean": lambda text: text == "true", "String": str}
+    return {v.name: typed[v.type](v.start) for v in md.modelVariables if v.causality == "parameter"}
+
+
+def _random_case(fmu: Path, name: str, seed: int):
+    """Random valid tunable parameters (start +/- 10 %) and a piecewise-constant input schedule within the
+    reference case's input range: 3000 steps, inputs held 250 steps."""
     rng = random.Random(seed)
-    slave = load_slave_class(REPO / "fmus" / name)
+    md = read_model_description(str(fmu))
+    start = _start_values(md)
     _, inputs = _reference(name)
-    params = {}
-    for var in slave.variables:
-        if var.causality == "parameter" and var.type == "Real" and var.name != "Ts":
-            start = slave_start(slave, var.name)
-            if start != 0.0:
-                params[var.name] = start * rng.uniform(0.9, 1.1)
+    params = {v.name: start[v.name] * rng.uniform(0.9, 1.1) for v in md.modelVariables
+              if v.causality == "parameter" and v.type == "Real" and v.name != "Ts" and start[v.name] != 0.0}
     if {"p1_re", "p1_im", "p2_re", "p2_im"} <= params.keys():  # Pid2Dof: p2 stays the conjugate of p1
         params["p2_re"], params["p2_im"] = params["p1_re"], -params["p1_im"]
     ranges = {}
-    for var in slave.variables:
+    for var in md.modelVariables:
         if var.causality == "input":
             column = inputs[var.name] if inputs is not None and var.name in inputs.dtype.names else np.zeros(1)
             lo, hi = float(np.min(column)), float(np.max(column))
             ranges[var.name] = (lo, hi if hi > lo else lo + 1.0)
-    return params, ranges, rng
+    schedule = [{k: rng.uniform(lo, hi) for k, (lo, hi) in ranges.items()} for _ in range(3000 // 250)]
+    return params, schedule
 
 
-def slave_start(slave, name):
-    from tcpa_fmi.fmu.build import resolve_parameters
-
-    return resolve_parameters(slave)[name]
-
-
-@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
-@pytest.mark.parametrize("seed", [1, 2], ids=["seed1", "seed2"])
-def test_native_and_python_flavors_agree_to_1e9_on_random_cases(native_fmu_dir, fmu_dir, name, seed):
-    params, ranges, rng = _random_case(name, seed)
-    steps, hold = 3000, 250
-    schedule = [{k: rng.uniform(lo, hi) for k, (lo, hi) in ranges.items()} for _ in range(steps // hold)]
-    fmus = [FmuStepper(native_fmu_dir / f"{name}.fmu", params, "native"),
-            FmuStepper(fmu_dir / f"{name}.fmu", params, "python")]
-    outputs = [v.name for v in load_slave_class(REPO / "fmus" / name).variables
-               if v.causality == "output" and v.type == "Real"]
-    worst = 0.0
+def flavor_deviations(native: Path, python: Path, params: dict, schedule: list[dict], hold: int = 250):
+    """Run both flavors on the same parameters and inputs; per Real output, max |native - python| divided by
+    the pythonfmu output's range over the run (by 1 where that range is 0)."""
+    md = read_model_description(str(python))
+    outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    fmus = [FmuStepper(native, params, "native"), FmuStepper(python, params, "python")]
+    traces = np.empty((2, len(schedule) * hold, len(outputs)))
     try:
-        for k in range(steps):
-            for fmu in fmus:
+        for k in range(traces.shape[1]):
+            for i, fmu in enumerate(fmus):
                 fmu.set(schedule[k // hold])
-            a, b = (fmu.get(*outputs) for fmu in fmus)
-            for x, y in zip(a, b):
-                assert math.isfinite(x)
-                worst = max(worst, abs(x - y) / max(1.0, abs(y)))
-            for fmu in fmus:
+                traces[i, k] = fmu.get(*outputs)
                 fmu.step()
     finally:
         for fmu in fmus:
             fmu.close()
-    assert worst <= 1e-9
+    assert np.all(np.isfinite(traces))
+    span = np.ptp(traces[1], axis=0)
+    worst = np.max(np.abs(traces[0] - traces[1]), axis=0) / np.where(span > 0, span, 1.0)
+    return dict(zip(outputs, worst.tolist()))
+
+
+@pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
+@pytest.mark.parametrize("seed", [1, 2], ids=["seed1", "seed2"])
+def test_native_and_python_flavors_agree_on_random_cases(native_fmu_dir, fmu_dir, name, seed):
+    params, schedule = _random_case(fmu_dir / f"{name}.fmu", name, seed)
+    worst = flavor_deviations(native_fmu_dir / f"{name}.fmu", fmu_dir / f"{name}.fmu", params, schedule)
+    assert max(worst.values()) <= FLAVOR_RTOL, worst
+
+
+def test_every_discrete_parameter_value_is_compared(native_fmu_dir):
+    """DISCRETE_VALUES names every Boolean, Integer and String parameter of every native FMU, both Booleans."""
+    found = set()
+    for name in NATIVE:
+        md = read_model_description(str(native_fmu_dir / f"{name}.fmu"))
+        found |= {(name, v.name) for v in md.modelVariables if v.causality == "parameter" and v.type != "Real"}
+    assert found == set(DISCRETE_VALUES)
+    for key, values in DISCRETE_VALUES.items():
+        if isinstance(values[0], bool):
+            assert set(values) == {True, False}, key
+
+
+@pytest.mark.parametrize("name, parameter, value", DISCRETE_CASES)
+def test_native_and_python_flavors_agree_for_every_discrete_parameter_value(native_fmu_dir, fmu_dir,
+                                                                            name, parameter, value):
+    params, schedule = _random_case(fmu_dir / f"{name}.fmu", name, seed=1)
+    params.update(DISCRETE_EXTRA.get(name, {}), **{parameter: value})
+    worst = flavor_deviations(native_fmu_dir / f"{name}.fmu", fmu_dir / f"{name}.fmu", params, schedule)
+    assert max(worst.values()) <= FLAVOR_RTOL, worst
 
 
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)

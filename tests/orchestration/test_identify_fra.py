@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+from fmpy.util import read_csv
 
 from orchestration.cli import main
 from orchestration.fra import run_fra_scenario
@@ -63,11 +64,25 @@ def test_a_preset_written_by_identify_builds_fmus_that_match_the_identified_mode
 
 
 def test_run_accepts_an_identified_preset(identified, fmu_dir, tmp_path):
+    """The plant of the run is the identified G(s): its y is scipy's ZOH response of b0 / (s + a0) to the
+    recorded v^2 until the event at 45 s changes a0 and b0 (measured 2e-14 of the range, bound 1e-9)."""
+    from scipy import signal
+
     code = main(["run", "ch3_3_dob", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path),
                  "--preset", f"plant={identified / 'mine.toml'}"])
     assert code == 0
     entries = json.loads((tmp_path / "ch3_3_dob" / "metrics.json").read_text())
     assert len(entries) == 8
+    values = load_preset(identified / "mine.toml", "plant")
+    run = read_csv(str(tmp_path / "ch3_3_dob" / f"{entries[0]['case']}.csv"))
+    before = run["time"] < 45.0
+    t, v, y = run["time"][before], run["controller.v"][before], run["plant.y"][before]
+    _, expected, _ = signal.lsim(([values["b0"]], [1.0, values["a0"]]), v * v, t, interp=False)
+    span = float(np.ptp(expected))
+    assert span > 0.5
+    assert np.max(np.abs(y - expected)) <= 1e-9 * span
+    nominal = load_preset("ch3_3_standing", "plant")
+    assert abs(values["a0"] / nominal["a0"] - 1.0) > 1e-3  # the identified plant is not the scenario's own
 
 
 @pytest.mark.parametrize("problem", ["missing-column", "nan", "non-monotonic-time"])

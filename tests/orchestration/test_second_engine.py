@@ -37,7 +37,8 @@ initialisation mode, where the tcpa-fmi slaves still return the outputs of
 before ``fmi2ExitInitializationMode`` (see :func:`test_outputs_at_t0_agree`),
 and those stale values reach the next components in the first n steps.
 
-Known exception, kept as a strict xfail: ch4_2_2dof.  Pid2Dof's feedforward
+Known exception, kept as a strict xfail that expects the band's AssertionError (a load or run failure is
+an error, not this deviation): ch4_2_2dof.  Pid2Dof's feedforward
 G_FF = G_r / G_OL (model inverse behind a 10 ms reference model) passes r
 to v1 with a direct gain of about 1 / (b0 Ts_r^2) ~ 3e3 V/%.  Jacobi reads
 v1 after the step, from the new controller state but the r of the step
@@ -72,7 +73,7 @@ logger = logging.getLogger(__name__)
 SCENARIOS = Path(__file__).resolve().parents[2] / "orchestration" / "scenarios"
 OPEN_LOOP = {"ch2_fra", "ch2_ident"}
 CLOSED_LOOP = sorted(p.stem for p in SCENARIOS.glob("*.toml") if p.stem not in OPEN_LOOP)
-HIGH_FEEDTHROUGH = pytest.mark.xfail(strict=True, reason=(
+HIGH_FEEDTHROUGH = pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "Pid2Dof feedforward passes r to v1 with a gain ~3e3 V/%: Jacobi evaluates it with r one step old, "
     "v1 off by ~3 V (see the module docstring)"))
 CASES = [pytest.param(s, 0, id=s, marks=HIGH_FEEDTHROUGH if s == "ch4_2_2dof" else ()) for s in CLOSED_LOOP]
