@@ -9,8 +9,12 @@ properties are tested in ``test_identify_fra.py``.
 
 from __future__ import annotations
 
-import pytest
+import shutil
 
+import pytest
+from fmpy.util import read_csv
+
+from orchestration.results import write_case_csv
 from orchestration.scenario import available_scenarios, load_scenario
 from orchestration.validation import REFERENCE_RESULTS, check_scenario
 
@@ -29,3 +33,15 @@ def test_scenario_replays_onto_its_committed_reference(native_fmu_dir, scenario_
     assert cases == {p.stem for p in (REFERENCE_RESULTS / scenario_id).glob("*.csv")}
     problems = check_scenario(scenario, native_fmu_dir)
     assert problems == [], "\n".join(str(p) for p in problems)
+
+
+def test_a_reference_one_percent_off_is_found(native_fmu_dir, tmp_path):
+    """The replay would see a 1 % change: ch3_2_step's references with plant.y of one case scaled by 1.01."""
+    scenario = load_scenario("ch3_2_step")
+    shutil.copytree(REFERENCE_RESULTS / scenario.id, tmp_path / scenario.id)
+    path = tmp_path / scenario.id / f"{scenario.cases()[0].name}.csv"
+    reference = read_csv(str(path))
+    reference["plant.y"] *= 1.01
+    write_case_csv(path, reference)
+    problems = check_scenario(scenario, native_fmu_dir, root=tmp_path)
+    assert [(p.subject, p.variable) for p in problems] == [(f"{scenario.id}/{scenario.cases()[0].name}", "plant.y")]
