@@ -65,7 +65,8 @@ def test_a_preset_written_by_identify_builds_fmus_that_match_the_identified_mode
 
 def test_run_accepts_an_identified_preset(identified, fmu_dir, tmp_path):
     """The plant of the run is the identified G(s): its y is scipy's ZOH response of b0 / (s + a0) to the
-    recorded v^2 until the event at 45 s changes a0 and b0 (measured 2e-14 of the range, bound 1e-9)."""
+    recorded v^2 until the event at 45 s changes a0 and b0 (measured 7.9e-13 of the range, bound 1e-10), and
+    not the response of the scenario's own plant."""
     from scipy import signal
 
     code = main(["run", "ch3_3_dob", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path),
@@ -80,9 +81,10 @@ def test_run_accepts_an_identified_preset(identified, fmu_dir, tmp_path):
     _, expected, _ = signal.lsim(([values["b0"]], [1.0, values["a0"]]), v * v, t, interp=False)
     span = float(np.ptp(expected))
     assert span > 0.5
-    assert np.max(np.abs(y - expected)) <= 1e-9 * span
-    nominal = load_preset("ch3_3_standing", "plant")
-    assert abs(values["a0"] / nominal["a0"] - 1.0) > 1e-3  # the identified plant is not the scenario's own
+    assert np.max(np.abs(y - expected)) <= 1e-10 * span
+    nominal = load_preset("ch3_3_standing", "plant")  # the scenario's own plant, which the preset replaced
+    _, other, _ = signal.lsim(([nominal["b0"]], [1.0, nominal["a0"]]), v * v, t, interp=False)
+    assert np.max(np.abs(y - other)) > 1e-3 * span  # measured 3.9e-2 of the range
 
 
 @pytest.mark.parametrize("problem", ["missing-column", "nan", "non-monotonic-time"])
