@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from tcpa_fmi.controllers import antagonistic_p, arm_pi_aw, pid2dof
@@ -14,7 +13,8 @@ from tcpa_fmi.design import pole_placement
 from tcpa_fmi.models import antagonistic, arm
 from tcpa_fmi.models.noise import NoiseGenerator
 from tcpa_fmi.presets import load_preset
-from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
+from tests.fmus.fmu_stepper import FmuStepper
+from tests.fmus.test_lab_plant_dob_imc_fmus import initialisation_refusal
 
 DT = 0.001
 STEPS = 3000
@@ -188,12 +188,8 @@ BAD = [
 
 @pytest.mark.parametrize("name, variable, value, fragment", BAD, ids=[f"{n}-{v}" for n, v, _, _ in BAD])
 def test_invalid_parameter_fails_initialisation_with_a_message(fmu_dir, name, variable, value, fragment):
-    fmu = LoggedFmu(fmu_dir / f"{name}.fmu")
-    fmu.set(variable, value)
-    fmu.fmu.enterInitializationMode()
-    with pytest.raises(FMICallException):
-        fmu.fmu.exitInitializationMode()
-    assert any("invalid parameter" in m and fragment in m for m in fmu.messages), fmu.messages
+    messages = initialisation_refusal(fmu_dir / f"{name}.fmu", variable, value)
+    assert any("invalid parameter" in m and fragment in m for m in messages), messages
 
 
 COEXIST = [("AntagonisticMechanics", {"noise_sigma": 0.01, "seed": 3}, {"noise_sigma": 0.01, "seed": 4}, "y",

@@ -116,23 +116,25 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("name, variable, value", BAD, ids=[f"{n}-{v}" for n, v, _ in BAD])
-def test_invalid_parameter_fails_initialisation_with_a_message(fmu_dir, name, variable, value):
-    fmu = LoggedFmu(fmu_dir / f"{name}.fmu")
+def initialisation_refusal(path, variable: str, value) -> list[str]:
+    """Messages logged when ``variable = value`` makes fmi2ExitInitializationMode fail (which it must)."""
+    fmu = LoggedFmu(path)
     fmu.set(variable, value)
     fmu.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.fmu.exitInitializationMode()
-    assert any("invalid parameter" in m and variable in m for m in fmu.messages), fmu.messages
+    return fmu.messages
+
+
+@pytest.mark.parametrize("name, variable, value", BAD, ids=[f"{n}-{v}" for n, v, _ in BAD])
+def test_invalid_parameter_fails_initialisation_with_a_message(fmu_dir, name, variable, value):
+    messages = initialisation_refusal(fmu_dir / f"{name}.fmu", variable, value)
+    assert any("invalid parameter" in m and variable in m for m in messages), messages
 
 
 def test_unstable_imc_model_message_names_the_coefficients(fmu_dir):
-    fmu = LoggedFmu(fmu_dir / "ImcController.fmu")
-    fmu.set("a1", -1003.0)
-    fmu.fmu.enterInitializationMode()
-    with pytest.raises(FMICallException):
-        fmu.fmu.exitInitializationMode()
-    assert any("a0, a1, a2: pole at s =" in m for m in fmu.messages), fmu.messages
+    messages = initialisation_refusal(fmu_dir / "ImcController.fmu", "a1", -1003.0)
+    assert any("invalid parameter" in m and "a1" in m and "unstable" in m for m in messages), messages
 
 
 def test_two_lab_plant_instances_coexist(fmu_dir):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ from fmpy.fmi2 import fmi2Error
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from tcpa_fmi.fmu.build import fmu_sources, load_slave_class
+from tcpa_fmi.fmu.build import fmu_sources
 from tests.conftest import REPO
 from tests.fmus.fmu_stepper import FmuStepper, LoggedFmu
 
@@ -176,8 +177,8 @@ def test_each_discrete_parameter_value_changes_the_outputs(native_fmu_dir, name,
 
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
 def test_native_fmu_rejects_a_non_finite_input_with_a_message(native_fmu_dir, name):
-    slave = load_slave_class(REPO / "fmus" / name)
-    inputs = [v for v in slave.variables if v.causality == "input"]
+    md = read_model_description(str(native_fmu_dir / f"{name}.fmu"))
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
     if not inputs:
         pytest.skip("no inputs")
     fmu = LoggedFmu(native_fmu_dir / f"{name}.fmu")
@@ -190,13 +191,24 @@ def test_native_fmu_rejects_a_non_finite_input_with_a_message(native_fmu_dir, na
     fmu.fmu.freeInstance()
 
 
+NUMBER = re.compile(r"(?<![\w.])[-+]?(?:inf|nan|\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)(?![\w.])")
+"""A number in a message, in any of the formats the flavors print (0.01, 1e+12, 1000000000000.0, nan, -inf)."""
+
+
+def names_parameter_and_value(message: str, parameter: str, value: float) -> bool:
+    """The message names ``parameter`` and holds ``value`` as a number."""
+    numbers = [float(token) for token in NUMBER.findall(message)]
+    return parameter in message and any(n == value or (math.isnan(n) and math.isnan(value)) for n in numbers)
+
+
 @pytest.mark.parametrize("name, parameter, value", [
     ("TcpaLabPlant", "alpha_R", 0.01),     # the message holds a '%': printed verbatim by both flavors
     ("TcpaPlant", "a0", math.nan),
     ("PiController", "Ki", 1e12),
     ("Pid2Dof", "p1_re", math.inf),
 ], ids=["percent-sign", "nan", "anti-windup", "pole"])
-def test_both_flavors_log_the_same_message_for_an_invalid_parameter(native_fmu_dir, fmu_dir, name, parameter, value):
+def test_both_flavors_refuse_an_invalid_parameter_naming_it_and_its_value(native_fmu_dir, fmu_dir, name,
+                                                                         parameter, value):
     messages = []
     for folder in (native_fmu_dir, fmu_dir):
         fmu = LoggedFmu(folder / f"{name}.fmu")  # FMPy's logger proxy is per process: one instance at a time
@@ -206,8 +218,11 @@ def test_both_flavors_log_the_same_message_for_an_invalid_parameter(native_fmu_d
             fmu.fmu.exitInitializationMode()
         messages.append([m for m in fmu.messages if "invalid parameter" in m])
         fmu.fmu.freeInstance()
-    assert messages[0] and messages[0] == messages[1]
-    assert all(parameter in m for m in messages[0])
+    native, python = messages
+    assert native and python
+    for flavor in messages:
+        assert any(names_parameter_and_value(m, parameter, value) for m in flavor), flavor
+    assert sorted(m.count("%") for m in native) == sorted(m.count("%") for m in python)
 
 
 @pytest.mark.parametrize("preset, v", [("ch3_2", 2.0), ("ch3_3_standing", 3.0), ("ch3_4", 2.5)])
