@@ -123,3 +123,24 @@ def test_fra_on_the_bench_reproduces_the_thesis_properties(fmu_dir, tmp_path):
     table = np.genfromtxt(run.out_dir / "fra.csv", delimiter=",", names=True)
     assert len(table) == 15
     assert {p.name for p in run.figures} == {"bode_amplitude.png", "bode_offset.png", "normalised.png"}
+
+
+def test_fra_of_the_linear_plant_measures_2_voff_g(native_fmu_dir, tmp_path):
+    """ch2_fra with TcpaPlant (G(s) v^2, preset ch3_3_standing) in place of the bench, co-simulated: each gain is
+    2 V_off |G(j 2 pi f)| computed here within 0.005 dB (measured 3.4e-4 dB, the analyser's own error; a 1 %
+    gain error is 0.086 dB), each phase arg G(j 2 pi f) within 0.2 deg (measured 0.018 deg)."""
+    text = (REPO / "orchestration" / "scenarios" / "ch2_fra.toml").read_text()
+    text = text.replace('fmu = "TcpaLabPlant"\npreset = "lab_ch3_3"', 'fmu = "TcpaPlant"\npreset = "ch3_3_standing"')
+    text = text.replace("f_min = 0.01", "f_min = 0.05").replace("n = 21", "n = 5")
+    text = re.sub(r"conditions = \[.*\]", "conditions = [[1.0, 2.0], [0.5, 1.5]]", text)
+    path = tmp_path / "fra_linear.toml"
+    path.write_text(text)
+    run = run_fra_scenario(load_scenario(path), native_fmu_dir, tmp_path / "out", workers=2)
+    table = np.genfromtxt(run.out_dir / "fra.csv", delimiter=",", names=True)
+    assert len(table) == 10
+    p = load_preset("ch3_3_standing", "plant")
+    g = p["b0"] / (2j * np.pi * table["frequency_Hz"] + p["a0"])
+    error = np.abs(table["gain_dB"] - 20 * np.log10(2 * table["offset_V"] * np.abs(g)))
+    assert np.max(error) <= 0.005
+    phase = np.degrees(np.angle(g)) - 180.0 * table["frequency_Hz"] * 0.001  # with the 1 ms hold's half-sample lag
+    assert np.max(np.abs(table["phase_deg"] - phase)) <= 0.2
