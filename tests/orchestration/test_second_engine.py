@@ -39,8 +39,9 @@ and those stale values reach the next components in the first n steps.
 
 Known exception, kept as a strict xfail that expects the band's
 AssertionError (an FMU that fails to load or run is an error, not this
-deviation): ch4_2_2dof.  Pid2Dof's feedforward G_FF = G_r / G_OL (model inverse behind a 10 ms reference model) passes r
-to v1 with a direct gain of about 1 / (b0 Ts_r^2) ~ 3e3 V/%.  Jacobi reads
+deviation): ch4_2_2dof.  Pid2Dof's feedforward G_FF = G_r / G_OL (model
+inverse behind a 10 ms reference model) passes r to v1 with a direct gain of
+about 1 / (b0 Ts_r^2) ~ 3e3 V/%.  Jacobi reads
 v1 after the step, from the new controller state but the r of the step
 before, so v1 is off by that gain times the change of r in one step
 (~1e-3 % at 0.94 %/s), about 3 V, and the mechanics follow a different
