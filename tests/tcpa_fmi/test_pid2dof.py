@@ -44,7 +44,7 @@ def test_design_gives_the_thesis_gains():
     """Section 4.2 (eqs. 49-51): Kp = 81.001, KI = 362.8407, KD = 4.0305 as printed, to the printed digits.
 
     The printed Kp is a digit slip (SPEC 2.6): (p1 p2 + p2 p3 + p1 p3 - a0) / b0 with the thesis's poles and
-    b0 = 6.3809 / 2, a0 = 7.709 is 81.0103, so Kp is checked against 81.010.
+    b0 = 6.3809 / 2, a0 = 7.709 is 81.0099, so Kp is checked against 81.010.
     """
     gains = pid2dof.design(pid2dof.Pid2DofParams(), H).gains
     assert gains.Kp == pytest.approx(81.010, abs=5e-4)
