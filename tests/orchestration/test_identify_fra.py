@@ -1,4 +1,4 @@
-"""Issue 4 end to end: identification data from the bench FMU, `tcpa-fmi identify`, presets into FMUs, FRA."""
+"""Identification end to end: data from the bench FMU, `tcpa-fmi identify`, presets into FMUs, FRA."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+from fmpy.util import read_csv
 
 from orchestration.cli import main
 from orchestration.fra import run_fra_scenario
@@ -63,11 +64,27 @@ def test_a_preset_written_by_identify_builds_fmus_that_match_the_identified_mode
 
 
 def test_run_accepts_an_identified_preset(identified, fmu_dir, tmp_path):
+    """The plant of the run is the identified G(s): its y is scipy's ZOH response of b0 / (s + a0) to the
+    recorded v^2 until the event at 45 s changes a0 and b0 (measured 7.9e-13 of the range, bound 1e-10), and
+    not the response of the scenario's own plant."""
+    from scipy import signal
+
     code = main(["run", "ch3_3_dob", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path),
                  "--preset", f"plant={identified / 'mine.toml'}"])
     assert code == 0
     entries = json.loads((tmp_path / "ch3_3_dob" / "metrics.json").read_text())
     assert len(entries) == 8
+    values = load_preset(identified / "mine.toml", "plant")
+    run = read_csv(str(tmp_path / "ch3_3_dob" / f"{entries[0]['case']}.csv"))
+    before = run["time"] < 45.0
+    t, v, y = run["time"][before], run["controller.v"][before], run["plant.y"][before]
+    _, expected, _ = signal.lsim(([values["b0"]], [1.0, values["a0"]]), v * v, t, interp=False)
+    span = float(np.ptp(expected))
+    assert span > 0.5
+    assert np.max(np.abs(y - expected)) <= 1e-10 * span
+    nominal = load_preset("ch3_3_standing", "plant")  # the scenario's own plant, which the preset replaced
+    _, other, _ = signal.lsim(([nominal["b0"]], [1.0, nominal["a0"]]), v * v, t, interp=False)
+    assert np.max(np.abs(y - other)) > 1e-3 * span  # measured 3.9e-2 of the range
 
 
 @pytest.mark.parametrize("problem", ["missing-column", "nan", "non-monotonic-time"])
@@ -106,3 +123,24 @@ def test_fra_on_the_bench_reproduces_the_thesis_properties(fmu_dir, tmp_path):
     table = np.genfromtxt(run.out_dir / "fra.csv", delimiter=",", names=True)
     assert len(table) == 15
     assert {p.name for p in run.figures} == {"bode_amplitude.png", "bode_offset.png", "normalised.png"}
+
+
+def test_fra_of_the_linear_plant_measures_2_voff_g(native_fmu_dir, tmp_path):
+    """ch2_fra with TcpaPlant (G(s) v^2, preset ch3_3_standing) in place of the bench, co-simulated: each gain is
+    2 V_off |G(j 2 pi f)| computed here within 0.005 dB (measured 3.4e-4 dB, the analyser's own error; a 1 %
+    gain error is 0.086 dB), each phase arg G(j 2 pi f) within 0.2 deg (measured 0.018 deg)."""
+    text = (REPO / "orchestration" / "scenarios" / "ch2_fra.toml").read_text()
+    text = text.replace('fmu = "TcpaLabPlant"\npreset = "lab_ch3_3"', 'fmu = "TcpaPlant"\npreset = "ch3_3_standing"')
+    text = text.replace("f_min = 0.01", "f_min = 0.05").replace("n = 21", "n = 5")
+    text = re.sub(r"conditions = \[.*\]", "conditions = [[1.0, 2.0], [0.5, 1.5]]", text)
+    path = tmp_path / "fra_linear.toml"
+    path.write_text(text)
+    run = run_fra_scenario(load_scenario(path), native_fmu_dir, tmp_path / "out", workers=2)
+    table = np.genfromtxt(run.out_dir / "fra.csv", delimiter=",", names=True)
+    assert len(table) == 10
+    p = load_preset("ch3_3_standing", "plant")
+    g = p["b0"] / (2j * np.pi * table["frequency_Hz"] + p["a0"])
+    error = np.abs(table["gain_dB"] - 20 * np.log10(2 * table["offset_V"] * np.abs(g)))
+    assert np.max(error) <= 0.005
+    phase = np.degrees(np.angle(g)) - 180.0 * table["frequency_Hz"] * 0.001  # with the 1 ms hold's half-sample lag
+    assert np.max(np.abs(table["phase_deg"] - phase)) <= 0.2
