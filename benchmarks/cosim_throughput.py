@@ -9,7 +9,7 @@ core, measured in the same process one after the other:
    ``loop="python"`` on the pythonfmu flavor;
 3. **Python loop + native FMUs**: the same loop on the native (C) flavor;
 4. **native loop + native FMUs**: ``loop="native"`` (orchestration.native_loop);
-5. **libcosim + native FMUs**: orchestration.second_engine.run_with_libcosim
+5. **libcosim + native FMUs**: orchestration.libcosim_check.run_with_libcosim
    (libcosim's fixed-step Jacobi algorithm, one step of lag per feedthrough
    connection, so its y is not expected to equal the others bit for bit);
    at most 9 999 steps (its observer buffers 10 000 samples), the time of a 1-step run
@@ -101,7 +101,7 @@ LIBCOSIM_STEPS = 9_999
 
 def libcosim_loop(fmu_dir: Path) -> Callable[[int], tuple[float, np.ndarray]]:
     """A runner of ``n`` steps with libcosim; the set-up (loading the FMUs, a 1-step run) is subtracted."""
-    from orchestration.second_engine import run_with_libcosim
+    from orchestration.libcosim_check import run_with_libcosim
 
     scenario = load_scenario("ch3_2_step")
     case = pi_aw_case(scenario)

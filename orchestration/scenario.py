@@ -6,7 +6,8 @@ in the spirit of FMPy's container-FMU configuration::
     id = "ch3_2_step"
     title = "..."
     thesis = "Figs. 16-17, 21-23"
-    stop_time = 20.0            # [s]
+    start_time = 0.0            # [s], t0 (optional, default 0): point k is at t0 + k step_size
+    stop_time = 20.0            # [s], the end of the run (> start_time)
     step_size = 0.001           # [s], the communication step
 
     [components.plant]
@@ -189,6 +190,8 @@ class Scenario:
     notes: str = ""
     fra: FraSpec | None = None
     identify: IdentifySpec | None = None
+    start_time: float = 0.0
+    """t0 [s]: the communication points are t0 + k step_size, k = 0 .. (stop_time - t0) / step_size."""
 
     def cases(self) -> list[Case]:
         """All cases: the Cartesian product of the axes (one case if there are none)."""
@@ -274,15 +277,18 @@ def _window(reader: _Reader, key: str, value: Any, stop_time: float) -> tuple[fl
 def parse_scenario(path: Path, data: dict) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data`` read from ``path``."""
     top = _Reader(path, data)
-    top.only(("id", "title", "thesis", "notes", "stop_time", "step_size", "components", "connections",
+    top.only(("id", "title", "thesis", "notes", "start_time", "stop_time", "step_size", "components", "connections",
               "record", "events", "axes", "metrics", "claims", "figures", "fra", "identify"))
     scenario_id = top.get("id", str)
     stop_time = top.get("stop_time", float)
     if not (math.isfinite(stop_time) and stop_time > 0):
         raise top.error("stop_time", stop_time, "must be a positive number of seconds")
+    start_time = top.get("start_time", float, 0.0)
+    if not (math.isfinite(start_time) and start_time < stop_time):
+        raise top.error("start_time", start_time, f"must be a finite number of seconds below stop_time = {stop_time}")
     step_size = top.get("step_size", float, 0.001)
-    if not (math.isfinite(step_size) and 0 < step_size <= stop_time):
-        raise top.error("step_size", step_size, "must be positive and at most stop_time")
+    if not (math.isfinite(step_size) and 0 < step_size <= stop_time - start_time):
+        raise top.error("step_size", step_size, "must be positive and at most stop_time - start_time")
 
     components: dict[str, Component] = {}
     table = top.get("components", dict)
@@ -315,8 +321,8 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         r = top.sub(f"events[{i}]", entry if isinstance(entry, dict) else {})
         r.only(("time", "set"))
         time = r.get("time", float)
-        if not 0 <= time <= stop_time:
-            raise r.error("time", time, f"must lie in [0, stop_time = {stop_time}]")
+        if not start_time <= time <= stop_time:
+            raise r.error("time", time, f"must lie in [start_time = {start_time}, stop_time = {stop_time}]")
         values = r.get("set", dict)
         for key in values:
             _signal(r, "set", key, components)
@@ -446,7 +452,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         stop_time=stop_time, step_size=step_size, components=components, connections=tuple(connections),
         record=record, events=tuple(sorted(events, key=lambda e: e.time)), axes=axes,
         metrics=tuple(metrics), claims=tuple(claims), figures=tuple(figures), notes=top.get("notes", str, ""),
-        fra=fra, identify=identify,
+        fra=fra, identify=identify, start_time=start_time,
     )
 
 
@@ -471,6 +477,27 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "file", str(path), f"not valid TOML: {exc}") from exc
     return parse_scenario(path, data)
+
+
+def find_case(scenario: Scenario, case: Case | str | None, option: str = "case",
+              error: type[ScenarioError] = ScenarioError) -> Case:
+    """The case of ``scenario`` named ``case`` (a :class:`Case` is returned as is; None: the first).
+
+    Raises
+    ------
+    ScenarioError
+        (or ``error``) naming ``option`` and the value if no case has that name; the message lists the cases.
+    """
+    cases = scenario.cases()
+    if case is None:
+        return cases[0]
+    if isinstance(case, Case):
+        return case
+    for candidate in cases:
+        if candidate.name == case:
+            return candidate
+    raise error(scenario.path, option, case,
+                f"no such case of scenario {scenario.id} (have: {', '.join(c.name for c in cases)})")
 
 
 def available_scenarios() -> list[str]:

@@ -40,7 +40,7 @@ from fmpy import read_model_description
 from orchestration.errors import ScenarioError
 from orchestration.master import Master
 from orchestration.results import atomic_path
-from orchestration.scenario import Case, Scenario
+from orchestration.scenario import Case, Scenario, find_case
 
 logger = logging.getLogger(__name__)
 
@@ -62,25 +62,6 @@ class FmpySspError(ValueError):
 
 def _q(prefix: str, tag: str) -> str:
     return f"{{{NS[prefix]}}}{tag}"
-
-
-def find_case(scenario: Scenario, case: Case | str | None) -> Case:
-    """The case of ``scenario`` named ``case`` (a :class:`Case` is returned as is; None: the first).
-
-    Raises
-    ------
-    ScenarioError
-        If no case has that name; the message lists the cases.
-    """
-    cases = scenario.cases()
-    if case is None:
-        return cases[0]
-    if isinstance(case, Case):
-        return case
-    for candidate in cases:
-        if candidate.name == case:
-            return candidate
-    raise ScenarioError(scenario.path, "case", case, f"no such case (have: {', '.join(c.name for c in cases)})")
 
 
 def _format(value: Any, kind: str) -> str:

@@ -66,6 +66,50 @@ GETTER(fmi2GetString, fmi2String, TCPA_STRING, load_string)
 
 /* ---- life cycle ------------------------------------------------------------------- */
 
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+#include <stdlib.h>
+
+/* The native path of a file: URI (file:///C:/x on Windows, file:///x or file:/x elsewhere); NULL for
+ * no URI or no memory. */
+static char *uri_path(const char *uri) {
+    const char *p = uri;
+    char *out, *o;
+    if (!uri || !*uri) return NULL;
+    if (strncmp(p, "file://localhost/", 17) == 0) p += 16;
+    else if (strncmp(p, "file://", 7) == 0) p += 7;
+    else if (strncmp(p, "file:", 5) == 0) p += 5;
+#if defined(_WIN32)
+    if (p[0] == '/' && p[1] && p[2] == ':') p++;
+#endif
+    out = malloc(strlen(p) + 1);
+    for (o = out; out && *p; p++) {
+        if (p[0] == '%' && p[1] && p[2]) {
+            char hex[3] = {p[1], p[2], 0};
+            *o++ = (char)strtol(hex, NULL, 16);
+            p += 2;
+        } else {
+            *o++ = *p;
+        }
+    }
+    if (out) *o = '\0';
+    return out;
+}
+
+/* model_instantiate with the resources of fmuResourceLocation; NULL (inst freed) if it fails. */
+static Instance *with_instance_hooks(Instance *inst, const char *resource_location) {
+    char *path = uri_path(resource_location);
+    int failed = inst && model_instantiate(inst, path, 2) != 0;
+    free(path);
+    if (failed) {
+        tcpa_free_instance(inst);
+        return NULL;
+    }
+    return inst;
+}
+#else
+#define with_instance_hooks(inst, resource_location) (inst)
+#endif
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -85,8 +129,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "fmi2Instantiate: wrong GUID %s, expected %s", fmuGUID, MODEL_GUID);
         return NULL;
     }
-    return tcpa_instantiate(instanceName, fmuType == fmi2ModelExchange, loggingOn, (void *)functions->logger,
-                            functions->componentEnvironment, emit);
+#ifdef MODEL_CS_ONLY
+    if (fmuType != fmi2CoSimulation) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                          "%s: fmi2Instantiate: the FMU is co-simulation only", instanceName);
+        return NULL;
+    }
+#endif
+    return with_instance_hooks(tcpa_instantiate(instanceName, fmuType == fmi2ModelExchange, loggingOn,
+                                                (void *)functions->logger, functions->componentEnvironment, emit),
+                               fmuResourceLocation);
 }
 
 void fmi2FreeInstance(fmi2Component c) { tcpa_free_instance((Instance *)c); }
@@ -131,6 +183,9 @@ fmi2Status fmi2Reset(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (!inst) return fmi2Error;
     tcpa_reset(inst);
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+    if (model_reset(inst) != 0) return fmi2Error;
+#endif
     return fmi2OK;
 }
 

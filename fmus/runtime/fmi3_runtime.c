@@ -257,12 +257,40 @@ static fmi3Instance instantiate(const char *function, fmi3String instanceName, f
     return tcpa_instantiate(instanceName, is_me, loggingOn, (void *)logMessage, env, emit);
 }
 
+#ifdef MODEL_CS_ONLY
+static fmi3Instance unsupported_instantiation(const char *function, fmi3String instanceName,
+                                              fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage,
+                                              const char *why) {
+    char message[512];
+    snprintf(message, sizeof(message), "%s: %s: %s", instanceName ? instanceName : "?", function, why);
+    if (logMessage) logMessage(env, fmi3Error, "logStatusError", message);
+    return NULL;
+}
+#endif
+
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+/* model_instantiate with resourcePath; NULL (inst freed) if it fails. */
+static fmi3Instance with_instance_hooks(Instance *inst, fmi3String resource_path) {
+    if (inst && model_instantiate(inst, resource_path, 3) != 0) {
+        tcpa_free_instance(inst);
+        return NULL;
+    }
+    return inst;
+}
+#else
+#define with_instance_hooks(inst, resource_path) (inst)
+#endif
+
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
                                           fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
+#ifdef MODEL_CS_ONLY
+    return unsupported_instantiation("fmi3InstantiateModelExchange", instanceName, instanceEnvironment, logMessage,
+                                     "the FMU is co-simulation only");
+#endif
     return instantiate("fmi3InstantiateModelExchange", instanceName, instantiationToken, 1, loggingOn,
                        instanceEnvironment, logMessage);
 }
@@ -276,7 +304,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     const char *refused = NULL;
-    (void)resourcePath;
+    (void)resourcePath; /* model_instantiate's, with MODEL_HAS_INSTANCE_HOOKS */
     (void)visible;
     (void)earlyReturnAllowed; /* steps never return early */
     (void)requiredIntermediateVariables;
@@ -291,8 +319,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", message);
         return NULL;
     }
-    return instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, 0, loggingOn,
-                       instanceEnvironment, logMessage);
+    return with_instance_hooks(instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, 0,
+                                           loggingOn, instanceEnvironment, logMessage),
+                               resourcePath);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -346,6 +375,9 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
     Instance *inst = (Instance *)instance;
     if (!inst) return fmi3Error;
     tcpa_reset(inst);
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+    if (model_reset(inst) != 0) return fmi3Error;
+#endif
     return fmi3OK;
 }
 

@@ -75,6 +75,9 @@ static TcpaStatus refresh_outputs(Instance *inst) {
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
     inst->core.outputs_stale = 0;
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+    if (inst->mode == MODE_ERROR) return TCPA_ERROR; /* a call out of the instance failed (logged) */
+#endif
     for (i = 0; i < TCPA_N_VARIABLES; i++) {
         const TcpaVariable *v = &TCPA_VARIABLES[i];
         if (v->type == TCPA_REAL && v->causality == TCPA_OUTPUT && !isfinite(*(double *)field(inst, i))) {
@@ -92,6 +95,10 @@ static int live(Instance *inst) {
 
 /* Outputs readable in initialisation mode: from the values set so far, if they are valid. */
 static void initial_outputs(Instance *inst) {
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+    (void)inst; /* the hooks call out of the instance: no trial run, the outputs keep their values */
+}
+#else
     void *saved = malloc(MODEL_STATE_SIZE ? MODEL_STATE_SIZE : 1);
     void *logger = inst->logger;
     if (!saved) return;
@@ -106,6 +113,7 @@ static void initial_outputs(Instance *inst) {
     inst->logger = logger;
     free(saved);
 }
+#endif
 
 /* Checks the variable a value is for before it is stored; returns 0 to refuse it. */
 static int accept(Instance *inst, uint32_t vr) {
@@ -221,6 +229,9 @@ Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *lo
 
 void tcpa_free_instance(Instance *inst) {
     if (!inst) return;
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+    model_free(inst);
+#endif
     free(inst->model);
     free(inst->name);
     free(inst);
@@ -375,8 +386,21 @@ typedef struct {
 
 size_t tcpa_fmu_state_size(void) { return sizeof(Snapshot) + MODEL_STATE_SIZE; }
 
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+/* The model's data outside the instance cannot be copied as bytes (canGetAndSetFMUstate=false). */
+#define REFUSE_FMU_STATE(inst)                                                                        \
+    do {                                                                                              \
+        tcpa_log_error((inst), "%s: the FMU state is not supported (canGetAndSetFMUstate=false)",     \
+                       (inst)->name);                                                                 \
+        return TCPA_ERROR;                                                                            \
+    } while (0)
+#else
+#define REFUSE_FMU_STATE(inst) (void)(inst)
+#endif
+
 TcpaStatus tcpa_get_fmu_state(Instance *inst, void **state) {
     Snapshot *snap;
+    REFUSE_FMU_STATE(inst);
     if (!state) return TCPA_ERROR;
     snap = (Snapshot *)(*state ? *state : malloc(tcpa_fmu_state_size()));
     if (!snap) return TCPA_ERROR;
@@ -389,6 +413,7 @@ TcpaStatus tcpa_get_fmu_state(Instance *inst, void **state) {
 
 TcpaStatus tcpa_set_fmu_state(Instance *inst, const void *state) {
     const Snapshot *snap = (const Snapshot *)state;
+    REFUSE_FMU_STATE(inst);
     if (!snap) return TCPA_ERROR;
     inst->mode = snap->mode;
     inst->core = snap->core;
@@ -410,6 +435,7 @@ TcpaStatus tcpa_serialize_fmu_state(const void *state, unsigned char bytes[], si
 }
 
 TcpaStatus tcpa_deserialize_fmu_state(Instance *inst, const unsigned char bytes[], size_t size, void **state) {
+    REFUSE_FMU_STATE(inst);
     if (!bytes || !state || size != tcpa_fmu_state_size()) {
         tcpa_log_error(inst, "%s: serialized FMU state has %u bytes, expected %u", inst->name, (unsigned)size,
                        (unsigned)tcpa_fmu_state_size());

@@ -55,6 +55,8 @@ struct Instance {
     TcpaMode mode;
     void *logger;           /* the importer's fmi2CallbackLogger or fmi3LogMessageCallback */
     void *env;              /* fmi2ComponentEnvironment or fmi3InstanceEnvironment */
+    void *external;         /* MODEL_HAS_INSTANCE_HOOKS: the model's data outside the FMU state (not plain
+                             * data: pointers, loaded libraries), owned by model_instantiate / model_free */
     /* the FMI face's call of logger with a formatted message (status: fmi2Status = fmi3Status) */
     void (*emit)(Instance *inst, int status, const char *category, const char *message);
     void (*free_memory)(void *);
@@ -104,6 +106,24 @@ void model_me_outputs(Instance *inst);
     void model_set_states(Instance *inst, const double *x) { (void)inst; (void)x; } \
     void model_derivatives(Instance *inst, double *dx) { (void)inst; (void)dx; } \
     TCPA_NO_EVENT_INDICATORS
+
+/* Optional switches of the generated model_interface.h (the 13 FMUs define none of them):
+ * MODEL_CS_ONLY            the FMU is co-simulation only: model-exchange instantiation is refused;
+ * MODEL_HAS_INSTANCE_HOOKS the model keeps data outside the instance (inst->external: the loop FMU's
+ *                          component FMUs), so it implements the three hooks below, the runtime refuses
+ *                          the FMU state (it copies plain bytes) and computes no trial outputs in
+ *                          initialisation mode (the outputs keep their values until
+ *                          ExitInitializationMode); a hook that finds a call out of the instance failed
+ *                          logs it and sets inst->mode = MODE_ERROR. */
+#ifdef MODEL_HAS_INSTANCE_HOOKS
+/* After the instance is created: resource_path is the native path of the FMU's resources/ folder
+ * (NULL if the importer gave none), fmi_version 2 or 3.  Nonzero: instantiation fails (logged). */
+int model_instantiate(Instance *inst, const char *resource_path, int fmi_version);
+/* After fmi2Reset / fmi3Reset put the instance back to Instantiated; nonzero: the reset failed (logged). */
+int model_reset(Instance *inst);
+/* Before the instance is freed (also after a failed model_instantiate). */
+void model_free(Instance *inst);
+#endif
 
 /* ---- services of the runtime ------------------------------------------------------ */
 

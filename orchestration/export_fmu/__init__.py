@@ -1,14 +1,15 @@
 """One case of a scenario as a single co-simulation FMU: the *loop FMU* (``tcpa-fmi export-fmu``).
 
 The loop FMU contains the case's component FMUs (extracted under
-``resources/<Fmu>/``), its connections and parameter values
-(``resources/loop.cfg``) and a small C co-simulation master as its binary
-(``loop.c`` with the FMI 2.0 face ``loop_fmi2.c`` or the FMI 3.0 face
-``loop_fmi3.c``), which loads the component FMUs with dlopen / LoadLibrary and
-runs exactly the communication step of :class:`orchestration.master.Master`:
-events due, state-only outputs, then inputs and feedthrough outputs per
-component in signal-flow order, then ``DoStep(t_k, h)`` of every component,
-with t_k = t0 + k h from the step count.  Its outputs are the scenario's
+``resources/<Fmu>/``), its plan (:mod:`orchestration.plan`: connections,
+parameter values, events, in ``resources/loop.cfg``) and a small C
+co-simulation master as its binary: ``loop.c``, a model on the hooks of
+``fmus/runtime`` (which gives it the FMI 2.0 and FMI 3.0 faces of the native
+FMUs), loads the component FMUs with dlopen / LoadLibrary and runs the
+communication step of :class:`orchestration.master.Master` with the same C,
+``orchestration/core/cosim.c``: events due, state-only outputs, then inputs and
+feedthrough outputs per component in signal-flow order, then ``DoStep(t_k, h)``
+of every component, with t_k = t0 + k h from the step count.  Its outputs are the scenario's
 recorded signals (``component.variable``, the columns of the CSV ``tcpa-fmi run``
 writes) and its results are those of ``tcpa-fmi run`` bit for bit; the
 scenario's timed events are carried (set at their communication points inside
@@ -28,16 +29,15 @@ rather than after it, and an input set on the container goes straight to its
 component without being propagated downstream before the next ``DoStep`` (the
 plant would step with a controller output computed from the previous
 reference: one step of delay on the feedthrough path).  So the loop is our
-own, in the shape of ``fmus/runtime``: the version-independent ``loop.c`` and
-the two faces.
+own, one more model of ``fmus/runtime``.
 
-Modules: :mod:`~orchestration.export_fmu.plan` (the master's calls as data,
-``--input`` and the components it leaves out), :mod:`~.config` (loop.cfg),
-:mod:`~.model_description`, :mod:`~.build` (zig cc, cached per source),
-:mod:`~.export` (the zip).
+Modules: :mod:`orchestration.plan` (the master's calls as data, ``--input``
+and the components it leaves out), :mod:`~.config` (loop.cfg),
+:mod:`~.model_description`, :mod:`~.build` (the variable table, zig cc, cached
+per source), :mod:`~.export` (the zip).
 """
 
 from orchestration.export_fmu.export import ExportedFmu, export_fmu, find_case, model_identifier
-from orchestration.export_fmu.plan import ExportOptionError, LoopPlan, make_plan
+from orchestration.plan import ExportOptionError, LoopPlan, make_plan
 
 __all__ = ["ExportOptionError", "ExportedFmu", "LoopPlan", "export_fmu", "find_case", "make_plan", "model_identifier"]

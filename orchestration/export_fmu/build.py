@@ -1,19 +1,25 @@
-"""Compile the loop FMU's C (``loop.c`` + ``loop_fmi2.c`` or ``loop_fmi3.c``) with zig cc, cached.
+"""Compile the loop FMU's C with zig cc: ``loop.c`` as the model of ``fmus/runtime``, cached.
 
-The library does not depend on the scenario (that is all in ``resources/loop.cfg``),
-so each (FMI version, platform) is compiled once per source and reused: with
-the native FMUs' toolchain (``zig cc`` from the ``ziglang`` PyPI package,
-:mod:`tcpa_fmi.fmu.native_build`) for the platforms of the native FMUs of that
-FMI version, into the first writable of
+The loop FMU is one more model on the runtime's hooks (``fmus/runtime/runtime.h``):
+its sources are the runtime of its FMI version, the co-simulation core
+(``orchestration/core/cosim.c``), ``loop.c`` and the variable table generated
+for the plan's outputs and inputs by the generator of the native FMUs
+(:func:`tcpa_fmi.fmu.native.interface_header` / ``interface_source``), with
+``MODEL_CS_ONLY`` and ``MODEL_HAS_INSTANCE_HOOKS``.  :func:`stage_sources`
+writes them into a folder (the FMU's ``sources/``); :func:`loop_libraries`
+compiles them with the native FMUs' toolchain (``zig cc`` from the ``ziglang``
+PyPI package, :mod:`tcpa_fmi.fmu.native_build`) for the platforms of that FMI
+version, into the first writable of
 
 1. ``orchestration/export_fmu/_build/`` next to this module, and
 2. the user cache folder (``$XDG_CACHE_HOME/tcpa-fmi/export_fmu``, ``~/.cache/...``
    or ``%LOCALAPPDATA%\\tcpa-fmi\\export_fmu``),
 
-as ``loop<version>-<target>-<hash><suffix>``, the hash covering the sources,
-the FMI headers and the flags.  The compiler writes into a temporary folder
-and the library is renamed into place, so exports running at the same time
-never read a half-written library.
+as ``loop<version>-<target>-<hash><suffix>``, the hash covering the staged
+sources (the variable table and instantiation token included) and the flags,
+so exporting the same case again reuses the libraries.  The compiler writes
+into a temporary folder and the library is renamed into place, so exports
+running at the same time never read a half-written library.
 """
 
 from __future__ import annotations
@@ -21,76 +27,109 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import shutil
 import subprocess
-import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from tcpa_fmi.fmu.native_build import (FMI_HEADERS, PLATFORMS_OF, CompilerError, Platform, fmi2_headers_dir,
-                                       zig_executable)
+from orchestration.native_loop.build import user_cache, writable
+from orchestration.plan import LoopPlan
+from tcpa_fmi.fmu import native
+from tcpa_fmi.fmu.native_build import (FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS, RUNTIME_SOURCES,
+                                       CompilerError, Platform, fmi2_headers_dir, zig_executable)
+from tcpa_fmi.fmu.variables import Variable
 
 logger = logging.getLogger(__name__)
 
 HERE = Path(__file__).resolve().parent
-CORE_SOURCES = ("loop.c",)
-HEADERS = ("loop.h",)
-FACES = {2: "loop_fmi2.c", 3: "loop_fmi3.c"}
-CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
-"""As the native FMUs' flags: the loop copies doubles only, but its C stays as strict as theirs."""
+CORE_DIR = HERE.parent / "core"
+LOOP_SOURCES = ("loop.c",)
+CORE_SOURCES = ("cosim.c",)
+CORE_HEADERS = ("cosim.h",)
+INTERFACE_FILES = ("model_interface.c", "model_interface.h")
+SWITCHES = ("MODEL_CS_ONLY", "MODEL_HAS_INSTANCE_HOOKS")
+"""The runtime's optional switches the loop FMU turns on (defined in its model_interface.h)."""
+CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall",
+          "-Wno-unused-function")
+"""The native FMUs' flags."""
+
+
+@dataclass(frozen=True)
+class LoopInterface(native.NativeInterface):
+    """The loop FMU's variable table: its GUID is the instantiation token of its loop.cfg."""
+
+    token: str = ""
+
+    @property
+    def guid(self) -> str:
+        return self.token
+
+
+def interface(plan: LoopPlan, identifier: str, token: str) -> LoopInterface:
+    """The loop FMU's outputs (value reference i) and inputs (after them) as a variable table."""
+    variables = [Variable(o.name, "output", "Real", o.unit or "", o.description, 0.0, depends_on=o.depends_on)
+                 for o in plan.outputs]
+    variables += [Variable(i.name, "input", "Real", i.unit or "", i.description, float(i.start or 0.0))
+                  for i in plan.inputs]
+    return LoopInterface(name=identifier, description=f"loop FMU of {plan.scenario}, case {plan.case}",
+                         variables=tuple(variables), starts={}, stop_time=plan.stop_time, step_size=plan.step_size,
+                         token=token)
+
+
+def interface_header(table: LoopInterface) -> str:
+    """``model_interface.h``: the generator's text with the runtime switches of the loop FMU."""
+    text = native.interface_header(table)
+    end = text.rindex("#endif")
+    return text[:end] + "".join(f"#define {switch}\n" for switch in SWITCHES) + "\n" + text[end:]
 
 
 def source_files(fmi_version: int) -> list[str]:
-    """The C files of the loop FMU of ``fmi_version`` (compiled together; headers beside them)."""
-    return [*CORE_SOURCES, FACES[fmi_version]]
+    """The C files of the loop FMU of ``fmi_version``, compiled together (headers beside them)."""
+    return ["model_interface.c", *LOOP_SOURCES, *CORE_SOURCES, *RUNTIME_SOURCES[fmi_version]]
 
 
-def source_paths(fmi_version: int) -> list[Path]:
-    """Every file ``sources/`` of the loop FMU holds: C files, loop.h and the FMI headers of both versions.
+def stage_sources(table: LoopInterface, fmi_version: int, dest: Path) -> list[Path]:
+    """Write every file of the loop FMU's ``sources/`` into ``dest``; the paths, sorted.
 
-    loop.c reaches the components through the function types of both versions, so both sets of headers
-    are needed whatever the loop's own version.
+    loop.c reaches the components through the function types of both versions, so both sets of
+    FMI headers are there whatever the loop's own version.
     """
-    headers = [fmi2_headers_dir() / name for version in (2, 3) for name in FMI_HEADERS[version]]
-    return [HERE / name for name in source_files(fmi_version) + list(HEADERS)] + headers
+    dest.mkdir(parents=True, exist_ok=True)
+    copies = [HERE / name for name in LOOP_SOURCES] + [CORE_DIR / name for name in CORE_SOURCES + CORE_HEADERS]
+    copies += [RUNTIME_DIR / name for name in RUNTIME_SOURCES[fmi_version] + RUNTIME_HEADERS]
+    copies += [fmi2_headers_dir() / name for version in (2, 3) for name in FMI_HEADERS[version]]
+    for path in copies:
+        shutil.copy2(path, dest / path.name)
+    (dest / "model_interface.h").write_text(interface_header(table), encoding="utf-8")
+    (dest / "model_interface.c").write_text(native.interface_source(table), encoding="utf-8")
+    return sorted(dest.iterdir())
 
 
 def cache_dirs() -> list[Path]:
     """Candidate cache folders, first choice first."""
-    if sys.platform == "win32" and os.environ.get("LOCALAPPDATA"):
-        user = Path(os.environ["LOCALAPPDATA"]) / "tcpa-fmi"
-    else:
-        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tcpa-fmi"
-    return [HERE / "_build", user / "export_fmu"]
+    return [HERE / "_build", user_cache("export_fmu")]
 
 
-def library_name(fmi_version: int, platform: Platform) -> str:
-    """``loop<version>-<target>-<hash of sources, headers, flags><suffix>``."""
+def library_name(sources: Sequence[Path], fmi_version: int, platform: Platform) -> str:
+    """``loop<version>-<target>-<hash of the staged sources and the flags><suffix>``."""
     digest = hashlib.sha256()
-    for path in source_paths(fmi_version):
+    for path in sources:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     digest.update(" ".join(CFLAGS).encode())
     return f"loop{fmi_version}-{platform.target}-{digest.hexdigest()[:16]}{platform.suffix}"
 
 
-def _writable(folder: Path) -> bool:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return False
-    return os.access(folder, os.W_OK)
-
-
-def _compile(fmi_version: int, platform: Platform, folder: Path, name: str) -> Path:
+def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, name: str) -> Path:
     """Compile in a private temporary folder (zig writes import libraries and debug files beside its
     output on Windows), then move the library into ``folder`` under ``name``."""
-    include = [arg for d in sorted({str(HERE), str(fmi2_headers_dir())}) for arg in ("-I", d)]
     with tempfile.TemporaryDirectory(prefix=f".{name}.", dir=folder) as tmp:
         target = Path(tmp) / f"loop{platform.suffix}"
-        command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, *include, "-o", str(target),
-                   *[str(HERE / f) for f in source_files(fmi_version)]]
+        command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
+                   "-o", str(target), *[str(sources / f) for f in source_files(fmi_version)]]
         if "linux" in platform.target:
             command += ["-lm", "-ldl"]
         result = subprocess.run(command, capture_output=True, text=True)
@@ -102,8 +141,10 @@ def _compile(fmi_version: int, platform: Platform, folder: Path, name: str) -> P
     return folder / name
 
 
-def loop_libraries(fmi_version: int, platforms: Sequence[Platform] | None = None) -> dict[Platform, Path]:
-    """The compiled loop library per platform (default: every platform of the native FMUs of the version).
+def loop_libraries(sources: Path, fmi_version: int,
+                   platforms: Sequence[Platform] | None = None) -> dict[Platform, Path]:
+    """The compiled loop library of the staged ``sources`` per platform (default: every platform of the
+    native FMUs of the version).
 
     Raises
     ------
@@ -113,20 +154,21 @@ def loop_libraries(fmi_version: int, platforms: Sequence[Platform] | None = None
         If no cache folder is writable and a library is missing.
     """
     platforms = tuple(PLATFORMS_OF[fmi_version] if platforms is None else platforms)
+    files = sorted(sources.iterdir())
     found: dict[Platform, Path] = {}
     missing = []
     for platform in platforms:
-        name = library_name(fmi_version, platform)
+        name = library_name(files, fmi_version, platform)
         hit = next((folder / name for folder in cache_dirs() if (folder / name).is_file()), None)
         if hit is None:
             missing.append((platform, name))
         else:
             found[platform] = hit
     if missing:
-        folder = next((f for f in cache_dirs() if _writable(f)), None)
+        folder = next((f for f in cache_dirs() if writable(f)), None)
         if folder is None:
             raise OSError(f"no writable folder for the loop libraries among {', '.join(map(str, cache_dirs()))}")
         with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
-            built = list(pool.map(lambda item: _compile(fmi_version, item[0], folder, item[1]), missing))
+            built = list(pool.map(lambda item: _compile(sources, fmi_version, item[0], folder, item[1]), missing))
         found.update({platform: path for (platform, _), path in zip(missing, built)})
     return {platform: found[platform] for platform in platforms}

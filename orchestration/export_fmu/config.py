@@ -13,9 +13,9 @@ import uuid
 from dataclasses import dataclass
 from urllib.parse import quote
 
-from orchestration.export_fmu.plan import LoopPlan, Setting
+from orchestration.plan import LoopPlan, Setting
 
-FORMAT = "1"
+FORMAT = "2"
 CONFIG_FILE = "loop.cfg"
 
 
@@ -58,7 +58,7 @@ def config_lines(plan: LoopPlan, fmus: dict[str, EmbeddedFmu]) -> list[str]:
         lines += [f"input {p.vr} {p.slot}" for p in c.inputs]
         lines += [f"feedthrough {p.vr} {p.slot}" for p in c.feedthrough]
     lines += [f"output {o.slot}" for o in plan.outputs]
-    lines += [f"loop-input {i.slot} {float(i.start or 0.0)!r}" for i in plan.inputs]
+    lines += [f"loop-input {i.slot}" for i in plan.inputs]  # start values: in the variable table
     lines += [f"event {e.k} {e.component} {_setting(e.setting)}" for e in plan.events]
     return lines
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import re
+import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,13 +13,14 @@ from typing import Sequence
 from fmpy import read_model_description
 
 from orchestration.errors import MissingFmuError, ScenarioError
-from orchestration.export_fmu.build import loop_libraries, source_files, source_paths
+from orchestration.export_fmu.build import interface, loop_libraries, source_files, stage_sources
 from orchestration.export_fmu.config import CONFIG_FILE, EmbeddedFmu, write_config
 from orchestration.export_fmu.model_description import build_description, model_description
-from orchestration.export_fmu.plan import ExportOptionError, LoopPlan, make_plan
 from orchestration.master import Master
+from orchestration.plan import ExportOptionError, LoopPlan, make_plan
 from orchestration.results import atomic_path
 from orchestration.scenario import Case, Scenario
+from orchestration.scenario import find_case as scenario_case
 from tcpa_fmi.fmu.native_build import Platform
 
 logger = logging.getLogger(__name__)
@@ -40,23 +42,8 @@ class ExportedFmu:
 
 
 def find_case(scenario: Scenario, case: Case | str | None) -> Case:
-    """The case named ``case`` (None: the first; a :class:`Case` is returned as is).
-
-    Raises
-    ------
-    ExportOptionError
-        Naming ``--case`` and the value, with the cases there are.
-    """
-    cases = scenario.cases()
-    if case is None:
-        return cases[0]
-    if isinstance(case, Case):
-        return case
-    for candidate in cases:
-        if candidate.name == case:
-            return candidate
-    raise ExportOptionError(scenario.path, "--case", case,
-                            f"no such case of scenario {scenario.id} (have: {', '.join(c.name for c in cases)})")
+    """The case named ``case`` (None: the first); :class:`ExportOptionError` naming ``--case`` if there is none."""
+    return scenario_case(scenario, case, "--case", ExportOptionError)
 
 
 def model_identifier(scenario: Scenario) -> str:
@@ -143,7 +130,6 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
 
     fmu_dir = Path(fmu_dir)
     with Master(scenario, fmu_dir) as master:
-        order, columns = list(master.order), list(master.columns)
         start_values = master.start_values(chosen)
     files = _component_fmus(scenario, fmu_dir if fmi_version == 2 else fmi3_dir(fmu_dir), fmi_version)
     by_fmu = {fmu: read_model_description(str(file)) for fmu, file in files.items()}
@@ -152,19 +138,19 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
             raise ScenarioError(scenario.path, "fmu", str(files[fmu]),
                                 f"is FMI {md.fmiVersion}{'' if md.coSimulation else ' without co-simulation'}; "
                                 f"the FMI {fmi_version}.0 loop FMU needs FMI {fmi_version}.0 co-simulation FMUs")
-    plan = make_plan(scenario, chosen, order, columns, start_values,
-                     {name: by_fmu[c.fmu] for name, c in scenario.components.items()}, inputs)
+    plan = make_plan(scenario, chosen, start_values, {name: by_fmu[c.fmu] for name, c in scenario.components.items()},
+                     inputs)
     used = list(dict.fromkeys(c.fmu for c in plan.components))
     embedded = {fmu: EmbeddedFmu(fmi_version, by_fmu[fmu].coSimulation.modelIdentifier,
                                  by_fmu[fmu].instantiationToken if fmi_version == 3 else by_fmu[fmu].guid, fmu)
                 for fmu in used}
     config, token = write_config(plan, embedded, fmi_version)
     identifier = model_identifier(scenario)
-    libraries = loop_libraries(fmi_version, platforms)
-    sources = source_paths(fmi_version)
     description = model_description(plan, fmi_version, token, identifier, source_files(fmi_version))
     path = Path(path)
-    with atomic_path(path) as tmp:
+    with tempfile.TemporaryDirectory(prefix="tcpa_fmi_loop_") as staged, atomic_path(path) as tmp:
+        sources = stage_sources(interface(plan, identifier, token), fmi_version, Path(staged))
+        libraries = loop_libraries(Path(staged), fmi_version, platforms)
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             zf.writestr("modelDescription.xml", description)
             for platform, library in libraries.items():

@@ -1,21 +1,38 @@
-/* The version-independent part of the loop FMU (see loop.h): configuration, component FMUs,
- * the Gauss-Seidel communication step.
+/* The loop FMU: one case of a tcpa-fmi scenario as a single co-simulation FMU, a model on the hooks
+ * of fmus/runtime (runtime.h), which gives it its FMI 2.0 and FMI 3.0 faces, state machine and
+ * logging.  The generated model_interface.h declares its variables (the scenario's recorded signals
+ * as outputs, value reference i, then the loop inputs) and MODEL_HAS_INSTANCE_HOOKS / MODEL_CS_ONLY.
+ *
+ * At instantiation (model_instantiate) it reads resources/loop.cfg (the plan, written by
+ * orchestration/export_fmu/config.py from orchestration/plan.py), loads the component FMUs
+ * extracted under resources/ with dlopen / LoadLibrary and instantiates them (FMI 2.0 or FMI 3.0
+ * co-simulation, the loop's own version).  The communication step is the co-simulation core
+ * (orchestration/core/cosim.c, the one the master's C loop runs):
+ *
+ *   ExitInitializationMode (model_configure): the components' start values and initialisation at
+ *     t0 = the start time, then point 0;
+ *   a point k (t_k = t0 + k h, from k): the scenario's events due at k, then cosim_point;
+ *   a step of the loop FMU from t_k by m h (model_advance): m times cosim_step, k += 1, point k;
+ *   reading the outputs after a loop input changed (model_outputs): cosim_flow again.
+ *
+ * A failing component call logs the component, the call, the time and the status and puts the
+ * instance in the error state.
  *
  * resources/loop.cfg, one item a line, words separated by one space, strings percent-encoded:
  *
- *   tcpa-loop-fmu 1
- *   token <instantiation token of the loop FMU>
+ *   tcpa-loop-fmu 2
+ *   token <instantiation token of the loop FMU, = MODEL_GUID>
  *   step <h [s]>
  *   sizes <fmus> <components> <slots> <outputs> <inputs> <events>
  *   fmu <FMI major version> <modelIdentifier> <GUID or instantiationToken> <folder under resources/>
  *   component <name> <fmu index> <start values> <state outputs> <inputs> <feedthrough outputs>
  *     start <R|I|B|S> <vr> <value>        start values of the component above, in the order they are set
  *                                         (a String value is "=" and the percent-encoded text)
- *     state <vr> <slot>                   outputs read in step 2, into a slot
- *     input <vr> <slot>                   inputs set in step 3, from a slot
- *     feedthrough <vr> <slot>             outputs read in step 3, after the inputs
- *   output <slot>                         loop output i has value reference i
- *   loop-input <slot> <start>             loop input j has value reference <outputs> + j
+ *     state <vr> <slot>                   state-only outputs, into consecutive slots
+ *     input <vr> <slot>                   inputs, from a slot
+ *     feedthrough <vr> <slot>             feedthrough outputs, into consecutive slots
+ *   output <slot>                         loop output i (value reference i)
+ *   loop-input <slot>                     loop input j (value reference <outputs> + j)
  *   event <k> <component index> <R|I|B|S> <vr> <value>
  *
  * Components come in signal-flow order, events sorted by k.
@@ -33,9 +50,10 @@
 #include <dlfcn.h>
 #endif
 
+#include "cosim.h"
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
-#include "loop.h"
+#include "runtime.h"
 
 #if defined(_WIN32)
 #define FMI2_PLATFORM "win64"
@@ -60,10 +78,28 @@
 #endif
 
 #define CONFIG_FILE "loop.cfg"
-#define CONFIG_FORMAT "1"
+#define CONFIG_FORMAT "2"
 #define MAX_WORDS 8
 
-struct Fmu {
+const size_t MODEL_STATE_SIZE = 0; /* everything is in inst->external: the Loop below */
+
+/* A value set on a component: start value or event.  type is 'R', 'I', 'B' or 'S'. */
+typedef struct {
+    char type;
+    unsigned int vr;
+    double real;
+    int integer;            /* Integer and Boolean */
+    char *string;
+} Setting;
+
+typedef struct {
+    long long k;            /* communication point, counted from the start time */
+    size_t component;
+    Setting value;
+} Event;
+
+/* A component FMU: its library and functions. */
+typedef struct {
     int fmi_version;
     char *identifier;
     char *token;
@@ -75,7 +111,6 @@ struct Fmu {
         fmi2SetupExperimentTYPE *setup_experiment;
         fmi2EnterInitializationModeTYPE *enter_initialization;
         fmi2ExitInitializationModeTYPE *exit_initialization;
-        fmi2TerminateTYPE *terminate;
         fmi2ResetTYPE *reset;
         fmi2GetRealTYPE *get_real;
         fmi2SetRealTYPE *set_real;
@@ -89,7 +124,6 @@ struct Fmu {
         fmi3FreeInstanceTYPE *free_instance;
         fmi3EnterInitializationModeTYPE *enter_initialization;
         fmi3ExitInitializationModeTYPE *exit_initialization;
-        fmi3TerminateTYPE *terminate;
         fmi3ResetTYPE *reset;
         fmi3GetFloat64TYPE *get_float64;
         fmi3SetFloat64TYPE *set_float64;
@@ -98,11 +132,39 @@ struct Fmu {
         fmi3SetStringTYPE *set_string;
         fmi3DoStepTYPE *do_step;
     } v3;
+} Fmu;
+
+typedef struct Loop Loop;
+
+/* A component: its FMU, instance and start values; its part of the plan is the CosimComponent
+ * of the same index, whose instance is this Component (the adapters below call the FMU). */
+typedef struct {
+    Loop *loop;
+    char *name;
+    Fmu *fmu;
+    void *instance;
+    void *callbacks;        /* FMI 2.0: its fmi2CallbackFunctions (componentEnvironment = this component) */
+    size_t n_start;
+    Setting *start;
+} Component;
+
+struct Loop {
+    Instance *inst;
+    char *resources;        /* native path of resources/, with a trailing separator */
+    char *token;
+    long long k;            /* current communication point */
+    size_t n_fmus, n_components, n_slots, n_outputs, n_inputs, n_events, next_event;
+    Fmu *fmus;
+    Component *components;  /* in signal-flow order */
+    CosimComponent *cosim;  /* the plan's entries of the components */
+    CosimPlan plan;
+    double *slots;
+    size_t *output_slot;    /* output i (value reference i) */
+    size_t *input_slot;     /* input j (value reference n_outputs + j) */
+    Event *events;          /* sorted by k */
 };
 
 static const char *STATUS_NAMES[] = {"OK", "Warning", "Discard", "Error", "Fatal", "Pending"};
-static const char *MODE_NAMES[] = {"instantiated mode", "initialization mode", "step mode", "terminated state",
-                                   "error state"};
 
 static const char *status_name(int status) {
     return status >= 0 && status <= 5 ? STATUS_NAMES[status] : "unknown";
@@ -110,42 +172,13 @@ static const char *status_name(int status) {
 
 /* ---- logging ------------------------------------------------------------------------ */
 
-static void vlog(Loop *loop, int status, const char *category, const char *format, va_list args) {
-    char message[2048];
-    if (!loop || !loop->emit) return;
-    if (status == LOOP_OK && !loop->logging_on) return;
-    vsnprintf(message, sizeof(message), format, args);
-    loop->emit(loop, status, category, message);
-}
-
-void loop_log_error(Loop *loop, const char *format, ...) {
-    va_list args;
-    va_start(args, format);
-    vlog(loop, LOOP_ERROR, "logStatusError", format, args);
-    va_end(args);
-}
-
-void loop_log_info(Loop *loop, const char *format, ...) {
-    va_list args;
-    va_start(args, format);
-    vlog(loop, LOOP_OK, "logAll", format, args);
-    va_end(args);
-}
-
-int loop_allowed(Loop *loop, const char *function, int modes) {
-    if (!loop) return 0;
-    if (modes & M(loop->mode)) return 1;
-    loop_log_error(loop, "%s: %s must not be called in %s", loop->name, function, MODE_NAMES[loop->mode]);
-    return 0;
-}
-
 /* A component's message, forwarded under the loop's instance name as "[component] message". */
 static void forward(Component *c, int status, const char *category, const char *text) {
     char line[2300];
-    Loop *loop = c->loop;
-    if (status == LOOP_OK && !loop->logging_on) return;
+    Instance *inst = c->loop->inst;
+    if (!inst->logger || !inst->emit || (status == 0 && !inst->logging_on)) return;
     snprintf(line, sizeof(line), "[%s] %s", c->name, text ? text : "");
-    loop->emit(loop, status, category ? category : "logAll", line);
+    inst->emit(inst, status, category ? category : "logAll", line);
 }
 
 static void component_logger2(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
@@ -253,7 +286,7 @@ typedef struct {
 } Parser;
 
 static int bad(Parser *p, const char *what) {
-    loop_log_error(p->loop, "%s: %s line %d: %s", p->loop->name, p->path, p->line, what);
+    tcpa_log_error(p->loop->inst, "%s: %s line %d: %s", p->loop->inst->name, p->path, p->line, what);
     return -1;
 }
 
@@ -302,24 +335,35 @@ static int parse_setting(Parser *p, char **w, Setting *s) {
 }
 
 static int component_complete(Parser *p) {
-    Component *c;
+    const Component *c;
+    const CosimComponent *e;
     if (p->components == 0) return 0;
     c = &p->loop->components[p->components - 1];
-    if (p->start != c->n_start || p->state != c->n_state || p->in != c->n_in || p->ft != c->n_ft)
+    e = &p->loop->cosim[p->components - 1];
+    if (p->start != c->n_start || p->state != e->n_state || p->in != e->n_inputs || p->ft != e->n_feedthrough)
         return bad(p, "fewer start/state/input/feedthrough lines than the component declares");
     return 0;
 }
 
-static Component *current(Parser *p) {
-    return p->components ? &p->loop->components[p->components - 1] : NULL;
-}
-
 #define ALLOC(ptr, n) (((ptr) = calloc((n) ? (n) : 1, sizeof(*(ptr)))) == NULL)
+
+/* A state or feedthrough output: vr into vrs[*count], its slot the one after the previous one. */
+static int parse_output_port(Parser *p, char **w, unsigned int *vrs, size_t *first_slot, size_t *count,
+                             size_t declared) {
+    size_t vr, slot;
+    if (*count >= declared) return bad(p, "more outputs of this kind than the component declares");
+    if (parse_size(p, w[1], &vr) != 0 || parse_slot(p, w[2], &slot) != 0) return -1;
+    if (*count == 0) *first_slot = slot;
+    else if (slot != *first_slot + *count) return bad(p, "a component's outputs of one kind need consecutive slots");
+    vrs[(*count)++] = (unsigned int)vr;
+    return 0;
+}
 
 static int parse_line(Parser *p, char **w, int n) {
     Loop *loop = p->loop;
     const char *key = w[0];
-    Component *c = current(p);
+    Component *c = p->components ? &loop->components[p->components - 1] : NULL;
+    CosimComponent *e = p->components ? &loop->cosim[p->components - 1] : NULL;
     size_t a, b;
 #define WORDS(count) if (n != (count)) return bad(p, "wrong number of words")
     if (p->line == 1) {
@@ -334,8 +378,8 @@ static int parse_line(Parser *p, char **w, int n) {
     }
     if (strcmp(key, "step") == 0) {
         WORDS(2);
-        if (parse_real(p, w[1], &loop->h) != 0) return -1;
-        return loop->h > 0 && isfinite(loop->h) ? 0 : bad(p, "the step must be positive");
+        if (parse_real(p, w[1], &loop->plan.step) != 0) return -1;
+        return loop->plan.step > 0 && isfinite(loop->plan.step) ? 0 : bad(p, "the step must be positive");
     }
     if (strcmp(key, "sizes") == 0) {
         WORDS(7);
@@ -345,8 +389,8 @@ static int parse_line(Parser *p, char **w, int n) {
             parse_size(p, w[5], &loop->n_inputs) || parse_size(p, w[6], &loop->n_events))
             return -1;
         if (ALLOC(loop->fmus, loop->n_fmus) || ALLOC(loop->components, loop->n_components) ||
-            ALLOC(loop->slots, loop->n_slots) || ALLOC(loop->output_slot, loop->n_outputs) ||
-            ALLOC(loop->input_slot, loop->n_inputs) || ALLOC(loop->input_start, loop->n_inputs) ||
+            ALLOC(loop->cosim, loop->n_components) || ALLOC(loop->slots, loop->n_slots) ||
+            ALLOC(loop->output_slot, loop->n_outputs) || ALLOC(loop->input_slot, loop->n_inputs) ||
             ALLOC(loop->events, loop->n_events))
             return bad(p, "out of memory");
         return 0;
@@ -366,10 +410,13 @@ static int parse_line(Parser *p, char **w, int n) {
         return f->identifier && f->token && f->folder ? 0 : bad(p, "out of memory");
     }
     if (strcmp(key, "component") == 0) {
+        unsigned int *state_vr, *feedthrough_vr, *input_vr;
+        size_t *input_slot;
         WORDS(7);
         if (component_complete(p) != 0) return -1;
         if (p->components >= loop->n_components) return bad(p, "more components than declared");
-        c = &loop->components[p->components++];
+        c = &loop->components[p->components];
+        e = &loop->cosim[p->components++];
         p->start = p->state = p->in = p->ft = 0;
         c->loop = loop;
         if (decode(w[1]) != 0) return bad(p, "malformed percent escape");
@@ -377,14 +424,17 @@ static int parse_line(Parser *p, char **w, int n) {
         if (parse_size(p, w[2], &a) != 0) return -1;
         if (a >= p->fmus) return bad(p, "FMU index out of range");
         c->fmu = &loop->fmus[a];
-        if (parse_size(p, w[3], &c->n_start) || parse_size(p, w[4], &c->n_state) || parse_size(p, w[5], &c->n_in) ||
-            parse_size(p, w[6], &c->n_ft))
+        if (parse_size(p, w[3], &c->n_start) || parse_size(p, w[4], &e->n_state) ||
+            parse_size(p, w[5], &e->n_inputs) || parse_size(p, w[6], &e->n_feedthrough))
             return -1;
-        if (ALLOC(c->start, c->n_start) || ALLOC(c->state_vr, c->n_state) || ALLOC(c->state_slot, c->n_state) ||
-            ALLOC(c->state_val, c->n_state) || ALLOC(c->in_vr, c->n_in) || ALLOC(c->in_slot, c->n_in) ||
-            ALLOC(c->in_val, c->n_in) || ALLOC(c->ft_vr, c->n_ft) || ALLOC(c->ft_slot, c->n_ft) ||
-            ALLOC(c->ft_val, c->n_ft))
+        if (ALLOC(c->start, c->n_start) || ALLOC(state_vr, e->n_state) || ALLOC(feedthrough_vr, e->n_feedthrough) ||
+            ALLOC(input_vr, e->n_inputs) || ALLOC(input_slot, e->n_inputs) || ALLOC(e->input, e->n_inputs))
             return bad(p, "out of memory");
+        e->state_vr = state_vr;
+        e->feedthrough_vr = feedthrough_vr;
+        e->input_vr = input_vr;
+        e->input_slot = input_slot;
+        e->instance = c;
         return 0;
     }
     if (strcmp(key, "start") == 0) {
@@ -392,26 +442,20 @@ static int parse_line(Parser *p, char **w, int n) {
         if (!c || p->start >= c->n_start) return bad(p, "start value outside a component's declared count");
         return parse_setting(p, &w[1], &c->start[p->start++]);
     }
-    if (strcmp(key, "state") == 0 || strcmp(key, "input") == 0 || strcmp(key, "feedthrough") == 0) {
-        unsigned int *vr;
-        size_t *slot;
+    if (strcmp(key, "state") == 0 || strcmp(key, "feedthrough") == 0) {
         WORDS(3);
-        if (!c) return bad(p, "port outside a component");
-        if (key[0] == 's') {
-            if (p->state >= c->n_state) return bad(p, "more state outputs than declared");
-            vr = &c->state_vr[p->state];
-            slot = &c->state_slot[p->state++];
-        } else if (key[0] == 'i') {
-            if (p->in >= c->n_in) return bad(p, "more inputs than declared");
-            vr = &c->in_vr[p->in];
-            slot = &c->in_slot[p->in++];
-        } else {
-            if (p->ft >= c->n_ft) return bad(p, "more feedthrough outputs than declared");
-            vr = &c->ft_vr[p->ft];
-            slot = &c->ft_slot[p->ft++];
-        }
-        if (parse_size(p, w[1], &a) != 0 || parse_slot(p, w[2], slot) != 0) return -1;
-        *vr = (unsigned int)a;
+        if (!e) return bad(p, "port outside a component");
+        if (key[0] == 's')
+            return parse_output_port(p, w, (unsigned int *)e->state_vr, &e->state_slot, &p->state, e->n_state);
+        return parse_output_port(p, w, (unsigned int *)e->feedthrough_vr, &e->feedthrough_slot, &p->ft,
+                                 e->n_feedthrough);
+    }
+    if (strcmp(key, "input") == 0) {
+        WORDS(3);
+        if (!e) return bad(p, "port outside a component");
+        if (p->in >= e->n_inputs) return bad(p, "more inputs than declared");
+        if (parse_size(p, w[1], &a) != 0 || parse_slot(p, w[2], (size_t *)&e->input_slot[p->in]) != 0) return -1;
+        ((unsigned int *)e->input_vr)[p->in++] = (unsigned int)a;
         return 0;
     }
     if (strcmp(key, "output") == 0) {
@@ -420,27 +464,26 @@ static int parse_line(Parser *p, char **w, int n) {
         return parse_slot(p, w[1], &loop->output_slot[p->outputs++]);
     }
     if (strcmp(key, "loop-input") == 0) {
-        WORDS(3);
+        WORDS(2);
         if (p->inputs >= loop->n_inputs) return bad(p, "more inputs than declared");
-        if (parse_slot(p, w[1], &loop->input_slot[p->inputs]) != 0) return -1;
-        return parse_real(p, w[2], &loop->input_start[p->inputs++]);
+        return parse_slot(p, w[1], &loop->input_slot[p->inputs++]);
     }
     if (strcmp(key, "event") == 0) {
-        Event *e;
+        Event *ev;
         long long k;
         char *end;
         WORDS(6);
         if (p->events >= loop->n_events) return bad(p, "more events than declared");
-        e = &loop->events[p->events];
+        ev = &loop->events[p->events];
         k = strtoll(w[1], &end, 10);
         if (*w[1] == '\0' || *end != '\0' || k < 0) return bad(p, "expected a communication point k >= 0");
         if (p->events > 0 && k < loop->events[p->events - 1].k) return bad(p, "events out of order");
-        e->k = k;
+        ev->k = k;
         if (parse_size(p, w[2], &b) != 0) return -1;
         if (b >= loop->n_components) return bad(p, "component index out of range");
-        e->component = b;
+        ev->component = b;
         p->events++;
-        return parse_setting(p, &w[3], &e->value);
+        return parse_setting(p, &w[3], &ev->value);
     }
     return bad(p, "unknown item");
 #undef WORDS
@@ -471,7 +514,7 @@ static int parse_config(Loop *loop, char *text, const char *path) {
         line = next;
     }
     if (component_complete(&p) != 0) return -1;
-    if (!loop->token || loop->h <= 0 || !loop->fmus) return bad(&p, "token, step or sizes missing");
+    if (!loop->token || loop->plan.step <= 0 || !loop->fmus) return bad(&p, "token, step or sizes missing");
     if (p.fmus != loop->n_fmus || p.components != loop->n_components || p.outputs != loop->n_outputs ||
         p.inputs != loop->n_inputs || p.events != loop->n_events)
         return bad(&p, "fewer items than the sizes line declares");
@@ -512,7 +555,7 @@ static void library_close(void *library) {
 static int load_function(Loop *loop, Fmu *f, const char *name, void *target) {
     void *p = library_symbol(f->library, name);
     if (!p) {
-        loop_log_error(loop, "%s: the FMU %s has no function %s", loop->name, f->identifier, name);
+        tcpa_log_error(loop->inst, "%s: the FMU %s has no function %s", loop->inst->name, f->identifier, name);
         return -1;
     }
     memcpy(target, &p, sizeof(p));
@@ -523,16 +566,17 @@ static int load_function(Loop *loop, Fmu *f, const char *name, void *target) {
 
 static int load_fmu(Loop *loop, Fmu *f) {
     const char *platform = f->fmi_version == 2 ? FMI2_PLATFORM : FMI3_PLATFORM;
-    char *path = join(loop->resources, f->folder, "/binaries/" , platform, "/");
+    char *path = join(loop->resources, f->folder, "/binaries/", platform, "/");
     char *file = path ? join(path, f->identifier, LIBRARY_SUFFIX, "", "") : NULL;
     free(path);
     if (!file) return -1;
     f->library = library_open(file);
     if (!f->library) {
 #if defined(_WIN32)
-        loop_log_error(loop, "%s: cannot load %s (error %lu)", loop->name, file, (unsigned long)GetLastError());
+        tcpa_log_error(loop->inst, "%s: cannot load %s (error %lu)", loop->inst->name, file,
+                       (unsigned long)GetLastError());
 #else
-        loop_log_error(loop, "%s: cannot load %s: %s", loop->name, file, dlerror());
+        tcpa_log_error(loop->inst, "%s: cannot load %s: %s", loop->inst->name, file, dlerror());
 #endif
         free(file);
         return -1;
@@ -544,7 +588,6 @@ static int load_fmu(Loop *loop, Fmu *f) {
         LOAD(v2.setup_experiment, "fmi2SetupExperiment");
         LOAD(v2.enter_initialization, "fmi2EnterInitializationMode");
         LOAD(v2.exit_initialization, "fmi2ExitInitializationMode");
-        LOAD(v2.terminate, "fmi2Terminate");
         LOAD(v2.reset, "fmi2Reset");
         LOAD(v2.get_real, "fmi2GetReal");
         LOAD(v2.set_real, "fmi2SetReal");
@@ -557,7 +600,6 @@ static int load_fmu(Loop *loop, Fmu *f) {
         LOAD(v3.free_instance, "fmi3FreeInstance");
         LOAD(v3.enter_initialization, "fmi3EnterInitializationMode");
         LOAD(v3.exit_initialization, "fmi3ExitInitializationMode");
-        LOAD(v3.terminate, "fmi3Terminate");
         LOAD(v3.reset, "fmi3Reset");
         LOAD(v3.get_float64, "fmi3GetFloat64");
         LOAD(v3.set_float64, "fmi3SetFloat64");
@@ -571,6 +613,7 @@ static int load_fmu(Loop *loop, Fmu *f) {
 
 static int instantiate_component(Loop *loop, Component *c) {
     Fmu *f = c->fmu;
+    const int logging_on = loop->inst->logging_on;
     char *resources = join(loop->resources, f->folder, "/resources/", "", "");
     if (!resources) return -1;
     if (f->fmi_version == 2) {
@@ -583,7 +626,7 @@ static int instantiate_component(Loop *loop, Component *c) {
             callbacks->componentEnvironment = c;
             c->callbacks = callbacks;
             c->instance = f->v2.instantiate(c->name, fmi2CoSimulation, f->token, uri, callbacks, fmi2False,
-                                            loop->logging_on ? fmi2True : fmi2False);
+                                            logging_on ? fmi2True : fmi2False);
         } else {
             free(callbacks);
         }
@@ -598,14 +641,14 @@ static int instantiate_component(Loop *loop, Component *c) {
         char *native = copy(resources);
 #endif
         if (native)
-            c->instance = f->v3.instantiate(c->name, f->token, native, fmi3False, loop->logging_on ? fmi3True : fmi3False,
+            c->instance = f->v3.instantiate(c->name, f->token, native, fmi3False, logging_on ? fmi3True : fmi3False,
                                             fmi3False, fmi3False, NULL, 0, c, component_logger3, NULL);
         free(native);
     }
     free(resources);
     if (!c->instance) {
-        loop_log_error(loop, "%s: component %s: instantiating the FMU %s (FMI %d.0) failed", loop->name, c->name,
-                       f->identifier, f->fmi_version);
+        tcpa_log_error(loop->inst, "%s: component %s: instantiating the FMU %s (FMI %d.0) failed", loop->inst->name,
+                       c->name, f->identifier, f->fmi_version);
         return -1;
     }
     return 0;
@@ -613,54 +656,66 @@ static int instantiate_component(Loop *loop, Component *c) {
 
 /* ---- calls on the components ------------------------------------------------------------ */
 
-/* status of a component call: above Warning, log it and put the loop in the error state. */
-static LoopStatus check(Component *c, const char *call, int status) {
+/* The core's FMI 2.0-shaped calls, on a Component of either version. */
+static int get_real(void *component, const unsigned int vr[], size_t n, double values[]) {
+    Component *c = (Component *)component;
+    if (c->fmu->fmi_version == 2) return (int)c->fmu->v2.get_real(c->instance, vr, n, values);
+    return (int)c->fmu->v3.get_float64(c->instance, (const fmi3ValueReference *)vr, n, values, n);
+}
+
+static int set_real(void *component, const unsigned int vr[], size_t n, const double values[]) {
+    Component *c = (Component *)component;
+    if (c->fmu->fmi_version == 2) return (int)c->fmu->v2.set_real(c->instance, vr, n, values);
+    return (int)c->fmu->v3.set_float64(c->instance, (const fmi3ValueReference *)vr, n, values, n);
+}
+
+static int do_step(void *component, double t, double h, int no_set_state_prior) {
+    Component *c = (Component *)component;
+    fmi3Boolean event = fmi3False, terminate = fmi3False, early = fmi3False;
+    fmi3Float64 last = t;
+    int status;
+    if (c->fmu->fmi_version == 2) return (int)c->fmu->v2.do_step(c->instance, t, h, no_set_state_prior);
+    status = (int)c->fmu->v3.do_step(c->instance, t, h, no_set_state_prior ? fmi3True : fmi3False, &event,
+                                     &terminate, &early, &last);
+    if (status <= 1 && (early || terminate)) {
+        tcpa_log_error(c->loop->inst, "%s: component %s: fmi3DoStep(%.17g, %.17g) %s", c->loop->inst->name, c->name,
+                       t, h, early ? "returned early" : "asked to terminate the simulation");
+        return 3;
+    }
+    return status;
+}
+
+/* status of a component call: above Warning, log it and put the instance in the error state. */
+static int check(Component *c, const char *call, int status) {
     Loop *loop = c->loop;
-    if (status <= LOOP_WARNING) return (LoopStatus)status;
-    loop_log_error(loop, "%s: component %s: %s failed at t = %.17g s with status %s", loop->name, c->name, call,
-                   loop_time(loop), status_name(status));
-    loop->mode = MODE_ERROR;
-    return LOOP_ERROR;
+    if (status <= 1) return 0;
+    tcpa_log_error(loop->inst, "%s: component %s: %s failed at t = %.17g s with status %s", loop->inst->name,
+                   c->name, call, cosim_time(&loop->plan, loop->k), status_name(status));
+    loop->inst->mode = MODE_ERROR;
+    return -1;
 }
 
 #define CALL(c, name2, name3, call2, call3) \
     check((c), (c)->fmu->fmi_version == 2 ? name2 : name3, (c)->fmu->fmi_version == 2 ? (int)(call2) : (int)(call3))
 
-static LoopStatus get_real(Component *c, const unsigned int vr[], size_t n, double value[]) {
-    Fmu *f = c->fmu;
-    return CALL(c, "fmi2GetReal", "fmi3GetFloat64", f->v2.get_real(c->instance, vr, n, value),
-                f->v3.get_float64(c->instance, (const fmi3ValueReference *)vr, n, value, n));
+/* A failure of the core, logged as check() logs a call. */
+static int core_failed(Loop *loop, int status, const CosimFailure *failure) {
+    static const char *CALLS[2][3] = {{"fmi2GetReal", "fmi2SetReal", "fmi2DoStep"},
+                                      {"fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"}};
+    Component *c;
+    if (status <= 1) return 0;
+    c = &loop->components[failure->component];
+    return check(c, CALLS[c->fmu->fmi_version == 2 ? 0 : 1][failure->call], status);
 }
 
-static LoopStatus set_real(Component *c, const unsigned int vr[], size_t n, const double value[]) {
-    Fmu *f = c->fmu;
-    return CALL(c, "fmi2SetReal", "fmi3SetFloat64", f->v2.set_real(c->instance, vr, n, value),
-                f->v3.set_float64(c->instance, (const fmi3ValueReference *)vr, n, value, n));
-}
-
-static int do_step3(Component *c, double t, double h) {
-    fmi3Boolean event = fmi3False, terminate = fmi3False, early = fmi3False;
-    fmi3Float64 last = t;
-    int status = (int)c->fmu->v3.do_step(c->instance, t, h, fmi3True, &event, &terminate, &early, &last);
-    if (status <= LOOP_WARNING && (early || terminate)) {
-        loop_log_error(c->loop, "%s: component %s: fmi3DoStep(%.17g, %.17g) %s", c->loop->name, c->name, t, h,
-                       early ? "returned early" : "asked to terminate the simulation");
-        return LOOP_ERROR;
-    }
-    return status;
-}
-
-static LoopStatus do_step(Component *c, double t, double h) {
-    return CALL(c, "fmi2DoStep", "fmi3DoStep", c->fmu->v2.do_step(c->instance, t, h, fmi2True), do_step3(c, t, h));
-}
-
-/* One value set on a component (one call per value, as the master's _set_values). */
-static LoopStatus set_setting(Component *c, const Setting *s) {
+/* One value set on a component (one call per value, as the master sets them). */
+static int set_setting(Component *c, const Setting *s) {
     Fmu *f = c->fmu;
     const fmi3ValueReference vr3 = s->vr;
     switch (s->type) {
     case 'R':
-        return set_real(c, &s->vr, 1, &s->real);
+        return CALL(c, "fmi2SetReal", "fmi3SetFloat64", f->v2.set_real(c->instance, &s->vr, 1, &s->real),
+                    f->v3.set_float64(c->instance, &vr3, 1, &s->real, 1));
     case 'I': {
         const fmi2Integer v2 = s->integer;
         const fmi3Int32 v3 = s->integer;
@@ -682,117 +737,52 @@ static LoopStatus set_setting(Component *c, const Setting *s) {
     }
 }
 
-static LoopStatus worst(LoopStatus a, LoopStatus b) { return a > b ? a : b; }
-
 /* ---- the communication point ------------------------------------------------------------ */
 
-double loop_time(const Loop *loop) { return loop->t0 + (double)loop->k * loop->h; }
-
-/* Step 3: inputs from the slots, feedthrough outputs into them, per component in signal-flow order. */
-static LoopStatus flow(Loop *loop) {
-    LoopStatus status = LOOP_OK;
-    size_t i, j;
-    for (i = 0; i < loop->n_components; i++) {
-        Component *c = &loop->components[i];
-        if (c->n_in) {
-            for (j = 0; j < c->n_in; j++) c->in_val[j] = loop->slots[c->in_slot[j]];
-            status = worst(status, set_real(c, c->in_vr, c->n_in, c->in_val));
-            if (status > LOOP_WARNING) return status;
-        }
-        if (c->n_ft) {
-            status = worst(status, get_real(c, c->ft_vr, c->n_ft, c->ft_val));
-            if (status > LOOP_WARNING) return status;
-            for (j = 0; j < c->n_ft; j++) loop->slots[c->ft_slot[j]] = c->ft_val[j];
-        }
-    }
-    loop->stale = 0;
-    return status;
+static double *variable(Instance *inst, size_t vr) {
+    return (double *)((char *)&inst->core.var + TCPA_VARIABLES[vr].offset);
 }
 
-/* Steps 1-3 at the current point k. */
-static LoopStatus point(Loop *loop) {
-    LoopStatus status = LOOP_OK;
-    size_t i, j;
+/* The loop inputs (variables n_outputs ..) into their slots; 1 if one changed. */
+static int take_inputs(Loop *loop) {
+    int changed = 0;
+    size_t j;
+    for (j = 0; j < loop->n_inputs; j++) {
+        const double *value = variable(loop->inst, loop->n_outputs + j);
+        double *slot = &loop->slots[loop->input_slot[j]];
+        if (memcmp(slot, value, sizeof(double)) != 0) {
+            *slot = *value;
+            changed = 1;
+        }
+    }
+    return changed;
+}
+
+/* The events due at the current point k, then the core's point. */
+static int point(Loop *loop) {
+    CosimFailure failure;
     while (loop->next_event < loop->n_events && loop->events[loop->next_event].k <= loop->k) {
         const Event *e = &loop->events[loop->next_event++];
         Component *c = &loop->components[e->component];
         if (e->k < loop->k) continue; /* not reached: points are visited one by one from 0 */
-        loop_log_info(loop, "%s: event at t = %.17g s: %s value reference %u", loop->name, loop_time(loop), c->name,
-                      e->value.vr);
-        status = worst(status, set_setting(c, &e->value));
-        if (status > LOOP_WARNING) return status;
+        tcpa_log_info(loop->inst, "%s: event at t = %.17g s: %s value reference %u", loop->inst->name,
+                      cosim_time(&loop->plan, loop->k), c->name, e->value.vr);
+        if (set_setting(c, &e->value) != 0) return -1;
     }
-    for (i = 0; i < loop->n_components; i++) {
-        Component *c = &loop->components[i];
-        if (!c->n_state) continue;
-        status = worst(status, get_real(c, c->state_vr, c->n_state, c->state_val));
-        if (status > LOOP_WARNING) return status;
-        for (j = 0; j < c->n_state; j++) loop->slots[c->state_slot[j]] = c->state_val[j];
-    }
-    return worst(status, flow(loop));
+    return core_failed(loop, cosim_point(&loop->plan, loop->k, &failure), &failure);
 }
 
-/* ---- life cycle --------------------------------------------------------------------------- */
-
-Loop *loop_instantiate(const char *name, const char *token, const char *resources, int fmi_version,
-                       int logging_on, void *logger, void *env,
-                       void (*emit)(Loop *, int, const char *, const char *)) {
-    Loop *loop = calloc(1, sizeof(Loop));
-    char *path = NULL, *text = NULL;
-    size_t i, n;
-    if (!loop) return NULL;
-    loop->logging_on = logging_on;
-    loop->logger = logger;
-    loop->env = env;
-    loop->emit = emit;
-    loop->mode = MODE_INSTANTIATED;
-    loop->name = copy(name);
-    n = strlen(resources);
-    loop->resources = join(resources, n && resources[n - 1] != '/' && resources[n - 1] != '\\' ? "/" : "", "", "", "");
-    if (!loop->name || !loop->resources) goto fail;
-    path = join(loop->resources, CONFIG_FILE, "", "", "");
-    text = path ? read_text(path) : NULL;
-    if (!text) {
-        loop_log_error(loop, "%s: cannot read the loop configuration %s", loop->name, path ? path : CONFIG_FILE);
-        goto fail;
-    }
-    if (parse_config(loop, text, path) != 0) goto fail;
-    if (token && strcmp(token, loop->token) != 0) {
-        loop_log_error(loop, "%s: wrong %s %s, expected %s", loop->name, fmi_version == 2 ? "GUID" : "instantiationToken",
-                       token, loop->token);
-        goto fail;
-    }
-    for (i = 0; i < loop->n_fmus; i++)
-        if (loop->fmus[i].fmi_version != fmi_version) {
-            loop_log_error(loop, "%s: the component FMU %s is FMI %d.0, the loop FMU FMI %d.0", loop->name,
-                           loop->fmus[i].identifier, loop->fmus[i].fmi_version, fmi_version);
-            goto fail;
-        }
-    for (i = 0; i < loop->n_fmus; i++)
-        if (load_fmu(loop, &loop->fmus[i]) != 0) goto fail;
-    for (i = 0; i < loop->n_components; i++)
-        if (instantiate_component(loop, &loop->components[i]) != 0) goto fail;
-    for (i = 0; i < loop->n_inputs; i++) loop->slots[loop->input_slot[i]] = loop->input_start[i];
-    free(path);
-    free(text);
-    loop_log_info(loop, "%s: %u components, step %.17g s, %u outputs, %u inputs, %u events", loop->name,
-                  (unsigned)loop->n_components, loop->h, (unsigned)loop->n_outputs, (unsigned)loop->n_inputs,
-                  (unsigned)loop->n_events);
-    return loop;
-fail:
-    free(path);
-    free(text);
-    loop_free(loop);
-    return NULL;
-}
+/* ---- the model's hooks (runtime.h) ---------------------------------------------------------- */
 
 static void free_setting(Setting *s) { free(s->string); }
 
-void loop_free(Loop *loop) {
+void model_free(Instance *inst) {
+    Loop *loop = (Loop *)inst->external;
     size_t i, j;
     if (!loop) return;
     for (i = 0; loop->components && i < loop->n_components; i++) {
         Component *c = &loop->components[i];
+        CosimComponent *e = &loop->cosim[i];
         if (c->instance) {
             if (c->fmu->fmi_version == 2) c->fmu->v2.free_instance(c->instance);
             else c->fmu->v3.free_instance(c->instance);
@@ -801,9 +791,11 @@ void loop_free(Loop *loop) {
         free(c->callbacks);
         free(c->name);
         free(c->start);
-        free(c->state_vr); free(c->state_slot); free(c->state_val);
-        free(c->in_vr); free(c->in_slot); free(c->in_val);
-        free(c->ft_vr); free(c->ft_slot); free(c->ft_val);
+        free((void *)e->state_vr);
+        free((void *)e->feedthrough_vr);
+        free((void *)e->input_vr);
+        free((void *)e->input_slot);
+        free(e->input);
     }
     for (i = 0; loop->fmus && i < loop->n_fmus; i++) {
         Fmu *f = &loop->fmus[i];
@@ -815,162 +807,155 @@ void loop_free(Loop *loop) {
     for (i = 0; loop->events && i < loop->n_events; i++) free_setting(&loop->events[i].value);
     free(loop->fmus);
     free(loop->components);
+    free(loop->cosim);
     free(loop->slots);
     free(loop->output_slot);
     free(loop->input_slot);
-    free(loop->input_start);
     free(loop->events);
     free(loop->token);
     free(loop->resources);
-    free(loop->name);
     free(loop);
+    inst->external = NULL;
 }
 
-LoopStatus loop_reset(Loop *loop) {
-    LoopStatus status = LOOP_OK;
+int model_instantiate(Instance *inst, const char *resources, int fmi_version) {
+    Loop *loop = calloc(1, sizeof(Loop));
+    char *path = NULL, *text = NULL;
+    size_t i, n;
+    if (!loop) return -1;
+    inst->external = loop;
+    loop->inst = inst;
+    if (!resources || !*resources) {
+        tcpa_log_error(inst, "%s: no resource location: the component FMUs are in resources/", inst->name);
+        return -1;
+    }
+    n = strlen(resources);
+    loop->resources = join(resources, n && resources[n - 1] != '/' && resources[n - 1] != '\\' ? "/" : "", "", "", "");
+    path = loop->resources ? join(loop->resources, CONFIG_FILE, "", "", "") : NULL;
+    text = path ? read_text(path) : NULL;
+    if (!text) {
+        tcpa_log_error(inst, "%s: cannot read the loop configuration %s", inst->name, path ? path : CONFIG_FILE);
+        goto fail;
+    }
+    if (parse_config(loop, text, path) != 0) goto fail;
+    if (strcmp(loop->token, MODEL_GUID) != 0 || loop->n_outputs + loop->n_inputs != (size_t)TCPA_N_VARIABLES) {
+        tcpa_log_error(inst, "%s: %s belongs to another loop FMU (token %s, this binary's %s)", inst->name, path,
+                       loop->token, MODEL_GUID);
+        goto fail;
+    }
+    for (i = 0; i < loop->n_fmus; i++)
+        if (loop->fmus[i].fmi_version != fmi_version) {
+            tcpa_log_error(inst, "%s: the component FMU %s is FMI %d.0, the loop FMU FMI %d.0", inst->name,
+                           loop->fmus[i].identifier, loop->fmus[i].fmi_version, fmi_version);
+            goto fail;
+        }
+    for (i = 0; i < loop->n_fmus; i++)
+        if (load_fmu(loop, &loop->fmus[i]) != 0) goto fail;
+    for (i = 0; i < loop->n_components; i++) {
+        CosimComponent *e = &loop->cosim[i];
+        if (instantiate_component(loop, &loop->components[i]) != 0) goto fail;
+        e->get_real = get_real;
+        e->set_real = set_real;
+        e->do_step = do_step;
+    }
+    loop->plan.components = loop->cosim;
+    loop->plan.n_components = loop->n_components;
+    loop->plan.slots = loop->slots;
+    free(path);
+    free(text);
+    tcpa_log_info(inst, "%s: %u components, step %.17g s, %u outputs, %u inputs, %u events", inst->name,
+                  (unsigned)loop->n_components, loop->plan.step, (unsigned)loop->n_outputs, (unsigned)loop->n_inputs,
+                  (unsigned)loop->n_events);
+    return 0;
+fail:
+    free(path);
+    free(text);
+    return -1;
+}
+
+int model_reset(Instance *inst) {
+    Loop *loop = (Loop *)inst->external;
     size_t i;
     for (i = 0; i < loop->n_components; i++) {
         Component *c = &loop->components[i];
-        status = worst(status, CALL(c, "fmi2Reset", "fmi3Reset", c->fmu->v2.reset(c->instance),
-                                    c->fmu->v3.reset(c->instance)));
-        c->initialized = 0;
-        if (status > LOOP_WARNING) return status;
+        if (CALL(c, "fmi2Reset", "fmi3Reset", c->fmu->v2.reset(c->instance), c->fmu->v3.reset(c->instance)) != 0)
+            return -1;
     }
     memset(loop->slots, 0, loop->n_slots * sizeof(double));
-    for (i = 0; i < loop->n_inputs; i++) loop->slots[loop->input_slot[i]] = loop->input_start[i];
     loop->k = 0;
     loop->next_event = 0;
-    loop->stale = 0;
-    loop->t0 = 0.0;
-    loop->stop_defined = 0;
-    loop->mode = MODE_INSTANTIATED;
-    return status;
+    return 0;
 }
 
-void loop_setup(Loop *loop, double t0, int stop_defined, double stop) {
-    loop->t0 = t0;
-    loop->stop_defined = stop_defined;
-    loop->stop = stop;
-}
-
-LoopStatus loop_enter_initialization(Loop *loop) {
-    LoopStatus status = LOOP_OK;
+/* ExitInitializationMode: the components' start values and initialisation at the start time, then point 0. */
+int model_configure(Instance *inst) {
+    Loop *loop = (Loop *)inst->external;
+    const double t0 = inst->core.time;
     size_t i, j;
+    loop->plan.start_time = t0;
+    loop->k = 0;
+    loop->next_event = 0;
     for (i = 0; i < loop->n_components; i++) {
         Component *c = &loop->components[i];
         Fmu *f = c->fmu;
-        if (f->fmi_version == 2) {
-            status = worst(status, check(c, "fmi2SetupExperiment",
-                                         f->v2.setup_experiment(c->instance, fmi2False, 0.0, loop->t0,
-                                                                loop->stop_defined ? fmi2True : fmi2False, loop->stop)));
-            if (status > LOOP_WARNING) return status;
-        }
-        for (j = 0; j < c->n_start; j++) {
-            status = worst(status, set_setting(c, &c->start[j]));
-            if (status > LOOP_WARNING) return status;
-        }
-        status = worst(status, CALL(c, "fmi2EnterInitializationMode", "fmi3EnterInitializationMode",
-                                    f->v2.enter_initialization(c->instance),
-                                    f->v3.enter_initialization(c->instance, fmi3False, 0.0, loop->t0,
-                                                               loop->stop_defined ? fmi3True : fmi3False, loop->stop)));
-        if (status > LOOP_WARNING) return status;
-        c->initialized = 1;
+        if (f->fmi_version == 2 &&
+            check(c, "fmi2SetupExperiment", (int)f->v2.setup_experiment(c->instance, fmi2False, 0.0, t0, fmi2False, 0.0)))
+            return 1;
+        for (j = 0; j < c->n_start; j++)
+            if (set_setting(c, &c->start[j]) != 0) return 1;
+        if (CALL(c, "fmi2EnterInitializationMode", "fmi3EnterInitializationMode", f->v2.enter_initialization(c->instance),
+                 f->v3.enter_initialization(c->instance, fmi3False, 0.0, t0, fmi3False, 0.0)) != 0)
+            return 1;
     }
-    loop->mode = MODE_INITIALIZATION;
-    return status;
-}
-
-LoopStatus loop_exit_initialization(Loop *loop) {
-    LoopStatus status = LOOP_OK;
-    size_t i;
     for (i = 0; i < loop->n_components; i++) {
         Component *c = &loop->components[i];
-        status = worst(status, CALL(c, "fmi2ExitInitializationMode", "fmi3ExitInitializationMode",
-                                    c->fmu->v2.exit_initialization(c->instance),
-                                    c->fmu->v3.exit_initialization(c->instance)));
-        if (status > LOOP_WARNING) return status;
+        if (CALL(c, "fmi2ExitInitializationMode", "fmi3ExitInitializationMode",
+                 c->fmu->v2.exit_initialization(c->instance), c->fmu->v3.exit_initialization(c->instance)) != 0)
+            return 1;
     }
-    loop->mode = MODE_STEP;
-    loop->k = 0;
-    loop->next_event = 0;
-    return worst(status, point(loop));
+    take_inputs(loop);
+    return point(loop) != 0;
 }
 
-LoopStatus loop_terminate(Loop *loop) {
-    LoopStatus status = LOOP_OK;
+void model_restart(Instance *inst) { (void)inst; /* model_configure started the components */ }
+
+/* The outputs from the slots, after the flow again if a loop input changed since it last ran. */
+void model_outputs(Instance *inst) {
+    Loop *loop = (Loop *)inst->external;
+    CosimFailure failure;
     size_t i;
-    for (i = 0; i < loop->n_components; i++) {
-        Component *c = &loop->components[i];
-        if (!c->initialized) continue;
-        status = worst(status, CALL(c, "fmi2Terminate", "fmi3Terminate", c->fmu->v2.terminate(c->instance),
-                                    c->fmu->v3.terminate(c->instance)));
-        c->initialized = 0;
-    }
-    if (loop->mode != MODE_ERROR) loop->mode = MODE_TERMINATED;
-    return status;
+    if (inst->mode == MODE_STEP && take_inputs(loop) &&
+        core_failed(loop, cosim_flow(&loop->plan, loop->k, &failure), &failure) != 0)
+        return;
+    for (i = 0; i < loop->n_outputs; i++) *variable(inst, i) = loop->slots[loop->output_slot[i]];
 }
 
-/* ---- variables and stepping ---------------------------------------------------------------- */
-
-LoopStatus loop_set_real(Loop *loop, const char *function, const unsigned int vr[], size_t nvr, const double value[]) {
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] < loop->n_outputs || vr[i] >= loop->n_outputs + loop->n_inputs) {
-            loop_log_error(loop, "%s: %s: value reference %u is not an input (inputs: %u..%u)", loop->name, function,
-                           vr[i], (unsigned)loop->n_outputs, (unsigned)(loop->n_outputs + loop->n_inputs) - 1u);
-            return LOOP_ERROR;
-        }
-    }
-    for (i = 0; i < nvr; i++) loop->slots[loop->input_slot[vr[i] - loop->n_outputs]] = value[i];
-    if (nvr) loop->stale = 1;
-    return LOOP_OK;
-}
-
-LoopStatus loop_get_real(Loop *loop, const char *function, const unsigned int vr[], size_t nvr, double value[]) {
-    LoopStatus status = LOOP_OK;
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] >= loop->n_outputs + loop->n_inputs) {
-            loop_log_error(loop, "%s: %s: no Real variable has value reference %u", loop->name, function, vr[i]);
-            return LOOP_ERROR;
-        }
-    }
-    if (loop->mode == MODE_STEP && loop->stale) status = flow(loop);
-    if (status > LOOP_WARNING) return status;
-    for (i = 0; i < nvr; i++)
-        value[i] = vr[i] < loop->n_outputs ? loop->slots[loop->output_slot[vr[i]]]
-                                           : loop->slots[loop->input_slot[vr[i] - loop->n_outputs]];
-    return status;
-}
-
-LoopStatus loop_do_step(Loop *loop, const char *function, double t, double H) {
-    LoopStatus status = LOOP_OK;
-    double expected = loop_time(loop), steps = H / loop->h;
-    long long m = (long long)floor(steps + 0.5), i;
-    size_t j;
+/* From t by h, a whole number m of scenario steps: m times the components' steps and the next point. */
+int model_advance(Instance *inst, double t, double h) {
+    Loop *loop = (Loop *)inst->external;
+    const double expected = cosim_time(&loop->plan, loop->k), steps = h / loop->plan.step;
+    const long long m = (long long)floor(steps + 0.5);
+    CosimFailure failure;
+    long long i;
     if (fabs(t - expected) > 1e-9 * fmax(1.0, fabs(expected))) {
-        loop_log_error(loop, "%s: %s: currentCommunicationPoint = %.17g s, but the loop is at %.17g s", loop->name,
-                       function, t, expected);
-        return LOOP_ERROR;
+        tcpa_log_error(inst, "%s: currentCommunicationPoint = %.17g s, but the loop is at %.17g s", inst->name, t,
+                       expected);
+        return -1;
     }
     if (m < 1 || fabs(steps - (double)m) > 1e-6) {
-        loop_log_error(loop, "%s: %s: communicationStepSize = %.17g s is not a whole multiple of the scenario's "
-                       "communication step %.17g s", loop->name, function, H, loop->h);
-        return LOOP_ERROR;
+        tcpa_log_error(inst, "%s: communicationStepSize = %.17g s is not a whole multiple of the scenario's "
+                       "communication step %.17g s", inst->name, h, loop->plan.step);
+        return -1;
     }
     for (i = 0; i < m; i++) {
-        const double tk = loop_time(loop);
-        if (loop->stale) {
-            status = worst(status, flow(loop));
-            if (status > LOOP_WARNING) return status;
-        }
-        for (j = 0; j < loop->n_components; j++) {
-            status = worst(status, do_step(&loop->components[j], tk, loop->h));
-            if (status > LOOP_WARNING) return status;
-        }
+        if (core_failed(loop, cosim_step(&loop->plan, loop->k, &failure), &failure) != 0) return -1;
         loop->k++;
-        status = worst(status, point(loop));
-        if (status > LOOP_WARNING) return status;
+        if (point(loop) != 0) return -1;
     }
-    return status;
+    return 0;
 }
+
+/* Co-simulation only (MODEL_CS_ONLY): no states, no events. */
+TCPA_NO_CONTINUOUS_STATES
+double model_event(Instance *inst) { (void)inst; return INFINITY; }
+void model_me_outputs(Instance *inst) { model_outputs(inst); }

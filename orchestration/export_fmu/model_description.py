@@ -17,7 +17,7 @@ from datetime import datetime, timezone
 from typing import Sequence
 
 import tcpa_fmi
-from orchestration.export_fmu.plan import LoopPlan
+from orchestration.plan import LoopPlan
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
 
 TIME_NAME = "time"
@@ -50,7 +50,8 @@ def _common(root: ET.Element, plan: LoopPlan, fmi_version: int) -> None:
     ET.SubElement(categories, "Category", {"name": "logStatusError",
                                            "description": f"Log messages with fmi{fmi_version}Error status."})
     ET.SubElement(categories, "Category", {"name": "logAll", "description": "Log all messages."})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": repr(float(plan.stop_time)),
+    ET.SubElement(root, "DefaultExperiment", {"startTime": repr(float(plan.start_time)),
+                                              "stopTime": repr(float(plan.stop_time)),
                                               "stepSize": repr(float(plan.step_size))})
 
 

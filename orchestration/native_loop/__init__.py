@@ -1,14 +1,21 @@
-"""The master's hot loop in C: one call per event-free segment, through ctypes.
+"""The master's loop: a plan bound to the instantiated FMUs, run a segment at a time in C or in Python.
 
-:class:`SegmentRunner` hands ``loop.c`` the FMUs' ``fmi2GetReal``,
-``fmi2SetReal`` and ``fmi2DoStep`` function pointers (taken from FMPy's
-loaded libraries), their component handles, the value-reference and value
-buffers and the copy plan of :class:`orchestration.master._LoopPlan`, and a
-preallocated float64 array for the recorded rows.  The C loop runs exactly
-the Python loop's calls in the same order and only copies doubles, so its
-rows are bit-identical; it works with native and pythonfmu FMUs alike (the
-call goes out through ``ctypes.CDLL``, which releases the GIL; a pythonfmu
-FMU takes it back for its own Python code, as when FMPy calls it).
+:class:`BoundPlan` allocates, once per case, the buffers of a
+:class:`~orchestration.plan.LoopPlan` (value references, slots, input buffers)
+next to the FMUs' ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep``
+(taken from FMPy's loaded libraries).  A segment (communication points
+``k_begin .. k_end - 1``, no event inside) then runs either
+
+- in C: :class:`NativeSegments` hands the plan to ``cosim_run`` of
+  ``orchestration/core/cosim.c``, the co-simulation core the loop FMU compiles
+  too, and a preallocated float64 array for the recorded rows; or
+- in Python: :func:`python_segment`, the same calls in the same order, kept as
+  the reference (the test oracle and ``--loop python``).
+
+Both only copy doubles, so their rows are bit-identical.  The C loop works with
+native and pythonfmu FMUs alike (the call goes out through ``ctypes.CDLL``,
+which releases the GIL; a pythonfmu FMU takes it back for its own Python code,
+as when FMPy calls it).
 """
 
 from __future__ import annotations
@@ -21,11 +28,13 @@ from typing import Any, Sequence
 import numpy as np
 
 from orchestration.native_loop.build import NativeLoopBuildError, build_library
+from orchestration.plan import LoopPlan
 
-__all__ = ["CALLS", "LoopFailure", "NativeLoopBuildError", "SegmentRunner", "build_library", "load_library"]
+__all__ = ["CALLS", "BoundPlan", "LoopFailure", "NativeLoopBuildError", "NativeSegments", "build_library",
+           "load_library", "python_segment"]
 
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
-"""Names of the calls by the code ``loop.c`` reports in a failure."""
+"""Names of the calls by the code ``cosim.c`` reports in a failure (COSIM_GET_REAL, ...)."""
 
 CHUNK = 1 << 20
 """Communication points per C call at most, so Ctrl-C is seen within about a second."""
@@ -34,37 +43,49 @@ _DOUBLE = ctypes.sizeof(ctypes.c_double)
 
 
 class _Component(ctypes.Structure):
+    """``CosimComponent`` of cosim.h."""
+
     _fields_ = [
         ("get_real", ctypes.c_void_p), ("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
-        ("component", ctypes.c_void_p),
-        ("n_state", ctypes.c_size_t), ("state_vr", ctypes.c_void_p), ("state_val", ctypes.c_void_p),
-        ("n_ft", ctypes.c_size_t), ("ft_vr", ctypes.c_void_p), ("ft_val", ctypes.c_void_p),
-        ("n_in", ctypes.c_size_t), ("in_vr", ctypes.c_void_p), ("in_val", ctypes.c_void_p),
-        ("in_src", ctypes.c_void_p),
+        ("instance", ctypes.c_void_p),
+        ("n_state", ctypes.c_size_t), ("state_vr", ctypes.c_void_p), ("state_slot", ctypes.c_size_t),
+        ("n_feedthrough", ctypes.c_size_t), ("feedthrough_vr", ctypes.c_void_p),
+        ("feedthrough_slot", ctypes.c_size_t),
+        ("n_inputs", ctypes.c_size_t), ("input_vr", ctypes.c_void_p), ("input_slot", ctypes.c_void_p),
+        ("input", ctypes.c_void_p),
     ]
 
 
+class _Plan(ctypes.Structure):
+    """``CosimPlan`` of cosim.h."""
+
+    _fields_ = [("components", ctypes.c_void_p), ("n_components", ctypes.c_size_t), ("slots", ctypes.c_void_p),
+                ("start_time", ctypes.c_double), ("step", ctypes.c_double)]
+
+
 class _Failure(ctypes.Structure):
-    _fields_ = [("component", ctypes.c_int), ("call", ctypes.c_int), ("k", ctypes.c_longlong),
+    """``CosimFailure`` of cosim.h."""
+
+    _fields_ = [("component", ctypes.c_size_t), ("call", ctypes.c_int), ("k", ctypes.c_longlong),
                 ("status", ctypes.c_int)]
 
 
 @dataclass(frozen=True)
 class LoopFailure:
-    """A call of the C loop that returned a status above fmi2Warning."""
+    """A call of the loop that returned a status above fmi2Warning."""
 
     component: int
-    """Index of the component in the runner's ``components``."""
+    """Index of the component in the plan's ``components``."""
     call: str
     """``fmi2GetReal``, ``fmi2SetReal`` or ``fmi2DoStep``."""
     k: int
-    """Communication point (t = k h)."""
+    """Communication point (t = t0 + k h)."""
     status: int
     """The fmi2Status returned."""
 
 
 def load_library(path: Path | None = None) -> ctypes.CDLL:
-    """Load the loop library (building it first if needed) and declare ``tcpa_loop_run``.
+    """Load the loop library (building it first if needed) and declare ``cosim_run``.
 
     Raises
     ------
@@ -72,63 +93,140 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
         If the library cannot be built.
     """
     library = ctypes.CDLL(str(path or build_library()))
-    run = library.tcpa_loop_run
-    run.argtypes = [ctypes.POINTER(_Component), ctypes.c_int, ctypes.c_longlong, ctypes.c_longlong,
-                    ctypes.c_longlong, ctypes.c_double, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
-                    ctypes.POINTER(_Failure)]
+    run = library.cosim_run
+    run.argtypes = [ctypes.POINTER(_Plan), ctypes.c_longlong, ctypes.c_longlong, ctypes.c_longlong, ctypes.c_void_p,
+                    ctypes.c_size_t, ctypes.c_void_p, ctypes.POINTER(_Failure)]
     run.restype = ctypes.c_int
     return library
+
+
+def _uints(values: Sequence[int]):
+    return (ctypes.c_uint * len(values))(*values)
+
+
+def _first_slot(ports, name: str) -> int:
+    """The slot of the first port; the plan lays a component's ports of one kind out in consecutive slots."""
+    slots = [p.slot for p in ports]
+    if not slots:
+        return 0
+    if slots != list(range(slots[0], slots[0] + len(slots))):
+        raise ValueError(f"{name}: the plan's output slots {slots} are not consecutive")
+    return slots[0]
+
+
+class _BoundComponent:
+    """One component's functions, handle and buffers."""
+
+    def __init__(self, entry, slave: Any, slots):
+        dll = slave.dll
+        self.name = entry.name
+        self.get_real, self.set_real, self.do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
+        self.instance = slave.component
+        self.n_state, self.state_vr = len(entry.state), _uints([p.vr for p in entry.state])
+        self.state_slot = _first_slot(entry.state, entry.name)
+        self.n_feedthrough, self.feedthrough_vr = len(entry.feedthrough), _uints([p.vr for p in entry.feedthrough])
+        self.feedthrough_slot = _first_slot(entry.feedthrough, entry.name)
+        self.n_inputs, self.input_vr = len(entry.inputs), _uints([p.vr for p in entry.inputs])
+        self.input_slot = (ctypes.c_size_t * self.n_inputs)(*[p.slot for p in entry.inputs])
+        self.input = (ctypes.c_double * self.n_inputs)()
+        # the slots the outputs are read into, as ctypes arrays sharing the slots' memory
+        self.state = (ctypes.c_double * self.n_state).from_buffer(slots, self.state_slot * _DOUBLE)
+        self.feedthrough = (ctypes.c_double * self.n_feedthrough).from_buffer(slots, self.feedthrough_slot * _DOUBLE)
+
+
+class BoundPlan:
+    """A plan bound to its instantiated FMI 2.0 FMUs, with every buffer of the loop, for one case.
+
+    Parameters
+    ----------
+    plan : LoopPlan
+    slaves : sequence
+        FMPy ``FMU2Slave`` of each of the plan's components, in the plan's order.
+    """
+
+    def __init__(self, plan: LoopPlan, slaves: Sequence[Any]):
+        self.plan = plan
+        self.slots = (ctypes.c_double * max(plan.n_slots, 1))()
+        self.components = [_BoundComponent(entry, slave, self.slots) for entry, slave in zip(plan.components, slaves)]
+        self.record = (ctypes.c_size_t * len(plan.outputs))(*[o.slot for o in plan.outputs])
+
+    @property
+    def width(self) -> int:
+        """Recorded values per row."""
+        return len(self.record)
+
+
+def python_segment(bound: BoundPlan, k_begin: int, k_end: int, n_steps: int, rows: np.ndarray) -> LoopFailure | None:
+    """Communication points ``k_begin .. k_end - 1`` in Python: ``cosim_run`` of cosim.c, call for call."""
+    plan = bound.plan
+    t0, h = plan.start_time, plan.step_size
+    slots, record = bound.slots, list(bound.record)
+    comps = list(enumerate(bound.components))
+    state_reads = [(i, c.get_real, c.instance, c.n_state, c.state_vr, c.state) for i, c in comps if c.n_state]
+    flow = [(i, c.set_real, c.get_real, c.instance, c.n_inputs, c.input_vr, list(enumerate(c.input_slot)), c.input,
+             c.n_feedthrough, c.feedthrough_vr, c.feedthrough) for i, c in comps]
+    steps = [(i, c.do_step, c.instance) for i, c in comps]
+    for k in range(k_begin, k_end):
+        for i, get_real, c, n, vrs, values in state_reads:
+            status = get_real(c, vrs, n, values)
+            if status > 1:
+                return LoopFailure(i, "fmi2GetReal", k, status)
+        for i, set_real, get_real, c, n_in, in_vrs, in_slots, in_values, n_ft, ft_vrs, ft_values in flow:
+            if n_in:
+                for j, slot in in_slots:
+                    in_values[j] = slots[slot]
+                status = set_real(c, in_vrs, n_in, in_values)
+                if status > 1:
+                    return LoopFailure(i, "fmi2SetReal", k, status)
+            if n_ft:
+                status = get_real(c, ft_vrs, n_ft, ft_values)
+                if status > 1:
+                    return LoopFailure(i, "fmi2GetReal", k, status)
+        rows[k] = [slots[j] for j in record]
+        if k == n_steps:
+            break
+        t = t0 + k * h
+        for i, do_step, c in steps:
+            status = do_step(c, t, h, 1)
+            if status > 1:
+                return LoopFailure(i, "fmi2DoStep", k, status)
+    return None
 
 
 def _address(function) -> int:
     return ctypes.cast(function, ctypes.c_void_p).value
 
 
-def _element(buffer, index: int) -> int:
-    return ctypes.addressof(buffer) + index * _DOUBLE
-
-
-class SegmentRunner:
-    """The C side of one case's loop plan.
+class NativeSegments:
+    """The C side of a bound plan: ``cosim_run`` of cosim.c, one call per segment (in chunks).
 
     Parameters
     ----------
     library : ctypes.CDLL
         From :func:`load_library`.
-    components : sequence of dict
-        The plan's entries in signal-flow order, each with ``dll`` (FMPy's
-        loaded library), ``c`` (component handle), ``state``, ``ft`` and
-        ``inputs`` as ``(n, value references, values)`` ctypes buffers and
-        ``copies``: ``(input index, source values buffer, index)`` per input.
-    record : sequence of tuple
-        ``(values buffer, index)`` per recorded column, in column order.
+    bound : BoundPlan
 
-    The runner keeps references to every buffer it points into.
+    It keeps references to every buffer it points into.
     """
 
-    def __init__(self, library: ctypes.CDLL, components: Sequence[dict[str, Any]],
-                 record: Sequence[tuple[Any, int]]):
-        self._run = library.tcpa_loop_run
-        self._keep = [components, record]
-        self._components = (_Component * len(components))()
-        for entry, e in zip(self._components, components):
-            dll = e["dll"]
-            n_in, in_vr, in_val = e["inputs"]
-            sources = (ctypes.c_void_p * n_in)()
-            for i, buffer, j in e["copies"]:
-                sources[i] = _element(buffer, j)
-            self._keep.append(sources)
-            entry.get_real, entry.set_real = _address(dll.fmi2GetReal), _address(dll.fmi2SetReal)
-            entry.do_step = _address(dll.fmi2DoStep)
-            entry.component = e["c"]
-            entry.n_state, entry.state_vr, entry.state_val = _sized(e["state"])
-            entry.n_ft, entry.ft_vr, entry.ft_val = _sized(e["ft"])
-            entry.n_in, entry.in_vr, entry.in_val = _sized(e["inputs"])
-            entry.in_src = ctypes.addressof(sources)
-        self._record = (ctypes.c_void_p * len(record))(*[_element(buffer, j) for buffer, j in record])
-        self.width = len(record)
+    def __init__(self, library: ctypes.CDLL, bound: BoundPlan):
+        self._run = library.cosim_run
+        self._bound = bound
+        self._components = (_Component * len(bound.components))()
+        for entry, c in zip(self._components, bound.components):
+            entry.get_real, entry.set_real, entry.do_step = (_address(c.get_real), _address(c.set_real),
+                                                             _address(c.do_step))
+            entry.instance = c.instance
+            entry.n_state, entry.state_vr, entry.state_slot = c.n_state, ctypes.addressof(c.state_vr), c.state_slot
+            entry.n_feedthrough, entry.feedthrough_vr = c.n_feedthrough, ctypes.addressof(c.feedthrough_vr)
+            entry.feedthrough_slot = c.feedthrough_slot
+            entry.n_inputs, entry.input_vr = c.n_inputs, ctypes.addressof(c.input_vr)
+            entry.input_slot, entry.input = ctypes.addressof(c.input_slot), ctypes.addressof(c.input)
+        plan = bound.plan
+        self._plan = _Plan(ctypes.addressof(self._components), len(bound.components), ctypes.addressof(bound.slots),
+                           plan.start_time, plan.step_size)
 
-    def run(self, k_begin: int, k_end: int, n_steps: int, h: float, rows: np.ndarray) -> LoopFailure | None:
+    def __call__(self, k_begin: int, k_end: int, n_steps: int, rows: np.ndarray) -> LoopFailure | None:
         """Run communication points ``k_begin .. k_end - 1`` into ``rows``; the failure, if a call failed.
 
         Parameters
@@ -137,24 +235,19 @@ class SegmentRunner:
             The segment (no event inside it); ``k_end <= n_steps + 1``.
         n_steps : int
             Last communication point of the run (no step after it).
-        h : float
-            Communication step size [s].
         rows : numpy.ndarray
             C-contiguous float64 array of shape ``(n_steps + 1, width)``.
         """
-        if rows.dtype != np.float64 or not rows.flags.c_contiguous or rows.shape != (n_steps + 1, self.width):
-            raise ValueError(f"rows must be a C-contiguous float64 array of shape {(n_steps + 1, self.width)}")
+        width = self._bound.width
+        if rows.dtype != np.float64 or not rows.flags.c_contiguous or rows.shape != (n_steps + 1, width):
+            raise ValueError(f"rows must be a C-contiguous float64 array of shape {(n_steps + 1, width)}")
         if not 0 <= k_begin <= k_end <= n_steps + 1:
             raise ValueError(f"segment {k_begin}..{k_end} outside 0..{n_steps + 1}")
         failure = _Failure()
+        record = ctypes.addressof(self._bound.record)
         for start in range(k_begin, k_end, CHUNK):
             stop = min(start + CHUNK, k_end)
-            if self._run(self._components, len(self._components), start, stop, n_steps, h, self._record,
-                         self.width, rows.ctypes.data, ctypes.byref(failure)):
+            if self._run(ctypes.byref(self._plan), start, stop, n_steps, record, width, rows.ctypes.data,
+                         ctypes.byref(failure)) > 1:
                 return LoopFailure(failure.component, CALLS[failure.call], failure.k, failure.status)
         return None
-
-
-def _sized(buffers) -> tuple[int, int, int]:
-    n, vrs, vals = buffers
-    return n, ctypes.addressof(vrs), ctypes.addressof(vals)

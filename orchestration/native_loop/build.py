@@ -1,4 +1,4 @@
-"""Compile ``loop.c`` with zig cc into a shared library, cached by a hash of the source.
+"""Compile the co-simulation core ``orchestration/core/cosim.c`` with zig cc into a shared library, cached.
 
 The library is built on first use with the toolchain of the native FMUs
 (``zig cc`` from the ``ziglang`` PyPI package, see
@@ -9,7 +9,7 @@ The library is built on first use with the toolchain of the native FMUs
 2. the user cache folder (``$XDG_CACHE_HOME/tcpa-fmi``, ``~/.cache/tcpa-fmi``
    or ``%LOCALAPPDATA%\\tcpa-fmi``),
 
-as ``tcpa_loop-<hash><suffix>`` where the hash covers the source, the flags
+as ``tcpa_loop-<hash><suffix>`` where the hash covers the sources, the flags
 and the host.  A library already present in either folder is reused.  The
 compiler writes to a temporary name that is renamed into place, so processes
 building at the same time (the FRA's workers) never load a half-written file.
@@ -30,11 +30,13 @@ from orchestration.errors import SimulationError
 
 logger = logging.getLogger(__name__)
 
-SOURCE = Path(__file__).with_name("loop.c")
-"""The C source of the loop."""
+CORE_DIR = Path(__file__).resolve().parents[1] / "core"
+SOURCE = CORE_DIR / "cosim.c"
+"""The C source of the loop (the co-simulation core; its header ``cosim.h`` beside it)."""
+HEADER = CORE_DIR / "cosim.h"
 
-CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-Wall", "-Wextra")
-"""As the native FMUs' flags (no fused multiply-add), with the entry point exported explicitly."""
+CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-Wall", "-Wextra", "-DCOSIM_SHARED_LIBRARY")
+"""As the native FMUs' flags (no fused multiply-add), with the entry point ``cosim_run`` exported."""
 
 
 class NativeLoopBuildError(SimulationError):
@@ -49,23 +51,30 @@ def library_suffix() -> str:
 
 
 def library_name(source: Path = SOURCE) -> str:
-    """File name of the library: ``tcpa_loop-<hash of source, flags and host><suffix>``."""
+    """File name of the library: ``tcpa_loop-<hash of source, header, flags and host><suffix>``."""
     digest = hashlib.sha256(source.read_bytes())
+    digest.update(HEADER.read_bytes())
     digest.update(" ".join(CFLAGS).encode())
     digest.update(f"{sys.platform}-{platform.machine()}".encode())
     return f"tcpa_loop-{digest.hexdigest()[:16]}{library_suffix()}"
 
 
-def cache_dirs() -> list[Path]:
-    """Candidate cache folders, first choice first."""
+def user_cache(name: str) -> Path:
+    """``tcpa-fmi/<name>`` in the user cache folder (``$XDG_CACHE_HOME``, ``~/.cache`` or ``%LOCALAPPDATA%``)."""
     if sys.platform == "win32" and os.environ.get("LOCALAPPDATA"):
         user = Path(os.environ["LOCALAPPDATA"]) / "tcpa-fmi"
     else:
         user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tcpa-fmi"
-    return [Path(__file__).with_name("_build"), user / "native_loop"]
+    return user / name
 
 
-def _writable(folder: Path) -> bool:
+def cache_dirs() -> list[Path]:
+    """Candidate cache folders, first choice first."""
+    return [Path(__file__).with_name("_build"), user_cache("native_loop")]
+
+
+def writable(folder: Path) -> bool:
+    """Whether ``folder`` exists (made if need be) and may be written."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
@@ -88,13 +97,13 @@ def build_library(source: Path = SOURCE) -> Path:
     for folder in folders:
         if (folder / name).is_file():
             return folder / name
-    folder = next((f for f in folders if _writable(f)), None)
+    folder = next((f for f in folders if writable(f)), None)
     if folder is None:
         raise NativeLoopBuildError(f"no writable folder for the native master loop among "
                                    f"{', '.join(map(str, folders))}; run with --loop python")
     fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=folder)
     os.close(fd)
-    command = [*zig_executable(), "cc", *CFLAGS, "-o", partial, str(source)]
+    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", partial, str(source)]
     try:
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:

@@ -25,7 +25,7 @@ from fmpy.validation import validate_fmu
 from orchestration.cli import main
 from orchestration.errors import ScenarioError
 from orchestration.export_fmu import export_fmu
-from orchestration.export_fmu.plan import ExportOptionError, dropped_components
+from orchestration.plan import ExportOptionError, dropped_components
 from orchestration.master import Master
 from orchestration.runner import run_scenario
 from orchestration.scenario import Event, load_scenario
@@ -164,7 +164,8 @@ def test_loop_fmu_validates_and_carries_binaries_sources_and_components(scenario
     names = zipfile.ZipFile(path).namelist()
     for platform in PLATFORMS_OF[fmi]:
         assert f"binaries/{platform.folder}/{scenario}_loop{platform.suffix}" in names
-    assert {"resources/loop.cfg", "sources/loop.c", "sources/loop.h", f"sources/loop_fmi{fmi}.c"} <= set(names)
+    assert {"resources/loop.cfg", "sources/loop.c", "sources/cosim.c", "sources/cosim.h", "sources/model_interface.h",
+            f"sources/fmi{fmi}_runtime.c", "sources/instance.c"} <= set(names)
     for component in load_scenario(scenario).components.values():
         assert f"resources/{component.fmu}/modelDescription.xml" in names
 
@@ -182,19 +183,23 @@ def test_scenario_event_is_carried_inside_the_loop_fmu(bare_results, build_dir):
 
 
 def test_steps_off_the_scenario_grid_are_refused_with_a_message(loop_fmus):
-    """A step is a whole multiple of the scenario's 1 ms at the loop's own time; anything else is fmi2Error, logged."""
+    """A step is a whole multiple of the scenario's 1 ms at the loop's own time; anything else is fmi2Error, logged
+    (after which the importer resets: FMI 2.0 allows nothing else)."""
     path = loop_fmus["ch3_2_step", 2]
     md = read_model_description(str(path))
     messages = []
     fmu = instantiate_fmu(extract(str(path)), md, fmi_type="CoSimulation",
                           logger=lambda *args: messages.append(args[-1].decode()))
+    for t, h in ((0.0, 0.0015), (0.5, 0.001)):
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        with pytest.raises(FMICallException):
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        fmu.reset()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    with pytest.raises(FMICallException):
-        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.0015)
-    with pytest.raises(FMICallException):
-        fmu.doStep(currentCommunicationPoint=0.5, communicationStepSize=0.001)
     fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.004)  # four scenario steps
     assert fmu.getReal([0])[0] == 0.0  # reference.r before its step at 1 s
     fmu.terminate()

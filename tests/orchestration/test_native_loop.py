@@ -1,4 +1,4 @@
-"""The native master loop (orchestration.native_loop) against the Python reference loop.
+"""The native master loop (orchestration/core/cosim.c through orchestration.native_loop) against the Python loop.
 
 Every scenario, with either FMU flavor: the recorded arrays are bit-identical
 (np.array_equal on every column).  The runs are 2 s of simulated time of a
@@ -147,10 +147,10 @@ def test_loop_library_is_built_once_per_source_into_the_cache(tmp_path, monkeypa
     monkeypatch.setattr(build, "cache_dirs", lambda: folders)
     path = build.build_library()
     assert path.parent == folders[0] and path.name == build.library_name()
-    assert load_library(path).tcpa_loop_run
+    assert load_library(path).cosim_run
     stamp = path.stat().st_mtime_ns
     assert build.build_library() == path and path.stat().st_mtime_ns == stamp  # reused, not rebuilt
     assert not [p for p in folders[0].iterdir() if p != path]  # no partial or leftover file
-    edited = tmp_path / "loop.c"
+    edited = tmp_path / "cosim.c"
     edited.write_text(build.SOURCE.read_text() + "\n/* edited */\n")
     assert build.library_name(edited) != build.library_name()  # a changed source gets its own library

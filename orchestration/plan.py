@@ -1,25 +1,27 @@
-"""The loop plan: what the loop FMU's C (``loop.c``) does for one case, computed in Python.
+"""The co-simulation plan: one case of a scenario as the calls of one communication step, as data.
 
-:func:`make_plan` turns a scenario case into the calls of
-:class:`orchestration.master.Master`'s communication step, as data:
+:func:`make_plan` is built once per case and serves both the master
+(:class:`orchestration.master.Master`, whose C loop ``orchestration/core/cosim.c``
+and Python reference loop both run it) and the loop FMU (``tcpa-fmi export-fmu``,
+which writes it into ``resources/loop.cfg`` for the same C):
 
-- the components in the master's signal-flow order, each with the start
-  values the master sets (preset, scenario, case, in that order, one call per
-  value), the outputs it reads before the flow (state only: no direct
-  dependency on an input), the inputs it sets and the feedthrough outputs it
-  reads after them;
-- the *slots*, the doubles the values move through (one per output read, one
-  per loop input);
-- the loop FMU's outputs (the master's recorded Real signals,
-  :attr:`Master.columns`, in that order: the columns of the CSV
-  ``tcpa-fmi run`` writes) and inputs;
-- the scenario's events as (communication point, component, value), grouped
-  and ordered as the master applies them.
+- the components in signal-flow order (:func:`signal_flow_order`), each with
+  the start values the master sets (preset, scenario, case, overrides, in that
+  order, one call per value), the outputs it reads before the flow (state
+  only: no direct dependency on an input), the inputs it sets and the
+  feedthrough outputs it reads after them;
+- the *slots*, the doubles the values move through: per component its state
+  outputs then its feedthrough outputs (contiguous, in component order), then
+  one per loop input;
+- the recorded signals (:func:`recorded_signals`, the columns of the CSV
+  ``tcpa-fmi run`` writes; the loop FMU's outputs) and the loop FMU's inputs;
+- the scenario's events as (communication point k, component, value), grouped
+  and ordered as the master applies them; time is ``start_time + k h``.
 
-``--input component.variable`` (``inputs``) makes a component input an input
-of the loop FMU: its connection, if any, is removed.  Components that only
-produced what the inputs now bring in are left out, with their connections,
-recorded signals and events:
+``--input component.variable`` (``inputs``, loop FMU only) makes a component
+input an input of the loop FMU: its connection, if any, is removed.
+Components that only produced what the inputs now bring in are left out, with
+their connections, recorded signals and events:
 
 1. a component whose connections out all end at replaced inputs
    (``--input controller.r`` drops the Reference of a closed loop,
@@ -115,15 +117,18 @@ class PlanEvent:
 
 @dataclass(frozen=True)
 class LoopPlan:
-    """Everything the loop FMU needs to run one case (see the module docstring)."""
+    """Everything the master or the loop FMU needs to run one case (see the module docstring)."""
 
     scenario: str
     case: str
+    start_time: float
+    """t0 [s]: communication point k is at t0 + k step_size."""
     step_size: float
     stop_time: float
     components: tuple[PlanComponent, ...]
     n_slots: int
     outputs: tuple[LoopVariable, ...]
+    """The recorded signals, in the order of the result's columns (the loop FMU's outputs)."""
     inputs: tuple[LoopVariable, ...]
     events: tuple[PlanEvent, ...]
     dropped: tuple[str, ...]
@@ -191,28 +196,71 @@ def dropped_components(scenario: Scenario, inputs: Sequence[str]) -> list[str]:
 
 
 def _depends_on_inputs(var: Any, dependencies: dict[str, Any]) -> bool:
-    """The master's rule: an output with no direct input dependency is read before the flow."""
+    """An output with no direct input dependency is read before the flow; anything else after its inputs."""
     deps = dependencies.get(var.name)
     return var.causality != "output" or deps is None or len(deps) > 0
 
 
-def make_plan(scenario: Scenario, case: Case, order: Sequence[str], columns: Sequence[str],
-              start_values: dict[str, dict[str, Any]], descriptions: dict[str, Any],
-              inputs: Sequence[str] = ()) -> LoopPlan:
-    """The loop plan of one case.
+def _tables(descriptions: dict[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """Component -> {variable name -> FMPy variable}, component -> {output name -> its dependencies}."""
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+    dependencies = {name: {u.variable.name: u.dependencies for u in md.outputs} for name, md in descriptions.items()}
+    return variables, dependencies
+
+
+def signal_flow_order(scenario: Scenario, descriptions: dict[str, Any]) -> list[str]:
+    """The components in a topological order of the feedthrough connections.
+
+    A comes before B when B reads an output of A that depends directly on A's inputs.
+
+    Raises
+    ------
+    ScenarioError
+        If feedthrough connections form a cycle (an algebraic loop).
+    """
+    variables, dependencies = _tables(descriptions)
+    names = list(scenario.components)
+    before: dict[str, set[str]] = {n: set() for n in names}
+    for source, target in scenario.connections:
+        (src, variable), dst = _split(source), _split(target)[0]
+        if src != dst and _depends_on_inputs(variables[src][variable], dependencies[src]):
+            before[dst].add(src)
+    order: list[str] = []
+    while len(order) < len(names):
+        ready = [n for n in names if n not in order and before[n] <= set(order)]
+        if not ready:
+            raise ScenarioError(scenario.path, "connections", [n for n in names if n not in order],
+                                "algebraic loop: these components feed each other through direct feedthrough")
+        order.extend(ready)
+    return order
+
+
+def recorded_signals(scenario: Scenario, descriptions: dict[str, Any]) -> list[str]:
+    """The Real signals a run records, each once: connected sources, ``record``, metrics, figure panels."""
+    variables, _ = _tables(descriptions)
+    signals = [src for src, _ in scenario.connections] + list(scenario.record)
+    signals += [sig for m in scenario.metrics for sig in (m.output, m.reference)]
+    signals += [sig for f in scenario.figures for p in f.panels for sig in p.signals]
+    unique: list[str] = []
+    for sig in signals:
+        component, variable = _split(sig)
+        if TYPE_CODES.get(variables[component][variable].type) == "R" and sig not in unique:
+            unique.append(sig)
+    return unique
+
+
+def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, Any]],
+              descriptions: dict[str, Any], inputs: Sequence[str] = ()) -> LoopPlan:
+    """The plan of one case.
 
     Parameters
     ----------
     scenario : Scenario
     case : Case
-    order : sequence of str
-        The master's signal-flow order of the components (:attr:`Master.order`).
-    columns : sequence of str
-        The master's recorded Real signals (:attr:`Master.columns`).
     start_values : dict
         Component -> {variable -> value} (:meth:`Master.start_values` of the case).
     descriptions : dict
-        Component -> FMPy ``ModelDescription`` of the FMU embedded for it.
+        Component -> FMPy ``ModelDescription`` of its FMU.
     inputs : sequence of str
         ``component.variable`` inputs of components that become inputs of the loop FMU.
 
@@ -223,8 +271,8 @@ def make_plan(scenario: Scenario, case: Case, order: Sequence[str], columns: Seq
     ScenarioError
         If an event sets a variable that an input replaces.
     """
-    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
-    dependencies = {name: {u.variable.name: u.dependencies for u in md.outputs} for name, md in descriptions.items()}
+    variables, dependencies = _tables(descriptions)
+    order, columns = signal_flow_order(scenario, descriptions), recorded_signals(scenario, descriptions)
     inputs = check_inputs(scenario, variables, inputs)
     dropped = dropped_components(scenario, inputs)
     for signal in inputs:
@@ -297,12 +345,13 @@ def make_plan(scenario: Scenario, case: Case, order: Sequence[str], columns: Seq
     if dropped:
         logger.info("%s: left out %s (outputs only feed --input %s)", scenario.id, ", ".join(dropped),
                     ", ".join(inputs))
-    return LoopPlan(scenario.id, case.name, scenario.step_size, scenario.stop_time, tuple(components),
+    return LoopPlan(scenario.id, case.name, scenario.start_time, scenario.step_size, scenario.stop_time,
+                    tuple(components),
                     len(slot) + len(inputs), outputs, loop_inputs, events, tuple(dropped), dropped_events)
 
 
 def _setting(var: Any, value: Any) -> Setting:
-    """A start or event value, converted as the master's ``_set_values`` converts it."""
+    """A start or event value, converted to the type the setter takes (float, int, bool, str)."""
     code = TYPE_CODES.get(var.type)
     if code is None:
         raise ValueError(f"variable {var.name} has type {var.type}, which the loop FMU cannot set")
@@ -316,13 +365,18 @@ def _describe(scenario: Scenario, signal: str, variables: dict[str, dict[str, An
     return f"{component} ({scenario.components[component].fmu}): {text}"
 
 
+def event_point(scenario: Scenario, time: float) -> int:
+    """The communication point k at which a value set at ``time`` [s] takes effect: the first with t_k >= time."""
+    return math.ceil((time - scenario.start_time) / scenario.step_size - 1e-9)
+
+
 def _events(scenario: Scenario, kept: list[str], variables: dict[str, dict[str, Any]]):
-    """Events as the master applies them: per point k = ceil(t / h - 1e-9), values of one point merged
+    """Events as the master applies them: per point k (:func:`event_point`), values of one point merged
     (a later event wins), then per component in order of first appearance, one call per value."""
     merged: dict[int, dict[str, Any]] = {}
     times: dict[int, float] = {}
     for event in scenario.events:
-        k = math.ceil(event.time / scenario.step_size - 1e-9)
+        k = event_point(scenario, event.time)
         merged.setdefault(k, {}).update(event.values)
         times.setdefault(k, event.time)
     events, dropped = [], []

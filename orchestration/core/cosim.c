@@ -1,0 +1,80 @@
+/* The co-simulation core (see cosim.h). */
+#include "cosim.h"
+
+#define FAILED(status) ((status) > 1)
+
+static int fail(CosimFailure *failure, size_t component, int call, long long k, int status) {
+    failure->component = component;
+    failure->call = call;
+    failure->k = k;
+    failure->status = status;
+    return status;
+}
+
+double cosim_time(const CosimPlan *plan, long long k) { return plan->start_time + (double)k * plan->step; }
+
+int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    int worst = 0, status;
+    size_t i, j;
+    for (i = 0; i < plan->n_components; i++) {
+        const CosimComponent *c = &plan->components[i];
+        if (c->n_inputs) {
+            for (j = 0; j < c->n_inputs; j++) c->input[j] = plan->slots[c->input_slot[j]];
+            status = c->set_real(c->instance, c->input_vr, c->n_inputs, c->input);
+            if (FAILED(status)) return fail(failure, i, COSIM_SET_REAL, k, status);
+            if (status > worst) worst = status;
+        }
+        if (c->n_feedthrough) {
+            status = c->get_real(c->instance, c->feedthrough_vr, c->n_feedthrough, plan->slots + c->feedthrough_slot);
+            if (FAILED(status)) return fail(failure, i, COSIM_GET_REAL, k, status);
+            if (status > worst) worst = status;
+        }
+    }
+    return worst;
+}
+
+int cosim_point(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    int worst = 0, status;
+    size_t i;
+    for (i = 0; i < plan->n_components; i++) {
+        const CosimComponent *c = &plan->components[i];
+        if (!c->n_state) continue;
+        status = c->get_real(c->instance, c->state_vr, c->n_state, plan->slots + c->state_slot);
+        if (FAILED(status)) return fail(failure, i, COSIM_GET_REAL, k, status);
+        if (status > worst) worst = status;
+    }
+    status = cosim_flow(plan, k, failure);
+    return status > worst ? status : worst;
+}
+
+int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    const double t = cosim_time(plan, k);
+    int worst = 0, status;
+    size_t i;
+    for (i = 0; i < plan->n_components; i++) {
+        const CosimComponent *c = &plan->components[i];
+        status = c->do_step(c->instance, t, plan->step, 1);
+        if (FAILED(status)) return fail(failure, i, COSIM_DO_STEP, k, status);
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
+
+int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps, const size_t record[],
+              size_t width, double rows[], CosimFailure *failure) {
+    int worst = 0, status;
+    long long k;
+    size_t j;
+    for (k = k_begin; k < k_end; k++) {
+        double *row = rows + (size_t)k * width;
+        status = cosim_point(plan, k, failure);
+        if (FAILED(status)) return status;
+        if (status > worst) worst = status;
+        for (j = 0; j < width; j++) row[j] = plan->slots[record[j]];
+        if (k == n_steps) break;
+        status = cosim_step(plan, k, failure);
+        if (FAILED(status)) return status;
+        if (status > worst) worst = status;
+    }
+    return worst;
+}
