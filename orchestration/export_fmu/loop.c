@@ -955,6 +955,9 @@ int model_advance(Instance *inst, double t, double h) {
     return 0;
 }
 
+/* No sample period of its own: a step h is checked against the scenario's step by model_advance. */
+double model_sample_period(Instance *inst) { (void)inst; return 0.0; }
+
 /* Co-simulation only (MODEL_CS_ONLY): no states, no events. */
 TCPA_NO_CONTINUOUS_STATES
 double model_event(Instance *inst) { (void)inst; return INFINITY; }

@@ -158,6 +158,14 @@ class BoundPlan:
 
 def python_segment(bound: BoundPlan, k_begin: int, k_end: int, n_steps: int, rows: np.ndarray) -> LoopFailure | None:
     """Communication points ``k_begin .. k_end - 1`` in Python: ``cosim_run`` of cosim.c, call for call."""
+    flat: list[float] = []
+    failure = _python_points(bound, k_begin, k_end, n_steps, flat.append)
+    if failure is None and bound.width:
+        rows[k_begin:k_begin + len(flat) // bound.width] = np.array(flat).reshape(-1, bound.width)
+    return failure
+
+
+def _python_points(bound: BoundPlan, k_begin: int, k_end: int, n_steps: int, append) -> LoopFailure | None:
     plan = bound.plan
     t0, h = plan.start_time, plan.step_size
     slots, record = bound.slots, list(bound.record)
@@ -182,7 +190,8 @@ def python_segment(bound: BoundPlan, k_begin: int, k_end: int, n_steps: int, row
                 status = get_real(c, ft_vrs, n_ft, ft_values)
                 if status > 1:
                     return LoopFailure(i, "fmi2GetReal", k, status)
-        rows[k] = [slots[j] for j in record]
+        for j in record:
+            append(slots[j])
         if k == n_steps:
             break
         t = t0 + k * h

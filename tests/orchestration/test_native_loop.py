@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.errors import SimulationError
+from orchestration.errors import ScenarioError, SimulationError
 from orchestration.master import Master
-from orchestration.scenario import Event, Scenario, available_scenarios, load_scenario
+from orchestration.scenario import Event, Scenario, available_scenarios, load_scenario, parse_scenario
 
 STOP_TIME = 2.0
 EVENT_TIME = 1.0
@@ -154,3 +154,34 @@ def test_loop_library_is_built_once_per_source_into_the_cache(tmp_path, monkeypa
     edited = tmp_path / "cosim.c"
     edited.write_text(build.SOURCE.read_text() + "\n/* edited */\n")
     assert build.library_name(edited) != build.library_name()  # a changed source gets its own library
+
+
+@pytest.mark.parametrize("start, stop, step, field", [
+    (2.0, 2.0, 0.001, "start_time"), (float("nan"), 2.0, 0.001, "start_time"), (1.5, 2.0, 0.6, "step_size")],
+    ids=["start-not-before-stop", "start-nan", "step-longer-than-run"])
+def test_start_time_is_validated_naming_the_field(start, stop, step, field):
+    data = {"id": "t0", "start_time": start, "stop_time": stop, "step_size": step,
+            "components": {"plant": {"fmu": "TcpaPlant"}}}
+    with pytest.raises(ScenarioError, match=rf"t0.toml: {field} = "):
+        parse_scenario(Path("t0.toml"), data)
+
+
+@pytest.mark.parametrize("loop", ["python", "native"])
+def test_a_run_starts_at_start_time_and_counts_its_points_from_it(loop, flavor_dirs):
+    """t_k = t0 + k h: the time column, setupExperiment's start time (the Reference steps at its absolute
+    start_time) and the event point all count from t0."""
+    t0, h = 0.5, 0.001
+    scenario = dataclasses.replace(shortened(load_scenario("ch3_3_dob")), start_time=t0)
+    step_at = scenario.components["reference"].parameters["start_time"] + 0.5  # 0.75 s: after t0
+    components = dict(scenario.components)
+    components["reference"] = dataclasses.replace(
+        components["reference"], parameters={**components["reference"].parameters, "start_time": step_at})
+    scenario = dataclasses.replace(scenario, components=components)
+    with Master(scenario, flavor_dirs["native"], loop=loop) as master:
+        result = master.run_case(scenario.cases()[-1], STOP_TIME)
+    k = np.arange(round((STOP_TIME - t0) / h) + 1)
+    assert np.array_equal(result["time"], t0 + k * h)
+    r = result["reference.r"]
+    first = int(np.argmax(r != r[0]))
+    assert result["time"][first] == pytest.approx(step_at, abs=h)
+    assert result["time"][first - 1] < step_at
