@@ -50,7 +50,7 @@ logger = logging.getLogger(__name__)
 
 TYPE_CODES = {"Real": "R", "Float64": "R", "Integer": "I", "Int32": "I", "Enumeration": "I", "Boolean": "B",
               "String": "S"}
-"""Code in loop.cfg of each FMI 2.0 / FMI 3.0 variable type the components use."""
+"""Code (in :class:`Setting` and loop.cfg) of each FMI 2.0 / FMI 3.0 variable type the components use."""
 
 
 class ExportOptionError(ScenarioError):
@@ -66,7 +66,7 @@ class Setting:
 
     variable: str
     type: str
-    """loop.cfg type code: R, I, B or S."""
+    """Type code: R, I, B or S (:data:`TYPE_CODES`)."""
     vr: int
     value: Any
 
@@ -94,7 +94,7 @@ class PlanComponent:
 
 @dataclass(frozen=True)
 class LoopVariable:
-    """An output or input of the loop FMU, named ``component.variable``."""
+    """A recorded signal (an output of the loop FMU) or an input of the loop FMU, named ``component.variable``."""
 
     name: str
     slot: int

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from orchestration.errors import ScenarioError, SimulationError, plain
-from orchestration.scenario import parse_scenario
 from orchestration.libcosim_check import _override
+from orchestration.scenario import parse_scenario
 from tcpa_fmi.design.imc import design_imc
 from tcpa_fmi.design.pole_placement import OpenLoopModel, reference_model
 from tcpa_fmi.errors import ParameterError

@@ -208,6 +208,26 @@ def test_steps_off_the_scenario_grid_are_refused_with_a_message(loop_fmus):
     assert any("currentCommunicationPoint = 0.5 s, but the loop is at 0 s" in m for m in messages)
 
 
+def test_loop_fmu_is_co_simulation_only_and_refuses_the_fmu_state(loop_fmus):
+    """The runtime's switches of the loop FMU: MODEL_CS_ONLY refuses model exchange, MODEL_HAS_INSTANCE_HOOKS the
+    FMU state (its component instances cannot be copied as bytes), each with a message."""
+    from fmpy.fmi2 import FMU2Model
+
+    path = loop_fmus["ch3_2_step", 2]
+    md = read_model_description(str(path))
+    unzipped = extract(str(path))
+    messages = []
+    model = FMU2Model(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier)
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        model.instantiate(loggingOn=True)
+    fmu = instantiate_fmu(unzipped, md, fmi_type="CoSimulation",
+                          logger=lambda *args: messages.append(args[-1].decode()))
+    with pytest.raises(FMICallException):
+        fmu.getFMUstate()
+    fmu.freeInstance()
+    assert any("the FMU state is not supported (canGetAndSetFMUstate=false)" in m for m in messages)
+
+
 # ---- --input ---------------------------------------------------------------------------------------------
 
 
