@@ -11,9 +11,9 @@ static int fail(CosimFailure *failure, size_t component, int call, long long k, 
     return status;
 }
 
-double cosim_time(const CosimPlan *plan, long long k) { return plan->start_time + (double)k * plan->step; }
+static double time_of(const CosimPlan *plan, long long k) { return plan->start_time + (double)k * plan->step; }
 
-int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
+static int flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
     int worst = 0, status;
     size_t i, j;
     for (i = 0; i < plan->n_components; i++) {
@@ -33,7 +33,7 @@ int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
     return worst;
 }
 
-int cosim_point(const CosimPlan *plan, long long k, CosimFailure *failure) {
+static int point(const CosimPlan *plan, long long k, CosimFailure *failure) {
     int worst = 0, status;
     size_t i;
     for (i = 0; i < plan->n_components; i++) {
@@ -43,12 +43,12 @@ int cosim_point(const CosimPlan *plan, long long k, CosimFailure *failure) {
         if (FAILED(status)) return fail(failure, i, COSIM_GET_REAL, k, status);
         if (status > worst) worst = status;
     }
-    status = cosim_flow(plan, k, failure);
+    status = flow(plan, k, failure);
     return status > worst ? status : worst;
 }
 
-int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) {
-    const double t = cosim_time(plan, k);
+static int step(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    const double t = time_of(plan, k);
     int worst = 0, status;
     size_t i;
     for (i = 0; i < plan->n_components; i++) {
@@ -60,6 +60,12 @@ int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) {
     return worst;
 }
 
+/* The public calls and the segment loop share the static functions above, which the compiler inlines. */
+double cosim_time(const CosimPlan *plan, long long k) { return time_of(plan, k); }
+int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure) { return flow(plan, k, failure); }
+int cosim_point(const CosimPlan *plan, long long k, CosimFailure *failure) { return point(plan, k, failure); }
+int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) { return step(plan, k, failure); }
+
 int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps, const size_t record[],
               size_t width, double rows[], CosimFailure *failure) {
     int worst = 0, status;
@@ -67,12 +73,12 @@ int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long lo
     size_t j;
     for (k = k_begin; k < k_end; k++) {
         double *row = rows + (size_t)k * width;
-        status = cosim_point(plan, k, failure);
+        status = point(plan, k, failure);
         if (FAILED(status)) return status;
         if (status > worst) worst = status;
         for (j = 0; j < width; j++) row[j] = plan->slots[record[j]];
         if (k == n_steps) break;
-        status = cosim_step(plan, k, failure);
+        status = step(plan, k, failure);
         if (FAILED(status)) return status;
         if (status > worst) worst = status;
     }
