@@ -17,7 +17,7 @@ target at the same communication point as in the Gauss-Seidel
 :class:`~orchestration.master.Master`, but an output with direct feedthrough
 (a controller's ``v`` from ``r`` and ``y``) is read after the step, i.e. it
 was computed from the inputs of one step earlier: each feedthrough connection
-adds one step h of delay (see ``tests/orchestration/test_second_engine.py``
+adds one step h of delay (see ``tests/orchestration/test_libcosim_check.py``
 for the band this implies).
 
 libcosim loads each FMU's shared library in this process, so the pythonfmu

@@ -4,7 +4,7 @@ The loop FMU is one more model on the runtime's hooks (``fmus/runtime/runtime.h`
 its sources are the runtime of its FMI version, the co-simulation core
 (``orchestration/core/cosim.c``), ``loop.c`` and the variable table generated
 for the plan's outputs and inputs by the generator of the native FMUs
-(:func:`tcpa_fmi.fmu.native.interface_header` / ``interface_source``), with
+(:func:`tcpa_fmi.fmu.fmi2.interface_header` / ``interface_source``), with
 ``MODEL_CS_ONLY`` and ``MODEL_HAS_INSTANCE_HOOKS``.  :func:`stage_sources`
 writes them into a folder (the FMU's ``sources/``); :func:`loop_libraries`
 compiles them with the native FMUs' toolchain (``zig cc`` from the ``ziglang``
@@ -37,7 +37,7 @@ from typing import Sequence
 
 from orchestration.native_loop.build import user_cache, writable
 from orchestration.plan import LoopPlan
-from tcpa_fmi.fmu import native
+from tcpa_fmi.fmu import fmi2
 from tcpa_fmi.fmu.native_build import (FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS, RUNTIME_SOURCES,
                                        CompilerError, Platform, fmi2_headers_dir, zig_executable)
 from tcpa_fmi.fmu.variables import Variable
@@ -81,7 +81,7 @@ def interface(plan: LoopPlan, identifier: str, token: str) -> LoopInterface:
 
 def interface_header(table: LoopInterface) -> str:
     """``model_interface.h``: the generator's text with the runtime switches of the loop FMU."""
-    text = native.interface_header(table)
+    text = fmi2.interface_header(table)
     end = text.rindex("#endif")
     return text[:end] + "".join(f"#define {switch}\n" for switch in SWITCHES) + "\n" + text[end:]
 
@@ -104,7 +104,7 @@ def stage_sources(table: LoopInterface, fmi_version: int, dest: Path) -> list[Pa
     for path in copies:
         shutil.copy2(path, dest / path.name)
     (dest / "model_interface.h").write_text(interface_header(table), encoding="utf-8")
-    (dest / "model_interface.c").write_text(native.interface_source(table), encoding="utf-8")
+    (dest / "model_interface.c").write_text(fmi2.interface_source(table), encoding="utf-8")
     return sorted(dest.iterdir())
 
 

@@ -1,7 +1,7 @@
 """The variable tables of the FMUs of ``fmus/``: one TOML file per FMU, ``<Name>.toml``, plain data.
 
 :func:`load` turns a table into an :class:`~tcpa_fmi.fmu.variables.FmuInterface`.
-The pythonfmu slave, the native C generator (:mod:`tcpa_fmi.fmu.native`), the
+The pythonfmu slave, the native C generator (:mod:`tcpa_fmi.fmu.fmi2`), the
 model descriptions and the tests all read it from here; nothing here imports
 pythonfmu or a slave file.
 

@@ -67,7 +67,7 @@ from orchestration.scenario import Scenario, load_scenario
 from tcpa_fmi.fmu.build import flavor_dir
 
 pytest.importorskip("libcosimpy")
-from orchestration.second_engine import run_with_libcosim  # noqa: E402
+from orchestration.libcosim_check import run_with_libcosim  # noqa: E402
 
 logger = logging.getLogger(__name__)
 
