@@ -6,13 +6,13 @@ import argparse
 import logging
 import sys
 
-from orchestration.cli import build, export_fmu, export_ssp, identify, listing, reproduce, run, sweep, validate
+from orchestration.cli import build, design, export_fmu, export_ssp, identify, listing, reproduce, run, sweep, validate
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 from tcpa_fmi.errors import ParameterError, PresetError
 from tcpa_fmi.identification.data import IdentificationDataError
 from tcpa_fmi.identification.n4sid import IdentificationError
 
-SUBCOMMANDS = (build, listing, run, reproduce, identify, validate, export_ssp, export_fmu, sweep)
+SUBCOMMANDS = (build, listing, run, reproduce, identify, validate, export_ssp, export_fmu, sweep, design)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 

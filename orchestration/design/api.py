@@ -1,0 +1,280 @@
+"""``design(...)``: plant -> method's design -> (tuning) -> verification -> outputs."""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from orchestration.design.methods import FMU_OF, TUNED, ControllerDesign, Targets, design_controller
+from orchestration.design.outputs import plain_json, preset_text, write_atomic
+from orchestration.design.plant import load_plant
+from orchestration.design.verification import Verification, default_amplitudes, stop_time_for, verify
+from tcpa_fmi.presets import preset_sources
+
+logger = logging.getLogger(__name__)
+
+
+class InfeasibleTargetError(RuntimeError):
+    """A target the design (and the tuner, if asked) cannot meet; nothing is written.
+
+    Attributes
+    ----------
+    failed : list of TargetCheck
+        The targets not met, with the best value reached.
+    """
+
+    def __init__(self, failed, result: "DesignResult"):
+        self.failed, self.result = list(failed), result
+        text = "; ".join(f"target {c.name} <= {c.target:g} not met: best reached {c.measured:.4g}" for c in failed)
+        super().__init__(text)
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """What :func:`design` returns.
+
+    Attributes
+    ----------
+    design : ControllerDesign
+        The final design (tuned if ``tune``).
+    verification : Verification
+        Its margins, per-amplitude figures of merit and target checks.
+    amplitudes : tuple of float
+        Step heights [%] verified.
+    initial : ControllerDesign
+        The method's design before tuning.
+    initial_verification : Verification
+    tuning : dict, optional
+        Tuner report (evaluations, evaluations/s, optimizer message, robust statistics).
+    """
+
+    design: ControllerDesign
+    verification: Verification
+    amplitudes: tuple[float, ...]
+    initial: ControllerDesign
+    initial_verification: Verification
+    tuning: dict[str, Any] | None = None
+
+    @property
+    def gains(self) -> dict[str, Any]:
+        """The designed parameters of the controller table."""
+        return dict(self.design.params)
+
+    def as_dict(self) -> dict[str, Any]:
+        out = {"kind": self.design.kind, "fmu": self.design.fmu, "plant": self.design.plant.source,
+               "method": self.design.method, "details": self.design.details, "parameters": self.design.params,
+               "targets": self.design.targets.given(), "amplitudes": list(self.amplitudes),
+               "verification": self.verification.as_dict()}
+        if self.tuning is not None:
+            out["tuning"] = self.tuning
+            out["before_tuning"] = {"parameters": self.initial.params,
+                                    "verification": self.initial_verification.as_dict()}
+        return plain_json(out)
+
+
+def design(plant: str | Path, controller: str, targets: Targets | None = None,
+           amplitudes: tuple[float, ...] | None = None, fmu_dir: Path | None = None, tune: bool = False,
+           robust: tuple[str, ...] = (), samples: int = 16, percentile: float | None = None,
+           scheduler: str | None = None, workers: int | None = None, seed: int = 1,
+           best_effort: bool = False, bench: bool = True, on_progress=None) -> DesignResult:
+    """Design, optionally tune, and verify a controller for ``plant``.
+
+    Parameters
+    ----------
+    plant : str or Path
+        Preset name or ``.toml`` written by ``tcpa-fmi identify`` (``[plant]``; ``[pid2dof]`` for pid2dof).
+    controller : {"pi", "pi-aw", "dob", "imc", "pid2dof"}
+    targets : Targets, optional
+        Targets (:class:`~orchestration.design.methods.Targets`).
+    amplitudes : tuple of float, optional
+        Step heights [%] (default: :func:`~orchestration.design.verification.default_amplitudes`).
+    fmu_dir : Path, optional
+        Native FMUs (default: ``fmus/build``).
+    tune : bool
+        Minimise the summed ITAE on the FMU co-simulation under the constraints
+        (:mod:`~orchestration.design.tuning`).
+    robust : tuple of str
+        ``plant.a0=pct:20``-style distributions (as ``tcpa-fmi sweep --vary``): tune the worst case
+        (or ``percentile``) over ``samples`` plants, evaluated on Dask (``scheduler`` or a LocalCluster
+        of ``workers``), and report the pass rates over a fresh draw.
+    best_effort : bool
+        Return a design that misses targets (marked failed) instead of raising.
+    bench : bool
+        Also verify on the virtual bench when the plant is a thesis preset.
+    on_progress : callable, optional
+        Called with (evaluations, best ITAE) during tuning.
+
+    Returns
+    -------
+    DesignResult
+        Gains, margins and the verification table.
+
+    Raises
+    ------
+    PresetError, ParameterError
+        Unusable plant or malformed targets (the CLI exits 2).
+    InfeasibleTargetError
+        A target is not met and ``best_effort`` is false (the CLI exits 1).
+    """
+    from orchestration.cli.paths import FMU_BUILD
+
+    targets = targets or Targets()
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else FMU_BUILD
+    model = load_plant(plant, controller)
+    first = design_controller(controller, model, targets, amplitudes or (1.0, 2.0, 3.0, 4.0, 5.0, 6.0))
+    amplitudes = tuple(amplitudes) if amplitudes else default_amplitudes(first)
+    if amplitudes != (1.0, 2.0, 3.0, 4.0, 5.0, 6.0) and controller == "imc" and targets.lam is None \
+            and targets.rise_time is None:
+        first = design_controller(controller, model, targets, amplitudes)
+    initial_verification = verify(first, amplitudes, fmu_dir, bench=bench)
+    final, verification, tuning = first, initial_verification, None
+    if tune:
+        from orchestration.design.tuning import tune_design
+
+        max_ks = targets.max_ks if targets.max_ks is not None else 2.0 * initial_verification.margins.max_ks
+        max_ms = targets.max_ms if targets.max_ms is not None else 2.0
+        tuned_targets = replace(targets, max_ks=max_ks, max_ms=max_ms)
+        first = replace(first, targets=tuned_targets)
+        initial_verification = replace(initial_verification,
+                                       checks=verify_checks(first, initial_verification))
+        final, tuning = tune_design(first, amplitudes, fmu_dir, stop_time_for(targets), robust=robust,
+                                    samples=samples, percentile=percentile, scheduler=scheduler, workers=workers,
+                                    seed=seed, on_progress=on_progress)
+        verification = verify(final, amplitudes, fmu_dir, bench=bench)
+    result = DesignResult(final, verification, amplitudes, first, initial_verification, tuning)
+    if verification.failed and not best_effort:
+        raise InfeasibleTargetError(verification.failed, result)
+    return result
+
+
+def verify_checks(design: ControllerDesign, verification: Verification):
+    """The target checks of ``verification`` redone for ``design``'s targets."""
+    from orchestration.design.verification import check_targets
+
+    return check_targets(design.targets, verification.margins, verification.rows)
+
+
+DESIGNED = {"pi": ("Kp", "Ki", "anti_windup"), "pi-aw": ("Kp", "Ki", "anti_windup"),
+            "dob": ("a", "b", "Tc", "Kp", "Ki", "observer"), "imc": ("lambda", "a0", "a1", "a2", "b0"),
+            "pid2dof": ("b0", "a1", "a0", "p1_re", "p1_im", "p2_re", "p2_im", "p3_re", "p3_im", "Ts_r", "Tf")}
+"""Parameters the method sets, per kind (the others come from the thesis preset)."""
+
+
+def _sources(result: DesignResult) -> dict[str, str]:
+    d = result.design
+    _, table, preset = FMU_OF[d.kind]
+    thesis = preset_sources(preset, table)
+    tuned = "; then tuned by --tune (summed ITAE minimised on the FMU co-simulation)" if result.tuning else ""
+    def source(key: str) -> str:
+        if key in ("anti_windup", "observer"):
+            return f"tcpa-fmi design --controller {d.kind}"
+        if key in DESIGNED[d.kind]:
+            return f"tcpa-fmi design: see [design].method{tuned if key in TUNED[d.kind] else ''}"
+        return f"as preset {preset} [{table}]: {thesis.get(key, '')}"
+
+    return {key: source(key) for key in d.params}
+
+
+def design_table(result: DesignResult, command: str) -> dict[str, Any]:
+    """The ``[design]`` table of the written preset."""
+    d = result.design
+    table: dict[str, Any] = {"kind": d.kind, "fmu": d.fmu, "method": d.method, "command": command,
+                             "plant_source": d.plant.source, "plant_table": d.plant.table,
+                             "tuned": result.tuning is not None,
+                             "itae_sum": result.verification.itae}
+    failed = [c.name for c in result.verification.failed]
+    if failed:
+        table["failed"] = failed
+    targets = d.targets.given()
+    if "poles" in targets:
+        targets["poles_re"] = [p[0] for p in targets["poles"]]
+        targets["poles_im"] = [p[1] for p in targets["poles"]]
+        del targets["poles"]
+    if targets:
+        table["targets"] = targets
+    table["plant"] = dict(d.plant.values)
+    return table
+
+
+def markdown(result: DesignResult, command: str) -> str:
+    """``design.md``: method, margins, the verification table, targets, before/after tuning."""
+    d, v = result.design, result.verification
+    m = v.margins
+    lines = [f"# Design: {d.kind} ({d.fmu}) for {d.plant.source}", "", f"`{command}`", "", f"Method: {d.method}.", "",
+             "## Parameters", "", "| parameter | value |", "|---|---|"]
+    lines += [f"| {k} | {_fmt(val)} |" for k, val in d.params.items()]
+    lines += ["", "## Margins of the sampled loop", "", "| key | value |", "|---|---|"]
+    lines += [f"| {k} | {_fmt(val)} |" for k, val in m.as_dict().items() if k != "closed_loop_poles"]
+    lines += [f"| closed_loop_poles | {', '.join(f'{p[0]:.4g}{p[1]:+.4g}j' for p in m.closed_loop_poles)} |"]
+    lines += ["", "## Step responses (FMU co-simulation, native loop)", ""] + table_lines(v.rows)
+    if v.bench_rows is not None:
+        lines += ["", f"## On the virtual bench ({v.bench})", ""] + table_lines(v.bench_rows)
+    lines += ["", "## Targets", "", "| target | bound | measured | |", "|---|---|---|---|"]
+    lines += [f"| {c.name} | {_fmt(c.target)} | {_fmt(c.measured)} | {'pass' if c.passed else 'FAIL'} |"
+              for c in v.checks]
+    if result.tuning is not None:
+        t = result.tuning
+        lines += ["", "## Tuning", "", f"{t['evaluations']} evaluations in {t['seconds']:.1f} s "
+                  f"({t['evaluations_per_s']:.2f}/s), {t['message']}.", "",
+                  "| | ITAE sum [% s^2] | max overshoot [%] | Ms | max KS |", "|---|---|---|---|---|",
+                  _summary("before", result.initial_verification), _summary("after", v)]
+        if "robust" in t:
+            lines += ["", "Robust validation pass rates: " +
+                      ", ".join(f"{k} {100 * val:.0f} %" for k, val in t["robust"]["pass_rates"].items())]
+    lines += ["", "Figures: bode.png, sensitivity.png, steps.png."]
+    return "\n".join(lines) + "\n"
+
+
+def _summary(label: str, v: Verification) -> str:
+    over = max(r["overshoot_pct"] for r in v.rows)
+    return f"| {label} | {v.itae:.4g} | {over:.3g} | {v.margins.ms:.3f} | {v.margins.max_ks:.4g} |"
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+COLUMNS = ("amplitude", "overshoot_pct", "rise_time_s", "settling_time_2pct_s", "steady_state_error",
+           "saturation_time_s", "itae")
+
+
+def table_lines(rows: list[dict[str, float]]) -> list[str]:
+    """Markdown table of the per-amplitude figures of merit."""
+    out = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    out += ["| " + " | ".join(f"{r[c]:.4g}" for c in COLUMNS) + " |" for r in rows]
+    return out
+
+
+def write_design(result: DesignResult, out: Path | None, report_dir: Path | None, command: str,
+                 fmu_dir: Path | None = None) -> list[Path]:
+    """Write the preset (``out``) and, with ``report_dir``, ``design.json``, ``design.md`` and the figures.
+
+    Everything is prepared before the first file is written, and each file is written atomically.
+    """
+    d = result.design
+    header = (f"Controller {d.kind} ({d.fmu}) designed by tcpa-fmi for the plant {d.plant.source}.\n"
+              f"{command}\nUse: tcpa-fmi run SCENARIO --preset controller=THIS_FILE (or build/sweep/export-fmu).")
+    text = preset_text(d.table, d.params, _sources(result), design_table(result, command), header)
+    written = []
+    report = None
+    if report_dir is not None:
+        report = (json.dumps(result.as_dict(), indent=2) + "\n", markdown(result, command))
+    if out is not None:
+        written.append(write_atomic(Path(out), text))
+    if report is not None:
+        from orchestration.cli.paths import FMU_BUILD
+        from orchestration.design.figures import design_figures
+        from orchestration.design.simulation import StepEvaluator
+
+        report_dir = Path(report_dir)
+        written.append(write_atomic(report_dir / "design.json", report[0]))
+        written.append(write_atomic(report_dir / "design.md", report[1]))
+        with StepEvaluator(d, result.amplitudes, Path(fmu_dir or FMU_BUILD), stop_time_for(d.targets)) as ev:
+            responses = ev.responses(d.params)
+        written += design_figures(d, result.verification, responses, report_dir)
+    return written
