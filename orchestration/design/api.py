@@ -79,7 +79,8 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
            amplitudes: tuple[float, ...] | None = None, fmu_dir: Path | None = None, tune: bool = False,
            robust: tuple[str, ...] = (), samples: int = 16, percentile: float | None = None,
            scheduler: str | None = None, workers: int | None = None, seed: int = 1,
-           best_effort: bool = False, bench: bool = True, on_progress=None) -> DesignResult:
+           best_effort: bool = False, bench: bool = True, on_progress=None,
+           max_evaluations: int | None = None) -> DesignResult:
     """Design, optionally tune, and verify a controller for ``plant``.
 
     Parameters
@@ -106,6 +107,8 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
         Also verify on the virtual bench when the plant is a thesis preset.
     on_progress : callable, optional
         Called with (evaluations, best ITAE) during tuning.
+    max_evaluations : int, optional
+        The tuner's budget (default :data:`~orchestration.design.tuning.MAX_EVALUATIONS`).
 
     Returns
     -------
@@ -142,7 +145,8 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
                                        checks=verify_checks(first, initial_verification))
         final, tuning = tune_design(first, amplitudes, fmu_dir, stop_time_for(targets), robust=robust,
                                     samples=samples, percentile=percentile, scheduler=scheduler, workers=workers,
-                                    seed=seed, on_progress=on_progress)
+                                    seed=seed, on_progress=on_progress,
+                                    max_evaluations=max_evaluations)
         verification = verify(final, amplitudes, fmu_dir, bench=bench)
     result = DesignResult(final, verification, amplitudes, first, initial_verification, tuning)
     if verification.failed and not best_effort:
