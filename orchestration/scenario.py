@@ -19,7 +19,7 @@ in the spirit of FMPy's container-FMU configuration::
 
     [[events]]                  # set tunable parameters at a time
     time = 45.0
-    set = { "plant.a0" = 0.3248 }
+    set = { "plant.a0" = 0.3248 }   # or { scale = 2.32 }: 2.32 times the start value (see resolve_scaled_events)
 
     [axes.controller]           # cases: the product of all axes
     PI = { "controller.anti_windup" = false }
@@ -81,6 +81,9 @@ class Event:
 
     time: float
     values: dict[str, Any]
+    scales: dict[str, float] = field(default_factory=dict)
+    """``"component.variable" -> factor`` of the entries written ``{ scale = factor }``: their ``values``
+    are factor times the start value (:func:`resolve_scaled_events`)."""
 
 
 @dataclass(frozen=True)
@@ -317,10 +320,13 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         time = r.get("time", float)
         if not 0 <= time <= stop_time:
             raise r.error("time", time, f"must lie in [0, stop_time = {stop_time}]")
-        values = r.get("set", dict)
-        for key in values:
+        values = dict(r.get("set", dict))
+        scales = {}
+        for key, value in values.items():
             _signal(r, "set", key, components)
-        events.append(Event(time, dict(values)))
+            if isinstance(value, dict):
+                scales[key] = _scale(r.sub("set", values), key, value)
+        events.append(Event(time, values, scales))
 
     axes: dict[str, dict[str, dict[str, Any]]] = {}
     for name, entry in top.get("axes", dict, {}).items():
@@ -441,13 +447,76 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         identify = IdentifySpec(order, _signal(r, "v", r.get("v", str), components),
                                 _signal(r, "y", r.get("y", str), components))
 
-    return Scenario(
+    scenario = Scenario(
         id=scenario_id, path=path, title=top.get("title", str, scenario_id), thesis=top.get("thesis", str, ""),
         stop_time=stop_time, step_size=step_size, components=components, connections=tuple(connections),
         record=record, events=tuple(sorted(events, key=lambda e: e.time)), axes=axes,
         metrics=tuple(metrics), claims=tuple(claims), figures=tuple(figures), notes=top.get("notes", str, ""),
         fra=fra, identify=identify,
     )
+    return resolve_scaled_events(scenario) if any(e.scales for e in scenario.events) else scenario
+
+
+def _scale(reader: _Reader, key: str, value: dict) -> float:
+    if set(value) != {"scale"} or isinstance(value["scale"], bool) or not isinstance(value["scale"], (int, float)) \
+            or not math.isfinite(value["scale"]):
+        raise reader.error(key, value, "must be a number or { scale = FACTOR } (a finite factor)")
+    return float(value["scale"])
+
+
+def resolve_scaled_events(scenario: Scenario, presets: dict[str, str] | None = None,
+                          overrides: dict[str, Any] | None = None) -> Scenario:
+    """The scenario with every ``{ scale = f }`` event value set to f times the parameter's start value.
+
+    A relative event models a relative change (ch3_3_dob's cooling: a0 x 0.3248/0.1399), so it must follow
+    the plant a run actually has.  The start value is taken as the master takes it: ``overrides``
+    (``--set``), else the component's ``parameters``, else its preset (``presets`` replacing the
+    scenario's, ``--preset``): the one table of the preset that holds the variable.  A parameter that an
+    axis sets is refused (its start value differs between cases).
+
+    Raises
+    ------
+    ScenarioError
+        If the start value cannot be found or an axis sets the parameter.
+    """
+    from dataclasses import replace
+
+    from tcpa_fmi.errors import PresetError
+    from tcpa_fmi.presets import _read
+
+    chosen = {name: c.preset for name, c in scenario.components.items()}
+    chosen.update(presets or {})
+    events = []
+    for i, event in enumerate(scenario.events):
+        values = dict(event.values)
+        for key, factor in event.scales.items():
+            component, variable = key.split(".")
+            field_name = f"events[{i}].set.{key}"
+            if any(key in settings for variants in scenario.axes.values() for settings in variants.values()):
+                raise ScenarioError(scenario.path, field_name, {"scale": factor},
+                                    "a relative event needs one start value, but an axis sets this parameter")
+            if overrides and key in overrides:
+                start = overrides[key]
+            elif variable in scenario.components[component].parameters:
+                start = scenario.components[component].parameters[variable]
+            else:
+                preset = chosen.get(component)
+                try:
+                    label, data = _read(preset) if preset is not None else ("", {})
+                except PresetError as exc:
+                    raise ScenarioError(scenario.path, field_name, preset, str(exc)) from exc
+                holders = [t for t in data.values() if isinstance(t, dict) and variable in t]
+                if len(holders) != 1:
+                    raise ScenarioError(scenario.path, field_name, {"scale": factor},
+                                        f"no single start value of {variable} in preset {preset!r} "
+                                        f"({len(holders)} tables hold it)")
+                entry = holders[0][variable]
+                start = entry["value"] if isinstance(entry, dict) else entry
+            if isinstance(start, bool) or not isinstance(start, (int, float)):
+                raise ScenarioError(scenario.path, field_name, start, "the start value must be a number")
+            values[key] = float(start) * factor
+        events.append(replace(event, values=values))
+    return replace(scenario, events=tuple(events))
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

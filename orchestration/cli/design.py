@@ -112,16 +112,21 @@ def print_rows(console: Console, title: str, rows) -> None:
     console.print(table)
 
 
+def _params(params) -> str:
+    return ", ".join(f"{k} = {val:.6g}" if isinstance(val, float) else f"{k} = {val}" for k, val in params.items())
+
+
 def print_result(console: Console, result) -> None:
     d, v = result.design, result.verification
     console.print(f"[bold]{d.kind}[/bold] ({d.fmu}) for {d.plant.source}: {d.method}")
-    console.print("parameters: " + ", ".join(f"{k} = {val:.6g}" if isinstance(val, float) else f"{k} = {val}"
-                                             for k, val in d.params.items()))
+    if result.tuning is not None:
+        console.print("method's parameters: " + _params(result.initial.params))
+    console.print(("tuned parameters: " if result.tuning is not None else "parameters: ") + _params(d.params))
     for key in ("Kp", "Ki", "Kd"):
         if key in d.details:
             console.print(f"  {key} = {d.details[key]:.5g} (computed by the FMU from the poles)")
     if "poles" in d.details and d.kind != "pid2dof":
-        console.print("  closed-loop poles on the first-order model: " +
+        console.print("  closed-loop poles of these gains on the first-order model: " +
                       ", ".join(f"{p[0]:.6g}{p[1]:+.6g}j" for p in d.details["poles"]))
     m = v.margins
     console.print(f"margins: gain_margin_db {m.gain_margin_db:.4g}, phase_margin_deg {m.phase_margin_deg:.4g}, "

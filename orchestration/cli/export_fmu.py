@@ -8,7 +8,6 @@ from pathlib import Path
 from rich.console import Console
 
 from orchestration.cli.paths import FMU_BUILD
-from orchestration.scenario import load_scenario
 
 
 def register(sub) -> None:
@@ -26,13 +25,17 @@ def register(sub) -> None:
                         "whose outputs then only fed it are left out)")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD,
                    help="build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/ (default: %(default)s)")
+    from orchestration.cli.sweep import add_presets_and_sets
+
+    add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
 
 def execute(args: argparse.Namespace) -> int:
+    from orchestration.cli.sweep import scenario_of
     from orchestration.export_fmu import export_fmu
 
-    scenario = load_scenario(args.scenario)
+    scenario = scenario_of(args)
     result = export_fmu(scenario, args.case, args.fmu_dir, args.output, fmi_version=int(args.fmi),
                         inputs=args.inputs)
     plan = result.plan

@@ -28,7 +28,8 @@ def register(sub) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                    help="override a parameter of every case (repeatable)")
     p.add_argument("--preset", dest="presets", action="append", default=[], metavar="[COMPONENT=]PRESET",
-                   help="take a component's start values from a preset name or .toml (default component: plant)")
+                   help="take a component's start values from a preset name or .toml (default component: plant); "
+                        "a case's own settings (e.g. anti_windup) still apply over it")
     p.set_defaults(execute=execute)
 
 
@@ -136,10 +137,23 @@ def print_claims(runs: list[ScenarioRun], console: Console) -> None:
             console.print(f"{run.scenario.id}: {mark}: {c.claim.thesis} -> {c.measured}")
 
 
+def warn_mismatch(scenario: Scenario, presets: dict[str, str], overrides: dict[str, Any]) -> None:
+    """Print one warning per controller designed for another plant (:mod:`orchestration.design.mismatch`)."""
+    from orchestration.design.mismatch import mismatch_warnings
+
+    for text in mismatch_warnings(scenario, presets, overrides):
+        Console(stderr=True).print(f"[yellow]warning[/yellow]: {text}", highlight=False)
+
+
 def execute(args: argparse.Namespace) -> int:
+    from orchestration.scenario import resolve_scaled_events
+
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(o) for o in args.overrides)
-    runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, parse_presets(args.presets),
+    presets = parse_presets(args.presets)
+    scenario = resolve_scaled_events(scenario, presets, overrides)  # relative events follow the run's plant
+    warn_mismatch(scenario, presets, overrides)
+    runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, presets,
                              loop=args.loop)
     report = write_report(runs, args.out)
     console = Console()

@@ -33,11 +33,33 @@ def register(sub) -> None:
                    "completed and run the rest")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
     add_flavor(p)
+    add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
 
-def execute(args: argparse.Namespace) -> int:
+def add_presets_and_sets(p: argparse.ArgumentParser) -> None:
+    """``--set`` and ``--preset`` as ``tcpa-fmi run`` has them (also used by ``export-fmu``)."""
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
+                   help="override a parameter of every case, over presets and case settings (repeatable)")
+    p.add_argument("--preset", dest="presets", action="append", default=[], metavar="[COMPONENT=]PRESET",
+                   help="take a component's start values from a preset name or .toml (default component: plant); "
+                        "a case's own settings (e.g. anti_windup) still apply over it")
+
+
+def scenario_of(args: argparse.Namespace):
+    """The scenario with ``--preset``/``--set`` applied, after the design-mismatch warning."""
+    from orchestration.cli.run import parse_override, parse_presets, warn_mismatch
     from orchestration.scenario import load_scenario
+    from orchestration.scenario_settings import scenario_with
+
+    scenario = load_scenario(args.scenario)
+    overrides = dict(parse_override(o) for o in args.overrides)
+    presets = parse_presets(args.presets)
+    warn_mismatch(scenario, presets, overrides)
+    return scenario_with(scenario, presets, overrides)
+
+
+def execute(args: argparse.Namespace) -> int:
     from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_varies, run_sweep
     from orchestration.sweep.execution import default_workers
 
@@ -46,7 +68,7 @@ def execute(args: argparse.Namespace) -> int:
                                "own workers run the sweep")
     if args.workers is not None and args.workers < 1:
         raise SweepOptionError("--workers", args.workers, "must be at least 1")
-    spec = SweepSpec(load_scenario(args.scenario), parse_varies(args.vary), args.samples, args.seed,
+    spec = SweepSpec(scenario_of(args), parse_varies(args.vary), args.samples, args.seed,
                      tuple(args.cases))
     where = f"the cluster at {args.scheduler}" if args.scheduler else \
         f"a LocalCluster of {args.workers or default_workers()} worker processes"

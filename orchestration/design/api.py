@@ -147,11 +147,29 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
                                     samples=samples, percentile=percentile, scheduler=scheduler, workers=workers,
                                     seed=seed, on_progress=on_progress,
                                     max_evaluations=max_evaluations)
+        final = refresh_details(final)
         verification = verify(final, amplitudes, fmu_dir, bench=bench)
     result = DesignResult(final, verification, amplitudes, first, initial_verification, tuning)
     if verification.failed and not best_effort:
         raise InfeasibleTargetError(verification.failed, result)
     return result
+
+
+def refresh_details(design: ControllerDesign) -> ControllerDesign:
+    """``design`` with the derived details (placed poles, the FMU's PID gains) recomputed from its parameters."""
+    from tcpa_fmi.design import pole_placement
+    from tcpa_fmi.design.pi_placement import PiGains, poles_from_gains
+
+    details = dict(design.details)
+    p = design.params
+    if "first_order_a" in details and "Kp" in p:
+        poles = poles_from_gains(details["first_order_a"], details["first_order_b"], PiGains(p["Kp"], p["Ki"]))
+        details["poles"] = [[z.real, z.imag] for z in poles]
+    if design.kind == "pid2dof":
+        poles = [complex(p[f"p{i}_re"], p[f"p{i}_im"]) for i in (1, 2, 3)]
+        g = pole_placement.pid_gains(pole_placement.OpenLoopModel(p["b0"], p["a1"], p["a0"]), poles)
+        details.update(Kp=g.Kp, Ki=g.Ki, Kd=g.Kd, poles=[[z.real, z.imag] for z in poles])
+    return replace(design, details=details)
 
 
 def verify_checks(design: ControllerDesign, verification: Verification):
