@@ -28,7 +28,8 @@ class InfeasibleTargetError(RuntimeError):
 
     def __init__(self, failed, result: "DesignResult"):
         self.failed, self.result = list(failed), result
-        text = "; ".join(f"target {c.name} <= {c.target:g} not met: best reached {c.measured:.4g}" for c in failed)
+        text = "; ".join(f"target {c.name} <= {c.target:g} not met: best reached {c.measured:.4g}"
+                         + (f" ({c.note})" if c.note else "") for c in failed)
         super().__init__(text)
 
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from orchestration.design.margins import sampled_controller
 from orchestration.design.methods import TS, TUNED, ControllerDesign
-from orchestration.design.simulation import STOP_TIME, StepEvaluator, step_metrics, step_scenario
+from orchestration.design.simulation import STOP_TIME, StepEvaluator, step_metrics
 from orchestration.errors import SimulationError
 from orchestration.scenario import Case
 from orchestration.sweep.sampling import SweepOptionError, draw_sample, parse_vary

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import numpy as np
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +25,8 @@ class TargetCheck:
 
     Attributes
     ----------
+    note : str
+        Why it cannot be met, when known.
     name : str
         Target (``overshoot_pct``, ``settling_time_2pct_s``, ``rise_time_s``, ``ms``, ``max_ks``, ``stable``).
     target : float
@@ -36,6 +40,7 @@ class TargetCheck:
     target: float
     measured: float
     passed: bool
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,21 @@ def stop_time_for(targets: Targets) -> float:
     if targets.settling_time is not None and math.isfinite(targets.settling_time):
         return max(STOP_TIME, 1.0 + 3.0 * targets.settling_time)
     return STOP_TIME
+
+
+def saturation_bound(design: ControllerDesign, amplitude: float) -> float:
+    """Time [s] the plant needs to reach 98 % of ``amplitude`` at full power (u = u_max from the step on).
+
+    A lower bound of the 2 % settling time of any controller within the saturation; inf if never reached.
+    """
+    from scipy import signal
+
+    top = float(design.params.get("v_max", design.params.get("u_max", 100.0)))
+    slowest = min(abs(p.real) for p in np.roots(design.plant.den)) or 1e-3
+    t = np.linspace(0.0, 20.0 / slowest, 20001)
+    _, y = signal.step((np.asarray(design.plant.num) * top, design.plant.den), T=t)
+    reached = np.flatnonzero(y >= 0.98 * amplitude)
+    return float(t[reached[0]]) if reached.size else math.inf
 
 
 def check_targets(targets: Targets, margins: LoopMargins, rows: list[dict[str, float]]) -> list[TargetCheck]:
@@ -130,4 +150,11 @@ def verify(design: ControllerDesign, amplitudes: tuple[float, ...], fmu_dir: Pat
     if bench_name is not None:
         with StepEvaluator(design, amplitudes, fmu_dir, stop, bench=bench_name) as ev:
             bench_rows = ev.evaluate(design.params)
-    return Verification(margins, rows, check_targets(design.targets, margins, rows), bench_rows, bench_name)
+    checks = check_targets(design.targets, margins, rows)
+    for i, c in enumerate(checks):
+        if c.name == "settling_time_2pct_s" and not c.passed:
+            bound = saturation_bound(design, max(amplitudes))
+            if bound > c.target:
+                checks[i] = replace(c, note=f"the saturation alone needs {bound:.3g} s for the {max(amplitudes):g} % "
+                                            "step")
+    return Verification(margins, rows, checks, bench_rows, bench_name)

@@ -16,7 +16,6 @@ from orchestration.design.methods import design_controller
 from orchestration.design.plant import load_plant
 from orchestration.design.simulation import StepEvaluator, itae_sum
 from tcpa_fmi.presets import load_preset
-from tests.orchestration.design_fixtures import design_fmus  # noqa: F401  (fixture)
 
 THESIS_DOB_POLES = "-0.07786788363774036,-2.32753211636226"
 
@@ -91,7 +90,7 @@ def test_infeasible_settling_time_exits_1_and_writes_nothing(design_fmus, tmp_pa
                     str(report)], design_fmus)
     err = capsys.readouterr().err
     assert code == 1
-    assert "settling_time_2pct_s <= 0.5 not met: best reached" in err
+    assert "settling_time_2pct_s <= 0.5 not met: best reached" in err and "the saturation alone needs" in err
     assert not out.exists() and not report.exists() and not (tmp_path / "sub").exists()
 
 

@@ -16,7 +16,6 @@ from orchestration.design.methods import design_controller
 from orchestration.design.plant import load_plant
 from orchestration.design.tuning import draw_plants, violation
 from orchestration.sweep.sampling import draw_sample, parse_vary
-from tests.orchestration.design_fixtures import design_fmus  # noqa: F401  (fixture)
 
 
 def test_tuning_lowers_itae_and_keeps_every_constraint(design_fmus):

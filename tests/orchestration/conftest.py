@@ -1,4 +1,4 @@
-"""The native FMUs the design tests co-simulate, built once per session for this platform only."""
+"""Fixtures of the design tests: the native FMUs they co-simulate, built once per session for this platform only."""
 
 from __future__ import annotations
 
