@@ -141,6 +141,6 @@ def test_report_has_json_markdown_and_figures(design_fmus, tmp_path):
             "itae"} <= set(steps[0])
     assert data["verification"]["targets"][1] == {"name": "overshoot_pct", "target": 0.5,
                                                   "measured": pytest.approx(max(s["overshoot_pct"] for s in steps)),
-                                                  "passed": True}
+                                                  "passed": True, "note": ""}
     assert "| overshoot_pct | 0.5 |" in (report / "design.md").read_text()
     assert all((report / f).stat().st_size > 1000 for f in ("bode.png", "sensitivity.png", "steps.png"))
