@@ -51,6 +51,20 @@ def plant_parameters(values: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def pair_preset(design: ControllerDesign) -> str:
+    """The preset of the antagonistic pair's FMUs: the plant's own when it has ``[force]`` and ``[mechanics]``,
+    else ``ch4_2`` (the verification then runs the design on the thesis's pair)."""
+    from tcpa_fmi.errors import PresetError
+    from tcpa_fmi.presets import _read
+
+    try:
+        _, data = _read(design.plant.source)
+    except PresetError:
+        return "ch4_2"
+    return design.plant.source if isinstance(data.get("force"), dict) and isinstance(data.get("mechanics"), dict) \
+        else "ch4_2"
+
+
 def step_scenario(design: ControllerDesign, amplitudes: tuple[float, ...], stop_time: float = STOP_TIME,
                   bench: str | None = None) -> Scenario:
     """The verification scenario of ``design``: one case per amplitude [%].
@@ -72,7 +86,7 @@ def step_scenario(design: ControllerDesign, amplitudes: tuple[float, ...], stop_
         "controller": {"fmu": design.fmu, "parameters": params},
     }
     if design.kind == "pid2dof":
-        preset = design.plant.source if design.plant.table == "pid2dof" else "ch4_2"
+        preset = pair_preset(design)
         components.update({"force1": {"fmu": "TcpaForce", "preset": preset},
                            "force2": {"fmu": "TcpaForce", "preset": preset},
                            "mechanics": {"fmu": "AntagonisticMechanics", "preset": preset}})
