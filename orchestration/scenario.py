@@ -320,13 +320,11 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         time = r.get("time", float)
         if not 0 <= time <= stop_time:
             raise r.error("time", time, f"must lie in [0, stop_time = {stop_time}]")
-        values = dict(r.get("set", dict))
-        scales = {}
-        for key, value in values.items():
+        values = r.get("set", dict)
+        for key in values:
             _signal(r, "set", key, components)
-            if isinstance(value, dict):
-                scales[key] = _scale(r.sub("set", values), key, value)
-        events.append(Event(time, values, scales))
+        events.append(Event(time, dict(values)))
+    events = [_relative(top.sub(f"events[{i}].set", e.values), e, components) for i, e in enumerate(events)]
 
     axes: dict[str, dict[str, dict[str, Any]]] = {}
     for name, entry in top.get("axes", dict, {}).items():
@@ -447,21 +445,59 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         identify = IdentifySpec(order, _signal(r, "v", r.get("v", str), components),
                                 _signal(r, "y", r.get("y", str), components))
 
-    scenario = Scenario(
+    return Scenario(
         id=scenario_id, path=path, title=top.get("title", str, scenario_id), thesis=top.get("thesis", str, ""),
         stop_time=stop_time, step_size=step_size, components=components, connections=tuple(connections),
         record=record, events=tuple(sorted(events, key=lambda e: e.time)), axes=axes,
         metrics=tuple(metrics), claims=tuple(claims), figures=tuple(figures), notes=top.get("notes", str, ""),
         fra=fra, identify=identify,
     )
-    return resolve_scaled_events(scenario) if any(e.scales for e in scenario.events) else scenario
 
 
-def _scale(reader: _Reader, key: str, value: dict) -> float:
-    if set(value) != {"scale"} or isinstance(value["scale"], bool) or not isinstance(value["scale"], (int, float)) \
-            or not math.isfinite(value["scale"]):
-        raise reader.error(key, value, "must be a number or { scale = FACTOR } (a finite factor)")
-    return float(value["scale"])
+def _relative(reader: _Reader, event: Event, components: dict[str, Component]) -> Event:
+    """``event`` with its ``{ scale = f }`` entries resolved against the scenario's own start values."""
+    scales = {}
+    for key, value in event.values.items():
+        if isinstance(value, dict):
+            if set(value) != {"scale"} or isinstance(value["scale"], bool) \
+                    or not isinstance(value["scale"], (int, float)) or not math.isfinite(value["scale"]):
+                raise reader.error(key, value, "must be a number or { scale = FACTOR } (a finite factor)")
+            scales[key] = float(value["scale"])
+    if not scales:
+        return event
+    values = {k: v for k, v in event.values.items() if k not in scales}
+    for key, factor in scales.items():
+        component, variable = key.split(".")
+        values[key] = factor * _start_value(reader.path, f"{reader.prefix}{key}", components[component], variable)
+    return Event(event.time, values, scales)
+
+
+def _start_value(path, field_name: str, component: Component, variable: str, preset: str | None = None,
+                 overrides: dict[str, Any] | None = None) -> float:
+    """The start value of ``component.variable`` as the master sets it: ``overrides``, parameters, preset."""
+    from tcpa_fmi.errors import PresetError
+    from tcpa_fmi.presets import _read
+
+    key = f"{component.name}.{variable}"
+    preset = preset if preset is not None else component.preset
+    if overrides and key in overrides:
+        start = overrides[key]
+    elif variable in component.parameters:
+        start = component.parameters[variable]
+    else:
+        try:
+            _, data = _read(preset) if preset is not None else ("", {})
+        except PresetError as exc:
+            raise ScenarioError(path, field_name, preset, str(exc)) from exc
+        holders = [t for t in data.values() if isinstance(t, dict) and variable in t]
+        if len(holders) != 1:
+            raise ScenarioError(path, field_name, preset, f"a relative event needs one start value of {variable}: "
+                                f"{len(holders)} tables of the preset hold it")
+        entry = holders[0][variable]
+        start = entry["value"] if isinstance(entry, dict) else entry
+    if isinstance(start, bool) or not isinstance(start, (int, float)):
+        raise ScenarioError(path, field_name, start, "the start value of a relative event must be a number")
+    return float(start)
 
 
 def resolve_scaled_events(scenario: Scenario, presets: dict[str, str] | None = None,
@@ -481,9 +517,6 @@ def resolve_scaled_events(scenario: Scenario, presets: dict[str, str] | None = N
     """
     from dataclasses import replace
 
-    from tcpa_fmi.errors import PresetError
-    from tcpa_fmi.presets import _read
-
     chosen = {name: c.preset for name, c in scenario.components.items()}
     chosen.update(presets or {})
     events = []
@@ -495,26 +528,8 @@ def resolve_scaled_events(scenario: Scenario, presets: dict[str, str] | None = N
             if any(key in settings for variants in scenario.axes.values() for settings in variants.values()):
                 raise ScenarioError(scenario.path, field_name, {"scale": factor},
                                     "a relative event needs one start value, but an axis sets this parameter")
-            if overrides and key in overrides:
-                start = overrides[key]
-            elif variable in scenario.components[component].parameters:
-                start = scenario.components[component].parameters[variable]
-            else:
-                preset = chosen.get(component)
-                try:
-                    label, data = _read(preset) if preset is not None else ("", {})
-                except PresetError as exc:
-                    raise ScenarioError(scenario.path, field_name, preset, str(exc)) from exc
-                holders = [t for t in data.values() if isinstance(t, dict) and variable in t]
-                if len(holders) != 1:
-                    raise ScenarioError(scenario.path, field_name, {"scale": factor},
-                                        f"no single start value of {variable} in preset {preset!r} "
-                                        f"({len(holders)} tables hold it)")
-                entry = holders[0][variable]
-                start = entry["value"] if isinstance(entry, dict) else entry
-            if isinstance(start, bool) or not isinstance(start, (int, float)):
-                raise ScenarioError(scenario.path, field_name, start, "the start value must be a number")
-            values[key] = float(start) * factor
+            values[key] = factor * _start_value(scenario.path, field_name, scenario.components[component], variable,
+                                                chosen.get(component), overrides)
         events.append(replace(event, values=values))
     return replace(scenario, events=tuple(events))
 
