@@ -144,3 +144,13 @@ def test_report_has_json_markdown_and_figures(design_fmus, tmp_path):
                                                   "passed": True, "note": ""}
     assert "| overshoot_pct | 0.5 |" in (report / "design.md").read_text()
     assert all((report / f).stat().st_size > 1000 for f in ("bode.png", "sensitivity.png", "steps.png"))
+
+
+@pytest.mark.parametrize("kind, table", [("pi", "pi"), ("pi-aw", "pi")], ids=["pi", "pi-aw"])
+def test_pi_kinds_with_the_poles_of_section_3_3_give_kp_25_ki_2(design_fmus, tmp_path, kind, table):
+    out = tmp_path / "pi.toml"
+    assert _design(["ch3_3_standing", "--controller", kind, f"--poles={THESIS_DOB_POLES}", "-o", str(out)],
+                   design_fmus) == 0
+    values = load_preset(out, table)
+    assert values["Kp"] == pytest.approx(25.0, rel=1e-9) and values["Ki"] == pytest.approx(2.0, rel=1e-9)
+    assert values["anti_windup"] is (kind == "pi-aw")
