@@ -146,6 +146,11 @@ def print_result(console: Console, result) -> None:
     console.print(f"ITAE sum {v.itae:.4g} % s^2")
     if v.bench_rows is not None:
         print_rows(console, f"virtual bench {v.bench}", v.bench_rows)
+    from orchestration.design.thesis import thesis_claims
+
+    for claim in thesis_claims(d):
+        mark = "[green]agrees[/green]" if claim.agrees else "[red]differs[/red]"
+        console.print(f"thesis {mark}: {claim.thesis} -> {claim.measured}")
     for c in v.checks:
         mark = "[green]pass[/green]" if c.passed else "[red]FAIL[/red]"
         console.print(f"target {c.name} <= {c.target:g}: measured {c.measured:.4g} {mark}")

@@ -238,6 +238,12 @@ def markdown(result: DesignResult, command: str) -> str:
     lines += ["", "## Targets", "", "| target | bound | measured | |", "|---|---|---|---|"]
     lines += [f"| {c.name} | {_fmt(c.target)} | {_fmt(c.measured)} | {'pass' if c.passed else 'FAIL'} |"
               for c in v.checks]
+    from orchestration.design.thesis import thesis_claims
+
+    claims = thesis_claims(d)
+    if claims:
+        lines += ["", "## The thesis's design statements", "", "| thesis | computed | |", "|---|---|---|"]
+        lines += [f"| {c.thesis} | {c.measured} | {'agrees' if c.agrees else 'differs'} |" for c in claims]
     if result.tuning is not None:
         t = result.tuning
         lines += ["", "## Tuning", "", f"{t['evaluations']} evaluations in {t['seconds']:.1f} s "

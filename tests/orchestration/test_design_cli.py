@@ -154,3 +154,13 @@ def test_pi_kinds_with_the_poles_of_section_3_3_give_kp_25_ki_2(design_fmus, tmp
     values = load_preset(out, table)
     assert values["Kp"] == pytest.approx(25.0, rel=1e-9) and values["Ki"] == pytest.approx(2.0, rel=1e-9)
     assert values["anti_windup"] is (kind == "pi-aw")
+
+
+@pytest.mark.parametrize("plant, kind, count", [("ch4_2", "pid2dof", 1), ("ch3_3_standing", "dob", 1),
+                                                ("ch3_4", "imc", 2), ("ch3_2", "pi-aw", 0)],
+                         ids=["4.2.3", "3.3.2", "3.4", "none"])
+def test_the_thesis_design_statements_agree(plant, kind, count):
+    from orchestration.design.thesis import thesis_claims
+
+    claims = thesis_claims(design_controller(kind, load_plant(plant, kind), Targets()))
+    assert len(claims) == count and all(c.agrees for c in claims)

@@ -1,0 +1,60 @@
+"""The thesis's design statements, checked against a design of a thesis plant (the report's design claims).
+
+- 4.2.3: the poles (-10.5 +/- 10.5i)/sqrt(2), -10.5 on b0/(s^2 + a1 s + a0) of ``ch4_2`` give
+  Kp = 81.010, KI = 362.84, KD = 4.0305 (SPEC 2.6; the thesis prints Kp = 81.001, a digit slip);
+- 3.3.2: Kp = 25, T_I = 12.5 s "by pole placement" on ``ch3_3_standing``: the poles they place,
+  and that ``--poles`` with them gives Kp = 25, Ki = 2 back;
+- 3.4: the 10-90 % rise time of F = 1/(lambda s + 1)^3 is 4.22 lambda (lambda = 0.5 s: 2.11 s), and
+  lambda = 0.5 s keeps u of the 6 mm step within the saturation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from orchestration.design.methods import ControllerDesign, Targets, design_controller
+from orchestration.design.plant import load_plant
+from tcpa_fmi.design import pole_placement
+from tcpa_fmi.design.imc import rise_time_factor
+from tcpa_fmi.design.pi_placement import PiGains, gains_from_poles, poles_from_gains
+
+
+@dataclass(frozen=True)
+class DesignClaim:
+    """A thesis statement about a design, with the value the software computes."""
+
+    thesis: str
+    measured: str
+    agrees: bool
+
+
+def thesis_claims(design: ControllerDesign) -> list[DesignClaim]:
+    """The claims that apply to ``design`` (empty unless its plant is the thesis plant of a statement)."""
+    source, kind = design.plant.source, design.kind
+    claims = []
+    if kind == "pid2dof" and source == "ch4_2":
+        g = pole_placement.pid_gains(pole_placement.OpenLoopModel(), pole_placement.THESIS_POLES)
+        got = (round(g.Kp, 3), round(g.Ki, 2), round(g.Kd, 4))
+        claims.append(DesignClaim("4.2.3: poles (-10.5 +/- 10.5i)/sqrt(2), -10.5 give Kp = 81.010, KI = 362.84, "
+                                  "KD = 4.0305 (printed Kp = 81.001: a digit slip)",
+                                  f"Kp = {g.Kp:.3f}, KI = {g.Ki:.2f}, KD = {g.Kd:.4f}",
+                                  got == (81.010, 362.84, 4.0305)))
+    if kind in ("pi", "pi-aw", "dob") and source == "ch3_3_standing":
+        a, b = 0.1399, 0.09062
+        poles = poles_from_gains(a, b, PiGains(25.0, 2.0))
+        back = gains_from_poles(a, b, poles)
+        claims.append(DesignClaim(
+            "3.3.2: Kp = 25, T_I = 12.5 s (Ki = 2 1/s) by pole placement on 0.09062/(s + 0.1399)",
+            f"they place {poles[0].real:.6g} and {poles[1].real:.6g}; --poles with them gives Kp = {back.Kp:.6g}, "
+            f"Ki = {back.Ki:.6g}", abs(back.Kp - 25.0) < 1e-9 and abs(back.Ki - 2.0) < 1e-9))
+    if kind == "imc" and source == "ch3_4":
+        factor = rise_time_factor(3)
+        thesis_lambda = design_controller("imc", load_plant("ch3_4", "imc"), Targets(rise_time=0.5 * factor))
+        saturating = design_controller("imc", load_plant("ch3_4", "imc"), Targets(), (6.0,))
+        claims.append(DesignClaim("3.4: rise time of F = 1/(lambda s + 1)^3 is 4.22 lambda",
+                                  f"{factor:.4f} lambda; --rise-time {0.5 * factor:.4f} gives lambda = "
+                                  f"{thesis_lambda.params['lambda']:.4g} s", round(factor, 2) == 4.22))
+        lam = saturating.params["lambda"]
+        claims.append(DesignClaim("3.4.3: lambda = 0.5 s so that u does not saturate (6 mm steps)",
+                                  f"the smallest lambda without saturation at 6 mm is {lam:.3g} s", lam <= 0.5))
+    return claims
