@@ -14,12 +14,32 @@ Memoryless: the outputs depend on r and y of the current sample only.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.saturation import saturate
-from tcpa_fmi.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class AntagonisticPParams(Checked):
+    """Parameters of the antagonistic P controller.
+
+    Attributes
+    ----------
+    Kp : float
+        Proportional gain [V/%], >= 0.
+    v_max : float
+        Voltage limit of each element [V], > 0 (eq. 40: v_max = -v_min = 10 V).
+    antagonistic : bool
+        Drive both elements; false = single actuator (v2 = 0).
+    """
+
+    Kp: float = 40.0
+    v_max: float = 10.0
+    antagonistic: bool = True
+
+    bounds = (Bound("Kp", ">= 0", together=True), Bound("v_max", "> 0", together=True))
 
 
 class SplitOutput(NamedTuple):
@@ -47,41 +67,6 @@ def split(u_c: float, v_max: float, antagonistic: bool = True) -> SplitOutput:
     """
     u = saturate(u_c, -v_max if antagonistic else 0.0, v_max)
     return SplitOutput(u, u if u > 0.0 else 0.0, -u if u < 0.0 else 0.0)
-
-
-@dataclass(frozen=True)
-class AntagonisticPParams:
-    """Parameters of the antagonistic P controller.
-
-    Attributes
-    ----------
-    Kp : float
-        Proportional gain [V/%], >= 0.
-    v_max : float
-        Voltage limit of each element [V], > 0 (eq. 40: v_max = -v_min = 10 V).
-    antagonistic : bool
-        Drive both elements; false = single actuator (v2 = 0).
-    """
-
-    Kp: float = 40.0
-    v_max: float = 10.0
-    antagonistic: bool = True
-
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        if not (math.isfinite(self.Kp) and self.Kp >= 0):
-            found.append(f"Kp = {self.Kp!r} must be a finite number >= 0")
-        if not (math.isfinite(self.v_max) and self.v_max > 0):
-            found.append(f"v_max = {self.v_max!r} must be a finite number > 0")
-        return found
-
-    def validated(self) -> "AntagonisticPParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
 
 
 def antagonistic_p_output(params: AntagonisticPParams, r: float, y: float) -> SplitOutput:

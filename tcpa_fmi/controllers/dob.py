@@ -27,44 +27,17 @@ Integrator: forward Euler, I <- I + h z, as in the PI module.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers import pi
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
 
 
-class DobOutput(NamedTuple):
-    """Controller outputs of one sample."""
-
-    u_fb: float
-    """PI feedback signal u_FB [V^2]."""
-    d_hat: float
-    """Estimated input disturbance [V^2]."""
-    u_c: float
-    """Computed control signal u_FB - d_hat before saturation [V^2]."""
-    u: float
-    """Saturated control signal [V^2]."""
-    v: float
-    """Voltage to apply, sqrt(u) [V]."""
-
-
-class DobState(NamedTuple):
-    """Controller state at one sample."""
-
-    integral: float
-    """PI integrator state I [% s]."""
-    x_y: State
-    """State of [Q G^-1]_d driven by y."""
-    x_u: State
-    """State of [Q]_d driven by u."""
-
-
 @dataclass(frozen=True)
-class DobParams:
+class DobParams(Checked):
     """Parameters of the PI + disturbance observer (defaults: preset ``ch3_3``).
 
     Attributes
@@ -99,6 +72,11 @@ class DobParams:
     observer: bool = True
     pi: pi.PiParams = field(init=False, repr=False, compare=False)
     """The feedback PI's parameters (with the sqrt compensator), derived from the above."""
+    bounds = (
+        Bound("a"),
+        Bound("b", "> 0", ": the nominal model G = b/(s + a) needs a positive gain"),
+        Bound("Tc", "> 0", ": Q = 1/(Tc s + 1) needs a positive time constant"),
+    )
 
     def __post_init__(self):
         object.__setattr__(self, "pi", pi.PiParams(
@@ -117,24 +95,33 @@ class DobParams:
             saturates, d_hat independent of I: the PI's pole 1 - Ts Ki/Kp
             (:func:`tcpa_fmi.controllers.pi.anti_windup_problems`).
         """
-        found = []
-        for name in ("a", "b", "Tc"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                found.append(f"{name} = {value!r} must be finite")
-        if not found:
-            if self.b <= 0:
-                found.append(f"b = {self.b!r} must be > 0: the nominal model G = b/(s + a) needs a positive gain")
-            if self.Tc <= 0:
-                found.append(f"Tc = {self.Tc!r} must be > 0: Q = 1/(Tc s + 1) needs a positive time constant")
-        return found + self.pi.problems(Ts)
+        return super().problems() + self.pi.problems(Ts)
 
-    def validated(self) -> "DobParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+
+class DobOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    u_fb: float
+    """PI feedback signal u_FB [V^2]."""
+    d_hat: float
+    """Estimated input disturbance [V^2]."""
+    u_c: float
+    """Computed control signal u_FB - d_hat before saturation [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply, sqrt(u) [V]."""
+
+
+class DobState(NamedTuple):
+    """Controller state at one sample."""
+
+    integral: float
+    """PI integrator state I [% s]."""
+    x_y: State
+    """State of [Q G^-1]_d driven by y."""
+    x_u: State
+    """State of [Q]_d driven by u."""
 
 
 @dataclass(frozen=True)

@@ -25,14 +25,62 @@ step height at 1 ms and lambda = 0.5 s (measured in the tests).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, greater
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
 from tcpa_fmi.design import imc as imc_design
-from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.models.lti import DiscreteStateSpace, State, zoh_discretize
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, routh_hurwitz_problems, zoh_discretize
+
+
+@dataclass(frozen=True)
+class ImcParams(Checked):
+    """Parameters of the IMC / feedforward controller (defaults: preset ``ch3_4``).
+
+    Attributes
+    ----------
+    lam : float
+        Time constant lambda of F = 1/(lambda s + 1)^3 [s], > 0 (FMU variable ``lambda``).
+    a0, a1, a2 : float
+        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane, checked by
+        the Routh-Hurwitz inequalities a0 > 0, a2 > 0, a2 a1 > a0 (no root finding).
+    b0 : float
+        Numerator of G_D [%/(V^2 s^3)], != 0.
+    u_min, u_max : float
+        Saturation limits of u [V^2], 0 <= u_min < u_max.
+    feedforward : bool
+        Cut the feedback path (e_M := 0): u_c = G_C r (SPEC 2.4).
+    """
+
+    lam: float = 0.5
+    a0: float = 44.09
+    a1: float = 1003.0
+    a2: float = 371.1
+    b0: float = 42.09
+    u_min: float = 0.0
+    u_max: float = 100.0
+    feedforward: bool = False
+
+    @property
+    def numerator(self) -> tuple[float, ...]:
+        """Numerator of G_D, descending powers of s."""
+        return (self.b0,)
+
+    @property
+    def denominator(self) -> tuple[float, ...]:
+        """Denominator of G_D, descending powers of s (monic)."""
+        return (1.0, self.a2, self.a1, self.a0)
+
+    bounds = (
+        Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^3)", label="lambda"),
+        Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"),
+        lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
+                   else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
+        Bound("u_min"), Bound("u_max"),
+        greater("u_max", "u_min"),
+        Bound("u_min", ">= 0", " (v = sqrt(u))"),
+    )
 
 
 class ImcOutput(NamedTuple):
@@ -64,73 +112,6 @@ class ImcState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class ImcParams:
-    """Parameters of the IMC / feedforward controller (defaults: preset ``ch3_4``).
-
-    Attributes
-    ----------
-    lam : float
-        Time constant lambda of F = 1/(lambda s + 1)^3 [s], > 0 (FMU variable ``lambda``).
-    a0, a1, a2 : float
-        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane.
-    b0 : float
-        Numerator of G_D [%/(V^2 s^3)], != 0.
-    u_min, u_max : float
-        Saturation limits of u [V^2], 0 <= u_min < u_max.
-    feedforward : bool
-        Cut the feedback path (e_M := 0): u_c = G_C r (SPEC 2.4).
-    """
-
-    lam: float = 0.5
-    a0: float = 44.09
-    a1: float = 1003.0
-    a2: float = 371.1
-    b0: float = 42.09
-    u_min: float = 0.0
-    u_max: float = 100.0
-    feedforward: bool = False
-
-    @property
-    def numerator(self) -> tuple[float, ...]:
-        """Numerator of G_D, descending powers of s."""
-        return (self.b0,)
-
-    @property
-    def denominator(self) -> tuple[float, ...]:
-        """Denominator of G_D, descending powers of s (monic)."""
-        return (1.0, self.a2, self.a1, self.a0)
-
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        found = []
-        for name in ("lam", "a0", "a1", "a2", "b0", "u_min", "u_max"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                label = "lambda" if name == "lam" else name
-                found.append(f"{label} = {value!r} must be finite")
-        if found:
-            return found
-        if self.lam <= 0:
-            found.append(f"lambda = {self.lam!r} must be > 0 (time constant of F = 1/(lambda s + 1)^3)")
-        if self.b0 == 0:
-            found.append("b0 = 0: the model G_D has no input")
-        else:
-            found += imc_design.model_problems(self.numerator, self.denominator, label="a0, a1, a2")
-        if not self.u_max > self.u_min:
-            found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
-        if self.u_min < 0:
-            found.append(f"u_min = {self.u_min!r} must be >= 0 (v = sqrt(u))")
-        return found
-
-    def validated(self) -> "ImcParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
-
-
-@dataclass(frozen=True)
 class ImcFilters:
     """The design and its ZOH-discretised blocks."""
 
@@ -143,7 +124,7 @@ class ImcFilters:
 
 def discretize(params: ImcParams, dt: float) -> ImcFilters:
     """Design G_C for ``params`` and ZOH-discretise G_C and G_D for the sample time ``dt`` [s]."""
-    design = imc_design.design_imc(params.numerator, params.denominator, params.lam, label="a0, a1, a2")
+    design = imc_design.imc_controller(params.numerator, params.denominator, params.lam)
     return ImcFilters(
         design=design,
         g_c=zoh_discretize(design.controller_num, design.controller_den, dt),

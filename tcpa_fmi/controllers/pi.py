@@ -14,7 +14,9 @@ While the output is saturated the anti-windup feedback turns the integrand
 into z = (u_sat - Ki I)/Kp: the integral term stops growing with the error
 and settles at the saturation limit instead of winding up.  Sampled every h
 this loop, I <- I + h (u_sat - Ki I)/Kp, has the pole 1 - h Ki/Kp and diverges
-for h Ki/Kp >= 2 (:func:`anti_windup_problems`).
+for h Ki/Kp >= 2 (:func:`anti_windup_problems`).  h is the block's sample
+period ``Ts`` in co-simulation and model exchange alike: the FMU samples at
+Ts whatever the communication step.
 """
 
 from __future__ import annotations
@@ -23,23 +25,12 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from tcpa_fmi.bounds import Bound, Checked, greater, show
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.errors import ParameterError
-
-
-class PiOutput(NamedTuple):
-    """Controller outputs of one sample."""
-
-    u_c: float
-    """Computed (unsaturated) control signal [V^2]."""
-    u: float
-    """Saturated control signal [V^2]."""
-    v: float
-    """Voltage to apply [V]: sqrt(u) with the compensator, else u."""
 
 
 @dataclass(frozen=True)
-class PiParams:
+class PiParams(Checked):
     """Parameters of the PI / PI-AW controller.
 
     Attributes
@@ -62,6 +53,15 @@ class PiParams:
     u_max: float = 100.0
     anti_windup: bool = True
     sqrt_compensation: bool = True
+    bounds = (
+        Bound("Kp", ">= 0", finite="a finite number"), Bound("Ki", ">= 0", finite="a finite number"),
+        Bound("u_min", allow_infinite=True, finite="a finite number"),
+        Bound("u_max", allow_infinite=True, finite="a finite number"),
+        lambda p: anti_windup_gain_problems(p.Kp, p.anti_windup),
+        greater("u_max", "u_min"),
+        lambda p: ([f"u_min = {show(p.u_min)} must be >= 0 with sqrt_compensation = true"]
+                   if p.sqrt_compensation and p.u_min < 0 else []),
+    )
 
     def problems(self, Ts: float | None = None) -> list[str]:
         """Invalid values, one message each naming the parameter (empty if valid).
@@ -72,36 +72,26 @@ class PiParams:
             Sample time [s]; given, the anti-windup loop is checked for it too
             (:func:`anti_windup_problems`).
         """
-        found = []
-        for name in ("Kp", "Ki", "u_min", "u_max"):
-            value = getattr(self, name)
-            if math.isnan(value) or (name in ("Kp", "Ki") and not math.isfinite(value)):
-                found.append(f"{name} = {value!r} must be a finite number")
-        if found:
-            return found
-        if self.Kp < 0:
-            found.append(f"Kp = {self.Kp!r} must be >= 0")
-        if self.Ki < 0:
-            found.append(f"Ki = {self.Ki!r} must be >= 0")
-        if self.anti_windup and self.Kp == 0:
-            found.append("Kp = 0 with anti_windup = true: eq. 16 divides by Kp")
-        if not self.u_max > self.u_min:
-            found.append(f"u_max = {self.u_max!r} must be greater than u_min = {self.u_min!r}")
-        if self.sqrt_compensation and self.u_min < 0:
-            found.append(f"u_min = {self.u_min!r} must be >= 0 with sqrt_compensation = true")
-        if self.anti_windup and Ts is not None:
-            found += anti_windup_problems(self.Kp, self.Ki, Ts)
-        return found
-
-    def validated(self) -> "PiParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
+        return super().problems() + anti_windup_problems(self.Kp, self.Ki, Ts, self.anti_windup)
 
 
-def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
+class PiOutput(NamedTuple):
+    """Controller outputs of one sample."""
+
+    u_c: float
+    """Computed (unsaturated) control signal [V^2]."""
+    u: float
+    """Saturated control signal [V^2]."""
+    v: float
+    """Voltage to apply [V]: sqrt(u) with the compensator, else u."""
+
+
+def anti_windup_gain_problems(Kp: float, anti_windup: bool) -> list[str]:
+    """Kp = 0 with the anti-windup of eq. 16, which divides by Kp (empty otherwise)."""
+    return ["Kp = 0 with anti_windup = true: eq. 16 divides by Kp"] if anti_windup and Kp == 0 else []
+
+
+def anti_windup_problems(Kp: float, Ki: float, Ts: float | None, anti_windup: bool = True) -> list[str]:
     """Why the anti-windup loop of eq. 16 sampled every ``Ts`` diverges (empty if it converges).
 
     While u saturates, z = e - (u_c - u)/Kp with u_c = Kp e + Ki I makes the
@@ -116,9 +106,14 @@ def anti_windup_problems(Kp: float, Ki: float, Ts: float) -> list[str]:
         Proportional gain [V^2/%], or [V/rad] for the arm.
     Ki : float
         Integral gain [V^2/(% s)], or [V/(rad s)].
-    Ts : float
-        Sample time [s]: the ME sample period, the nominal CS step.
+    Ts : float or None
+        Sample period [s] of the block, the same in co-simulation and model exchange
+        (None: not known, no problem).
+    anti_windup : bool
+        Whether the anti-windup is on (off: no problem).
     """
+    if not anti_windup or Ts is None:
+        return []
     if not (math.isfinite(Kp) and Kp > 0 and math.isfinite(Ki) and Ki >= 0 and math.isfinite(Ts) and Ts > 0):
         return []
     ratio = Ts * Ki / Kp

@@ -30,14 +30,56 @@ about 7 V and the output stays inside [-10, 10] V after the first samples.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
+
+from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
 from tcpa_fmi.design import pole_placement
-from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, zoh_discretize
+from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, trim_leading_zeros, zoh_discretize
+
+
+@dataclass(frozen=True)
+class Pid2DofParams(Checked):
+    """Parameters of the 2-DOF PID controller.
+
+    Attributes
+    ----------
+    b0, a1, a0 : float
+        Design model G_OL = b0/(s^2 + a1 s + a0) (eq. 45) [%/(V s^2)], [1/s], [1/s^2].
+    poles : tuple of 3 complex
+        Desired closed-loop poles [1/s] (eqs. 49-51).
+    Ts_r : float
+        Time constant of G_r [s], > 0.
+    Tf : float
+        Derivative filter time constant [s], > 0.
+    v_max : float
+        Voltage limit of each element [V], > 0.
+    feedback : bool
+        Add the PID; false = feedforward alone (Fig. 57).
+    """
+
+    b0: float = pole_placement.OpenLoopModel().b0
+    a1: float = pole_placement.OpenLoopModel().a1
+    a0: float = pole_placement.OpenLoopModel().a0
+    poles: tuple[complex, complex, complex] = pole_placement.THESIS_POLES
+    Ts_r: float = pole_placement.THESIS_TS_R
+    Tf: float = 0.005
+    v_max: float = 10.0
+    feedback: bool = True
+    bounds = tuple(Bound(name, "> 0", together=True) for name in ("Ts_r", "Tf", "v_max"))
+
+    def problems(self) -> list[str]:
+        """Invalid values, one message each naming the parameter (empty if valid)."""
+        model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
+        return model.problems() + pole_placement.pole_problems(self.poles) + super().problems()
+
+    @property
+    def model(self) -> pole_placement.OpenLoopModel:
+        """The design model G_OL."""
+        return pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
 
 
 class Pid2DofState(NamedTuple):
@@ -70,58 +112,6 @@ class Pid2DofOutput(NamedTuple):
     """Voltage of element 2 [V]."""
     e: float
     """Tracking error y_ref - y [%]."""
-
-
-@dataclass(frozen=True)
-class Pid2DofParams:
-    """Parameters of the 2-DOF PID controller.
-
-    Attributes
-    ----------
-    b0, a1, a0 : float
-        Design model G_OL = b0/(s^2 + a1 s + a0) (eq. 45) [%/(V s^2)], [1/s], [1/s^2].
-    poles : tuple of 3 complex
-        Desired closed-loop poles [1/s] (eqs. 49-51).
-    Ts_r : float
-        Time constant of G_r [s], > 0.
-    Tf : float
-        Derivative filter time constant [s], > 0.
-    v_max : float
-        Voltage limit of each element [V], > 0.
-    feedback : bool
-        Add the PID; false = feedforward alone (Fig. 57).
-    """
-
-    b0: float = pole_placement.OpenLoopModel().b0
-    a1: float = pole_placement.OpenLoopModel().a1
-    a0: float = pole_placement.OpenLoopModel().a0
-    poles: tuple[complex, complex, complex] = pole_placement.THESIS_POLES
-    Ts_r: float = pole_placement.THESIS_TS_R
-    Tf: float = 0.005
-    v_max: float = 10.0
-    feedback: bool = True
-
-    def problems(self) -> list[str]:
-        """Invalid values, one message each naming the parameter (empty if valid)."""
-        model = pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
-        found = model.problems() + pole_placement.pole_problems(self.poles)
-        for name in ("Ts_r", "Tf", "v_max"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                found.append(f"{name} = {value!r} must be a finite number > 0")
-        return found
-
-    def validated(self) -> "Pid2DofParams":
-        """Return self, or raise :class:`ParameterError` listing every problem."""
-        found = self.problems()
-        if found:
-            raise ParameterError(found)
-        return self
-
-    @property
-    def model(self) -> pole_placement.OpenLoopModel:
-        """The design model G_OL."""
-        return pole_placement.OpenLoopModel(self.b0, self.a1, self.a0)
 
 
 @dataclass(frozen=True)
@@ -185,22 +175,16 @@ def step_average_discretize(num, den, dt: float) -> DiscreteStateSpace:
     """
     zoh = zoh_discretize(num, den, dt)
     n = zoh.order
-    num = list(num)
-    while len(num) > 1 and num[0] == 0.0:
-        num.pop(0)
-    a, b, c, d = realize(num, den)   # the observable form zoh_discretize builds
-    size = 3 * n
-    block = [[0.0] * size for _ in range(size)]
-    for i in range(n):
-        for j in range(n):
-            block[i][j] = a[i][j] * dt
-        block[i][n + i] = dt
-        block[n + i][2 * n + i] = dt
+    a, b, _, d = realize(trim_leading_zeros(num), den)   # the observable form zoh_discretize builds
+    block = np.zeros((3 * n, 3 * n))
+    block[:n, :n] = a * dt
+    block[:n, n:2 * n] = np.eye(n) * dt
+    block[n:2 * n, 2 * n:] = np.eye(n) * dt
     e = expm(block)
     # e[:n, n:2n] = integral_0^h e^{A t} dt; e[:n, 2n:] = integral_0^h integral_0^t e^{A s} ds dt;
     # with c = (1, 0, ..., 0) the averaged output row is the first row of each block.
-    c_avg = tuple(e[0][n + j] / dt for j in range(n))
-    d_avg = d + sum(e[0][2 * n + k] * b[k] for k in range(n)) / dt
+    c_avg = tuple(float(v) / dt for v in e[0, n:2 * n])
+    d_avg = d + sum(float(e[0, 2 * n + k]) * float(b[k]) for k in range(n)) / dt
     return DiscreteStateSpace(a=zoh.a, b=zoh.b, c=c_avg, d=d_avg, dt=float(dt), rest=zoh.rest)
 
 

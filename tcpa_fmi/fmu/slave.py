@@ -1,13 +1,17 @@
 """Shared pythonfmu slave base class: a variable table in, FMI plumbing out.
 
-A concrete slave (``fmus/<Name>/<Name>.py``) declares ``variables`` and the
-preset it takes its parameter start values from, and implements four hooks
-that call the model code of :mod:`tcpa_fmi`:
+A concrete slave (``fmus/<Name>/<Name>.py``) names its ``interface``, the
+plain-data table of :mod:`tcpa_fmi.fmu.interfaces` (variables, the preset it
+takes its parameter start values from, description), and implements four
+hooks that call the model code of :mod:`tcpa_fmi`:
 
 ``configure()``
     Build the model's parameter object from the parameter variables and
     return the list of problems (empty if valid).  Called at the end of
-    initialisation and whenever a parameter is set afterwards.
+    initialisation and whenever a parameter is set afterwards.  The default
+    builds ``params_class`` from the variables of the same names, checks it
+    with ``parameter_problems`` and, if valid, keeps it as ``self._params``
+    and calls ``prepare``.
 ``restart()``
     Put the model in its initial state (after the first ``configure``).
 ``outputs()``
@@ -18,12 +22,20 @@ that call the model code of :mod:`tcpa_fmi`:
 ``advance(t, h)``
     Move the state from t to t + h with the inputs held.
 
+One behaviour per model: a discrete block (``interface.sampled``, the
+controllers) samples at its own ``Ts`` whatever the communication step.  A
+``do_step`` of h = k Ts (h/Ts within 1e-9 of an integer k >= 1) runs k
+samples, each ``outputs()`` then ``advance(t_i, Ts)`` with the inputs held;
+another h is refused with a logged error.  A continuous model is advanced
+once, exactly over h.
+
 Invalid parameters are logged with status error, each message naming the
 parameter, and then raised as :class:`~tcpa_fmi.errors.ParameterError`;
 pythonfmu turns the exception into an error return of the FMI call (status
 fatal: pythonfmu has no other error path), so an importer sees the failure at
 initialisation instead of a NaN.  Non-finite inputs are rejected the same way
-when they are set.
+when they are set, and a communication step that is not a whole number of a
+discrete block's sample periods when it is asked for.
 
 The value getters and setters go through one list of names indexed by value
 reference instead of pythonfmu's per-variable closures, which keeps the cost
@@ -32,21 +44,22 @@ of a call small in a 1 ms co-simulation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from tcpa_fmi.errors import ParameterError
-from tcpa_fmi.fmu.variables import Variable, sample_period_problems
+from tcpa_fmi.fmu.variables import (PARAMETERS_FILE, FmuInterface, Variable, sample_period_problems, samples_per_step,
+                                    step_size_problem)
 from tcpa_fmi.presets import load_preset
 
-PARAMETERS_FILE = "parameters.toml"
-"""Resource file holding the parameter start values an FMU was built with."""
+__all__ = ["PARAMETERS_FILE", "STEP_SIZE", "LtiSlave", "ModelSlave", "read_start_values"]
 
 STEP_SIZE = 0.001
 """Default communication step [s]: the thesis's 1 ms controller sample time."""
@@ -79,11 +92,26 @@ def read_start_values(resources: str | None, preset: str, table: str) -> dict[st
 class ModelSlave(Fmi2Slave):
     """Base class of every tcpa-fmi FMU slave (see the module docstring)."""
 
+    interface: ClassVar[FmuInterface]
+    """The FMU's variable table (:mod:`tcpa_fmi.fmu.interfaces`)."""
     variables: ClassVar[tuple[Variable, ...]] = ()
     preset: ClassVar[tuple[str, str]] = ("ch3_2", "plant")
     """(preset name, table) the parameter start values come from."""
     stop_time: ClassVar[float] = 20.0
     """DefaultExperiment stop time [s]."""
+    description: ClassVar[str] = ""
+
+    def __init_subclass__(cls, **kwargs):
+        """Copy the interface's declarations onto the class (pythonfmu and callers read them there)."""
+        super().__init_subclass__(**kwargs)
+        interface = cls.__dict__.get("interface")
+        if interface is not None:
+            cls.variables = interface.variables
+            cls.preset = interface.preset
+            cls.stop_time = interface.stop_time
+            cls.description = interface.description
+            cls.continuous_states = interface.continuous_states
+            cls.event_indicators = interface.event_indicators
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -115,9 +143,34 @@ class ModelSlave(Fmi2Slave):
 
     # -- hooks for the concrete slave -------------------------------------------------
 
+    params_class: ClassVar[type | None] = None
+    """The model's parameter dataclass, built by :meth:`configure` from the variables of its field names."""
+
+    def parameters(self, cls: type, **renamed: str):
+        """The dataclass ``cls`` built from the variables named like its fields (``renamed``: field -> variable)."""
+        return cls(**{f.name: getattr(self, renamed.get(f.name, f.name)) for f in dataclasses.fields(cls) if f.init})
+
+    def make_params(self):
+        """The model's parameter object (default: :attr:`params_class` from the variables)."""
+        return self.parameters(self.params_class)
+
+    def parameter_problems(self, params) -> list[str]:
+        """The problems of ``params`` (default: its ``problems()``)."""
+        return params.problems()
+
+    def prepare(self, params) -> None:
+        """Derive what the model needs from valid ``params`` (a discretisation, a design)."""
+
     def configure(self) -> list[str]:
         """Rebuild the model parameters from the parameter variables; return the problems."""
-        return []
+        if self.params_class is None:
+            return []
+        params = self.make_params()
+        problems = self.parameter_problems(params)
+        if not problems and self.sample_period_valid():
+            self._params = params
+            self.prepare(params)
+        return problems
 
     def restart(self) -> None:
         """Set the initial state."""
@@ -127,6 +180,10 @@ class ModelSlave(Fmi2Slave):
 
     def advance(self, current_time: float, step_size: float) -> None:
         """Advance the state over one communication step."""
+
+    def sample_period_valid(self) -> bool:
+        """True if the FMU has no ``Ts`` or its ``Ts`` is valid (a slave may discretise for it)."""
+        return "Ts" not in self._names or not sample_period_problems(self.Ts)
 
     # -- FMI plumbing -----------------------------------------------------------------
 
@@ -165,7 +222,7 @@ class ModelSlave(Fmi2Slave):
     def _initial_outputs(self) -> None:
         """Outputs from the values set so far, for an importer reading them in initialisation mode."""
         try:
-            valid = not self.configure()
+            valid = not self.configure() and self.sample_period_valid()
         except ParameterError:
             valid = False
         if valid:
@@ -182,7 +239,16 @@ class ModelSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._stale:
             self.outputs()
-        self.advance(current_time, step_size)
+        if self.interface.sampled:
+            samples = samples_per_step(step_size, self.Ts)
+            if samples is None:
+                self._fail([step_size_problem(step_size, self.Ts)], "")
+            for i in range(samples):
+                if i:
+                    self.outputs()
+                self.advance(current_time + i * self.Ts, self.Ts)
+        else:
+            self.advance(current_time, step_size)
         self._now = current_time + step_size
         self._stale = True
         return True
@@ -248,3 +314,29 @@ class ModelSlave(Fmi2Slave):
         self._refresh()
         names = self._names
         return [str(getattr(self, names[vr])) for vr in vrs]
+
+
+class LtiSlave(ModelSlave):
+    """Base class of a slave whose model is one exactly discretised LTI block (the four linear FMUs).
+
+    The concrete slave names ``params_class`` and ``discretize(params, dt)``
+    (a :class:`~tcpa_fmi.models.lti.DiscreteStateSpace`); the block is
+    discretised for the current communication step and again whenever the
+    step changes, so it integrates exactly over any h with the input held.
+    """
+
+    discretize: ClassVar[Callable]
+    """``discretize(params, dt)``: the block for a step ``dt`` [s] (a staticmethod)."""
+
+    def prepare(self, params) -> None:
+        self._system = self.discretize(params, getattr(self, "_dt", STEP_SIZE))
+
+    def restart(self) -> None:
+        self._x = self._system.zero_state()
+
+    def step_block(self, step_size: float, u: float) -> None:
+        """Advance the block over ``step_size`` [s] with the input ``u`` held."""
+        if step_size != self._system.dt:
+            self._dt = step_size
+            self._system = self.discretize(self._params, step_size)
+        self._x = self._system.step(self._x, u)
