@@ -1,5 +1,6 @@
 /* ImcController: internal model control / feedforward (tcpa_fmi/controllers/imc.py, eqs. 34-39).
- *   G_D = b0/(s^3 + a2 s^2 + a1 s + a0), F = 1/(lambda s + 1)^3, G_C = F G_D^-1 = den(s)/(b0 (lambda s + 1)^3)
+ *   G_D = b0/(s^3 + a2 s^2 + a1 s + a0), F = 1/(lambda s + 1)^3, G_C = F G_D^-1 = den(s)/(b0 (lambda s + 1)^3);
+ *   a2 = 0 selects the order 2, b0/(s^2 + a1 s + a0), a2 = a1 = 0 the order 1, b0/(s + a0), F of the same order
  *   e_M = y - G_D,d u (0 with feedforward),  u_c = G_C,d (r - e_M),  u = sat(u_c),  v = sqrt(u),
  *   y_desired = G_D,d G_C,d r (two feedforward copies),
  * G_C and G_D ZOH-discretised for the sample period Ts (tcpa_fmi/design/imc.py: design_imc).
@@ -19,15 +20,24 @@ typedef struct {
 
 const size_t MODEL_STATE_SIZE = sizeof(ModelData);
 
-/* G_D stable: the Routh-Hurwitz inequalities of s^3 + a2 s^2 + a1 s + a0 (a2 > 0, a0 > 0, a2 a1 > a0),
- * one problem per violated inequality (tcpa_fmi.design.imc.model_problems) */
+/* order n of G_D (tcpa_fmi.controllers.imc.ImcParams.order) */
+static int model_order(const Variables *v) { return v->a2 != 0.0 ? 3 : v->a1 != 0.0 ? 2 : 1; }
+
+/* G_D stable: the Routh-Hurwitz inequalities of its order (n = 3: a2 > 0, a0 > 0, a2 a1 > a0; n = 2:
+ * a1 > 0, a0 > 0; n = 1: a0 > 0), one problem per violated inequality (tcpa_fmi.models.lti.routh_hurwitz_problems) */
 static int stability_problems(Instance *inst) {
     const Variables *v = VARS(inst);
+    const int n = model_order(v);
     int found = 0;
+    if (n == 2 && !(v->a1 > 0.0)) {
+        tcpa_invalid_parameter(inst, "a1 = %s: the model is unstable (Routh-Hurwitz: a1 > 0)", TCPA_NUMBER(v->a1));
+        found++;
+    }
     if (!(v->a0 > 0.0)) {
         tcpa_invalid_parameter(inst, "a0 = %s: the model is unstable (Routh-Hurwitz: a0 > 0)", TCPA_NUMBER(v->a0));
         found++;
     }
+    if (n < 3) return found;
     if (!(v->a2 > 0.0)) {
         tcpa_invalid_parameter(inst, "a2 = %s: the model is unstable (Routh-Hurwitz: a2 > 0)", TCPA_NUMBER(v->a2));
         found++;
@@ -40,19 +50,24 @@ static int stability_problems(Instance *inst) {
     return found;
 }
 
-/* tcpa_fmi.controllers.imc.discretize for Ts: design_imc (F = 1/(lambda s + 1)^3, G_C = den / (b0 F_den)),
- * then the ZOH of G_C and G_D; 0, or 1 with the failure logged (the blocks unchanged) */
+/* tcpa_fmi.controllers.imc.discretize for Ts: design_imc (F = 1/(lambda s + 1)^n by numpy.polymul,
+ * G_C = den / (b0 F_den)), then the ZOH of G_C and G_D; 0, or 1 with the failure logged (the blocks unchanged) */
 static int discretize(Instance *inst, double ts) {
     const Variables *v = VARS(inst);
     const double lam = v->lambda;
-    const double plant_num[1] = {v->b0}, plant_den[4] = {1.0, v->a2, v->a1, v->a0};
-    const double f_den[4] = {(lam * lam) * lam, lam * lam + (2.0 * lam) * lam, 2.0 * lam + lam, 1.0};
-    double c_den[4];
+    const int n = model_order(v);
+    const double coefficients[3] = {v->a2, v->a1, v->a0};
+    const double f3[4] = {(lam * lam) * lam, lam * lam + (2.0 * lam) * lam, 2.0 * lam + lam, 1.0};
+    const double f2[3] = {lam * lam, lam + lam, 1.0}, f1[2] = {lam, 1.0};
+    const double *f_den = n == 3 ? f3 : n == 2 ? f2 : f1;
+    const double plant_num[1] = {v->b0};
+    double plant_den[4] = {1.0, 0.0, 0.0, 0.0}, c_den[4];
     TcpaLti g_c, g_d;
     int i;
-    for (i = 0; i < 4; i++) c_den[i] = v->b0 * f_den[i];
-    if (tcpa_discretize(inst, &g_c, plant_den, 4, c_den, 4, ts) ||
-        tcpa_discretize(inst, &g_d, plant_num, 1, plant_den, 4, ts))
+    for (i = 1; i <= n; i++) plant_den[i] = coefficients[3 - n + i - 1];
+    for (i = 0; i <= n; i++) c_den[i] = v->b0 * f_den[i];
+    if (tcpa_discretize(inst, &g_c, plant_den, n + 1, c_den, n + 1, ts) ||
+        tcpa_discretize(inst, &g_d, plant_num, 1, plant_den, n + 1, ts))
         return 1;
     DATA(inst)->g_c = g_c;
     DATA(inst)->g_d = g_d;
@@ -69,7 +84,7 @@ int model_configure(Instance *inst) {
     found += tcpa_not_finite_problems(inst, names, values, 7);
     if (found) return sample + found;
     if (v->lambda <= 0.0) {
-        tcpa_invalid_parameter(inst, "lambda = %s must be > 0 (time constant of F = 1/(lambda s + 1)^3)",
+        tcpa_invalid_parameter(inst, "lambda = %s must be > 0 (time constant of F = 1/(lambda s + 1)^n)",
                                TCPA_NUMBER(v->lambda));
         found++;
     }

@@ -90,7 +90,8 @@ def sampled_controller(design: ControllerDesign, Ts: float = TS) -> ct.StateSpac
         q = _zoh([1.0], [p["Tc"], 1.0], Ts)
         return (c + q_ginv) * _one_minus_inverse(q)
     if design.kind == "imc":
-        d = imc_math.design_imc((p["b0"],), (1.0, p["a2"], p["a1"], p["a0"]), p["lambda"])
+        order = 3 if p["a2"] != 0 else 2 if p["a1"] != 0 else 1
+        d = imc_math.design_imc((p["b0"],), (1.0,) + (p["a2"], p["a1"], p["a0"])[3 - order:], p["lambda"])
         g_c = _zoh(d.controller_num, d.controller_den, Ts)
         g_d = _zoh(d.plant_num, d.plant_den, Ts)
         return ct.feedback(g_c, g_d, sign=1)

@@ -203,9 +203,9 @@ def design_imc(plant: DesignPlant, targets: Targets, amplitudes: tuple[float, ..
     found = imc_math.model_problems(plant.num, plant.den, label=f"{plant.source} [plant]")
     if found:
         raise ParameterError(found)
-    if plant.order != 3 or len(plant.num) != 1:
-        raise PresetError(f"{plant.source}: [plant].order = {plant.order} with numerator {list(plant.num)}: "
-                          "ImcController holds b0/(s^3 + a2 s^2 + a1 s + a0) only")
+    if len(plant.num) != 1:
+        raise PresetError(f"{plant.source}: [plant] numerator {list(plant.num)} (b1, b2 != 0): "
+                          "ImcController holds b0/(s^n + ... + a0), n = 1..3, without numerator zeros")
     defaults = _defaults("imc")
     n = imc_math.relative_degree(plant.num, plant.den)
     u_max = float(defaults["u_max"])
@@ -226,8 +226,8 @@ def design_imc(plant: DesignPlant, targets: Targets, amplitudes: tuple[float, ..
         how = f"smallest lambda keeping u = G_C r within u_max = {u_max:g} V^2 for the {top:g} % step (thesis 3.4.3)"
     if not (math.isfinite(lam) and lam > 0):
         raise ParameterError([f"lambda = {lam!r} s must be > 0"])
-    den = plant.den
-    params = {**defaults, "lambda": lam, "a2": den[1], "a1": den[2], "a0": den[3], "b0": plant.num[0]}
+    den = (0.0,) * (3 - plant.order) + tuple(plant.den[1:])  # (a2, a1, a0); the unused ones 0 select the order
+    params = {**defaults, "lambda": lam, "a2": den[0], "a1": den[1], "a0": den[2], "b0": plant.num[0]}
     details = {"rise_time_s": imc_math.rise_time_factor(n) * lam, "filter_order": n}
     return ControllerDesign("imc", "ImcController", "imc", params,
                             f"IMC on the model itself, F = 1/(lambda s + 1)^{n}, lambda = {lam:.6g} s ({how})",

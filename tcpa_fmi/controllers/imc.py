@@ -1,7 +1,9 @@
 """Internal model control and feedforward-only control (SPEC 2.3, 2.4; thesis eqs. 33-39).
 
-Model G_D = b0/(s^3 + a2 s^2 + a1 s + a0), reference model F = 1/(lambda s + 1)^3,
-controller G_C = F G_D^-1 (:mod:`tcpa_fmi.design.imc`); both ZOH-discretised
+Model G_D = b0/(s^n + ... + a0) of order n = 1..3 (the thesis's n = 3: b0/(s^3 + a2 s^2 + a1 s + a0);
+unused coefficients are 0: a2 = 0 selects n = 2, b0/(s^2 + a1 s + a0), and a2 = a1 = 0 n = 1, b0/(s + a0),
+which no stable higher-order model can be, since Routh-Hurwitz needs a2 > 0 for n = 3 and a1 > 0 for n = 2),
+reference model F = 1/(lambda s + 1)^n, controller G_C = F G_D^-1 (:mod:`tcpa_fmi.design.imc`); both ZOH-discretised
 with :func:`tcpa_fmi.models.lti.zoh_discretize` (subscript d).  At each sample:
 
     e_M = y - G_D,d u        model error (eq. 38); 0 with feedforward = True (SPEC 2.4)
@@ -41,10 +43,11 @@ class ImcParams(Checked):
     Attributes
     ----------
     lam : float
-        Time constant lambda of F = 1/(lambda s + 1)^3 [s], > 0 (FMU variable ``lambda``).
+        Time constant lambda of F = 1/(lambda s + 1)^n [s], > 0 (FMU variable ``lambda``).
     a0, a1, a2 : float
-        Denominator of G_D [1/s^3, 1/s^2, 1/s]: poles in the open left half plane, checked by
-        the Routh-Hurwitz inequalities a0 > 0, a2 > 0, a2 a1 > a0 (no root finding).
+        Denominator of G_D [1/s^n .. 1/s]: poles in the open left half plane, checked by
+        the Routh-Hurwitz inequalities of the order (n = 3: a0 > 0, a2 > 0, a2 a1 > a0; no root
+        finding); a2 = 0 gives the order n = 2, a2 = a1 = 0 the order 1 (see the module docstring).
     b0 : float
         Numerator of G_D [%/(V^2 s^3)], != 0.
     u_min, u_max : float
@@ -68,15 +71,20 @@ class ImcParams(Checked):
         return (self.b0,)
 
     @property
+    def order(self) -> int:
+        """Order n of G_D: 3, or 2 when a2 = 0, or 1 when a2 = a1 = 0."""
+        return 3 if self.a2 != 0.0 else 2 if self.a1 != 0.0 else 1
+
+    @property
     def denominator(self) -> tuple[float, ...]:
-        """Denominator of G_D, descending powers of s (monic)."""
-        return (1.0, self.a2, self.a1, self.a0)
+        """Denominator of G_D, descending powers of s (monic), of degree :attr:`order`."""
+        return (1.0,) + (self.a2, self.a1, self.a0)[3 - self.order:]
 
     bounds = (
-        Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^3)", label="lambda"),
+        Bound("lam", "> 0", " (time constant of F = 1/(lambda s + 1)^n)", label="lambda"),
         Bound("a0"), Bound("a1"), Bound("a2"), Bound("b0"),
         lambda p: (["b0 = 0: the model G_D has no input"] if p.b0 == 0
-                   else routh_hurwitz_problems((p.a0, p.a1, p.a2), ("a0", "a1", "a2"))),
+                   else routh_hurwitz_problems((p.a0, p.a1, p.a2)[:p.order], ("a0", "a1", "a2"))),
         Bound("u_min"), Bound("u_max"),
         greater("u_max", "u_min"),
         Bound("u_min", ">= 0", " (v = sqrt(u))"),
