@@ -50,8 +50,12 @@ def python_problems(name, values):
 
 def routh_hurwitz(a0, a1, a2):
     """The IMC model's stability problems, written here from the Routh-Hurwitz conditions of
-    s^3 + a2 s^2 + a1 s + a0: a0 > 0, a2 > 0, a2 a1 > a0, one message per violated inequality."""
+    s^3 + a2 s^2 + a1 s + a0: a0 > 0, a2 > 0, a2 a1 > a0, one message per violated inequality;
+    a2 = 0 is the model of order 2 (a1 > 0, a0 > 0), a2 = a1 = 0 of order 1 (a0 > 0)."""
     found = []
+    if a2 == 0.0:
+        lower = [] if a1 == 0.0 or a1 > 0 else [f"a1 = {a1!r}: the model is unstable (Routh-Hurwitz: a1 > 0)"]
+        return lower + ([] if a0 > 0 else [f"a0 = {a0!r}: the model is unstable (Routh-Hurwitz: a0 > 0)"])
     if not a0 > 0:
         found.append(f"a0 = {a0!r}: the model is unstable (Routh-Hurwitz: a0 > 0)")
     if not a2 > 0:
