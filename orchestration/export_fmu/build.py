@@ -58,7 +58,7 @@ CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-co
 
 
 @dataclass(frozen=True)
-class LoopInterface(native.NativeInterface):
+class LoopInterface(fmi2.NativeInterface):
     """The loop FMU's variable table: its GUID is the instantiation token of its loop.cfg."""
 
     token: str = ""

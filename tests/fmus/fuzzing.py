@@ -24,6 +24,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.logging import addLoggerProxy
 
+from tcpa_fmi.fmu import interfaces
+
 HUGE = 1e12
 """The 'huge' parameter value: far beyond any physical value, still representable after a few products."""
 
@@ -62,6 +64,8 @@ class FuzzedFmu:
         self.inputs = [v for v in self.md.modelVariables if v.causality == "input" and v.type == "Real"]
         self.outputs = [v for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
         self.parameters = [v for v in self.md.modelVariables if v.causality == "parameter"]
+        self.sampled = interfaces.load(self.md.coSimulation.modelIdentifier).sampled
+        """A discrete block: its communication steps must be whole multiples of its ``Ts``."""
 
     def close(self) -> None:
         shutil.rmtree(self.unzipdir, ignore_errors=True)
@@ -87,7 +91,7 @@ class FuzzedFmu:
                   "String": fmu.setString}[var.type]
         setter([var.valueReference], [value])
 
-    def _step_checked(self, fmu, outcome: Outcome, values: dict[str, float], t: float) -> bool:
+    def _step_checked(self, fmu, outcome: Outcome, values: dict[str, float], t: float, h: float = 0.001) -> bool:
         """Set finite inputs, read outputs, step; False (with outcome.problem set if it is one) on an error."""
         try:
             for var in self.inputs:
@@ -98,7 +102,7 @@ class FuzzedFmu:
                 if not math.isfinite(value):
                     outcome.problem = f"output {var.name} = {value!r} returned with status OK at t = {t}"
                     return False
-            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.001)
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except FMICallException:
             if not outcome.messages:
                 outcome.problem = f"error status without a logged message at t = {t}"
@@ -164,8 +168,10 @@ class FuzzedFmu:
                 if not any(var_name in m for m in outcome.messages):
                     outcome.problem = f"{var_name} = {value!r} refused without naming it: {outcome.messages}"
                 return outcome
+            # a discrete block given another sample period is stepped at it (1 ms is no multiple of 1e12 s)
+            h = float(value) if var_name == "Ts" and self.sampled else 0.001
             for k in range(steps):
-                if not self._step_checked(fmu, outcome, inputs, k * 0.001):
+                if not self._step_checked(fmu, outcome, inputs, k * h, h):
                     if outcome.problem is None:
                         outcome.problem = f"{var_name} = {value!r} accepted, then the run failed: {outcome.messages}"
                     break
