@@ -211,15 +211,28 @@ def test_steps_off_the_scenario_grid_are_refused_with_a_message(loop_fmus):
 def test_loop_fmu_is_co_simulation_only_and_refuses_the_fmu_state(loop_fmus):
     """The runtime's switches of the loop FMU: MODEL_CS_ONLY refuses model exchange, MODEL_HAS_INSTANCE_HOOKS the
     FMU state (its component instances cannot be copied as bytes), each with a message."""
-    from fmpy.fmi2 import FMU2Model
+    from ctypes import byref
+
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (FMU2Model, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
 
     path = loop_fmus["ch3_2_step", 2]
     md = read_model_description(str(path))
     unzipped = extract(str(path))
     messages = []
+    # Our own callbacks, alive for the call: FMPy's default ones reach the Python logger through the one global
+    # pointer of its logger proxy, which the last addLoggerProxy (another test's, since collected) set.
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda *args: messages.append(args[-1].decode()))
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))
     model = FMU2Model(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier)
     with pytest.raises(Exception, match="Failed to instantiate"):
-        model.instantiate(loggingOn=True)
+        model.instantiate(loggingOn=True, callbacks=callbacks)
+    assert any("the FMU is co-simulation only" in m for m in messages), messages
     fmu = instantiate_fmu(unzipped, md, fmi_type="CoSimulation",
                           logger=lambda *args: messages.append(args[-1].decode()))
     with pytest.raises(FMICallException):
