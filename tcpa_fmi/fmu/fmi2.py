@@ -162,7 +162,8 @@ def interface_source(fmu: NativeInterface) -> str:
     return "\n".join(lines)
 
 
-def _xml_start(value: Any, type_: str) -> str:
+def xml_start(value: Any, type_: str) -> str:
+    """A start value as the model description writes it (both FMI versions)."""
     if type_ == "Real":
         return repr(float(value))
     if type_ == "Boolean":
@@ -213,7 +214,7 @@ def model_description(fmu: NativeInterface, source_files: Sequence[str]) -> byte
         sv = ET.SubElement(model_variables, "ScalarVariable", attrib)
         typed: dict[str, str] = {}
         if var.causality in ("parameter", "input"):
-            typed["start"] = _xml_start(fmu.start(var), var.type)
+            typed["start"] = xml_start(fmu.start(var), var.type)
         if var.type == "Real" and var.unit:
             typed["unit"] = var.unit
             if var.unit not in units:

@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import tcpa_fmi
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
-from tcpa_fmi.fmu.fmi2 import NativeInterface
+from tcpa_fmi.fmu.fmi2 import NativeInterface, xml_start
 from tcpa_fmi.fmu.variables import Variable
 
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
@@ -56,16 +56,6 @@ def event_indicator_names(fmu: NativeInterface) -> list[str]:
     return [f"z{i + 1}" for i in range(fmu.event_indicators)]
 
 
-def _start_text(value: Any, type_: str) -> str:
-    if type_ == "Real":
-        return repr(float(value))
-    if type_ == "Boolean":
-        return "true" if value else "false"
-    if type_ == "Integer":
-        return str(int(value))
-    return str(value)
-
-
 def _variable_element(parent: ET.Element, fmu: NativeInterface, vr: int, var: Variable,
                       derivative_of: int | None) -> ET.Element:
     attrib = {"name": var.name, "valueReference": str(vr), "description": var.full_description,
@@ -81,10 +71,10 @@ def _variable_element(parent: ET.Element, fmu: NativeInterface, vr: int, var: Va
         attrib["derivative"] = str(derivative_of)
     has_start = var.causality in ("parameter", "input")
     if has_start and var.type != "String":
-        attrib["start"] = _start_text(fmu.start(var), var.type)
+        attrib["start"] = xml_start(fmu.start(var), var.type)
     node = ET.SubElement(parent, FMI3_TYPES[var.type], attrib)
     if has_start and var.type == "String":
-        ET.SubElement(node, "Start", {"value": _start_text(fmu.start(var), var.type)})
+        ET.SubElement(node, "Start", {"value": xml_start(fmu.start(var), var.type)})
     return node
 
 
