@@ -153,6 +153,8 @@ class Master:
         if problems:
             raise ScenarioError(scenario.path, "interfaces", len(problems), "; ".join(problems))
         self._callbacks = self._make_callbacks()
+        self._preset_values: dict[tuple[str, str], dict[str, Any]] = {}
+        self._time: np.ndarray | None = None
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
         self._initialised: set[str] = set()
@@ -215,9 +217,12 @@ class Master:
             chosen: dict[str, Any] = {}
             preset = self.presets.get(name)
             if preset is not None and instance.preset_table is not None:
-                table = load_preset(preset, instance.preset_table)
-                chosen.update({k: v for k, v in table.items()
-                               if k in instance.variables and instance.variables[k].causality == "parameter"})
+                key = (preset, instance.preset_table)
+                if key not in self._preset_values:  # read once: a sweep asks for every run
+                    table = load_preset(preset, instance.preset_table)
+                    self._preset_values[key] = {k: v for k, v in table.items() if k in instance.variables
+                                                and instance.variables[k].causality == "parameter"}
+                chosen.update(self._preset_values[key])
             chosen.update(component.parameters)
             values[name] = chosen
         for key, value in list(case.settings.items()) + list(self.overrides.items()):
@@ -233,6 +238,20 @@ class Master:
         """Co-simulate one case from t0 = the scenario's ``start_time`` to ``stop_time`` (default: the scenario's).
 
         Returns FMPy's structured result array: ``time`` and one column per recorded signal.
+        """
+        time, columns = self.run_arrays(case, stop_time)
+        dtype = [("time", np.float64)] + [(c, np.float64) for c in self.columns]
+        result = np.empty(len(time), dtype=dtype)
+        result["time"] = time
+        for name, column in columns.items():
+            result[name] = column
+        return result
+
+    def run_arrays(self, case: Case, stop_time: float | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """:meth:`run_case` without the structured array: the time [s] and each recorded signal, as arrays.
+
+        The time array is shared by the runs of equal length (read-only); each signal is a column view of
+        the run's own rows.
         """
         s = self.scenario
         h, t0 = s.step_size, s.start_time
@@ -271,12 +290,24 @@ class Master:
             if end <= n_steps:
                 self._apply_events(plan, events[end])
             begin = end
-        dtype = [("time", np.float64)] + [(c, np.float64) for c in self.columns]
-        result = np.empty(n_steps + 1, dtype=dtype)
-        result["time"] = t0 + np.arange(n_steps + 1) * h
-        for i, output in enumerate(plan.outputs):
-            result[output.name] = rows[:, i]
-        return result
+        if self._time is None or len(self._time) != n_steps + 1:
+            self._time = t0 + np.arange(n_steps + 1) * h
+            self._time.flags.writeable = False
+        return self._time, {output.name: rows[:, i] for i, output in enumerate(plan.outputs)}
+
+    def reset(self) -> None:
+        """``fmi2Reset`` every FMU now (also out of the error state a failed run left); the next run starts from it.
+
+        Raises
+        ------
+        SimulationError
+            If an FMU refuses the reset (after ``fmi2Fatal`` it is unusable).
+        """
+        for name, instance in self._instances.items():
+            if name not in self._fresh:
+                self._call(instance, "reset", instance.fmu.reset)
+                self._fresh.add(name)
+            self._initialised.discard(name)
 
     def _apply_events(self, plan: LoopPlan, events: list[PlanEvent]) -> None:
         """The values due at one point, one call per value, a component's values together."""

@@ -5,11 +5,12 @@ to every worker, so workers need tcpa-fmi installed but no shared filesystem.
 On a worker, a :class:`MasterCachePlugin` holds a :class:`MasterCache`: each
 FMU is written to a local folder and loaded once per worker thread, and that
 :class:`~orchestration.master.Master` co-simulates every sample of every batch
-the thread receives (``fmi2Reset`` between runs).  A sample whose run raises
+the thread receives (``fmi2Reset`` between runs), and the metrics are computed
+there on the run's arrays.  A sample whose run raises
 :class:`~orchestration.errors.SimulationError` (an invalid sampled value the
-FMU rejects) is recorded as failed with the FMU's message; its Master is
-discarded, since an FMU may be unusable after an error, and the next run loads
-a fresh one.
+FMU rejects) is recorded as failed with the FMU's message, and ``fmi2Reset``
+brings the FMUs out of their error state for the next run; only an FMU that
+refuses the reset is loaded again.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import shutil
 import signal
 import tempfile
 import threading
+import time
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -28,13 +30,14 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
+import numpy as np
 from distributed import WorkerPlugin
 
 from orchestration.errors import SimulationError
 from orchestration.master import Master
-from orchestration.results import case_metrics
 from orchestration.scenario import Case, Scenario
 from orchestration.sweep.sampling import Sample, SweepOptionError
+from tcpa_fmi.metrics import METRICS
 
 logger = logging.getLogger(__name__)
 
@@ -113,8 +116,21 @@ class MasterCache:
             self._masters[key] = Master(job.scenario, self._folder(job))
         return self._masters[key]
 
+    def recover(self, job: SweepJob) -> None:
+        """After a failed run: reset the calling thread's Master for ``job`` out of the error state, or, if an
+        FMU refuses the reset, close it (the next run loads a fresh one)."""
+        key = (job.key, threading.get_ident())
+        master = self._masters.get(key)
+        if master is None:
+            return
+        try:
+            master.reset()
+        except SimulationError as exc:
+            logger.info("%s; loading the FMUs again", exc)
+            self.discard(job)
+
     def discard(self, job: SweepJob) -> None:
-        """Close the calling thread's Master for ``job`` (after a failed run)."""
+        """Close the calling thread's Master for ``job``."""
         master = self._masters.pop((job.key, threading.get_ident()), None)
         if master is not None:
             master.close()
@@ -138,21 +154,40 @@ class MasterCache:
         self._folders.clear()
 
 
+def window_metrics(scenario: Scenario, time: np.ndarray, columns: dict[str, np.ndarray]) -> dict[str, float]:
+    """Every metric of the scenario on one run's arrays: the values of
+    :func:`~orchestration.results.case_metrics`, with each window cut as a slice of the sorted time [s]
+    (the same samples as its mask, without copying them)."""
+    half = scenario.step_size / 2
+    values = {}
+    signals = {m.output for m in scenario.metrics} | {m.reference for m in scenario.metrics}
+    columns = {name: np.ascontiguousarray(columns[name]) for name in signals}  # a copy each: faster to scan
+    for spec in scenario.metrics:
+        start, stop = spec.window
+        window = slice(int(np.searchsorted(time, start - half, "left")), int(np.searchsorted(time, stop + half, "right")))
+        value = METRICS[spec.kind](time[window], columns[spec.output][window], columns[spec.reference][window])
+        values[spec.name] = float(value)
+    return values
+
+
 def run_batch_with(cache: MasterCache, job: SweepJob, batch: Batch) -> tuple[int, list[dict[str, Any]]]:
-    """Co-simulate every case of every sample of ``batch``; return (batch index, rows)."""
+    """Co-simulate every case of every sample of ``batch``; return (batch index, rows).
+
+    A failed run resets the FMUs out of their error state for the next one (:meth:`MasterCache.recover`).
+    """
     rows = []
     for run in batch.runs:
         for case in job.cases:
             values = run.values[case.name]
             master = cache.master(job)
             try:
-                result = master.run_case(Case(case.name, case.labels, {**case.settings, **values}))
+                time, columns = master.run_arrays(Case(case.name, case.labels, {**case.settings, **values}))
             except SimulationError as exc:
                 logger.info("sample %d, case %s failed: %s", run.sample.index, case.name, exc)
-                cache.discard(job)
+                cache.recover(job)
                 rows.append(result_row(run.sample, case, values, {}, str(exc)))
                 continue
-            rows.append(result_row(run.sample, case, values, case_metrics(job.scenario, result)))
+            rows.append(result_row(run.sample, case, values, window_metrics(job.scenario, time, columns)))
     return batch.index, rows
 
 
@@ -214,25 +249,62 @@ def run_serial(job: SweepJob, batches: list[Batch], on_batch: OnBatch) -> None:
         cache.close()
 
 
+def load_on_worker(job: SweepJob, plugin: str) -> None:
+    """Task function: load ``job``'s FMUs into the worker's cache (what its first batch would do)."""
+    from distributed import get_worker
+
+    try:
+        cache = get_worker().plugins[plugin].cache
+    except KeyError:
+        raise RuntimeError(f"worker plugin {plugin!r} is not registered on this worker") from None
+    cache.master(job)
+
+
+@dataclass(frozen=True)
+class DistributedTimes:
+    """Where the wall time of :func:`run_distributed` went [s]."""
+
+    start_up: float
+    """Registering the plugin, shipping the job (FMUs) and loading it on every worker."""
+    simulate: float
+    """From submitting the batches to the last one handled."""
+
+
 def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBatch,
-                    worker_log_level: int | None = None) -> None:
+                    worker_log_level: int | None = None) -> DistributedTimes:
     """Run ``batches`` as tasks on the workers of a ``distributed.Client``, handling each as it completes.
 
-    ``worker_log_level`` is passed to :class:`MasterCachePlugin`.
+    The job is scattered to every worker and loaded there first (one task per worker, on the thread its
+    batches run on: workers of one thread, as :func:`dask_client` makes them); a worker that joins later,
+    or a batch that lands on another thread, loads it on first use.  ``worker_log_level`` is passed to
+    :class:`MasterCachePlugin`.
     """
-    from distributed import as_completed
+    from distributed import as_completed, wait
 
+    began = time.perf_counter()
     if not batches:
-        return
+        return DistributedTimes(0.0, 0.0)
     plugin = f"tcpa-fmi-sweep-{uuid.uuid4().hex[:8]}"
     client.register_plugin(MasterCachePlugin(worker_log_level), name=plugin)
     futures = []
     try:
         shared = client.scatter(job, broadcast=True, hash=False)
+        loads = [client.submit(load_on_worker, shared, plugin, key=f"{plugin}-load-{i}", workers=[address],
+                               allow_other_workers=True, pure=False)  # a worker lost meanwhile: another loads it
+                 for i, address in enumerate(client.scheduler_info()["workers"])]
+        wait(loads)
+        for load in loads:
+            if load.status == "error":
+                load.result()  # raises the worker's exception (a job it cannot load)
+        loaded = time.perf_counter()
         futures = [client.submit(run_batch, shared, batch, plugin, key=f"{plugin}-batch-{batch.index}", pure=False)
                    for batch in batches]
         for future in as_completed(futures):
             on_batch(*future.result())
+        times = DistributedTimes(loaded - began, time.perf_counter() - loaded)
+        logger.info("start-up %.2f s (job shipped and loaded on %d workers), batches %.2f s", times.start_up,
+                    len(loads), times.simulate)
+        return times
     finally:  # best effort: after Ctrl-C or a lost cluster the scheduler may be gone already
         try:
             client.cancel(futures)

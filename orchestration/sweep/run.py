@@ -16,12 +16,14 @@ import dataclasses
 import hashlib
 import logging
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from fmpy import read_model_description
 
+from orchestration.errors import SimulationError
 from orchestration.master import Master, interfaces_of
 from orchestration.results import atomic_path, write_json
 from orchestration.scenario import Case, Scenario
@@ -74,9 +76,24 @@ class SweepResult:
     """Batches run by this call (fewer than all when resuming)."""
 
 
-def batch_size(samples: int) -> int:
-    """Samples per batch: about 32 batches, at most 25 samples each."""
-    return max(1, min(25, math.ceil(samples / 32)))
+BATCH_SECONDS = 1.0
+"""Run time [s] a batch aims at: long against a task's round trip, short against the sweep (load balance, the
+work a lost worker takes with it)."""
+MIN_BATCHES = 16
+"""Batches a sweep is cut into at least (when it has that many samples), so that every worker stays busy."""
+
+
+def batch_size(samples: int, sample_seconds: float) -> int:
+    """Samples per batch: as many as run in :data:`BATCH_SECONDS`, at least 1, at most ``samples / MIN_BATCHES``.
+
+    Parameters
+    ----------
+    samples : int
+    sample_seconds : float
+        Measured run time of one sample (every case) [s].
+    """
+    by_time = math.floor(BATCH_SECONDS / sample_seconds) if sample_seconds > 0 else samples
+    return max(1, min(by_time, math.ceil(samples / MIN_BATCHES)))
 
 
 def on_dask(scheduler: str | None = None, workers: int | None = None,
@@ -130,8 +147,10 @@ def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
     return defaults
 
 
-def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> dict[str, dict[str, float | None]]:
-    """Per case, the value each varied parameter would take without the sweep (preset, scenario, case).
+def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[dict[str, dict[str, float | None]],
+                                                                                 float]:
+    """Per case, the value each varied parameter would take without the sweep (preset, scenario, case); and the
+    measured run time [s] of one sample (the first case run once with those values, times the cases).
 
     Raises
     ------
@@ -142,18 +161,24 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> dict[st
     """
     with Master(spec.scenario, fmu_dir) as master:
         start = {case.name: master.start_values(case) for case in cases}
-    defaults = check_varies(spec, fmu_dir)
-    nominal: dict[str, dict[str, float | None]] = {}
-    for case in cases:
-        values = {}
-        for vary in spec.varies:
-            value = start[case.name][vary.component].get(vary.parameter, defaults[vary.target])
-            if vary.kind == "pct" and (isinstance(value, bool) or not isinstance(value, (int, float))):
-                raise SweepOptionError("--vary", vary.text, f"case {case.name}: {vary.target} has no number to "
-                                       f"vary by a percentage (value {value!r})")
-            values[vary.target] = None if value is None else float(value)
-        nominal[case.name] = values
-    return nominal
+        defaults = check_varies(spec, fmu_dir)
+        nominal: dict[str, dict[str, float | None]] = {}
+        for case in cases:
+            values = {}
+            for vary in spec.varies:
+                value = start[case.name][vary.component].get(vary.parameter, defaults[vary.target])
+                if vary.kind == "pct" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                    raise SweepOptionError("--vary", vary.text, f"case {case.name}: {vary.target} has no number to "
+                                           f"vary by a percentage (value {value!r})")
+                values[vary.target] = None if value is None else float(value)
+            nominal[case.name] = values
+        began = time.perf_counter()
+        try:
+            master.run_arrays(cases[0])
+        except SimulationError as exc:  # the nominal values may fail; the samples are what the sweep is about
+            logger.info("timing run of %s failed: %s", cases[0].name, exc)
+        seconds = (time.perf_counter() - began) * len(cases)
+    return nominal, seconds
 
 
 def plan_batches(spec: SweepSpec, cases: list[Case], nominal: dict[str, dict[str, float | None]],
@@ -205,12 +230,14 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
         raise SweepOptionError("--seed", spec.seed, "must be >= 0")
     scenario = spec.scenario
     cases = selected_cases(scenario, spec.cases)
-    nominal = nominal_values(spec, cases, fmu_dir)
+    nominal, sample_seconds = nominal_values(spec, cases, fmu_dir)
     fmus = read_fmus(scenario, fmu_dir)
-    size = batch_size(spec.samples)
+    store = SweepStore(Path(out_dir) / f"{scenario.id}-sweep")
+    previous = store.previous_batch_size() if resume else None
+    size = previous or batch_size(spec.samples, sample_seconds)  # a resumed sweep keeps its batches
+    logger.info("one sample runs in %.3f s: batches of %d samples", sample_seconds, size)
     config = sweep_config(spec, cases, fmus, size)
     batches = plan_batches(spec, cases, nominal, size)
-    store = SweepStore(Path(out_dir) / f"{scenario.id}-sweep")
     done = store.start(config, resume)
     pending = [b for b in batches if b.index not in done]
     finished = sum(len(b.runs) for b in batches if b.index in done)

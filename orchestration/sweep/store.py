@@ -61,6 +61,14 @@ class SweepStore:
         write_json(path, config)
         return {}
 
+    def previous_batch_size(self) -> int | None:
+        """The batch size recorded in the folder's ``sweep.json``, if it holds one (what ``--resume`` keeps)."""
+        try:
+            size = json.loads((self.folder / CONFIG).read_text(encoding="utf-8")).get("batch_size")
+        except (OSError, json.JSONDecodeError, AttributeError):
+            return None
+        return size if isinstance(size, int) and not isinstance(size, bool) and size >= 1 else None
+
     def completed(self) -> dict[int, list[dict[str, Any]]]:
         """Rows of every completed batch, by batch index (NaN metrics restored from JSON null)."""
         done = {}

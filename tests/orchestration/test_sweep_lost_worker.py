@@ -1,0 +1,91 @@
+"""A sweep on ``dask scheduler`` + 2 ``dask worker --no-nanny`` processes survives one worker SIGKILLed mid-sweep.
+
+Dask reschedules the batches the lost worker held; each batch is a pure function of the sweep and is
+handled (stored, counted) once, so the result is every sample and a ``samples.csv`` byte-identical to a
+LocalCluster run of the same seed.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from orchestration.scenario import load_scenario
+from orchestration.sweep import SweepSpec, on_dask, parse_varies, run_sweep
+from tests.orchestration.test_sweep import STEP, free_port, stop
+
+SAMPLES = 100
+SEED = 5
+VARY = ("plant.b0=pct:20", "plant.a0=pct:20")
+
+
+@pytest.fixture(scope="module")
+def scenario_file(tmp_path_factory) -> Path:
+    """The sweep tests' two-case scenario, 20 s long: about 40 ms of native runs per sample."""
+    path = tmp_path_factory.mktemp("lost_worker_scenario") / "sweep_step.toml"
+    path.write_text(STEP.replace("stop_time = 3.0", "stop_time = 20.0").replace("window = [0.0, 3.0]",
+                                                                                "window = [0.0, 20.0]"),
+                    encoding="utf-8")
+    return path
+
+
+def spec_of(scenario_file: Path) -> SweepSpec:
+    return SweepSpec(load_scenario(scenario_file), parse_varies(list(VARY)), SAMPLES, SEED)
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A ``dask scheduler`` on a free port and two one-thread ``dask worker --no-nanny`` processes, dashboards
+    off, in ``tmp_path``; yields (address, worker processes); every process is stopped in teardown."""
+    from distributed import Client
+
+    dask = Path(sys.executable).with_name("dask")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": tmp_path}
+    processes = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                   "--no-dashboard"], **quiet)]
+    try:
+        workers = [subprocess.Popen([str(dask), "worker", address, "--nthreads", "1", "--no-nanny",
+                                     "--no-dashboard", "--local-directory", str(tmp_path / f"worker{i}")], **quiet)
+                   for i in range(2)]
+        processes += workers
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address, workers
+    finally:
+        for process in reversed(processes):
+            if process.poll() is None:
+                stop(process)
+
+
+def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, cluster, tmp_path):
+    address, workers = cluster
+    reference = run_sweep(spec_of(scenario_file), design_fmus, tmp_path / "local", executor=on_dask(workers=2))
+    killed = workers[0]
+    progress = []
+
+    def kill_after_the_first_batches(done: int, total: int) -> None:
+        progress.append(done)
+        if done and killed.poll() is None:
+            os.kill(killed.pid, signal.SIGKILL)
+            killed.wait(timeout=10)
+            progress.append("killed")
+
+    result = run_sweep(spec_of(scenario_file), design_fmus, tmp_path / "remote", executor=on_dask(address),
+                       progress=kill_after_the_first_batches)
+    assert killed.returncode == -signal.SIGKILL and workers[1].poll() is None
+    at_kill = progress[progress.index("killed") - 1]
+    assert 0 < at_kill < SAMPLES, "the worker must die with batches still to run"
+    counts = [p for p in progress if p != "killed"]
+    # every batch handled exactly once: one progress call per batch, each adding its samples, ending at all of them
+    assert counts == sorted(counts) and len(set(counts)) == len(counts) and counts[-1] == SAMPLES
+    assert len(counts) == 1 + len(list((result.out_dir / "parts").glob("batch-*.json")))
+    assert sorted(r["sample"] for r in result.rows) == sorted(i for i in range(SAMPLES) for _ in range(2))
+    assert not any(r["error"] for r in result.rows)
+    assert (result.out_dir / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
