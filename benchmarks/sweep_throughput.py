@@ -14,9 +14,9 @@ Measured one after the other, on the native FMUs of ``--fmu-dir``:
    --nthreads 1 --no-nanny`` processes started from this venv's ``dask`` CLI.
    Its cluster time includes the processes' start.
 4. with ``--baseline DIR``: ``python -m orchestration sweep`` of the same sweep
-   with the code of the checkout DIR (e.g. the commit the issue measures
-   against) and the same FMUs, and this checkout's CLI, on a LocalCluster of 2,
-   wall time of the whole command.
+   with the code and FMUs of the checkout DIR (e.g. the commit the issue
+   measures against), then this checkout's, on a LocalCluster of 2: wall time
+   of the whole command (start-up, simulation, samples.csv, summary, figures).
 
 For each sweep it prints the start-up (cluster started; job shipped to and
 loaded on every worker), the simulation (batches submitted to the last one
@@ -180,6 +180,7 @@ def main() -> None:
                         help="also time the sweep command of the checkout DIR and of this one")
     parser.add_argument("--baseline-python", default=sys.executable,
                         help="Python that runs DIR's code (default: this one)")
+    parser.add_argument("--baseline-fmu-dir", type=Path, help="FMUs of DIR (default: DIR/fmus/build)")
     args = parser.parse_args()
 
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
@@ -209,9 +210,11 @@ def main() -> None:
         if args.baseline is not None:
             print(f"\nwhole `sweep` command, LocalCluster of {WORKERS}, wall (steps/s over the wall, share of "
                   "the two C loops):")
-            for name, python, code in (("baseline " + str(args.baseline), args.baseline_python, args.baseline),
-                                       ("this checkout", sys.executable, REPO)):
-                wall = cli_wall(python, code, args.fmu_dir, tmp / f"cli-{len(name)}", args.samples)
+            baseline_fmus = args.baseline_fmu_dir or args.baseline / "fmus" / "build"
+            for name, python, code, fmus in (
+                    (f"baseline {args.baseline}", args.baseline_python, args.baseline, baseline_fmus),
+                    ("this checkout", sys.executable, REPO, args.fmu_dir)):
+                wall = cli_wall(python, code, fmus, tmp / f"cli-{len(name)}", args.samples)
                 print(f"  {name:<40} {wall:7.1f} s  {local.steps / wall:>11,.0f} steps/s  "
                       f"{local.steps / wall / reference:6.1%}")
         if not identical:

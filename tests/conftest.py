@@ -7,6 +7,7 @@ temporary folder, and reused by the others.
 
 from __future__ import annotations
 
+import io
 import os
 import shutil
 import subprocess
@@ -18,7 +19,7 @@ from typing import Callable
 import pytest
 from filelock import FileLock
 
-from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources
+from tcpa_fmi.fmu.build import flavor_dir
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -39,15 +40,19 @@ def shared_folder(tmp_path_factory, name: str, make: Callable[[Path], None]) -> 
 
 
 def _build_both_flavors(out: Path) -> None:
-    for source in fmu_sources(REPO / "fmus"):
-        build_fmu(source, flavor_dir(out, "python"))
-        build_native(source, flavor_dir(out, "native"))
+    """What the quickstart's main job, ``tcpa-fmi reproduce``, builds first (its build step itself)."""
+    from rich.console import Console
+
+    from orchestration.cli.build import build_all
+
+    build_all(out, console=Console(file=io.StringIO()))
 
 
 @pytest.fixture(scope="session")
 def fmu_build(tmp_path_factory) -> Path:
     """A build folder laid out as ``tcpa-fmi build`` lays out ``fmus/build``: native FMUs in it, pythonfmu
-    ones in its ``python/``, every FMU source of ``fmus/`` built from this tree."""
+    ones in its ``python/``, every FMU source of ``fmus/`` built from this tree by the build step of
+    ``tcpa-fmi reproduce``.  Shared by every test: read it, never write into it."""
     return shared_folder(tmp_path_factory, "build", _build_both_flavors)
 
 

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from orchestration.scenario import available_scenarios, load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
@@ -34,17 +36,41 @@ def test_ci_runs_the_readme_test_command():
     assert quickstart_commands()[1] in commands[install + 1:]
 
 
-def test_main_job_builds_runs_every_scenario_and_writes_the_report(tmp_path):
-    """The quickstart's main job, `tcpa-fmi reproduce`, run as the console script: build, every scenario, report."""
-    main_job = quickstart_commands()[0].split("&&")[1].strip()
-    script = Path(sys.executable).with_name(shlex.split(main_job)[0])
+def main_job() -> list[str]:
+    """The quickstart's main job as arguments: ``["tcpa-fmi", "reproduce"]``."""
+    return shlex.split(quickstart_commands()[0].split("&&")[1].strip())
+
+
+class BuildCalled(Exception):
+    """Raised by the stand-in build step, with the folder it was asked to build into."""
+
+
+def test_main_job_builds_the_fmus_into_its_fmu_dir_before_running(monkeypatch, tmp_path):
+    """The main job's first step is the build of every FMU (the one the ``fmu_build`` fixture runs)."""
+    from orchestration.cli import main
+    from orchestration.cli import reproduce
+
+    def build_all(dest, *args, **kwargs):
+        raise BuildCalled(dest)
+
+    monkeypatch.setattr(reproduce, "build_all", build_all)
+    monkeypatch.setattr(reproduce, "run_with_progress", lambda *a, **k: pytest.fail("ran before building"))
+    with pytest.raises(BuildCalled) as built:
+        main([*main_job()[1:], "--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")])
+    assert built.value.args == (tmp_path / "fmus",)
+
+
+def test_main_job_builds_runs_every_scenario_and_writes_the_report(fmu_build, tmp_path):
+    """The quickstart's main job, `tcpa-fmi reproduce`, run as the console script: every scenario and the report,
+    on the FMUs its build step built (the shared ``fmu_build``, so the suite builds them once)."""
+    script = Path(sys.executable).with_name(main_job()[0])
     scenarios = available_scenarios()
-    args = shlex.split(main_job)[1:] + ["--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")]
+    args = main_job()[1:] + ["--no-build", "--out", str(tmp_path / "results"), "--fmu-dir", str(fmu_build)]
+    for name in ("TcpaPlant", "Reference", "PiController"):
+        assert (fmu_build / f"{name}.fmu").is_file()             # native
+        assert (fmu_build / "python" / f"{name}.fmu").is_file()  # pythonfmu
     done = subprocess.run([str(script), *args], cwd=tmp_path, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-2000:]
-    for name in ("TcpaPlant", "Reference", "PiController"):
-        assert (tmp_path / "fmus" / f"{name}.fmu").is_file()             # native
-        assert (tmp_path / "fmus" / "python" / f"{name}.fmu").is_file()  # pythonfmu
     report = (tmp_path / "results" / "report.md").read_text(encoding="utf-8")
     assert "| metric | thesis claim | this run | agrees? |" in report
     for scenario in scenarios:

@@ -22,10 +22,11 @@ from tests.fmus.fmu_stepper import FmuStepper
 
 
 @pytest.fixture(scope="module")
-def ident_csv(fmu_dir, tmp_path_factory):
-    """The ch2_ident scenario's record (Reference multistep -> TcpaLabPlant), co-simulated at 1 ms."""
+def ident_csv(native_fmu_dir, tmp_path_factory):
+    """The ch2_ident scenario's record (Reference multistep -> TcpaLabPlant), co-simulated at 1 ms on the native
+    FMUs (their equivalence to the pythonfmu flavor is tests/fmus' business)."""
     out = tmp_path_factory.mktemp("ident")
-    run = run_scenario(load_scenario("ch2_ident"), fmu_dir, out, figures=False)
+    run = run_scenario(load_scenario("ch2_ident"), native_fmu_dir, out, figures=False)
     return run.out_dir / f"{run.entries[0]['case']}.csv"
 
 
@@ -110,14 +111,14 @@ def test_identify_bad_input_exits_2_names_the_problem_and_writes_nothing(problem
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.csv"]
 
 
-def test_fra_on_the_bench_reproduces_the_thesis_properties(fmu_dir, tmp_path):
-    """A reduced ch2_fra (5 frequencies, 3 conditions) through the same parallel runner."""
+def test_fra_on_the_bench_reproduces_the_thesis_properties(native_fmu_dir, tmp_path):
+    """A reduced ch2_fra (5 frequencies, 3 conditions) through the same parallel runner, on the native FMUs."""
     text = (REPO / "orchestration" / "scenarios" / "ch2_fra.toml").read_text()
     text = text.replace("f_min = 0.01", "f_min = 0.05").replace("n = 21", "n = 5")
     text = re.sub(r"conditions = \[.*\]", "conditions = [[1.0, 2.0], [1.0, 1.0], [0.5, 2.0]]", text)
     path = tmp_path / "fra_small.toml"
     path.write_text(text)
-    run = run_fra_scenario(load_scenario(path), fmu_dir, tmp_path / "out", workers=2)
+    run = run_fra_scenario(load_scenario(path), native_fmu_dir, tmp_path / "out", workers=2)
     failed = [(c.claim.thesis, c.measured) for c in run.claims if not c.agrees]
     assert not failed, failed
     table = np.genfromtxt(run.out_dir / "fra.csv", delimiter=",", names=True)

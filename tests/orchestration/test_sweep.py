@@ -16,9 +16,7 @@ from orchestration.scenario import load_scenario
 from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
 from orchestration.sweep.run import plan_batches
 from orchestration.sweep.sampling import draw_sample
-from tcpa_fmi.fmu.build import build_fmu
 
-REPO = Path(__file__).resolve().parents[2]
 
 # ch3_2_step cut to 3 s and the 6 % step of PI and PI-AW: two cases of 3000 steps
 STEP = textwrap.dedent("""
@@ -68,12 +66,9 @@ VARY = ("plant.b0=pct:20", "controller.Kp=uniform:-30,100")
 
 
 @pytest.fixture(scope="module")
-def fmu_root(tmp_path_factory) -> Path:
-    """``--fmu-dir`` holding the pythonfmu flavor of the three FMUs of the scenario in ``python/``."""
-    root = tmp_path_factory.mktemp("sweep_fmus")
-    for name in ("Reference", "PiController", "TcpaPlant"):
-        build_fmu(REPO / "fmus" / name, root / "python")
-    return root
+def fmu_root(fmu_build) -> Path:
+    """``--fmu-dir`` holding the pythonfmu flavor of the FMUs (those of the scenario among them) in ``python/``."""
+    return fmu_build
 
 
 @pytest.fixture(scope="module")

@@ -1,14 +1,19 @@
-"""A sweep on ``dask scheduler`` + 2 ``dask worker --no-nanny`` processes survives one worker SIGKILLed mid-sweep.
+"""A sweep loses nothing when it loses a worker or its command: every sample, and a ``samples.csv`` byte-identical
+to an uninterrupted LocalCluster run of the same seed.
 
-Dask reschedules the batches the lost worker held; each batch is a pure function of the sweep and is
-handled (stored, counted) once, so the result is every sample and a ``samples.csv`` byte-identical to a
-LocalCluster run of the same seed.
+- On ``dask scheduler`` + 2 ``dask worker --no-nanny`` processes, one worker SIGKILLed mid-sweep: Dask
+  reschedules the batches it held; each batch is a pure function of the sweep and is handled (stored,
+  counted) once.
+- ``tcpa-fmi sweep`` stopped by SIGINT keeps the batches it completed; ``--resume`` runs the others.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import signal
+import time
 import subprocess
 import sys
 from pathlib import Path
@@ -64,9 +69,15 @@ def cluster(tmp_path):
                 stop(process)
 
 
-def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, cluster, tmp_path):
+@pytest.fixture(scope="module")
+def reference(design_fmus, scenario_file, tmp_path_factory):
+    """The sweep, uninterrupted, on a LocalCluster of two workers."""
+    return run_sweep(spec_of(scenario_file), design_fmus, tmp_path_factory.mktemp("local"),
+                     executor=on_dask(workers=2))
+
+
+def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, reference, cluster, tmp_path):
     address, workers = cluster
-    reference = run_sweep(spec_of(scenario_file), design_fmus, tmp_path / "local", executor=on_dask(workers=2))
     killed = workers[0]
     progress = []
 
@@ -89,3 +100,30 @@ def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, c
     assert sorted(r["sample"] for r in result.rows) == sorted(i for i in range(SAMPLES) for _ in range(2))
     assert not any(r["error"] for r in result.rows)
     assert (result.out_dir / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
+
+
+def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus, scenario_file, reference, tmp_path):
+    command = [str(Path(sys.executable).with_name("tcpa-fmi")), "sweep", str(scenario_file),
+               *(a for v in VARY for a in ("--vary", v)), "--samples", str(SAMPLES), "--seed", str(SEED),
+               "--workers", "2", "--fmu-dir", str(design_fmus), "--out", str(tmp_path)]
+    folder = tmp_path / "sweep_step-sweep"
+    running = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(folder.glob("parts/batch-*.json")) and running.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        running.send_signal(signal.SIGINT)
+        _, err = running.communicate(timeout=60)
+    finally:
+        if running.poll() is None:
+            running.kill()
+            running.wait()
+    assert running.returncode == 130 and "interrupted" in err, err[-2000:]
+    kept = len(list(folder.glob("parts/batch-*.json")))
+    batches = math.ceil(SAMPLES / json.loads((folder / "sweep.json").read_text())["batch_size"])
+    assert 0 < kept < batches and not (folder / "samples.csv").exists()
+
+    resumed = subprocess.run([*command, "--resume"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert f"({batches - kept} batches run now)" in " ".join(resumed.stdout.split())
+    assert (folder / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
