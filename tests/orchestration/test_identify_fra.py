@@ -22,11 +22,10 @@ from tests.fmus.fmu_stepper import FmuStepper
 
 
 @pytest.fixture(scope="module")
-def ident_csv(native_fmu_dir, tmp_path_factory):
-    """The ch2_ident scenario's record (Reference multistep -> TcpaLabPlant), co-simulated at 1 ms on the native
-    FMUs (their equivalence to the pythonfmu flavor is tests/fmus' business)."""
+def ident_csv(fmu_dir, tmp_path_factory):
+    """The ch2_ident scenario's record (Reference multistep -> TcpaLabPlant), co-simulated at 1 ms."""
     out = tmp_path_factory.mktemp("ident")
-    run = run_scenario(load_scenario("ch2_ident"), native_fmu_dir, out, figures=False)
+    run = run_scenario(load_scenario("ch2_ident"), fmu_dir, out, figures=False)
     return run.out_dir / f"{run.entries[0]['case']}.csv"
 
 
