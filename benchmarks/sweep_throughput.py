@@ -2,7 +2,7 @@
 
 Measured one after the other, on the native FMUs of ``--fmu-dir``:
 
-1. **two C loops** (the reference): two processes, started together, each
+1. **two C loops** (the reference), before and after each sweep: two processes, started together, each
    running every case of ch3_2_step once on the native loop
    (``Master(loop="native")``, FMUs loaded once) for ``--loop-steps`` steps per
    case, after a warm-up run; their steps/s summed.  A case this long spends
@@ -91,6 +91,8 @@ class SweepTimes:
     simulate: float = 0.0
     total: float = 0.0
     steps: int = 0
+    reference: float = 0.0
+    """Steps/s of the two C loops around this sweep."""
 
     @property
     def rest(self) -> float:
@@ -185,16 +187,21 @@ def main() -> None:
 
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
           f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    reference = two_c_loops(args.fmu_dir, args.loop_steps)
-    print(f"two C loops ({WORKERS} processes, every case of {SCENARIO}, {args.loop_steps} steps each): "
-          f"{reference:,.0f} steps/s")
+    print(f"two C loops: {WORKERS} processes, every case of {SCENARIO}, {args.loop_steps} steps each, "
+          "measured before and after each sweep (the machine's load changes)")
     with tempfile.TemporaryDirectory(prefix="sweep-throughput-") as tmp:
         tmp = Path(tmp)
+        before = two_c_loops(args.fmu_dir, args.loop_steps)
         local = timed_sweep(args.fmu_dir, tmp / "local", args.samples, None)
+        between = two_c_loops(args.fmu_dir, args.loop_steps)
         with dask_cluster(tmp) as (address, launch):
             remote = timed_sweep(args.fmu_dir, tmp / "remote", args.samples, address)
+        after = two_c_loops(args.fmu_dir, args.loop_steps)
         remote.cluster += launch  # the processes' start, before the sweep connects
         remote.total += launch
+        local.reference, remote.reference = (before + between) / 2, (between + after) / 2
+        reference = (before + between + after) / 3
+        print(f"  {before:,.0f}, {between:,.0f}, {after:,.0f} steps/s")
         csv = [tmp / where / f"{SCENARIO}-sweep" / "samples.csv" for where in ("local", "remote")]
         identical = csv[0].read_bytes() == csv[1].read_bytes()
         print(f"\nsweep of {args.samples} samples ({', '.join(VARY)}), {local.steps:,} steps; "
@@ -206,10 +213,11 @@ def main() -> None:
             rate = t.steps / t.simulate
             with_start = t.steps / (t.cluster + t.start_up + t.simulate)
             print(f"{name:<34} {t.cluster:>9.2f} {t.start_up:>10.2f} {t.simulate:>10.2f} {t.rest:>7.2f} "
-                  f"{rate:>11,.0f} {rate / reference:>10.1%} {with_start / reference:>13.1%}")
+                  f"{rate:>11,.0f} {rate / t.reference:>10.1%} {with_start / t.reference:>13.1%}")
+        print("efficiency: steps/s over the mean of the two C loops measured just before and after the sweep")
         if args.baseline is not None:
             print(f"\nwhole `sweep` command, LocalCluster of {WORKERS}, wall (steps/s over the wall, share of "
-                  "the two C loops):")
+                  "the mean of the two C loops):")
             baseline_fmus = args.baseline_fmu_dir or args.baseline / "fmus" / "build"
             for name, python, code, fmus in (
                     (f"baseline {args.baseline}", args.baseline_python, args.baseline, baseline_fmus),
