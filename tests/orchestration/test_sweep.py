@@ -14,7 +14,8 @@ import pytest
 
 from orchestration.scenario import load_scenario
 from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
-from orchestration.sweep.run import plan_batches
+from orchestration.sweep.run import batch_size, plan_batches
+from orchestration.sweep.store import SweepStore
 from orchestration.sweep.sampling import draw_sample
 
 
@@ -149,6 +150,23 @@ def test_batching_does_not_change_the_samples(scenario_file):
     nominal = {c.name: {"plant.b0": 94.44, "controller.Kp": 80.0} for c in spec.scenario.cases()}
     runs = lambda size: [r for b in plan_batches(spec, spec.scenario.cases(), nominal, size) for r in b.runs]  # noqa: E731
     assert runs(1) == runs(3) == runs(7)
+
+
+@pytest.mark.parametrize("samples, sample_seconds, size", [
+    (200, 0.27, 3),      # about a second of runs per batch
+    (200, 5.0, 1),       # a sample longer than a second: one per batch
+    (1000, 0.001, 63),   # short runs: still at least 16 batches
+    (6, 0.01, 1),
+], ids=["by-time", "long-samples", "at-least-16-batches", "few-samples"])
+def test_batches_are_sized_from_the_measured_sample_time(samples, sample_seconds, size):
+    assert batch_size(samples, sample_seconds) == size
+
+
+def test_resume_keeps_the_batch_size_the_sweep_started_with(tmp_path):
+    store = SweepStore(tmp_path / "s")
+    assert store.previous_batch_size() is None
+    store.start({"batch_size": 2, "samples": 9}, resume=False)
+    assert store.previous_batch_size() == 2
 
 
 # -- runs ---------------------------------------------------------------------------------------
