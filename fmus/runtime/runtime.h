@@ -14,6 +14,8 @@
 #ifndef TCPA_RUNTIME_H
 #define TCPA_RUNTIME_H
 
+#include "prefix.h" /* first: the names below carry the FMI function prefix, if any */
+
 #include <stddef.h>
 
 #include "clock.h"

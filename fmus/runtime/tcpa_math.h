@@ -7,6 +7,8 @@
 #ifndef TCPA_MATH_H
 #define TCPA_MATH_H
 
+#include "prefix.h" /* first: the names below carry the FMI function prefix, if any */
+
 #include <stdint.h>
 #include <stddef.h>
 

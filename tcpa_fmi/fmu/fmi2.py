@@ -26,11 +26,11 @@ import re
 import uuid
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from typing import Any, Sequence
 
 import tcpa_fmi
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
+from tcpa_fmi.fmu.reproducible import generation_date_attribute
 from tcpa_fmi.fmu.variables import Variable
 
 STRING_SIZE = 256
@@ -183,7 +183,7 @@ def model_description(fmu: NativeInterface, source_files: Sequence[str]) -> byte
         "guid": fmu.guid,
         "description": fmu.description,
         "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} (native)",
-        "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        **generation_date_attribute(),
         "variableNamingConvention": "structured",
         "numberOfEventIndicators": str(fmu.event_indicators),
     })

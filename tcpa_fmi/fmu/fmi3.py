@@ -28,11 +28,11 @@ The runtime serves both from outside the table (see ``fmi3_runtime.c``).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from datetime import datetime, timezone
 from typing import Any, Sequence
 
 import tcpa_fmi
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
+from tcpa_fmi.fmu.reproducible import generation_date_attribute
 from tcpa_fmi.fmu.fmi2 import NativeInterface, xml_start
 from tcpa_fmi.fmu.variables import Variable
 
@@ -94,7 +94,7 @@ def model_description(fmu: NativeInterface) -> bytes:
         "instantiationToken": fmu.guid,
         "description": fmu.description,
         "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} (native, FMI 3.0)",
-        "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        **generation_date_attribute(),
         "variableNamingConvention": "structured",
     })
     common = {"modelIdentifier": fmu.name, "needsExecutionTool": "false", "canGetAndSetFMUState": "true",

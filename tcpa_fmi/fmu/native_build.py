@@ -11,6 +11,10 @@ writes modelDescription.xml with both interfaces (FMI 2.0:
 readme and the reference case as documentation, and moves the zip into place
 atomically.  The model and its interface are the same C in both versions.
 
+Reproducible: the same sources give the same bytes (:mod:`tcpa_fmi.fmu.reproducible`
+for the zip and the date; :data:`CFLAGS` and :func:`platform_flags` keep the
+temporary build folder out of the binaries).
+
 Floating point: ``-ffp-contract=off`` and the baseline CPU of each target, so
 no fused multiply-add changes a rounding compared with the Python flavor.
 """
@@ -23,7 +27,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +34,7 @@ from typing import Any
 
 from tcpa_fmi.fmu import fmi2, fmi3
 from tcpa_fmi.fmu.build import toml_table
+from tcpa_fmi.fmu.reproducible import folder_entries, write_zip
 from tcpa_fmi.fmu.variables import PARAMETERS_FILE
 
 logger = logging.getLogger(__name__)
@@ -45,7 +49,8 @@ FMI_VERSIONS = (2, 3)
 RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c"),
                    3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c")}
 """The runtime's C files per FMI version: the version's face, the shared instance, the numerics, the LTI block."""
-RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "lti_block.h")
+RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "lti_block.h", "prefix.h")
+"""The runtime's headers; prefix.h renames every external name after FMI2_FUNCTION_PREFIX / FMI3_FUNCTION_PREFIX."""
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 MODEL_SOURCE = "model.c"
@@ -79,7 +84,21 @@ FMI3_PLATFORMS: tuple[Platform, ...] = (
 PLATFORMS_OF = {2: PLATFORMS, 3: FMI3_PLATFORMS}
 
 CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
-          "-Wall", "-Wno-unused-function")
+          "-Wall", "-Wno-unused-function", "-g0")
+"""zig cc flags of every binary; ``-g0``: no debug information, which would hold the temporary build paths."""
+
+
+def platform_flags(name: str, platform: Platform) -> list[str]:
+    """Flags of one target that keep its binary free of build paths (reproducible builds).
+
+    Mach-O: the install name ``@rpath/<name>.dylib`` instead of the output path; Windows: ``-s``, no PDB,
+    whose paths would otherwise reach the DLL through its CodeView GUID and its ``/Brepro`` hash.
+    """
+    if platform.suffix == ".dylib":
+        return [f"-Wl,-install_name,@rpath/{name}{platform.suffix}"]
+    if platform.suffix == ".dll":
+        return ["-s"]
+    return ["-lm"]  # Linux: the C math library is separate from libc
 
 
 class CompilerError(RuntimeError):
@@ -138,9 +157,8 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{name}{platform.suffix}"
     command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
-               "-o", str(target), *[str(sources / f) for f in source_files(name, fmi_version)]]
-    if "linux" in platform.target:
-        command.append("-lm")
+               "-o", str(target), *[str(sources / f) for f in source_files(name, fmi_version)],
+               *platform_flags(name, platform)]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise CompilerError(f"zig cc -target {platform.target} failed for {name}:\n{result.stderr.strip()}")
@@ -212,10 +230,7 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
             if (source / doc).is_file():
                 shutil.copy2(source / doc, docs / doc)
         partial = dest / f".{name}.fmu.partial"
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-            for path in sorted(stage.rglob("*")):
-                if path.is_file():
-                    zf.write(path, path.relative_to(stage).as_posix())
+        write_zip(folder_entries(stage), partial)
         target = dest / f"{name}.fmu"
         os.replace(partial, target)
     logger.info("built %s (native, FMI %d.0)", target, fmi_version)
