@@ -19,8 +19,11 @@ For each FMU source folder ``fmus/<Name>/`` holding the thin slave
    first FMU loaded and shadow every later FMU's copy (and break once the
    importer deletes the first FMU's extracted folder);
 3. completes the model description (units, output dependencies, see
-   :mod:`tcpa_fmi.fmu.model_description`) and moves the finished FMU into
-   place atomically, so an interrupted build never leaves a broken ``.fmu``.
+   :mod:`tcpa_fmi.fmu.model_description`), replaces pythonfmu's ``uuid1()``
+   GUID and build time by values derived from the FMU's content
+   (:func:`tcpa_fmi.fmu.reproducible.settle_model_description`), writes the zip
+   reproducibly and moves the finished FMU into place atomically, so an
+   interrupted build never leaves a broken ``.fmu``.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from typing import Any
 
 import tcpa_fmi
 from tcpa_fmi.fmu import interfaces, model_description
+from tcpa_fmi.fmu.reproducible import settle_model_description, write_zip
 from tcpa_fmi.fmu.variables import PARAMETERS_FILE, FmuInterface
 from tcpa_fmi.presets import load_preset
 
@@ -213,12 +217,11 @@ def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Pat
         for module in [m for m in sys.modules if m == bundle or m.startswith(bundle + ".")]:
             del sys.modules[module]
         staged = stage / f"{source.name}.fmu"
-        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as zout:
-            for item in zin.infolist():
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = model_description.complete(data, interface.variables)
-                zout.writestr(item, data)
+        with zipfile.ZipFile(raw) as zin:
+            entries = {item.filename: zin.read(item.filename) for item in zin.infolist() if not item.is_dir()}
+        description = model_description.complete(entries.pop("modelDescription.xml"), interface.variables)
+        entries["modelDescription.xml"] = settle_model_description(description, entries)
+        write_zip(entries, staged)
         target = dest / f"{source.name}.fmu"
         partial = dest / f".{source.name}.fmu.partial"
         shutil.copy2(staged, partial)

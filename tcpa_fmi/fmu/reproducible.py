@@ -19,8 +19,11 @@ temporary build paths; a fixed Mach-O install name).
 
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import time
+import uuid
 import zipfile
 from pathlib import Path
 
@@ -92,3 +95,27 @@ def folder_entries(folder: Path) -> dict[str, bytes]:
     """Every file under ``folder``, by its path relative to it (``/``-separated)."""
     return {path.relative_to(folder).as_posix(): path.read_bytes()
             for path in sorted(Path(folder).rglob("*")) if path.is_file()}
+
+
+_GUID = re.compile(rb'\bguid="[^"]*"')
+_DATE = re.compile(rb'\s+generationDateAndTime="[^"]*"')
+
+
+def settle_model_description(description: bytes, others: dict[str, bytes]) -> bytes:
+    """A pythonfmu model description made reproducible: its ``uuid1()`` GUID and build time replaced.
+
+    The GUID becomes a name-based UUID of everything else in the FMU (``others``: archive name -> content)
+    and of the description without its GUID and date, so it changes whenever any of them does;
+    ``generationDateAndTime`` becomes :func:`generation_date` (left out without ``SOURCE_DATE_EPOCH``).
+    pythonfmu's binary does not check the GUID an importer passes, so the description is the only place
+    it lives.
+    """
+    date = generation_date()
+    plain = _DATE.sub(b"", _GUID.sub(b'guid=""', description, count=1), count=1)
+    digest = hashlib.sha256(plain)
+    for name in sorted(others):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(others[name]).digest())
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "tcpa-fmi:python:" + digest.hexdigest())) + "}"
+    settled = _GUID.sub(f'guid="{guid}"'.encode(), description, count=1)
+    replacement = b"" if date is None else f' generationDateAndTime="{date}"'.encode()
+    return _DATE.sub(replacement, settled, count=1)

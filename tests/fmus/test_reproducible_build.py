@@ -1,6 +1,6 @@
 """The same sources build the same bytes: native FMUs (FMI 2.0 and 3.0) are reproducible.
 
-Two FMUs are rebuilt in this test (a full build takes minutes) and compared
+Two native FMUs and one pythonfmu FMU are rebuilt in this test (a full build takes minutes) and compared
 byte for byte with the session's build of every FMU, made earlier, in another
 temporary folder; every binary of the session build is checked for the
 temporary build folder's name, and the Mach-O ones for their install name.
@@ -9,6 +9,7 @@ temporary build folder's name, and the Mach-O ones for their install name.
 from __future__ import annotations
 
 import filecmp
+import uuid
 import zipfile
 from pathlib import Path
 
@@ -16,7 +17,7 @@ import pytest
 from fmpy import read_model_description
 
 from tcpa_fmi.fmu import reproducible
-from tcpa_fmi.fmu.build import build_native, fmu_sources
+from tcpa_fmi.fmu.build import build_fmu, build_native, fmu_sources
 from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, PLATFORMS
 from tests.conftest import REPO, shared_folder
 from tests.fmus.test_native_fmi3 import _build_fmi3
@@ -49,6 +50,17 @@ def test_native_fmus_rebuilt_from_the_same_sources_are_byte_identical(builds, tm
     for name in REBUILT:
         first, second = builds[fmi_version] / f"{name}.fmu", tmp_path / f"{name}.fmu"
         assert filecmp.cmp(first, second, shallow=False), f"{name} (FMI {fmi_version}.0): {_differences(first, second)}"
+
+
+def test_pythonfmu_flavor_rebuilt_is_byte_identical_with_a_guid_from_its_content(fmu_dir, tmp_path, monkeypatch):
+    monkeypatch.delenv(reproducible.SOURCE_DATE_EPOCH, raising=False)
+    rebuilt = build_fmu(REPO / "fmus" / "TcpaPlant", tmp_path)
+    assert filecmp.cmp(fmu_dir / "TcpaPlant.fmu", rebuilt, shallow=False), _differences(fmu_dir / "TcpaPlant.fmu",
+                                                                                        rebuilt)
+    md = read_model_description(str(rebuilt))
+    assert md.generationDateAndTime is None
+    other = read_model_description(str(fmu_dir / "PiController.fmu"))
+    assert md.guid != other.guid and uuid.UUID(md.guid).version == 5  # not pythonfmu's uuid1()
 
 
 def _differences(first: Path, second: Path) -> list[str]:

@@ -36,7 +36,7 @@ NATIVE = [s.name for s in fmu_sources(REPO / "fmus") if (s / "model.c").is_file(
 LINKED_LOOP = Path(__file__).parent / "c_importer" / "linked_loop.c"
 SCENARIO, CASE = "ch3_2_step", "controller-PI-AW_amplitude-6"
 LINKED = ("TcpaPlant", "PiController", "Reference")
-COMPILE = ("-target", "x86_64-linux-gnu", "-march=x86-64", "-std=c99", "-O2", "-ffp-contract=off", "-Wall",
+COMPILE = ("-target", "x86_64-linux-gnu", "-mcpu=baseline", "-std=c99", "-O2", "-ffp-contract=off", "-Wall",
            "-Wno-unused-function")
 """The recipe of fmus/README.md: plain C99, no fused multiply-add, the baseline x86-64 CPU."""
 STANDARD_PREFIX = {2: "fmi2", 3: "fmi3"}

@@ -5,8 +5,12 @@ for x86_64-windows-gnu.  The Windows build runs under wine64 (Debian's ``wine64`
 installs it) against every FMU's ``win64`` (FMI 2.0) and ``x86_64-windows`` (FMI 3.0) DLL, all of them in
 one wine process (``importer @JOBS``: wine starts once), the Linux build against the ``linux64`` /
 ``x86_64-linux`` binaries; each replays the FMU's Cross-Check case and writes every output at every
-communication point as its 64 bits.  The two traces must be identical.  The macOS binaries are only
-inspected (test_native_fmi3.py, test_reproducible_build.py): nothing here can run them.
+communication point as its 64 bits.  The two traces must be identical, except where a model calls a
+transcendental function of the C library on the replayed path (:data:`LIBM_DEPENDENT`): glibc's sin, cos
+and log (the Linux binaries) and zig's compiler-rt ones linked into the DLLs are not correctly rounded and
+differ in the last bit now and then, so those FMUs agree to 1e-9 of each signal's range (the native vs
+Python tolerance) instead.  The macOS binaries are only inspected (test_native_fmi3.py,
+test_reproducible_build.py): nothing here can run them.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import sys
 import zipfile
 from pathlib import Path, PureWindowsPath
 
+import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
@@ -35,6 +40,13 @@ TS = 0.001
 BINARY = {2: {"linux": ("linux64", ".so"), "windows": ("win64", ".dll")},
           3: {"linux": ("x86_64-linux", ".so"), "windows": ("x86_64-windows", ".dll")}}
 """FMI version -> system -> (binaries/ folder, library suffix)."""
+LIBM_DEPENDENT = {
+    "ArmDynamics": "sin(theta) of the gravity torque",
+    "TcpaLabPlant": "log and cos of the sensor-noise generator (Box-Muller)",
+}
+"""FMUs whose replay calls a C library transcendental function; every other FMU must match bit for bit."""
+REL_TOL = 1e-9
+"""Agreement of the LIBM_DEPENDENT FMUs, relative to each signal's range."""
 
 pytestmark = pytest.mark.skipif(not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")),
                                 reason="compares the Windows binaries under wine with the x86_64 Linux binaries")
@@ -135,8 +147,21 @@ def test_windows_binaries_under_wine_equal_the_linux_binaries_bit_for_bit(wine, 
     windows = _run_jobs([executable, str(importers["windows"]), "@" + _windows_path(tmp_path / "windows.jobs")],
                         [a for a, _ in jobs["windows"]], tmp_path / "windows.jobs", env=env)
     for i, (name, version) in enumerate(cases):
-        assert windows[i] == linux[i], f"{name} FMI {version}.0: final outputs differ"
-        linux_trace, windows_trace = jobs["linux"][i][1].read_bytes(), jobs["windows"][i][1].read_bytes()
-        points = linux_trace.count(b"\n")
-        assert points > 1000 and len(set(linux_trace.splitlines())) > 1, (name, version)  # outputs moved
-        assert windows_trace.replace(b"\r\n", b"\n") == linux_trace, f"{name} FMI {version}.0: traces differ"
+        linux_trace = _values(jobs["linux"][i][1])
+        windows_trace = _values(jobs["windows"][i][1])
+        assert linux_trace.shape[0] > 1000 and np.ptp(linux_trace, axis=0).max() > 0, (name, version)  # it moved
+        assert windows_trace.shape == linux_trace.shape, (name, version)
+        if name in LIBM_DEPENDENT:
+            scale = np.maximum(np.ptp(linux_trace, axis=0), 1e-12)
+            deviation = np.max(np.abs(windows_trace - linux_trace) / scale)
+            assert deviation <= REL_TOL, f"{name} FMI {version}.0 ({LIBM_DEPENDENT[name]}): {deviation:.3g} of range"
+        else:
+            assert windows[i] == linux[i], f"{name} FMI {version}.0: final outputs differ"
+            assert np.array_equal(windows_trace.view(np.uint64), linux_trace.view(np.uint64)), \
+                f"{name} FMI {version}.0: traces differ"
+
+
+def _values(trace: Path) -> np.ndarray:
+    """The trace's values (one row per communication point), from their 64 bits."""
+    rows = [[int(word, 16) for word in line.split()] for line in trace.read_text(encoding="utf-8").splitlines()]
+    return np.array(rows, dtype=np.uint64).view(np.float64)

@@ -126,6 +126,9 @@ static void check(fmi2Status status, const Component *c, const char *call) {
     }
 }
 
+#if defined(__GNUC__)
+__attribute__((noreturn))
+#endif
 static void bad_plan(const char *line, const char *why) {
     fprintf(stderr, "linked_loop: bad plan line '%s': %s\n", line, why);
     exit(2);
@@ -217,9 +220,12 @@ int main(int argc, char **argv) {
                 bad_plan(line, "expected start TYPE VR VALUE after a component");
             c->n_starts++;
         } else if (strcmp(word, "state") == 0 || strcmp(word, "input") == 0 || strcmp(word, "feedthrough") == 0) {
-            Port *ports = word[0] == 's' ? c->state : word[0] == 'i' ? c->inputs : c->feedthrough;
-            size_t *n = word[0] == 's' ? &c->n_state : word[0] == 'i' ? &c->n_inputs : &c->n_feedthrough;
-            if (!c || *n == MAX_PORTS || sscanf(line + used, "%lu %lu", &vr, &slot) != 2 || slot >= n_slots)
+            Port *ports;
+            size_t *n;
+            if (!c) bad_plan(line, "a port before the first component");
+            ports = word[0] == 's' ? c->state : word[0] == 'i' ? c->inputs : c->feedthrough;
+            n = word[0] == 's' ? &c->n_state : word[0] == 'i' ? &c->n_inputs : &c->n_feedthrough;
+            if (*n == MAX_PORTS || sscanf(line + used, "%lu %lu", &vr, &slot) != 2 || slot >= n_slots)
                 bad_plan(line, "expected VR SLOT (a slot below the slots line's number) after a component");
             ports[*n].vr = (fmi2ValueReference)vr;
             ports[*n].slot = slot;
