@@ -12,11 +12,13 @@ standard FMI functions and nothing else.
 
 from __future__ import annotations
 
+import itertools
 import platform
 import shutil
 import subprocess
 import sys
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +42,8 @@ COMPILE = ("-target", "x86_64-linux-gnu", "-mcpu=baseline", "-std=c99", "-O2", "
            "-Wno-unused-function")
 """The recipe of fmus/README.md: plain C99, no fused multiply-add, the baseline x86-64 CPU."""
 STANDARD_PREFIX = {2: "fmi2", 3: "fmi3"}
+MODEL_FILES = ["model_interface.c", "model.c"]
+"""The C files of one FMU's own; the others are the runtime every FMU shares."""
 
 pytestmark = pytest.mark.skipif(not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")),
                                 reason="the linked program runs here, on x86_64 Linux")
@@ -59,15 +63,14 @@ def _sources(fmu: Path, dest: Path) -> Path:
     return dest / "sources"
 
 
-def _compile_prefixed(fmu: Path, name: str, fmi_version: int, out: Path) -> list[Path]:
-    """Object files of the FMU's sources compiled with its function prefix ``<name>_``."""
+def _compile_prefixed(fmu: Path, name: str, fmi_version: int, out: Path, files=None) -> list[Path]:
+    """Object files of the FMU's sources (``files``, default all its C files) compiled with its prefix ``<name>_``."""
     sources = _sources(fmu, out / name)
-    objects = []
-    for source in source_files(name, fmi_version):
-        obj = out / name / (Path(source).stem + ".o")
-        _zig_cc(*COMPILE, f"-DFMI{fmi_version}_FUNCTION_PREFIX={name}_", "-I", str(sources), "-c",
-                str(sources / source), "-o", str(obj))
-        objects.append(obj)
+    files = source_files(name, fmi_version) if files is None else files
+    objects = [out / name / (Path(source).stem + ".o") for source in files]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        list(pool.map(lambda pair: _zig_cc(*COMPILE, f"-DFMI{fmi_version}_FUNCTION_PREFIX={name}_", "-I", str(sources),
+                                           "-c", str(sources / pair[0]), "-o", str(pair[1])), zip(files, objects)))
     return objects
 
 
@@ -81,23 +84,45 @@ def _defined_globals(objects: list[Path]) -> list[str]:
 needs_nm = pytest.mark.skipif(shutil.which("nm") is None, reason="needs nm (binutils) to list the symbols")
 
 
+@pytest.fixture(scope="module")
+def linked_objects(native_fmu_dir, tmp_path_factory) -> dict[str, list[Path]]:
+    """The object files of TcpaPlant, PiController and Reference, each compiled with its prefix."""
+    out = tmp_path_factory.mktemp("linked")
+    return {name: _compile_prefixed(native_fmu_dir / f"{name}.fmu", name, 2, out) for name in LINKED}
+
+
 @needs_nm
 @pytest.mark.parametrize("fmi_version", [2, 3], ids=["fmi2", "fmi3"])
+def test_every_external_symbol_of_the_prefixed_runtime_carries_the_prefix(native_fmu_dir, fmi3_build, tmp_path,
+                                                                          fmi_version):
+    fmu = (native_fmu_dir if fmi_version == 2 else fmi3_build) / "TcpaPlant.fmu"
+    runtime = [f for f in source_files("TcpaPlant", fmi_version) if f not in MODEL_FILES]
+    symbols = _defined_globals(_compile_prefixed(fmu, "TcpaPlant", fmi_version, tmp_path, runtime))
+    assert f"TcpaPlant_{STANDARD_PREFIX[fmi_version]}DoStep" in symbols
+    assert "TcpaPlant_tcpa_instantiate" in symbols
+    assert [s for s in symbols if not s.startswith("TcpaPlant_")] == []
+
+
+@needs_nm
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
-def test_every_external_symbol_of_prefixed_sources_carries_the_prefix(native_fmu_dir, fmi3_build, tmp_path, name,
-                                                                     fmi_version):
-    fmu = (native_fmu_dir if fmi_version == 2 else fmi3_build) / f"{name}.fmu"
-    symbols = _defined_globals(_compile_prefixed(fmu, name, fmi_version, tmp_path))
-    assert f"{name}_{STANDARD_PREFIX[fmi_version]}DoStep" in symbols
+def test_every_external_symbol_of_a_prefixed_model_carries_the_prefix(native_fmu_dir, fmi3_build, tmp_path, name):
+    """model.c and the generated model_interface.c (the same in both FMI versions' sources)."""
+    shipped = []
+    for build in (native_fmu_dir, fmi3_build):
+        with zipfile.ZipFile(build / f"{name}.fmu") as zf:
+            shipped.append([zf.read(f"sources/{f}") for f in MODEL_FILES])
+    assert shipped[0] == shipped[1]
+    symbols = _defined_globals(_compile_prefixed(native_fmu_dir / f"{name}.fmu", name, 2, tmp_path, MODEL_FILES))
+    assert {f"{name}_model_configure", f"{name}_TCPA_VARIABLES", f"{name}_MODEL_STATE_SIZE"} <= set(symbols)
     assert [s for s in symbols if not s.startswith(f"{name}_")] == []
 
 
 @needs_nm
-def test_two_prefixed_fmus_define_no_symbol_in_common(native_fmu_dir, tmp_path):
-    first = set(_defined_globals(_compile_prefixed(native_fmu_dir / "TcpaPlant.fmu", "TcpaPlant", 2, tmp_path)))
-    second = set(_defined_globals(_compile_prefixed(native_fmu_dir / "TcpaForce.fmu", "TcpaForce", 2, tmp_path)))
-    assert len(first) > 50 and len(second) > 50
-    assert first & second == set()
+def test_the_linked_fmus_define_no_external_symbol_in_common(linked_objects):
+    symbols = {name: set(_defined_globals(objects)) for name, objects in linked_objects.items()}
+    assert all(len(found) > 50 for found in symbols.values())
+    for first, second in itertools.combinations(LINKED, 2):
+        assert symbols[first] & symbols[second] == set(), (first, second)
 
 
 @needs_nm
@@ -134,8 +159,9 @@ def _plan_lines(plan, guids: dict[str, str]) -> list[str]:
     return lines
 
 
-def test_three_prefixed_source_fmus_in_one_executable_reproduce_the_closed_loop_exactly(native_fmu_dir, tmp_path):
-    objects = [obj for name in LINKED for obj in _compile_prefixed(native_fmu_dir / f"{name}.fmu", name, 2, tmp_path)]
+def test_three_prefixed_source_fmus_in_one_executable_reproduce_the_closed_loop_exactly(native_fmu_dir, linked_objects,
+                                                                                        tmp_path):
+    objects = [obj for name in LINKED for obj in linked_objects[name]]
     exe = tmp_path / "linked_loop"
     linked = " ".join(f"X({name})" for name in LINKED)
     _zig_cc(*COMPILE, "-Wextra", "-Werror", f"-DLINKED_FMUS={linked}", "-I", str(fmi2_headers_dir()),
