@@ -146,8 +146,8 @@ def _plan_lines(plan, guids: dict[str, str]) -> list[str]:
         value = repr(float(s.value)) if s.type == "R" else str(int(s.value)) if s.type in "IB" else str(s.value)
         return f"{s.type} {s.vr} {value}"
 
-    lines = [f"time {plan.start_time!r} {plan.step_size!r} {round((plan.stop_time - plan.start_time) / plan.step_size)}",
-             f"slots {plan.n_slots}"]
+    n_steps = round((plan.stop_time - plan.start_time) / plan.step_size)
+    lines = [f"time {plan.start_time!r} {plan.step_size!r} {n_steps}", f"slots {plan.n_slots}"]
     for c in plan.components:
         lines.append(f"component {c.name} {c.fmu} {guids[c.fmu]}")
         lines += [f"start {setting(s)}" for s in c.starts]
