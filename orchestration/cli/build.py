@@ -1,4 +1,4 @@
-"""``tcpa-fmi build``: build every FMU of ``fmus/`` into ``fmus/build/``.
+"""``tcpa-fmi build``: build every FMU of ``fmus/`` into ``fmus/build/`` (an installed wheel: the user cache).
 
 Native FMI 2.0 FMUs go to ``DEST``, native FMI 3.0 FMUs to ``DEST/fmi3``,
 pythonfmu FMUs (FMI 2.0 only) to ``DEST/python``.
@@ -11,7 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES, add_flavor, flavors_of
+from orchestration.cli.paths import add_flavor, default_fmu_dir, flavors_of, fmu_sources_dir
 from orchestration.errors import MissingFmuError
 
 FMI3_SUBDIR = "fmi3"
@@ -23,9 +23,9 @@ class BuildOptionError(ValueError):
 
 
 def register(sub) -> None:
-    p = sub.add_parser("build", help="build the FMUs into fmus/build/")
+    p = sub.add_parser("build", help="build the FMUs (into fmus/build/ in a checkout, the user cache when installed)")
     p.add_argument("names", nargs="*", help="FMUs to build (default: all)")
-    p.add_argument("--dest", type=Path, default=FMU_BUILD,
+    p.add_argument("--dest", type=Path, default=default_fmu_dir(),
                    help="output folder (default: %(default)s; the native FMI 3.0 FMUs go to DEST/fmi3, "
                         "the pythonfmu flavor to DEST/python)")
     p.add_argument("--preset", help="preset name or .toml file whose tables override the thesis start values")
@@ -71,9 +71,11 @@ def build_all(dest: Path, names: list[str] | None = None, preset: str | None = N
                 ("native", 3): (partial(build_native, fmi_version=3), fmi3_dir(dest)),
                 ("python", 2): (build_fmu, flavor_dir(dest, "python"))}
     pairs = targets(flavors, fmi_versions)
-    if not FMU_SOURCES.is_dir():
-        raise MissingFmuError(f"FMU sources not found at {FMU_SOURCES}: build from a source checkout")
-    sources = fmu_sources(FMU_SOURCES)
+    source_dir = fmu_sources_dir()
+    if not source_dir.is_dir():
+        raise MissingFmuError(f"FMU sources not found at {source_dir}: the installed package lacks its fmus/ "
+                              f"data (reinstall it, or build from a source checkout)")
+    sources = fmu_sources(source_dir)
     known = {s.name for s in sources}
     unknown = sorted(set(names or []) - known)
     if unknown:

@@ -11,7 +11,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from orchestration.cli.paths import FMU_BUILD
+from orchestration.cli.paths import add_fmu_dir
 from orchestration.errors import ScenarioError
 
 HELP = """Design a controller for PLANT (a preset name or a .toml written by `tcpa-fmi identify`) and write
@@ -60,7 +60,7 @@ def register(sub) -> None:
     p.add_argument("--best-effort", action="store_true",
                    help="write the best design even when a target fails (marked in its [design] table)")
     p.add_argument("--no-bench", action="store_true", help="skip the virtual-bench verification")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="native FMUs (default: %(default)s)")
+    add_fmu_dir(p, "native FMUs")
     p.set_defaults(execute=execute)
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD
+from orchestration.cli.paths import add_fmu_dir
 
 
 def register(sub) -> None:
@@ -23,8 +23,7 @@ def register(sub) -> None:
     p.add_argument("--input", dest="inputs", action="extend", nargs="+", default=[], metavar="COMPONENT.VARIABLE",
                    help="make a component input an input of the loop FMU (its connection is removed; components "
                         "whose outputs then only fed it are left out)")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD,
-                   help="build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/ (default: %(default)s)")
+    add_fmu_dir(p, "build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/")
     from orchestration.cli.sweep import add_presets_and_sets
 
     add_presets_and_sets(p)

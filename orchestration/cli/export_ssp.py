@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD, add_flavor, fmu_folder
+from orchestration.cli.paths import add_flavor, add_fmu_dir, fmu_folder
 from orchestration.scenario import load_scenario
 from orchestration.ssp import export_ssp, find_case
 
@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("scenario", help="scenario id (see `tcpa-fmi list`) or path of a scenario .toml")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.ssp", help="package to write")
     p.add_argument("--case", default=None, help="case name (default: the scenario's first case)")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
+    add_fmu_dir(p)
     add_flavor(p)
     p.set_defaults(execute=execute)
 

@@ -7,12 +7,13 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES
+from orchestration.cli.paths import add_fmu_dir, fmu_sources_dir
 from orchestration.scenario import available_scenarios, load_scenario
 
 
 def register(sub) -> None:
-    p = sub.add_parser("list", help="list the scenarios and FMUs")
+    p = sub.add_parser("list", help="list the scenarios and FMUs, and where the FMUs are built")
+    add_fmu_dir(p)
     p.set_defaults(execute=execute)
 
 
@@ -27,13 +28,24 @@ def execute(args: argparse.Namespace) -> int:
         s = load_scenario(name)
         table.add_row(s.id, s.thesis, str(len(s.cases())), s.title)
     console.print(table)
-    folders = {"native FMI 2.0": FMU_BUILD, "native FMI 3.0": FMU_BUILD / "fmi3", "pythonfmu": FMU_BUILD / "python"}
-    fmus = Table(title=f"FMUs (built in {FMU_BUILD})")
+    build = args.fmu_dir
+    sources = fmu_sources_dir()
+    folders = {"native FMI 2.0": build, "native FMI 3.0": build / "fmi3", "pythonfmu": build / "python"}
+    fmus = Table(title=f"FMUs (built in {build})")
     fmus.add_column("name")
     for column in folders:
         fmus.add_column(column)
-    for source in fmu_sources(FMU_SOURCES) if FMU_SOURCES.is_dir() else []:
+    for source in fmu_sources(sources) if sources.is_dir() else []:
         fmus.add_row(source.name, *("yes" if (folder / f"{source.name}.fmu").is_file() else "no"
                                     for folder in folders.values()))
     console.print(fmus)
+    console.print(f"FMU sources: {sources}\nbuilt FMUs:  {build}\ncompiled C loops: {', '.join(map(str, loop_caches()))}")
     return 0
+
+
+def loop_caches() -> list[str]:
+    """Folders the native master loop's and the loop FMU's compiled libraries are cached in, first choice first."""
+    from orchestration.export_fmu.build import cache_dirs as export_dirs
+    from orchestration.native_loop.build import cache_dirs as loop_dirs
+
+    return [*loop_dirs(), *export_dirs()]

@@ -1,14 +1,18 @@
-"""Where the FMU sources, the built FMUs and the results live by default."""
+"""Where the FMU sources, the built FMUs and the results live by default.
+
+The FMU locations are decided once, in :mod:`tcpa_fmi.locations` (a source checkout keeps
+``fmus/build``; an installed wheel uses the per-user cache; ``$TCPA_FMI_FMU_DIR`` overrides both).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import orchestration
+from tcpa_fmi.locations import default_fmu_dir, fmu_sources_dir
 
-REPO = Path(orchestration.__file__).resolve().parents[1]
-FMU_SOURCES = REPO / "fmus"
-FMU_BUILD = FMU_SOURCES / "build"
+__all__ = ["RESULTS", "FLAVOR_HELP", "default_fmu_dir", "fmu_sources_dir", "add_flavor", "add_fmu_dir", "flavors_of",
+           "fmu_folder"]
+
 RESULTS = Path("results")
 
 FLAVOR_HELP = "FMU flavor: native C (FMUs in --fmu-dir) or pythonfmu (in --fmu-dir/python)"
@@ -19,6 +23,12 @@ def add_flavor(parser, allow_all: bool = False) -> None:
     choices = ["native", "python", "all"] if allow_all else ["native", "python"]
     parser.add_argument("--flavor", choices=choices, default="all" if allow_all else "native",
                         help=FLAVOR_HELP + " (default: %(default)s)")
+
+
+def add_fmu_dir(parser, help: str = "built FMUs") -> None:
+    """Add ``--fmu-dir`` (default: :func:`tcpa_fmi.locations.default_fmu_dir`) to a subcommand's parser."""
+    parser.add_argument("--fmu-dir", type=Path, default=default_fmu_dir(),
+                        help=f"{help} (default: %(default)s; or set $TCPA_FMI_FMU_DIR)")
 
 
 def flavors_of(args) -> list[str]:

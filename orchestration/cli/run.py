@@ -13,7 +13,7 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from orchestration.cli.paths import FMU_BUILD, RESULTS, add_flavor, fmu_folder
+from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
 from orchestration.master import LOOPS
 from orchestration.report import write_report
 from orchestration.runner import ScenarioRun, run_scenario, timed
@@ -35,7 +35,7 @@ def register(sub) -> None:
 
 def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder (default: %(default)s)")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
+    add_fmu_dir(p)
     add_flavor(p)
     p.add_argument("--loop", choices=LOOPS, default="native",
                    help="master loop: compiled C (built with zig cc on first use) or the Python reference "

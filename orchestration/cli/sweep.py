@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from orchestration.cli.paths import FMU_BUILD, RESULTS, add_flavor, fmu_folder
+from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
 
 
 def register(sub) -> None:
@@ -31,7 +31,7 @@ def register(sub) -> None:
                    "the sweep writes OUT/<scenario>-sweep/")
     p.add_argument("--resume", action="store_true", help="keep the batches an interrupted run of the same sweep "
                    "completed and run the rest")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs (default: %(default)s)")
+    add_fmu_dir(p)
     add_flavor(p)
     add_presets_and_sets(p)
     p.set_defaults(execute=execute)

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import FMU_BUILD, FMU_SOURCES, add_flavor, flavors_of, fmu_folder
+from orchestration.cli.paths import add_flavor, add_fmu_dir, flavors_of, fmu_folder, fmu_sources_dir
+from orchestration.errors import MissingFmuError
 from orchestration.scenario import available_scenarios, load_scenario
 
 FRA_NOT_REPLAYED = "a frequency response sweep (about 20 million steps): its properties are tested, its result not replayed"
@@ -15,13 +16,14 @@ FRA_NOT_REPLAYED = "a frequency response sweep (about 20 million steps): its pro
 
 def register(sub) -> None:
     p = sub.add_parser("validate", help="check every FMU and replay the reference cases and scenarios")
-    p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
+    add_fmu_dir(p)
     p.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to replay (default: all)")
     p.add_argument("--no-scenarios", action="store_true", help="check the FMUs only")
+    p.add_argument("--fmu", dest="fmus", nargs="+", metavar="NAME", help="FMUs to check (default: all)")
     add_flavor(p, allow_all=True)
     p.set_defaults(execute=execute_validate)
     r = sub.add_parser("references", help="regenerate the committed reference results (after a deliberate change)")
-    r.add_argument("--fmu-dir", type=Path, default=FMU_BUILD, help="built FMUs")
+    add_fmu_dir(r)
     r.add_argument("--scenario", dest="scenarios", nargs="*", help="scenarios to write (default: all)")
     r.add_argument("--no-scenarios", action="store_true", help="only the per-FMU reference cases")
     add_flavor(r)
@@ -41,7 +43,12 @@ def execute_validate(args: argparse.Namespace) -> int:
 
     console = Console()
     problems = []
-    names = fmu_names(FMU_SOURCES)
+    sources = fmu_sources_dir()
+    names = fmu_names(sources)
+    unknown = sorted(set(args.fmus or []) - set(names))
+    if unknown:
+        raise MissingFmuError(f"--fmu: no FMU source named {', '.join(unknown)} (known: {', '.join(names)})")
+    names = [n for n in names if not args.fmus or n in args.fmus]
     flavors = flavors_of(args)
     scenarios = _replayed(args)
     with console.status("validating") as status:
@@ -49,7 +56,7 @@ def execute_validate(args: argparse.Namespace) -> int:
             folder = fmu_folder(args, flavor)
             for name in names:
                 status.update(f"FMU {name} ({flavor})")
-                problems += [f"[{flavor}] {p}" for p in check_fmu(name, folder / f"{name}.fmu", FMU_SOURCES / name)]
+                problems += [f"[{flavor}] {p}" for p in check_fmu(name, folder / f"{name}.fmu", sources / name)]
             for scenario_id in scenarios:
                 status.update(f"scenario {scenario_id} ({flavor})")
                 problems += [f"[{flavor}] {p}" for p in check_scenario(load_scenario(scenario_id), folder)]
@@ -68,8 +75,9 @@ def execute_references(args: argparse.Namespace) -> int:
     from orchestration.validation import write_fmu_reference, write_scenario_reference, fmu_names
 
     console = Console()
-    for name in fmu_names(FMU_SOURCES):
-        for path in write_fmu_reference(name, fmu_folder(args) / f"{name}.fmu", FMU_SOURCES / name):
+    sources = fmu_sources_dir()
+    for name in fmu_names(sources):
+        for path in write_fmu_reference(name, fmu_folder(args) / f"{name}.fmu", sources / name):
             console.print(f"wrote {path}")
     for scenario_id in _replayed(args):
         paths = write_scenario_reference(load_scenario(scenario_id), fmu_folder(args))

@@ -94,7 +94,7 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
     amplitudes : tuple of float, optional
         Step heights [%] (default: :func:`~orchestration.design.verification.default_amplitudes`).
     fmu_dir : Path, optional
-        Native FMUs (default: ``fmus/build``).
+        Native FMUs (default: :func:`tcpa_fmi.locations.default_fmu_dir`, ``fmus/build`` in a checkout).
     tune : bool
         Minimise the summed ITAE on the FMU co-simulation under the constraints
         (:mod:`~orchestration.design.tuning`).
@@ -123,10 +123,10 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
     InfeasibleTargetError
         A target is not met and ``best_effort`` is false (the CLI exits 1).
     """
-    from orchestration.cli.paths import FMU_BUILD
+    from tcpa_fmi.locations import default_fmu_dir
 
     targets = targets or Targets()
-    fmu_dir = Path(fmu_dir) if fmu_dir is not None else FMU_BUILD
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     model = load_plant(plant, controller)
     first = design_controller(controller, model, targets, amplitudes or (1.0, 2.0, 3.0, 4.0, 5.0, 6.0))
     amplitudes = tuple(amplitudes) if amplitudes else default_amplitudes(first)
@@ -296,14 +296,14 @@ def write_design(result: DesignResult, out: Path | None, report_dir: Path | None
     if out is not None:
         written.append(write_atomic(Path(out), text))
     if report is not None:
-        from orchestration.cli.paths import FMU_BUILD
         from orchestration.design.figures import design_figures
         from orchestration.design.simulation import StepEvaluator
+        from tcpa_fmi.locations import default_fmu_dir
 
         report_dir = Path(report_dir)
         written.append(write_atomic(report_dir / "design.json", report[0]))
         written.append(write_atomic(report_dir / "design.md", report[1]))
-        with StepEvaluator(d, result.amplitudes, Path(fmu_dir or FMU_BUILD), stop_time_for(d.targets)) as ev:
+        with StepEvaluator(d, result.amplitudes, Path(fmu_dir or default_fmu_dir()), stop_time_for(d.targets)) as ev:
             responses = ev.responses(d.params)
         written += design_figures(d, result.verification, responses, report_dir)
     return written

@@ -11,9 +11,10 @@ compiles them with the native FMUs' toolchain (``zig cc`` from the ``ziglang``
 PyPI package, :mod:`tcpa_fmi.fmu.native_build`) for the platforms of that FMI
 version, into the first writable of
 
-1. ``orchestration/export_fmu/_build/`` next to this module, and
-2. the user cache folder (``$XDG_CACHE_HOME/tcpa-fmi/export_fmu``, ``~/.cache/...``
-   or ``%LOCALAPPDATA%\\tcpa-fmi\\export_fmu``),
+1. ``orchestration/export_fmu/_build/`` next to this module, in a source
+   checkout only, and
+2. ``export_fmu`` in the user cache folder (:func:`tcpa_fmi.locations.user_cache`,
+   e.g. ``~/.cache/tcpa-fmi/export_fmu``); an installed package never writes next to itself,
 
 as ``loop<version>-<target>-<hash><suffix>``, the hash covering the staged
 sources (the variable table and instantiation token included) and the flags,
@@ -35,9 +36,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from orchestration.native_loop.build import user_cache, writable
+from orchestration.native_loop.build import writable
 from orchestration.plan import LoopPlan
 from tcpa_fmi.fmu import fmi2
+from tcpa_fmi.locations import loop_cache_dirs
 from tcpa_fmi.fmu.native_build import (FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS, RUNTIME_SOURCES,
                                        CompilerError, Platform, fmi2_headers_dir, zig_executable)
 from tcpa_fmi.fmu.variables import Variable
@@ -110,7 +112,7 @@ def stage_sources(table: LoopInterface, fmi_version: int, dest: Path) -> list[Pa
 
 def cache_dirs() -> list[Path]:
     """Candidate cache folders, first choice first."""
-    return [HERE / "_build", user_cache("export_fmu")]
+    return loop_cache_dirs("export_fmu", HERE / "_build")
 
 
 def library_name(sources: Sequence[Path], fmi_version: int, platform: Platform) -> str:

@@ -4,10 +4,10 @@ The library is built on first use with the toolchain of the native FMUs
 (``zig cc`` from the ``ziglang`` PyPI package, see
 :mod:`tcpa_fmi.fmu.native_build`) for the host, into the first writable of
 
-1. ``orchestration/native_loop/_build/`` next to this module (a source
-   checkout or a writable install), and
-2. the user cache folder (``$XDG_CACHE_HOME/tcpa-fmi``, ``~/.cache/tcpa-fmi``
-   or ``%LOCALAPPDATA%\\tcpa-fmi``),
+1. ``orchestration/native_loop/_build/`` next to this module, in a source
+   checkout only, and
+2. ``native_loop`` in the user cache folder (:func:`tcpa_fmi.locations.user_cache`,
+   e.g. ``~/.cache/tcpa-fmi``); an installed package never writes next to itself,
 
 as ``tcpa_loop-<hash><suffix>`` where the hash covers the sources, the flags
 and the host.  A library already present in either folder is reused.  The
@@ -59,18 +59,11 @@ def library_name(source: Path = SOURCE) -> str:
     return f"tcpa_loop-{digest.hexdigest()[:16]}{library_suffix()}"
 
 
-def user_cache(name: str) -> Path:
-    """``tcpa-fmi/<name>`` in the user cache folder (``$XDG_CACHE_HOME``, ``~/.cache`` or ``%LOCALAPPDATA%``)."""
-    if sys.platform == "win32" and os.environ.get("LOCALAPPDATA"):
-        user = Path(os.environ["LOCALAPPDATA"]) / "tcpa-fmi"
-    else:
-        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tcpa-fmi"
-    return user / name
-
-
 def cache_dirs() -> list[Path]:
     """Candidate cache folders, first choice first."""
-    return [Path(__file__).with_name("_build"), user_cache("native_loop")]
+    from tcpa_fmi.locations import loop_cache_dirs
+
+    return loop_cache_dirs("native_loop", Path(__file__).with_name("_build"))
 
 
 def writable(folder: Path) -> bool:

@@ -32,11 +32,12 @@ from typing import Any
 from tcpa_fmi.fmu import fmi2, fmi3
 from tcpa_fmi.fmu.build import toml_table
 from tcpa_fmi.fmu.variables import PARAMETERS_FILE
+from tcpa_fmi.locations import fmu_sources_dir
 
 logger = logging.getLogger(__name__)
 
-RUNTIME_DIR = Path(__file__).resolve().parents[2] / "fmus" / "runtime"
-"""The shared C runtime (a source checkout's ``fmus/runtime``)."""
+RUNTIME_DIR = fmu_sources_dir() / "runtime"
+"""The shared C runtime (``fmus/runtime``: a source checkout's, or the installed copy, see :mod:`tcpa_fmi.locations`)."""
 COMMON_DIR = RUNTIME_DIR.parent / "common"
 """C the models share that is not FMI plumbing (``fmus/common``: the controllers' helpers)."""
 COMMON_HEADERS = ("controllers.h",)
