@@ -34,3 +34,23 @@ class SimulationError(RuntimeError):
 
 class MissingFmuError(FileNotFoundError):
     """A scenario names an FMU that has not been built."""
+
+
+class OverrideError(ScenarioError):
+    """A ``--set COMPONENT.PARAM=VALUE`` (the API's ``set=``) the scenario's FMUs cannot take.
+
+    The message names the option as given and why: ``--set controller.Kp=abc: 'abc' is not a Real
+    (PiController.Kp)``.
+    """
+
+    def __init__(self, key: str, value: Any, reason: str):
+        self.path, self.field, self.value, self.reason = "--set", key, value, reason
+        ValueError.__init__(self, f"--set {key}={override_text(value)}: {reason}")
+
+
+def override_text(value: Any) -> str:
+    """An override's value as the user typed it, near enough: ``abc``, ``40.0``, ``true``."""
+    value = plain(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return value if isinstance(value, str) else repr(value)

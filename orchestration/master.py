@@ -57,6 +57,7 @@ from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from orchestration.overrides import check_overrides
 from orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
 from orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
 from orchestration.scenario import Case, Scenario, check_interfaces
@@ -143,13 +144,8 @@ class Master:
                 f"{scenario.path}: {'; '.join(missing)}: no such FMU in {self.fmu_dir} "
                 f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
         interfaces = interfaces_of(self.fmu_dir, fmus)
+        check_overrides(scenario, interfaces, self.overrides)
         problems = check_interfaces(scenario, interfaces)
-        for key in self.overrides:
-            component, _, variable = key.partition(".")
-            if component not in scenario.components:
-                problems.append(f"--set {key}: unknown component {component!r}")
-            elif variable not in interfaces[scenario.components[component].fmu]:
-                problems.append(f"--set {key}: FMU {scenario.components[component].fmu} has no variable {variable!r}")
         if problems:
             raise ScenarioError(scenario.path, "interfaces", len(problems), "; ".join(problems))
         self._callbacks = self._make_callbacks()

@@ -7,9 +7,12 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
+
+import numpy as np
 
 from orchestration.claims import ClaimResult, evaluate_claims
+from orchestration.errors import ScenarioError
 from orchestration.master import Master
 from orchestration.plots import plot_scenario
 from orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
@@ -23,12 +26,15 @@ class ScenarioRun:
     """What a scenario run produced."""
 
     scenario: Scenario
-    out_dir: Path
+    out_dir: Path | None
+    """The scenario's results folder, None if nothing was written."""
     entries: list[dict[str, Any]]
     claims: list[ClaimResult]
     figures: list[Path]
     timings: dict[str, float] = field(default_factory=dict)
     """Wall time [s] per phase (``load FMUs``, ``simulate``, ``metrics``, ``write CSV``, ``figures``, ...)."""
+    results: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """Case name -> FMPy's structured result array, when asked for (``keep_results``)."""
 
 
 @contextmanager
@@ -44,12 +50,14 @@ def timed(timings: dict[str, float], phase: str) -> Iterator[None]:
 def run_scenario(
     scenario: Scenario,
     fmu_dir: Path,
-    out_dir: Path,
+    out_dir: Path | None,
     overrides: dict[str, Any] | None = None,
     presets: dict[str, str] | None = None,
     on_case: Callable[[Case], None] | None = None,
     figures: bool = True,
     loop: str = "native",
+    cases: Sequence[str] | None = None,
+    keep_results: bool = False,
 ) -> ScenarioRun:
     """Co-simulate every case of ``scenario`` and write ``out_dir/<id>/``.
 
@@ -58,9 +66,9 @@ def run_scenario(
     scenario : Scenario
     fmu_dir : Path
         Folder of built FMUs.
-    out_dir : Path
+    out_dir : Path or None
         Results root; the scenario writes ``<out_dir>/<id>/<case>.csv``,
-        ``metrics.json`` and the figures.
+        ``metrics.json`` and the figures.  None writes nothing.
     overrides, presets : dict, optional
         Passed to :class:`~orchestration.master.Master`.
     on_case : callable, optional
@@ -69,12 +77,21 @@ def run_scenario(
         Draw the figures.
     loop : {"native", "python"}
         The master's loop (see :class:`~orchestration.master.Master`).
+    cases : sequence of str, optional
+        Names of the cases to run, in the scenario's order (default: every case).
+    keep_results : bool
+        Keep each case's result array in the run's ``results`` (default: only written).
+
+    Raises
+    ------
+    ScenarioError
+        If ``cases`` names a case the scenario does not have.
 
     The returned run's ``timings`` split its wall time into loading the FMUs,
     simulating, metrics and claims, writing the CSVs and drawing the figures.
     """
-    target = Path(out_dir) / scenario.id
-    cases = scenario.cases()
+    target = None if out_dir is None else Path(out_dir) / scenario.id
+    cases = select_cases(scenario, cases)
     results = {}
     entries = []
     timings: dict[str, float] = {}
@@ -84,17 +101,38 @@ def run_scenario(
         for case in cases:
             with timed(timings, "simulate"):
                 result = master.run_case(case)
-            with timed(timings, "write CSV"):
-                write_case_csv(target / f"{case.name}.csv", result)
+            if target is not None:
+                with timed(timings, "write CSV"):
+                    write_case_csv(target / f"{case.name}.csv", result)
             with timed(timings, "metrics"):
                 entries.append(metrics_entry(case, case_metrics(scenario, result)))
             results[case.name] = result
             if on_case is not None:
                 on_case(case)
-    with timed(timings, "write CSV"):
-        write_json(target / "metrics.json", entries)
-    with timed(timings, "figures"):
-        pngs = plot_scenario(scenario, results, cases, target) if figures else []
+    pngs = []
+    if target is not None:
+        with timed(timings, "write CSV"):
+            write_json(target / "metrics.json", entries)
+        with timed(timings, "figures"):
+            pngs = plot_scenario(scenario, results, cases, target) if figures else []
     with timed(timings, "metrics"):
         claims = evaluate_claims(scenario, entries)
-    return ScenarioRun(scenario, target, entries, claims, pngs, timings)
+    return ScenarioRun(scenario, target, entries, claims, pngs, timings, results if keep_results else {})
+
+
+def select_cases(scenario: Scenario, names: Sequence[str] | None) -> list[Case]:
+    """The cases of ``scenario`` named in ``names`` (all if None), in the scenario's order.
+
+    Raises
+    ------
+    ScenarioError
+        If a name is not a case of the scenario.
+    """
+    cases = scenario.cases()
+    if names is None:
+        return cases
+    known = [c.name for c in cases]
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ScenarioError(scenario.path, "cases", unknown, f"no such case (have: {', '.join(known)})")
+    return [c for c in cases if c.name in set(names)]

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from orchestration.errors import ScenarioError
+from orchestration.errors import OverrideError, ScenarioError
 from orchestration.scenario import Scenario, resolve_scaled_events
 
 
@@ -40,7 +40,9 @@ def scenario_with(scenario: Scenario, presets: dict[str, str] | None = None,
         components[name] = replace(c, preset=presets.get(name, c.preset), parameters=params)
     for key in overrides:
         if key.split(".")[0] not in scenario.components:
-            raise ScenarioError("--set", "--set", key, f"unknown component (have: {', '.join(scenario.components)})")
+            component = key.split(".")[0]
+            raise OverrideError(key, overrides[key], f"unknown component {component!r} "
+                                                     f"(have: {', '.join(scenario.components)})")
     axes = {axis: {label: {k: overrides.get(k, v) for k, v in settings.items()} for label, settings in variants.items()}
             for axis, variants in scenario.axes.items()}
     changed = replace(scenario, components=components, axes=axes)
