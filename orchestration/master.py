@@ -57,8 +57,8 @@ from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
-from orchestration.overrides import check_overrides
 from orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
+from orchestration.overrides import check_overrides
 from orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
 from orchestration.scenario import Case, Scenario, check_interfaces
 
