@@ -41,3 +41,12 @@ def fmu_folder(args, flavor: str | None = None) -> Path:
     from tcpa_fmi.fmu.build import flavor_dir
 
     return flavor_dir(args.fmu_dir, flavor or args.flavor)
+
+
+def __getattr__(name: str) -> Path:
+    """``FMU_BUILD`` and ``FMU_SOURCES``, the constants this module had, as their functions' values now."""
+    if name == "FMU_BUILD":
+        return default_fmu_dir()
+    if name == "FMU_SOURCES":
+        return fmu_sources_dir()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
