@@ -16,7 +16,11 @@ which writes it into ``resources/loop.cfg`` for the same C):
 - the recorded signals (:func:`recorded_signals`, the columns of the CSV
   ``tcpa-fmi run`` writes; the loop FMU's outputs) and the loop FMU's inputs;
 - the scenario's events as (communication point k, component, value), grouped
-  and ordered as the master applies them; time is ``start_time + k h``.
+  and ordered as the master applies them; time is ``start_time + k h``.  A
+  relative event value (``{ scale = f }``, :attr:`orchestration.scenario.Event.scales`)
+  is f times the case's own start value of the variable (``start_values``: the
+  preset, the scenario, the case's settings, a sweep sample's drawn value,
+  ``--set``), so a sweep that draws a0 scales each drawn a0, not the nominal one.
 
 ``--input component.variable`` (``inputs``, loop FMU only) makes a component
 input an input of the loop FMU: its connection, if any, is removed.
@@ -44,7 +48,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from orchestration.errors import ScenarioError
-from orchestration.scenario import Case, Scenario
+from orchestration.scenario import Case, Event, Scenario
 
 logger = logging.getLogger(__name__)
 
@@ -341,7 +345,7 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
                      _describe(scenario, signal, variables),
                      start=float(variables[_split(signal)[0]][_split(signal)[1]].start or 0.0))
         for signal in inputs)
-    events, dropped_events = _events(scenario, kept, variables)
+    events, dropped_events = _events(scenario, kept, variables, start_values)
     if dropped:
         logger.info("%s: left out %s (outputs only feed --input %s)", scenario.id, ", ".join(dropped),
                     ", ".join(inputs))
@@ -370,14 +374,30 @@ def event_point(scenario: Scenario, time: float) -> int:
     return math.ceil((time - scenario.start_time) / scenario.step_size - 1e-9)
 
 
-def _events(scenario: Scenario, kept: list[str], variables: dict[str, dict[str, Any]]):
+def _event_values(event: Event, start_values: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """``event``'s values, each relative one (``{ scale = f }``) f times the case's start value of its variable.
+
+    A variable the case sets no start value for keeps the value the scenario resolved against its preset.
+    """
+    values = dict(event.values)
+    for key, factor in event.scales.items():
+        component, variable = _split(key)
+        start = start_values.get(component, {}).get(variable)
+        if isinstance(start, (int, float)) and not isinstance(start, bool):
+            values[key] = factor * float(start)
+    return values
+
+
+def _events(scenario: Scenario, kept: list[str], variables: dict[str, dict[str, Any]],
+            start_values: dict[str, dict[str, Any]]):
     """Events as the master applies them: per point k (:func:`event_point`), values of one point merged
-    (a later event wins), then per component in order of first appearance, one call per value."""
+    (a later event wins), then per component in order of first appearance, one call per value; relative
+    values resolved against ``start_values`` (:func:`_event_values`)."""
     merged: dict[int, dict[str, Any]] = {}
     times: dict[int, float] = {}
     for event in scenario.events:
         k = event_point(scenario, event.time)
-        merged.setdefault(k, {}).update(event.values)
+        merged.setdefault(k, {}).update(_event_values(event, start_values))
         times.setdefault(k, event.time)
     events, dropped = [], []
     for k in sorted(merged):

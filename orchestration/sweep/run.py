@@ -121,7 +121,11 @@ def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
             raise SweepOptionError("--vary", vary.text, f"{vary.parameter!r} is not a Real parameter of FMU {fmu} "
                                    f"(its Real parameters: {', '.join(params)})")
         for event in scenario.events:
-            if vary.target in event.values:
+            if vary.target in event.scales:
+                logger.warning("--vary %s: the scenario scales %s by %g at t = %g s (a relative event): each "
+                               "sample's drawn value is scaled", vary.text, vary.target, event.scales[vary.target],
+                               event.time)
+            elif vary.target in event.values:
                 logger.warning("--vary %s: the scenario sets %s to %r at t = %g s; the sampled value holds until then",
                                vary.text, vary.target, event.values[vary.target], event.time)
         md = read_model_description(str(Path(fmu_dir) / f"{fmu}.fmu"))

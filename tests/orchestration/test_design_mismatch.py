@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+import tomllib
+
 import pytest
 
 from orchestration.design.mismatch import mismatch_warnings
 from orchestration.errors import ScenarioError
-from orchestration.scenario import load_scenario, resolve_scaled_events
+from orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
 from orchestration.scenario_settings import scenario_with
+from orchestration.sweep import SweepSpec, parse_varies, run_serial, run_sweep
 
 OWN = "[plant]\norder = 1\na0 = 0.6\na1 = 0.0\na2 = 0.0\nb0 = 0.35\nb1 = 0.0\nb2 = 0.0\n"
 
@@ -60,6 +64,45 @@ def test_the_cooling_change_follows_the_users_plant(own):
     assert event["plant.b0"] == pytest.approx(0.35 * 0.07245 / 0.09062, rel=1e-12)
     overridden = resolve_scaled_events(load_scenario("ch3_3_dob"), overrides={"plant.a0": 1.0}).events[0].values
     assert overridden["plant.a0"] == pytest.approx(0.3248 / 0.1399, rel=1e-12)
+
+
+def _first_order_from_samples(y: tuple[float, float, float], u: float, h: float) -> tuple[float, float]:
+    """(a0, b0) of b0/(s + a0) from three samples y_k, y_k+1, y_k+2 [%] of its response to u [V^2] held over
+    steps of h [s]: y_k+1 = phi y_k + gamma u with phi = exp(-a0 h), gamma = b0 (1 - phi)/a0."""
+    phi = (y[2] - y[1]) / (y[1] - y[0])
+    a0 = -math.log(phi) / h
+    gamma = (y[1] - phi * y[0]) / u
+    return a0, gamma * a0 / (1.0 - phi)
+
+
+def test_a_sweep_scales_each_drawn_plant_not_the_nominal_one(design_fmus, tmp_path):
+    """ch3_3_dob's cooling change (its own [[events]]) in a sweep that draws the plant's a0 and b0, driven open
+    loop by v = 2 V from 40 s (far from settled at 45 s: well-conditioned samples).  Three samples of y before and
+    after 45 s give a0 and b0 back (the exact response of b0/(s + a0) to a held input); after the event they are
+    each sample's drawn a0 x 0.3248/0.1399 and b0 x 0.07245/0.09062, not the nominal plant's 0.3248 and 0.07245."""
+    data = tomllib.loads(load_scenario("ch3_3_dob").path.read_text())
+    thesis = load_scenario("ch3_3_dob").components
+    data.update(stop_time=45.01, claims=[], figures=[], record=["plant.u"], connections=[["reference.r", "plant.v"]])
+    data["components"] = {"reference": {"fmu": "Reference", "preset": thesis["reference"].preset,
+                                        "parameters": {"kind": "step", "start_time": 40.0, "offset": 0.0}},
+                          "plant": {"fmu": "TcpaPlant", "preset": thesis["plant"].preset}}
+    data["axes"] = {"amplitude": {"parameter": "reference.amplitude", "values": [2.0]}}  # v = 2 V, u = 4 V^2
+    times = {"before": (44.998, 44.999, 45.0), "after": (45.0, 45.001, 45.002)}
+    data["metrics"]["extra"] = {f"y_{when}_{i}": {"kind": "maximum", "window": [t - 2e-4, t + 2e-4]}  # y(t)
+                                for when, ts in times.items() for i, t in enumerate(ts)}
+    scenario = parse_scenario(tmp_path / "ch3_3_dob_open_loop.toml", data)
+    assert scenario.events[0].scales == {"plant.a0": 0.3248 / 0.1399, "plant.b0": 0.07245 / 0.09062}
+    spec = SweepSpec(scenario, parse_varies(["plant.a0=pct:30", "plant.b0=pct:30"]), samples=3, seed=7)
+    rows = run_sweep(spec, design_fmus, tmp_path, executor=run_serial).rows
+    assert len(rows) == 3 and not any(row["error"] for row in rows)
+    drawn = [(row["values"]["plant.a0"], row["values"]["plant.b0"]) for row in rows]
+    assert len(set(drawn)) == 3 and all(abs(a0 / 0.1399 - 1) > 1e-3 and abs(b0 / 0.09062 - 1) > 1e-3
+                                        for a0, b0 in drawn)
+    for row, (a0, b0) in zip(rows, drawn):
+        samples = {when: tuple(row["metrics"][f"y_{when}_{i}"] for i in range(3)) for when in times}
+        assert _first_order_from_samples(samples["before"], 4.0, 0.001) == pytest.approx((a0, b0), rel=1e-7)
+        assert _first_order_from_samples(samples["after"], 4.0, 0.001) == pytest.approx(
+            (a0 * 0.3248 / 0.1399, b0 * 0.07245 / 0.09062), rel=1e-7)
 
 
 def test_a_malformed_relative_event_names_the_field(tmp_path):
