@@ -24,7 +24,8 @@ cannot use, a malformed argument or a preset missing a parameter exits 2."""
 
 def register(sub) -> None:
     p = sub.add_parser("design", help="design, verify and tune a controller for a plant", description=HELP)
-    p.add_argument("plant", help="plant preset name or .toml ([plant]; [pid2dof] for --controller pid2dof)")
+    p.add_argument("plant", help="plant preset name or .toml ([plant]; for --controller pid2dof [pid2dof] b0, a1, a0 "
+                                 "or the pair's [force] and [mechanics], as ch4_2_bench)")
     p.add_argument("--controller", required=True, choices=("pi", "pi-aw", "dob", "imc", "pid2dof"))
     p.add_argument("-o", "--out", type=Path, help="controller preset to write (.toml)")
     p.add_argument("--report", type=Path, metavar="DIR", help="write DIR/design.json, design.md and figures")

@@ -218,6 +218,10 @@ def design_table(result: DesignResult, command: str) -> dict[str, Any]:
         del targets["poles"]
     if targets:
         table["targets"] = targets
+    from orchestration.design.plant import PAIR_BENCH
+
+    if d.kind == "pid2dof" and d.plant.source in PAIR_BENCH:  # meant to be tried there: no mismatch warning
+        table["benches"] = [PAIR_BENCH[d.plant.source]]
     table["plant"] = dict(d.plant.values)
     return table
 

@@ -7,7 +7,11 @@ Two table formats are read:
   input u = v^2 [V^2], output y [%]; optional ``noise_sigma`` [%] (the measurement noise
   the DOB's Q filter respects);
 - ``[pid2dof]`` (the antagonistic pair's voltage model of preset ``ch4_2``, SPEC 2.6):
-  ``b0``, ``a1``, ``a0``, G_OL(s) = b0/(s^2 + a1 s + a0), input u [V] in [-10, 10].
+  ``b0``, ``a1``, ``a0``, G_OL(s) = b0/(s^2 + a1 s + a0), input u [V] in [-10, 10];
+  for ``pid2dof`` a preset without it but with ``[force]`` and ``[mechanics]``
+  (the pair's FMUs, as ``ch4_2_bench``) gives G_OL composed from them
+  (:func:`tcpa_fmi.design.pair.element_model`: G_VY b0_fy,m/(b0_fy elements) when
+  the two G_FY cancel, else the method refuses the fourth-order model).
 
 A missing table or parameter, or a value that is not a finite number, raises
 :class:`~tcpa_fmi.errors.PresetError` naming the file, the field and the value.
@@ -25,6 +29,8 @@ from tcpa_fmi.presets import _read, available_presets
 
 THESIS_BENCH = {"ch3_2": "lab_ch3_2", "ch3_3_standing": "lab_ch3_3", "ch3_4": "lab_ch3_4"}
 """Thesis plant preset -> the virtual bench preset near it (SPEC 1.2)."""
+PAIR_BENCH = {"ch4_2": "ch4_2_bench"}
+"""Thesis antagonistic-pair preset -> its virtual bench (``[force]``, ``[mechanics]``; ``ch4_2_2dof``)."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +42,7 @@ class DesignPlant:
     source : str
         The preset name or file it was read from.
     table : str
-        ``"plant"`` or ``"pid2dof"``.
+        ``"plant"``, ``"pid2dof"`` or ``"pair"`` (composed from ``[force]`` and ``[mechanics]``).
     num, den : tuple of float
         G(s), descending powers of s, den monic.
     values : dict
@@ -103,6 +109,8 @@ def load_plant(name_or_path: str | Path, kind: str) -> DesignPlant:
         b0, a1, a0 = (_number(label, "pid2dof", values, k) for k in ("b0", "a1", "a0"))
         return DesignPlant(source, "pid2dof", (b0,), (1.0, a1, a0),
                            {k: values[k] for k in ("b0", "a1", "a0")})
+    if kind == "pid2dof" and isinstance(data.get("force"), dict) and isinstance(data.get("mechanics"), dict):
+        return _pair_plant(label, source, data)
     if not isinstance(data.get("plant"), dict):
         tables = ", ".join(sorted(k for k, v in data.items() if isinstance(v, dict))) or "none"
         wanted = "[pid2dof] or [plant]" if kind == "pid2dof" else "[plant]"
@@ -124,3 +132,22 @@ def load_plant(name_or_path: str | Path, kind: str) -> DesignPlant:
     kept = {"order": n, **{f"a{i}": a[i] for i in range(n)},
             **{f"b{i}": float(values.get(f"b{i}", 0.0)) for i in range(n)}}
     return DesignPlant(source, "plant", tuple(reversed(b)), (1.0, *reversed(a)), kept, float(sigma))
+
+
+def _pair_plant(label: str, source: str, data: dict) -> DesignPlant:
+    """The voltage model of the pair in ``[force]`` and ``[mechanics]`` (see the module docstring)."""
+    from tcpa_fmi.design.pair import FORCE_KEYS, MECHANICS_KEYS, element_model
+
+    force, mechanics = _values(data, label, "force"), _values(data, label, "mechanics")
+    f = {k: _number(label, "force", force, k) for k in FORCE_KEYS}
+    m = {k: _number(label, "mechanics", mechanics, k) for k in MECHANICS_KEYS}
+    elements = mechanics.get("elements", 2)
+    if elements not in (1, 2) or isinstance(elements, bool):
+        raise PresetError(f"{label}: [mechanics].elements = {elements!r} must be 1 or 2")
+    model = element_model(f, m, int(elements))
+    if not model.second_order:
+        raise PresetError(f"{label}: [force] G_FY (a1_fy = {f['a1_fy']!r}, a0_fy = {f['a0_fy']!r}) is not the "
+                          f"[mechanics] one (a1_fy = {m['a1_fy']!r}, a0_fy = {m['a0_fy']!r}): the pair's voltage "
+                          f"model {model.text()} is of order {len(model.den) - 1}; pid2dof needs b0/(s^2 + a1 s + a0) "
+                          "(give it as [pid2dof] b0, a1, a0)")
+    return DesignPlant(source, "pair", model.num, model.den, model.coefficients())

@@ -98,7 +98,7 @@ class _Plants:
 def _coefficients(design: ControllerDesign, plant: dict[str, float]) -> tuple[list[float], list[float]]:
     """G(s) of the design's plant with some coefficients replaced by ``plant``."""
     values = {**design.plant.values, **plant}
-    if design.plant.table == "pid2dof":
+    if design.plant.table in ("pid2dof", "pair"):
         return [values["b0"]], [1.0, values["a1"], values["a0"]]
     n = int(values["order"])
     num = [values.get(f"b{i}", 0.0) for i in reversed(range(n))]

@@ -7,11 +7,13 @@ import tomllib
 
 import pytest
 
+from orchestration.cli import main
 from orchestration.design.mismatch import mismatch_warnings
 from orchestration.errors import ScenarioError
 from orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
 from orchestration.scenario_settings import scenario_with
 from orchestration.sweep import SweepSpec, parse_varies, run_serial, run_sweep
+from tcpa_fmi.presets import load_preset
 
 OWN = "[plant]\norder = 1\na0 = 0.6\na1 = 0.0\na2 = 0.0\nb0 = 0.35\nb1 = 0.0\nb2 = 0.0\n"
 
@@ -24,7 +26,8 @@ def own(tmp_path):
 
 
 def test_the_thesis_runs_carry_no_warning():
-    for scenario in ("ch3_3_dob", "ch3_4_step", "ch3_2_step", "ch3_4_lambda"):
+    """ch4_2_2dof runs ch4_2's Pid2Dof on the bench ch4_2_bench, which its [design] names as meant to be tried on."""
+    for scenario in ("ch3_3_dob", "ch3_4_step", "ch3_2_step", "ch3_4_lambda", "ch4_2_2dof"):
         assert mismatch_warnings(load_scenario(scenario)) == []
 
 
@@ -51,6 +54,90 @@ def test_a_designed_controller_on_its_own_plant_is_silent(tmp_path, own):
     assert mismatch_warnings(scenario, {"plant": own, "controller": str(ctrl)}) == []
     [text] = mismatch_warnings(scenario, {"controller": str(ctrl)})
     assert "keeps Kp = 10, Ki = 6" in text and "order 1 -> 3" in text
+
+
+PAIR = {"force1": None, "force2": None, "mechanics": None}
+
+
+def _pair_preset(tmp_path, b0_vy=5.0, a1_vy=10.0, a0_vy=4.0, force_fy=(2.58e4, 13.11, 2118.0), elements=2):
+    path = tmp_path / "own_pair.toml"
+    fb, fa1, fa0 = force_fy
+    path.write_text(f"[force]\nb0_vy = {b0_vy!r}\na1_vy = {a1_vy!r}\na0_vy = {a0_vy!r}\nb0_fy = {fb!r}\n"
+                    f"a1_fy = {fa1!r}\na0_fy = {fa0!r}\n\n[mechanics]\nb0_fy = 2.58e4\na1_fy = 13.11\n"
+                    f"a0_fy = 2118.0\nelements = {elements}\nnoise_sigma = 0.0\nseed = 1\n")
+    return {name: str(path) for name in PAIR}
+
+
+def test_the_pair_voltage_model_is_g_vf_times_g_fy_over_elements_as_python_control_composes_it():
+    """G_OL = G_VF G_FY / 2 of ch4_2_bench, composed by python-control from the FMUs' tables and reduced (the G_FY
+    cancel): the b0/(s^2 + a1 s + a0) the warning compares, and for ch4_2 the thesis's G_VY/2 of [pid2dof]."""
+    import control
+
+    from tcpa_fmi.design.pair import element_model
+
+    for preset in ("ch4_2", "ch4_2_bench"):
+        force, mech = load_preset(preset, "force"), load_preset(preset, "mechanics")
+        g_vf = control.tf([force["b0_vy"]], [1, force["a1_vy"], force["a0_vy"]]) / control.tf(
+            [force["b0_fy"]], [1, force["a1_fy"], force["a0_fy"]])
+        g_fy = control.tf([mech["b0_fy"] / mech["elements"]], [1, mech["a1_fy"], mech["a0_fy"]])
+        reduced = control.minreal(g_vf * g_fy, tol=1e-9, verbose=False)
+        num, den = reduced.num[0][0], reduced.den[0][0]
+        model = element_model(force, mech, mech["elements"])
+        assert model.second_order
+        assert list(model.num) == pytest.approx(list(num / den[0]), rel=1e-9)
+        assert list(model.den) == pytest.approx(list(den / den[0]), rel=1e-9)
+    thesis = element_model(load_preset("ch4_2", "force"), load_preset("ch4_2", "mechanics"), 2).coefficients()
+    designed = load_preset("ch4_2", "pid2dof")
+    assert thesis == pytest.approx({k: designed[k] for k in ("b0", "a1", "a0")}, rel=1e-12)
+
+
+def test_pid2dof_on_another_pair_names_the_composed_model_and_the_fix(tmp_path):
+    presets = _pair_preset(tmp_path)  # G_VY = 5/(s^2 + 10 s + 4): G_OL = 2.5/(s^2 + 10 s + 4)
+    [text] = mismatch_warnings(load_scenario("ch4_2_2dof"), presets)
+    assert "controller 'controller' (Pid2Dof, preset ch4_2) keeps b0 = 3.19045, a1 = 12.49, a0 = 7.709, " \
+           "designed for the plant ch4_2" in text
+    assert "this run's antagonistic pair 'force1', 'force2', 'mechanics' differs" in text
+    assert "G_OL = G_VF G_FY/elements of each element: b0 3.19045 -> 2.5, a1 12.49 -> 10, a0 7.709 -> 4" in text
+    assert f"fix: tcpa-fmi design {presets['force1']} --controller pid2dof -o controller.toml" in text
+
+
+def test_pid2dof_set_on_the_bench_pair_is_compared_with_the_bench_and_the_design(tmp_path):
+    scenario = load_scenario("ch4_2_2dof")
+    [text] = mismatch_warnings(scenario, overrides={"force1.b0_vy": 7.0, "force2.b0_vy": 7.0})
+    bench = load_preset("ch4_2_bench", "force")  # the bench's poles, b0 = 7 x 2.58e4/(2.58e4 x 2)
+    assert (f"b0 3.19045 -> 3.5, a1 12.49 -> {bench['a1_vy']:g}, a0 7.709 -> {bench['a0_vy']:g}") in text
+    assert "tcpa-fmi design PAIR.toml --controller pid2dof" in text  # the presets no longer hold the run's pair
+    [single] = mismatch_warnings(scenario, overrides={"mechanics.elements": 1})
+    assert f"G_OL = G_VF G_FY/elements of v1 (force1) = ({bench['b0_vy']:g})/(s^2 + {bench['a1_vy']:g} s + " \
+           f"{bench['a0_vy']:g}); v2 (force2) does not act: mechanics.elements = 1; designed for G_OL = " \
+           "(3.19045)/(s^2 + 12.49 s + 7.709)" in single
+    assert mismatch_warnings(scenario, {"force1": "ch4_2", "force2": "ch4_2", "mechanics": "ch4_2"}) == []
+
+
+def test_pid2dof_force_model_with_another_g_fy_gives_a_fourth_order_model_the_design_refuses(tmp_path, capsys):
+    presets = _pair_preset(tmp_path, b0_vy=6.3809, a1_vy=12.49, a0_vy=7.709, force_fy=(2.58e4, 14.0, 2118.0))
+    [text] = mismatch_warnings(load_scenario("ch4_2_2dof"), presets)
+    # (6.3809/2.58e4)(s^2 + 14 s + 2118) (2.58e4/2) / ((s^2 + 12.49 s + 7.709)(s^2 + 13.11 s + 2118)), multiplied out
+    assert "G_OL = G_VF G_FY/elements of v1 (force1) = (3.19045 s^2 + 44.6663 s + 6757.37)/(s^4 + 25.6 s^3 + " \
+           "2289.45 s^2 + 26554.9 s + 16327.7)" in text
+    out = tmp_path / "ctrl.toml"
+    assert main(["design", presets["force1"], "--controller", "pid2dof", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{presets['force1']}: [force] G_FY (a1_fy = 14.0, a0_fy = 2118.0) is not the [mechanics] one" in err
+    assert "is of order 4; pid2dof needs b0/(s^2 + a1 s + a0)" in err
+    assert not out.exists()
+
+
+def test_pid2dof_designed_for_the_users_pair_is_silent_on_it(design_fmus, tmp_path):
+    presets = _pair_preset(tmp_path)
+    ctrl = tmp_path / "ctrl.toml"
+    assert main(["design", presets["force1"], "--controller", "pid2dof", "-o", str(ctrl),
+                 "--fmu-dir", str(design_fmus)]) == 0
+    designed = load_preset(ctrl, "pid2dof")
+    assert (designed["b0"], designed["a1"], designed["a0"]) == (2.5, 10.0, 4.0)
+    scenario = load_scenario("ch4_2_2dof")
+    assert mismatch_warnings(scenario, {**presets, "controller": str(ctrl)}) == []
+    assert len(mismatch_warnings(scenario, {"controller": str(ctrl)})) == 1  # and not on the thesis's bench
 
 
 def test_the_cooling_change_is_relative():
