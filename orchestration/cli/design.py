@@ -50,6 +50,8 @@ def register(sub) -> None:
                    help="step heights [%%] (default 1..6 %% when the saturation reaches them, else 6 steps up to "
                         "80 %% of the reach)")
     p.add_argument("--tune", action="store_true", help="minimise the summed ITAE on the FMU co-simulation")
+    p.add_argument("--max-evaluations", type=int, metavar="N",
+                   help="--tune: budget of co-simulated parameter sets (default: 90, 60 with --robust)")
     p.add_argument("--robust", action="append", default=[], metavar="COMPONENT.PARAM=DIST",
                    help="with --tune: optimise the worst case over plants drawn as `sweep --vary` draws them, "
                         "e.g. plant.a0=pct:20 (repeatable)")
@@ -165,6 +167,10 @@ def execute(args: argparse.Namespace) -> int:
     amplitudes = parse_amplitudes(args.amplitudes)
     if args.robust and not args.tune:
         raise ScenarioError("--robust", "--robust", args.robust, "needs --tune")
+    if args.max_evaluations is not None and not args.tune:
+        raise ScenarioError("--max-evaluations", "--max-evaluations", args.max_evaluations, "needs --tune")
+    if args.max_evaluations is not None and args.max_evaluations < 2:
+        raise ScenarioError("--max-evaluations", "--max-evaluations", args.max_evaluations, "must be >= 2")
     if args.samples < 2:
         raise ScenarioError("--samples", "--samples", args.samples, "must be >= 2")
     if args.out is None and args.report is None:
@@ -179,7 +185,8 @@ def execute(args: argparse.Namespace) -> int:
         result = design(args.plant, args.controller, targets, amplitudes, args.fmu_dir, tune=args.tune,
                         robust=tuple(args.robust), samples=args.samples, percentile=args.percentile,
                         scheduler=args.scheduler, workers=args.workers, seed=args.seed,
-                        best_effort=args.best_effort, bench=not args.no_bench)
+                        best_effort=args.best_effort, bench=not args.no_bench,
+                        max_evaluations=args.max_evaluations)
     except ParameterError as exc:  # the plant or a target the method cannot use: name what was given
         given = f"design {args.plant} --controller {args.controller}"
         raise ParameterError([f"{given}: {problem}" for problem in exc.problems]) from exc

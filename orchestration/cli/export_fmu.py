@@ -23,6 +23,10 @@ def register(sub) -> None:
     p.add_argument("--input", dest="inputs", action="extend", nargs="+", default=[], metavar="COMPONENT.VARIABLE",
                    help="make a component input an input of the loop FMU (its connection is removed; components "
                         "whose outputs then only fed it are left out)")
+    p.add_argument("--platform", dest="platforms", action="extend", nargs="+", default=[], metavar="PLATFORM",
+                   help="binaries of the loop FMU: FMI platform folders (FMI 2.0: linux64, win64, darwin64; FMI 3.0: "
+                        "x86_64-linux, x86_64-windows, x86_64-darwin, aarch64-darwin) or 'host', this machine's "
+                        "(default: all of the FMI version; each is compiled once and cached)")
     p.add_argument("--fmu-dir", type=Path, default=FMU_BUILD,
                    help="build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/ (default: %(default)s)")
     from orchestration.cli.sweep import add_presets_and_sets
@@ -34,10 +38,11 @@ def register(sub) -> None:
 def execute(args: argparse.Namespace) -> int:
     from orchestration.cli.sweep import scenario_of
     from orchestration.export_fmu import export_fmu
+    from orchestration.export_fmu.export import select_platforms
 
     scenario = scenario_of(args)
     result = export_fmu(scenario, args.case, args.fmu_dir, args.output, fmi_version=int(args.fmi),
-                        inputs=args.inputs)
+                        inputs=args.inputs, platforms=select_platforms(scenario, args.platforms, int(args.fmi)))
     plan = result.plan
     console = Console()
     console.print(f"{scenario.id}, case {plan.case}: {result.path} (FMI {result.fmi_version}.0, "

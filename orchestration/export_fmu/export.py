@@ -21,7 +21,7 @@ from orchestration.plan import ExportOptionError, LoopPlan, make_plan
 from orchestration.results import atomic_path
 from orchestration.scenario import Case, Scenario
 from orchestration.scenario import find_case as scenario_case
-from tcpa_fmi.fmu.native_build import Platform
+from tcpa_fmi.fmu.native_build import PLATFORMS_OF, Platform
 
 logger = logging.getLogger(__name__)
 
@@ -39,6 +39,42 @@ class ExportedFmu:
     plan: LoopPlan
     platforms: tuple[str, ...]
     """FMI platform folders of the loop's binaries."""
+
+
+HOST = "host"
+"""``--platform`` name of the platform this Python runs on (FMPy's platform names)."""
+
+
+def host_folder(fmi_version: int) -> str:
+    """The FMI platform folder of this machine for ``fmi_version`` (``linux64``, ``x86_64-linux``, ...), as FMPy
+    names it when it loads a binary."""
+    import fmpy
+
+    return fmpy.platform if fmi_version == 2 else fmpy.platform_tuple
+
+
+def select_platforms(scenario: Scenario, names: Sequence[str], fmi_version: int) -> tuple[Platform, ...] | None:
+    """The loop binaries ``--platform`` asks for: FMI platform folders of ``fmi_version`` or ``host``; none: all.
+
+    Raises
+    ------
+    ExportOptionError
+        Naming ``--platform`` and the value: not a platform of the version, or a host the loop is not built for.
+    """
+    if not names:
+        return None
+    known = {p.folder: p for p in PLATFORMS_OF[fmi_version]}
+    chosen: list[Platform] = []
+    for name in names:
+        folder = host_folder(fmi_version) if name == HOST else name
+        if folder not in known:
+            what = f"this machine's platform {folder!r}" if name == HOST else "not a platform"
+            raise ExportOptionError(scenario.path, "--platform", name,
+                                    f"{what} of the FMI {fmi_version}.0 loop FMU (platforms: "
+                                    f"{', '.join(known)}, or {HOST})")
+        if known[folder] not in chosen:
+            chosen.append(known[folder])
+    return tuple(chosen)
 
 
 def find_case(scenario: Scenario, case: Case | str | None) -> Case:

@@ -106,12 +106,14 @@ def test_best_effort_writes_the_design_with_the_failed_target_marked(design_fmus
     ("[plant]\norder = 1\na0 = 0.6\n", ["--controller", "pi"], "[plant].b0 is missing"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = \"x\"\n", ["--controller", "pi"], "[plant].b0 = 'x' must be a finite number"),
     ("[plant]\norder = 3\na0 = -1.0\na1 = 2.0\na2 = 3.0\nb0 = 1.0\n", ["--controller", "imc"], "unstable"),
+    ("[plant]\norder = 2\na0 = 2.0\na1 = 3.0\nb0 = 1.0\nb1 = -1.0\n", ["--controller", "imc"],
+     "[plant]: zero at s = 1 is not in the open left half plane (G_D^-1 unstable)"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pid2dof"], "pid2dof needs b0/(s^2"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--poles=-1,x"], "--poles"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--poles=0.5,-1"], "open left half"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--settling-time=-1"],
      "--settling-time = -1.0"),
-], ids=["missing-b0", "string-b0", "imc-unstable", "pid2dof-order", "malformed-poles", "unstable-poles",
+], ids=["missing-b0", "string-b0", "imc-unstable", "imc-non-minimum-phase", "pid2dof-order", "malformed-poles", "unstable-poles",
         "negative-settling"])
 def test_bad_input_exits_2_naming_file_field_value(design_fmus, tmp_path, capsys, plant_text, args, message):
     plant = tmp_path / "own.toml"

@@ -140,6 +140,24 @@ def test_pid2dof_designed_for_the_users_pair_is_silent_on_it(design_fmus, tmp_pa
     assert len(mismatch_warnings(scenario, {"controller": str(ctrl)})) == 1  # and not on the thesis's bench
 
 
+@pytest.mark.parametrize("command, failing", [
+    (["run"], ["--fmu-dir", "EMPTY", "--out", "OUT"]),
+    (["sweep"], ["--vary", "mechanics.b0_fy", "--samples", "2", "--fmu-dir", "EMPTY", "--out", "OUT"]),
+    (["export-fmu"], ["--case", "no-such-case", "-o", "OUT/x.fmu", "--fmu-dir", "EMPTY"]),
+], ids=["run", "sweep", "export-fmu"])
+def test_run_sweep_and_export_fmu_print_the_pid2dof_warning_once(tmp_path, capsys, command, failing):
+    """Each command prints the warning before its work (here stopped at once by a bad option, exit 2)."""
+    presets = _pair_preset(tmp_path)
+    (tmp_path / "EMPTY").mkdir()
+    args = [a.replace("EMPTY", str(tmp_path / "EMPTY")).replace("OUT", str(tmp_path / "out")) for a in failing]
+    options = [x for name, path in presets.items() for x in ("--preset", f"{name}={path}")]
+    assert main([*command, "ch4_2_2dof", *options, *args]) == 2
+    err = " ".join(capsys.readouterr().err.split())  # rich wraps the line at the console width
+    assert err.count("warning: controller 'controller' (Pid2Dof, preset ch4_2) keeps b0 = 3.19045") == 1
+    assert "b0 3.19045 -> 2.5, a1 12.49 -> 10, a0 7.709 -> 4" in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_the_cooling_change_is_relative():
     thesis = load_scenario("ch3_3_dob").events[0].values
     assert thesis == {"plant.a0": 0.3248, "plant.b0": 0.07245}  # exactly ch3_3_forced: the reference stays valid

@@ -25,6 +25,7 @@ from fmpy.validation import validate_fmu
 from orchestration.cli import main
 from orchestration.errors import ScenarioError
 from orchestration.export_fmu import export_fmu
+from orchestration.export_fmu.export import host_folder, select_platforms
 from orchestration.plan import ExportOptionError, dropped_components
 from orchestration.master import Master
 from orchestration.runner import run_scenario
@@ -77,13 +78,14 @@ def scenario_csvs(build_dir, tmp_path_factory) -> dict[str, Path]:
 
 @pytest.fixture(scope="module")
 def loop_fmus(build_dir, tmp_path_factory) -> dict[tuple[str, int], Path]:
-    """(scenario, FMI version) -> the loop FMU of the case, written by the command line."""
+    """(scenario, FMI version) -> the loop FMU of the case, written by the command line for this machine only
+    (`--platform host`; the binaries of every platform: test_export_carries_the_loop_binary_of_every_platform)."""
     out = tmp_path_factory.mktemp("loops")
     fmus = {}
     for scenario, fmi in RUNS:
         path = out / f"{scenario}_fmi{fmi}.fmu"
         code = main(["export-fmu", scenario, "--case", CASES[scenario][0], "-o", str(path), "--fmi", str(fmi),
-                     "--fmu-dir", str(build_dir)])
+                     "--fmu-dir", str(build_dir), "--platform", "host"])
         assert code == 0
         fmus[scenario, fmi] = path
     return fmus
@@ -162,12 +164,32 @@ def test_loop_fmu_validates_and_carries_binaries_sources_and_components(scenario
     md = read_model_description(str(path))
     assert md.fmiVersion == f"{fmi}.0" and md.coSimulation.modelIdentifier == f"{scenario}_loop"
     names = zipfile.ZipFile(path).namelist()
-    for platform in PLATFORMS_OF[fmi]:
-        assert f"binaries/{platform.folder}/{scenario}_loop{platform.suffix}" in names
+    [host] = [p for p in PLATFORMS_OF[fmi] if p.folder == host_folder(fmi)]
+    assert [n for n in names if n.startswith("binaries/")] == [f"binaries/{host.folder}/{scenario}_loop{host.suffix}"]
     assert {"resources/loop.cfg", "sources/loop.c", "sources/cosim.c", "sources/cosim.h", "sources/model_interface.h",
             f"sources/fmi{fmi}_runtime.c", "sources/instance.c"} <= set(names)
     for component in load_scenario(scenario).components.values():
         assert f"resources/{component.fmu}/modelDescription.xml" in names
+
+
+@pytest.mark.parametrize("fmi", [2, 3], ids=["fmi2", "fmi3"])
+def test_export_carries_the_loop_binary_of_every_platform(fmi, build_dir, tmp_path):
+    """Without --platform the loop FMU holds its C master compiled for every platform of the FMI version (the
+    cross-compiled set of the native FMUs: Linux, Windows, macOS x86_64, and for FMI 3.0 macOS aarch64)."""
+    path = tmp_path / "loop.fmu"
+    assert main(["export-fmu", "ch3_2_step", "--case", CASES["ch3_2_step"][0], "-o", str(path), "--fmi", str(fmi),
+                 "--fmu-dir", str(build_dir)]) == 0
+    assert validate_fmu(str(path)) == []
+    names = zipfile.ZipFile(path).namelist()
+    binaries = sorted(n for n in names if n.startswith("binaries/"))
+    assert binaries == sorted(f"binaries/{p.folder}/ch3_2_step_loop{p.suffix}" for p in PLATFORMS_OF[fmi])
+    assert len(binaries) == (3 if fmi == 2 else 4)
+    with zipfile.ZipFile(path) as zf:
+        magic = {name.split("/")[1]: zf.read(name)[:4] for name in binaries}
+    elf, pe, macho = b"\x7fELF", b"MZ", b"\xcf\xfa\xed\xfe"  # ELF, PE, 64-bit Mach-O (little endian)
+    for folder, head in magic.items():
+        expected = elf if "linux" in folder else pe if "win" in folder else macho
+        assert head.startswith(expected), (folder, head)
 
 
 def test_scenario_event_is_carried_inside_the_loop_fmu(bare_results, build_dir):
@@ -274,7 +296,7 @@ def test_input_replaces_the_reference_and_keeps_the_results(fmi, build_dir, scen
     """--input controller.r: the Reference is left out, r comes in; fed the Reference's r it gives the CSV exactly."""
     path = tmp_path / "servo.fmu"
     assert main(["export-fmu", "ch3_2_step", "--case", CASES["ch3_2_step"][0], "--input", "controller.r",
-                 "-o", str(path), "--fmi", str(fmi), "--fmu-dir", str(build_dir)]) == 0
+                 "-o", str(path), "--fmi", str(fmi), "--fmu-dir", str(build_dir), "--platform", "host"]) == 0
     md = read_model_description(str(path))
     assert [v.name for v in md.modelVariables if v.causality == "input"] == ["controller.r"]
     outputs = [u.variable.name for u in md.outputs]
@@ -315,7 +337,13 @@ def test_event_on_an_input_made_a_loop_input_is_refused(build_dir, tmp_path):
     (["--input", "controller.v"], "--input = 'controller.v': v is not an input of controller"),
     (["--input", "controller.r", "controller.r"], "--input = 'controller.r': given twice"),
     (["--input", "controller.r", "plant.v"], "--input = 'controller.r': component controller would be left out"),
-], ids=["case", "no-dot", "component", "variable", "output", "twice", "owner-left-out"])
+    (["--platform", "x86_64-linux"], "--platform = 'x86_64-linux': not a platform of the FMI 2.0 loop FMU "
+                                     "(platforms: linux64, win64, darwin64, or host)"),
+    (["--platform", "linux64", "--fmi", "3"], "--platform = 'linux64': not a platform of the FMI 3.0 loop FMU "
+                                              "(platforms: x86_64-linux, x86_64-windows, x86_64-darwin, "
+                                              "aarch64-darwin, or host)"),
+], ids=["case", "no-dot", "component", "variable", "output", "twice", "owner-left-out", "platform-fmi2",
+        "platform-fmi3"])
 def test_malformed_option_exits_2_naming_option_and_value(args, message, build_dir, tmp_path, capsys):
     out = tmp_path / "x.fmu"
     code = main(["export-fmu", "ch3_2_step", "-o", str(out), "--fmu-dir", str(build_dir), *args])
@@ -323,5 +351,7 @@ def test_malformed_option_exits_2_naming_option_and_value(args, message, build_d
     assert message in capsys.readouterr().err
     assert not out.exists()
     with pytest.raises(ExportOptionError):
+        if args[0] == "--platform":
+            select_platforms(load_scenario("ch3_2_step"), args[1:2], int(args[3]) if len(args) > 2 else 2)
         export_fmu(load_scenario("ch3_2_step"), args[1] if args[0] == "--case" else None, build_dir, out,
                    inputs=args[1:] if args[0] == "--input" else ())
