@@ -11,10 +11,12 @@ import pytest
 
 from orchestration.cli import main
 from orchestration.design import Targets, design
+from orchestration.design.mismatch import mismatch_warnings
 from orchestration.design.margins import loop_margins
 from orchestration.design.methods import design_controller
 from orchestration.design.plant import load_plant
 from orchestration.design.simulation import StepEvaluator, itae_sum
+from orchestration.scenario import load_scenario
 from tcpa_fmi.presets import load_preset
 
 THESIS_DOB_POLES = "-0.07786788363774036,-2.32753211636226"
@@ -35,6 +37,9 @@ def test_pid2dof_reproduces_the_thesis_gains(design_fmus, tmp_path):
     assert table["p1_re"] == pytest.approx(-10.5 / math.sqrt(2)) and table["p3_re"] == -10.5
     assert table["Ts_r"] == 0.01 and table["Tf"] == pytest.approx(0.005)
     assert result.verification.margins.stable
+    written = tomllib.loads(out.read_text())["design"]
+    assert written["plant"] == {"b0": 3.19045, "a1": 12.49, "a0": 7.709} and written["benches"] == ["ch4_2_bench"]
+    assert mismatch_warnings(load_scenario("ch4_2_2dof"), {"controller": str(out)}) == []  # the thesis's bench
 
 
 def test_dob_with_the_poles_of_the_thesis_gains_gives_them_back(design_fmus, tmp_path):
