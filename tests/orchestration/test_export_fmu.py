@@ -188,7 +188,7 @@ def test_export_carries_the_loop_binary_of_every_platform(fmi, build_dir, tmp_pa
         magic = {name.split("/")[1]: zf.read(name)[:4] for name in binaries}
     elf, pe, macho = b"\x7fELF", b"MZ", b"\xcf\xfa\xed\xfe"  # ELF, PE, 64-bit Mach-O (little endian)
     for folder, head in magic.items():
-        expected = elf if "linux" in folder else pe if "win" in folder else macho
+        expected = elf if "linux" in folder else macho if "darwin" in folder else pe
         assert head.startswith(expected), (folder, head)
 
 
