@@ -13,12 +13,12 @@ FMI 3.0, ``fixedInternalStepSize``).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from datetime import datetime, timezone
 from typing import Sequence
 
 import tcpa_fmi
 from orchestration.plan import LoopPlan
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
+from tcpa_fmi.fmu.reproducible import generation_date_attribute
 
 TIME_NAME = "time"
 
@@ -37,7 +37,7 @@ def _root(plan: LoopPlan, fmi_version: int, token: str) -> ET.Element:
     attrib.update({
         "description": _description(plan),
         "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} (export-fmu)",
-        "generationDateAndTime": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        **generation_date_attribute(),
         "variableNamingConvention": "structured",
     })
     if fmi_version == 2:

@@ -11,10 +11,12 @@ import pytest
 
 from orchestration.cli import main
 from orchestration.design import Targets, design
+from orchestration.design.mismatch import mismatch_warnings
 from orchestration.design.margins import loop_margins
 from orchestration.design.methods import design_controller
 from orchestration.design.plant import load_plant
 from orchestration.design.simulation import StepEvaluator, itae_sum
+from orchestration.scenario import load_scenario
 from tcpa_fmi.presets import load_preset
 
 THESIS_DOB_POLES = "-0.07786788363774036,-2.32753211636226"
@@ -35,6 +37,9 @@ def test_pid2dof_reproduces_the_thesis_gains(design_fmus, tmp_path):
     assert table["p1_re"] == pytest.approx(-10.5 / math.sqrt(2)) and table["p3_re"] == -10.5
     assert table["Ts_r"] == 0.01 and table["Tf"] == pytest.approx(0.005)
     assert result.verification.margins.stable
+    written = tomllib.loads(out.read_text())["design"]
+    assert written["plant"] == {"b0": 3.19045, "a1": 12.49, "a0": 7.709} and written["benches"] == ["ch4_2_bench"]
+    assert mismatch_warnings(load_scenario("ch4_2_2dof"), {"controller": str(out)}) == []  # the thesis's bench
 
 
 def test_dob_with_the_poles_of_the_thesis_gains_gives_them_back(design_fmus, tmp_path):
@@ -106,12 +111,14 @@ def test_best_effort_writes_the_design_with_the_failed_target_marked(design_fmus
     ("[plant]\norder = 1\na0 = 0.6\n", ["--controller", "pi"], "[plant].b0 is missing"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = \"x\"\n", ["--controller", "pi"], "[plant].b0 = 'x' must be a finite number"),
     ("[plant]\norder = 3\na0 = -1.0\na1 = 2.0\na2 = 3.0\nb0 = 1.0\n", ["--controller", "imc"], "unstable"),
+    ("[plant]\norder = 2\na0 = 2.0\na1 = 3.0\nb0 = 1.0\nb1 = -1.0\n", ["--controller", "imc"],
+     "[plant]: zero at s = 1 is not in the open left half plane (G_D^-1 unstable)"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pid2dof"], "pid2dof needs b0/(s^2"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--poles=-1,x"], "--poles"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--poles=0.5,-1"], "open left half"),
     ("[plant]\norder = 1\na0 = 0.6\nb0 = 0.35\n", ["--controller", "pi", "--settling-time=-1"],
      "--settling-time = -1.0"),
-], ids=["missing-b0", "string-b0", "imc-unstable", "pid2dof-order", "malformed-poles", "unstable-poles",
+], ids=["missing-b0", "string-b0", "imc-unstable", "imc-non-minimum-phase", "pid2dof-order", "malformed-poles", "unstable-poles",
         "negative-settling"])
 def test_bad_input_exits_2_naming_file_field_value(design_fmus, tmp_path, capsys, plant_text, args, message):
     plant = tmp_path / "own.toml"
