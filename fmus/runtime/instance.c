@@ -65,9 +65,8 @@ int tcpa_not_finite_problems(Instance *inst, const char *const names[], const do
     return found;
 }
 
-int tcpa_allowed(Instance *inst, const char *function, int modes) {
+int tcpa_refuse(Instance *inst, const char *function) {
     if (!inst) return 0;
-    if (modes & MODE_MASK(inst->mode)) return 1;
     if (inst->mode == MODE_ERROR)
         tcpa_log_error(inst, "%s: %s: instance is in the error state after: %s", inst->name, function,
                        inst->first_error);
@@ -116,7 +115,7 @@ static void publish_states(Instance *inst) {
 }
 
 static TcpaStatus refresh_outputs(Instance *inst) {
-    int i;
+    size_t i;
     if (!inst->core.outputs_stale) return TCPA_OK;
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
@@ -125,11 +124,12 @@ static TcpaStatus refresh_outputs(Instance *inst) {
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     if (inst->mode == MODE_ERROR) return TCPA_ERROR; /* a call out of the instance failed (logged) */
 #endif
-    for (i = 0; i < TCPA_N_VARIABLES; i++) {
-        const TcpaVariable *v = &TCPA_VARIABLES[i];
-        if (v->type == TCPA_REAL && v->causality == TCPA_OUTPUT && !isfinite(*(double *)field(inst, i))) {
-            tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, v->name,
-                           TCPA_NUMBER(*(double *)field(inst, i)), TCPA_NUMBER(inst->core.time));
+    for (i = 0; i < inst->n_real_outputs; i++) {
+        const uint32_t vr = inst->real_outputs[i];
+        const double value = *(double *)field(inst, vr);
+        if (!isfinite(value)) {
+            tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
+                           TCPA_NUMBER(value), TCPA_NUMBER(inst->core.time));
             return TCPA_ERROR;
         }
     }
@@ -202,12 +202,28 @@ static TcpaStatus apply_parameters(Instance *inst, const Variables *before) {
     return TCPA_OK;
 }
 
+/* The call of every co-simulation step, Real inputs only and every value finite: nothing to refuse, so the values
+ * are stored without the copy of the variables that undoes a refused call.  Returns 0, storing nothing, if the
+ * call is anything else (the general path then stores it or logs what it refuses). */
+static int set_real_inputs(Instance *inst, const uint32_t vr[], size_t nvr, const double values[]) {
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] >= (uint32_t)TCPA_N_VARIABLES || TCPA_VARIABLES[vr[i]].type != TCPA_REAL ||
+            TCPA_VARIABLES[vr[i]].causality != TCPA_INPUT || !isfinite(values[i]))
+            return 0;
+    }
+    for (i = 0; i < nvr; i++) *(double *)field(inst, vr[i]) = values[i];
+    inst->core.outputs_stale = 1;
+    return 1;
+}
+
 TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
                     const void *values, TcpaStore store) {
     Variables before;
     int parameters = 0;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
+    if (type == TCPA_REAL && set_real_inputs(inst, vr, nvr, (const double *)values)) return TCPA_OK;
     before = inst->core.var;
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type) || !accept(inst, vr[i])) goto refuse;
@@ -230,6 +246,14 @@ TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], s
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
     if (inst->mode == MODE_INITIALIZATION) initial_outputs(inst);
     else if (inst->mode != MODE_ERROR) status = refresh_outputs(inst); /* the error state: values as they are */
+    if (type == TCPA_REAL) { /* the call of every co-simulation step: copied here, not through load */
+        double *out = (double *)values;
+        for (i = 0; i < nvr; i++) {
+            if (!valid_vr(inst, function, vr[i], type)) return TCPA_ERROR;
+            out[i] = *(const double *)field(inst, vr[i]);
+        }
+        return status;
+    }
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type)) return TCPA_ERROR;
         load(values, i, field(inst, vr[i]));
@@ -253,6 +277,20 @@ void tcpa_reset(Instance *inst) {
     inst->first_error[0] = '\0';
 }
 
+/* inst->real_outputs from the variable table; 0 if out of memory. */
+static int find_real_outputs(Instance *inst) {
+    int i;
+    size_t n = 0;
+    for (i = 0; i < TCPA_N_VARIABLES; i++)
+        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT) n++;
+    inst->real_outputs = (unsigned int *)malloc((n ? n : 1) * sizeof(unsigned int));
+    if (!inst->real_outputs) return 0;
+    for (i = 0; i < TCPA_N_VARIABLES; i++)
+        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT)
+            inst->real_outputs[inst->n_real_outputs++] = (unsigned int)i;
+    return 1;
+}
+
 Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *logger, void *env,
                            void (*emit)(Instance *, int, const char *, const char *)) {
     Instance *inst = (Instance *)calloc(1, sizeof(Instance));
@@ -266,6 +304,12 @@ Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *lo
         return NULL;
     }
     strcpy(inst->name, name);
+    if (!find_real_outputs(inst)) {
+        free(inst->model);
+        free(inst->name);
+        free(inst);
+        return NULL;
+    }
     inst->is_me = is_me;
     inst->logging_on = logging_on;
     inst->logger = logger;
@@ -282,6 +326,7 @@ void tcpa_free_instance(Instance *inst) {
 #endif
     free(inst->model);
     free(inst->name);
+    free(inst->real_outputs);
     free(inst);
 }
 
@@ -323,12 +368,19 @@ TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h
     status = refresh_outputs(inst);
     if (status != TCPA_OK) return status;
     if (ts > 0.0) { /* a discrete block: k samples of Ts with the inputs held, as k time events in ME */
-        const double samples = nearbyint(h / ts);
-        double k;
-        if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) {
-            tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s",
-                           inst->name, TCPA_NUMBER(h), TCPA_NUMBER(ts));
-            return TCPA_ERROR;
+        double samples, k;
+        if (h == inst->step_h && ts == inst->step_ts) {
+            samples = inst->step_samples; /* the step of the last call, accepted then */
+        } else {
+            samples = nearbyint(h / ts);
+            if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) {
+                tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s",
+                               inst->name, TCPA_NUMBER(h), TCPA_NUMBER(ts));
+                return TCPA_ERROR;
+            }
+            inst->step_h = h;
+            inst->step_ts = ts;
+            inst->step_samples = samples;
         }
         for (k = 0.0; k < samples; k += 1.0) {
             if (k > 0.0) model_outputs(inst);

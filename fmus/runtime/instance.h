@@ -25,13 +25,17 @@ typedef enum { TCPA_OK = 0, TCPA_WARNING = 1, TCPA_DISCARD = 2, TCPA_ERROR = 3 }
 
 /* 1 if inst is in one of modes (a mask of MODE_MASK(MODE_...)); otherwise logs
  * "<name>: <function> must not be called in <mode>" (in the error state: "<name>: <function>: instance is in
- * the error state after: <first error>") and returns 0 (also for inst == NULL).
+ * the error state after: <first error>") and returns 0 (also for inst == NULL): tcpa_refuse does that.
  *
  * The error state: any error logged (tcpa_log_error, tcpa_invalid_parameter), hence any fmi2Error or
  * fmi3Error returned, enters MODE_ERROR.  There only what the standard allows is allowed: free, reset,
  * get/set/free/serialize/deserialize an FMU state (a state saved before the error restores its mode),
  * debug logging and the getters (values for debugging only). */
-int tcpa_allowed(Instance *inst, const char *function, int modes);
+int tcpa_refuse(Instance *inst, const char *function);
+static inline int tcpa_allowed(Instance *inst, const char *function, int modes) {
+    if (inst && (modes & MODE_MASK(inst->mode))) return 1; /* the fast path of every call */
+    return tcpa_refuse(inst, function);
+}
 
 /* ---- life cycle ------------------------------------------------------------------- */
 

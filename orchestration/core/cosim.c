@@ -13,19 +13,24 @@ static int fail(CosimFailure *failure, size_t component, int call, long long k, 
 
 static double time_of(const CosimPlan *plan, long long k) { return plan->start_time + (double)k * plan->step; }
 
+/* The plan's fields are read into locals once per call: the components' calls could change any memory the
+ * compiler cannot see, so it would read them again after every call otherwise. */
 static int flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    const CosimComponent *const components = plan->components;
+    const size_t n = plan->n_components;
+    double *const slots = plan->slots;
     int worst = 0, status;
     size_t i, j;
-    for (i = 0; i < plan->n_components; i++) {
-        const CosimComponent *c = &plan->components[i];
+    for (i = 0; i < n; i++) {
+        const CosimComponent *c = &components[i];
         if (c->n_inputs) {
-            for (j = 0; j < c->n_inputs; j++) c->input[j] = plan->slots[c->input_slot[j]];
+            for (j = 0; j < c->n_inputs; j++) c->input[j] = slots[c->input_slot[j]];
             status = c->set_real(c->instance, c->input_vr, c->n_inputs, c->input);
             if (FAILED(status)) return fail(failure, i, COSIM_SET_REAL, k, status);
             if (status > worst) worst = status;
         }
         if (c->n_feedthrough) {
-            status = c->get_real(c->instance, c->feedthrough_vr, c->n_feedthrough, plan->slots + c->feedthrough_slot);
+            status = c->get_real(c->instance, c->feedthrough_vr, c->n_feedthrough, slots + c->feedthrough_slot);
             if (FAILED(status)) return fail(failure, i, COSIM_GET_REAL, k, status);
             if (status > worst) worst = status;
         }
@@ -34,12 +39,15 @@ static int flow(const CosimPlan *plan, long long k, CosimFailure *failure) {
 }
 
 static int point(const CosimPlan *plan, long long k, CosimFailure *failure) {
+    const CosimComponent *const components = plan->components;
+    const size_t n = plan->n_components;
+    double *const slots = plan->slots;
     int worst = 0, status;
     size_t i;
-    for (i = 0; i < plan->n_components; i++) {
-        const CosimComponent *c = &plan->components[i];
+    for (i = 0; i < n; i++) {
+        const CosimComponent *c = &components[i];
         if (!c->n_state) continue;
-        status = c->get_real(c->instance, c->state_vr, c->n_state, plan->slots + c->state_slot);
+        status = c->get_real(c->instance, c->state_vr, c->n_state, slots + c->state_slot);
         if (FAILED(status)) return fail(failure, i, COSIM_GET_REAL, k, status);
         if (status > worst) worst = status;
     }
@@ -48,12 +56,14 @@ static int point(const CosimPlan *plan, long long k, CosimFailure *failure) {
 }
 
 static int step(const CosimPlan *plan, long long k, CosimFailure *failure) {
-    const double t = time_of(plan, k);
+    const CosimComponent *const components = plan->components;
+    const size_t n = plan->n_components;
+    const double t = time_of(plan, k), h = plan->step;
     int worst = 0, status;
     size_t i;
-    for (i = 0; i < plan->n_components; i++) {
-        const CosimComponent *c = &plan->components[i];
-        status = c->do_step(c->instance, t, plan->step, 1);
+    for (i = 0; i < n; i++) {
+        const CosimComponent *c = &components[i];
+        status = c->do_step(c->instance, t, h, 1);
         if (FAILED(status)) return fail(failure, i, COSIM_DO_STEP, k, status);
         if (status > worst) worst = status;
     }
@@ -68,6 +78,7 @@ int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) { retu
 
 int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps, const size_t record[],
               size_t width, double rows[], CosimFailure *failure) {
+    const double *const slots = plan->slots;
     int worst = 0, status;
     long long k;
     size_t j;
@@ -76,7 +87,7 @@ int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long lo
         status = point(plan, k, failure);
         if (FAILED(status)) return status;
         if (status > worst) worst = status;
-        for (j = 0; j < width; j++) row[j] = plan->slots[record[j]];
+        for (j = 0; j < width; j++) row[j] = slots[record[j]];
         if (k == n_steps) break;
         status = step(plan, k, failure);
         if (FAILED(status)) return status;
