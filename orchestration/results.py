@@ -7,17 +7,22 @@ complete file or none, never a half-written file under the real name.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import json
+import logging
 import math
 import os
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
 from orchestration.scenario import Case, Scenario
 from tcpa_fmi.metrics import METRICS
+
+logger = logging.getLogger(__name__)
 
 
 @contextmanager
@@ -34,19 +39,70 @@ def atomic_path(path: Path) -> Iterator[Path]:
             partial.unlink()
 
 
+ROWS_PER_CHUNK = 16384
+"""Rows formatted per call of the C writer (a buffer of at most ROWS_PER_CHUNK x width x 32 bytes)."""
+
+
+@functools.cache
+def _c_writer() -> Callable[..., int] | None:
+    """``csv_format_rows`` of the loop library (orchestration/core/csv_rows.c), or None if it cannot be built."""
+    from orchestration.native_loop import NativeLoopBuildError, load_library
+
+    try:
+        library = load_library()
+    except NativeLoopBuildError as error:
+        logger.info("results written with numpy.savetxt: %s", error)
+        return None
+    format_rows = library.csv_format_rows
+    format_rows.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p, ctypes.c_size_t]
+    format_rows.restype = ctypes.c_size_t
+    return format_rows
+
+
 def write_case_csv(path: Path, result: np.ndarray) -> None:
     """Write a result array in FMPy's CSV format.
 
     The header quotes the names (``"time"`` first, then ``"component.variable"``)
-    and values carry 17 significant digits, as :func:`fmpy.util.write_csv` does;
-    :func:`numpy.savetxt` writes the rows in one call instead of FMPy's
-    per-element loop (3x faster on a 60 000-row, 6-column result), and
-    :func:`fmpy.util.read_csv` reads the file back unchanged.
+    and values carry 17 significant digits (``%.17g``), as :func:`fmpy.util.write_csv`
+    does; :func:`fmpy.util.read_csv` reads the file back unchanged.  The rows are
+    formatted by ``csv_format_rows`` of the loop library (a C writer, about 8x
+    :func:`numpy.savetxt`), whose bytes equal :func:`numpy.savetxt`'s with
+    ``fmt="%.17g"`` (:func:`write_case_csv_savetxt`, used where the library
+    cannot be built, and the reference of the tests).
     """
-    header = ",".join(f'"{name}"' for name in result.dtype.names)
-    table = np.column_stack([result[name] for name in result.dtype.names])
+    format_rows = _c_writer()
+    if format_rows is None:
+        write_case_csv_savetxt(path, result)
+        return
+    table = _table(result)
+    n_rows, width = table.shape
+    buffer = ctypes.create_string_buffer(min(n_rows, ROWS_PER_CHUNK) * width * CSV_VALUE_BYTES or 1)
+    view = memoryview(buffer).cast("B")
+    with atomic_path(path) as tmp, open(tmp, "wb") as out:
+        out.write(_header(result).encode() + b"\n")
+        for start in range(0, n_rows, ROWS_PER_CHUNK):
+            rows = table[start:start + ROWS_PER_CHUNK]
+            written = format_rows(rows.ctypes.data, len(rows), width, buffer, len(buffer))
+            out.write(view[:written])
+
+
+def write_case_csv_savetxt(path: Path, result: np.ndarray) -> None:
+    """:func:`write_case_csv` through :func:`numpy.savetxt` (the writer before the C one, same bytes)."""
     with atomic_path(path) as tmp:
-        np.savetxt(tmp, table, fmt="%.17g", delimiter=",", header=header, comments="")
+        np.savetxt(tmp, _table(result), fmt="%.17g", delimiter=",", header=_header(result), comments="")
+
+
+CSV_VALUE_BYTES = 32
+"""Bytes of one formatted value with its separator at most (``CSV_VALUE_BYTES`` of csv_rows.h)."""
+
+
+def _header(result: np.ndarray) -> str:
+    return ",".join(f'"{name}"' for name in result.dtype.names)
+
+
+def _table(result: np.ndarray) -> np.ndarray:
+    """The columns of a structured result side by side: a C-contiguous float64 array (rows x columns)."""
+    return np.ascontiguousarray(np.column_stack([result[name] for name in result.dtype.names]), dtype=np.float64)
 
 
 def write_json(path: Path, data: Any) -> None:

@@ -34,6 +34,8 @@ CORE_DIR = Path(__file__).resolve().parents[1] / "core"
 SOURCE = CORE_DIR / "cosim.c"
 """The C source of the loop (the co-simulation core; its header ``cosim.h`` beside it)."""
 HEADER = CORE_DIR / "cosim.h"
+EXTRA_SOURCES = (CORE_DIR / "csv_rows.c", CORE_DIR / "csv_rows.h")
+"""Compiled into the library beside the core (not into the loop FMU): the CSV writer of the results."""
 
 CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-Wall", "-Wextra", "-DCOSIM_SHARED_LIBRARY")
 """As the native FMUs' flags (no fused multiply-add), with the entry point ``cosim_run`` exported."""
@@ -54,6 +56,8 @@ def library_name(source: Path = SOURCE) -> str:
     """File name of the library: ``tcpa_loop-<hash of source, header, flags and host><suffix>``."""
     digest = hashlib.sha256(source.read_bytes())
     digest.update(HEADER.read_bytes())
+    for extra in EXTRA_SOURCES:
+        digest.update(extra.read_bytes())
     digest.update(" ".join(CFLAGS).encode())
     digest.update(f"{sys.platform}-{platform.machine()}".encode())
     return f"tcpa_loop-{digest.hexdigest()[:16]}{library_suffix()}"
@@ -103,7 +107,8 @@ def build_library(source: Path = SOURCE) -> Path:
                                    f"{', '.join(map(str, folders))}; run with --loop python")
     fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=folder)
     os.close(fd)
-    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", partial, str(source)]
+    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", partial, str(source),
+               *[str(f) for f in EXTRA_SOURCES if f.suffix == ".c"]]
     try:
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
