@@ -21,15 +21,28 @@ them), best of ``--repeat``, after a warm-up run, on a Master created once
 results: native loop = Python loop bit for bit, each flavor against the
 inline loop, and prints the cost of one raw FMI call on each flavor.
 
-Run:  python benchmarks/cosim_throughput.py [--fmu-dir DIR] [--steps N] [--repeat N]
+With ``--baseline DIR`` (a second checkout, e.g. of commit f8dd445, its FMUs
+built in ``DIR/fmus/build``) the native loop + native FMUs row is measured on
+that checkout too, in the same run: the same runner in a subprocess whose
+imports resolve to ``DIR`` (its loop, its Master, its FMUs), run before and
+after this tree's and the best of each taken.  The script prints both, their
+ratio, the nanoseconds per step and per FMI call (a step's
+fmi2GetReal/SetReal/DoStep calls, counted from the plan), and whether the two
+give the same plant.y bit for bit.
+
+Run:  python benchmarks/cosim_throughput.py [--fmu-dir DIR] [--steps N] [--repeat N] [--baseline DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import hashlib
+import json
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -41,7 +54,6 @@ from orchestration.master import Master
 from orchestration.scenario import Case, Scenario, load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import pi
-from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir
 from tcpa_fmi.models import hammerstein
 from tcpa_fmi.presets import load_preset
 
@@ -147,7 +159,41 @@ def call_costs(fmu_dir: Path, n: int = 20000) -> dict[str, float]:
     return costs
 
 
+def calls_per_step(fmu_dir: Path) -> int:
+    """FMI calls of one communication step of the PI-AW case: GetReal of the state-only outputs, SetReal of
+    the inputs, GetReal of the feedthrough outputs (each per component that has any) and every DoStep."""
+    scenario = load_scenario("ch3_2_step")
+    with Master(scenario, fmu_dir) as master:
+        plan = master.plan(pi_aw_case(scenario))
+    return sum(bool(c.state) + bool(c.inputs) + bool(c.feedthrough) + 1 for c in plan.components)
+
+
+def native_loop_worker(fmu_dir: Path, steps: int, repeat: int) -> None:
+    """The native loop + native FMUs row alone, as JSON on stdout (the --baseline subprocess runs this)."""
+    run = master_loop(fmu_dir, "native")
+    try:
+        elapsed, y = best_of(run, steps, repeat)
+    finally:
+        run.close()
+    print(json.dumps({"steps": steps, "elapsed": elapsed, "y": hashlib.sha256(np.ascontiguousarray(y)).hexdigest(),
+                      "orchestration": str(Path(sys.modules["orchestration.master"].__file__).parents[1])}))
+
+
+def baseline_row(checkout: Path, fmu_dir: Path, steps: int, repeat: int) -> dict:
+    """:func:`native_loop_worker` run on another checkout: its Master, loop and FMUs (imports resolve there)."""
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    command = [sys.executable, str(Path(__file__).resolve()), "--worker", "--fmu-dir", str(fmu_dir),
+               "--steps", str(steps), "--repeat", str(repeat)]
+    out = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True, check=True).stdout
+    row = json.loads(out.strip().splitlines()[-1])
+    if Path(row["orchestration"]).resolve() != checkout.resolve():
+        raise RuntimeError(f"the baseline run imported {row['orchestration']}, not {checkout}")
+    return row
+
+
 def build(fmu_dir: Path) -> None:
+    from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir
+
     for name in FMUS:
         build_native(REPO / "fmus" / name, flavor_dir(fmu_dir, "native"))
         build_fmu(REPO / "fmus" / name, flavor_dir(fmu_dir, "python"))
@@ -174,15 +220,28 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200_000, help="steps per run (pythonfmu row: a tenth)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions; the best is reported")
     parser.add_argument("--no-libcosim", action="store_true", help="skip the libcosim row")
+    parser.add_argument("--baseline", type=Path,
+                        help="another checkout whose native loop + native FMUs row is measured too (same run)")
+    parser.add_argument("--baseline-fmu-dir", type=Path, help="its native FMUs (default: BASELINE/fmus/build)")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.worker:
+        native_loop_worker(args.fmu_dir, args.steps, args.repeat)
+        return
+    from tcpa_fmi.fmu.build import flavor_dir
+
     n = args.steps
     rows: dict[str, tuple[int, float, np.ndarray]] = {}
+    baseline: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
         fmu_dir = args.fmu_dir
         if fmu_dir is None:
             fmu_dir = Path(tmp)
             build(fmu_dir)
         native, python = flavor_dir(fmu_dir, "native"), flavor_dir(fmu_dir, "python")
+        if args.baseline:  # before this tree's rows and again after them: the machine's load drifts
+            baseline_fmus = args.baseline_fmu_dir or args.baseline / "fmus" / "build"
+            baseline.append(baseline_row(args.baseline, baseline_fmus, n, args.repeat))
         engines = [
             ("inline pure Python", n, lambda: inline_loop),
             ("Python loop + pythonfmu FMUs", n // 10, lambda: master_loop(python, "python")),
@@ -198,7 +257,10 @@ def main() -> None:
             finally:
                 getattr(run, "close", lambda: None)()
             rows[label] = (steps, elapsed, y)
+        if args.baseline:
+            baseline.append(baseline_row(args.baseline, baseline_fmus, n, args.repeat))
         costs = {flavor: call_costs(folder) for flavor, folder in (("pythonfmu", python), ("native", native))}
+        calls = calls_per_step(native)
 
     print(f"ch3_2_step, PI-AW, 6 % step: closed-loop steps of 1 ms, one process, best of {args.repeat}")
     print(f"machine: {machine()}")
@@ -220,6 +282,25 @@ def main() -> None:
     print(f"  {'call':<26}" + "".join(f"{flavor:>12}" for flavor in costs))
     for call in costs["native"]:
         print(f"  {call:<26}" + "".join(f"{costs[flavor][call]:>12.3f}" for flavor in costs))
+    if baseline:
+        print_baseline(args.baseline, baseline, rows["native loop + native FMUs"], calls)
+
+
+def print_baseline(checkout: Path, baseline: list[dict], new: tuple[int, float, np.ndarray], calls: int) -> None:
+    """The native loop + native FMUs row of ``checkout`` beside this tree's, measured in the same run."""
+    steps, elapsed, y = new
+    before = min(baseline, key=lambda row: row["elapsed"])
+    ns_before, ns_new = before["elapsed"] / before["steps"] * 1e9, elapsed / steps * 1e9
+    walls = ", ".join(f"{row['elapsed']:.3f}" for row in baseline)
+    print(f"native loop + native FMUs, {checkout} (today) beside this tree, same run "
+          f"(today: the best of its runs before and after this tree's, {walls} s):")
+    print(f"  {'':<12}{'steps':>9}{'wall [s]':>10}{'steps/s':>13}{'ns/step':>10}{'ns/FMI call':>13}")
+    for label, n, wall in (("today", before["steps"], before["elapsed"]), ("this tree", steps, elapsed)):
+        ns = wall / n * 1e9
+        print(f"  {label:<12}{n:>9}{wall:>10.3f}{n / wall:>13,.0f}{ns:>10.1f}{ns / calls:>13.1f}")
+    same = before["y"] == hashlib.sha256(np.ascontiguousarray(y)).hexdigest()
+    print(f"  ratio {ns_before / ns_new:.2f}x ({calls} FMI calls per step); plant.y "
+          f"{'bit-identical' if same else 'DIFFERENT'} to today's")
 
 
 if __name__ == "__main__":

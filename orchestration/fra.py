@@ -164,6 +164,8 @@ def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from orchestration.plots import DPI, save_png
+
     written = []
     sets = {
         "bode_amplitude": ("(a) V_off = 2 V, A varied", _series(points, offset=2.0), False),
@@ -172,7 +174,7 @@ def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[
     }
     for name, (title, groups, normalised) in sets.items():
         fig, axes = plt.subplots(3 if not normalised else 1, 1, sharex=True, squeeze=False,
-                                 figsize=(7, 7 if not normalised else 3.5))
+                                 figsize=(7, 7 if not normalised else 3.5), dpi=DPI)
         for (a, v), series in sorted(groups.items()):
             series = sorted(series, key=lambda p: p.frequency)
             f = [p.frequency for p in series]
@@ -192,12 +194,7 @@ def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[
         axes[0, 0].legend(fontsize=7)
         axes[-1, 0].set_xlabel("frequency [Hz]")
         fig.suptitle(f"{scenario.id}: {title}", fontsize=10)
-        fig.tight_layout()
-        path = out_dir / f"{name}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
-        plt.close(fig)
-        written.append(path)
+        written.append(save_png(fig, out_dir / f"{name}.png"))
     return written
 
 

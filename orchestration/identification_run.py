@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from orchestration.results import atomic_path  # noqa: E402
+from orchestration.plots import DPI, envelope, save_png  # noqa: E402
 from tcpa_fmi.identification.data import read_pulse_response  # noqa: E402
 from tcpa_fmi.identification.fit import simulate  # noqa: E402
 from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION, Identification, identify  # noqa: E402
@@ -40,22 +40,19 @@ def identify_file(data_path: Path, order: int, preset_path: Path, plot_path: Pat
     data = read_pulse_response(data_path, columns)
     result = identify(data, order, decimation=decimation, numerator_degree=0)
     y_hat = simulate(result.params, data.time, data.v)
-    fig, (ax_y, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
-    ax_y.plot(data.time, data.y, linewidth=0.8, label="measured y")
-    ax_y.plot(data.time, y_hat, linewidth=1.0, linestyle="--", label=f"model, fit {result.fit_pct:.2f} %")
+    fig, (ax_y, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), dpi=DPI)
+    ax_y.plot(*envelope(data.time, data.y), linewidth=0.8, label="measured y")
+    ax_y.plot(*envelope(data.time, y_hat), linewidth=1.0, linestyle="--", label=f"model, fit {result.fit_pct:.2f} %")
     ax_y.set_ylabel("displacement y [%]")
     ax_y.legend(fontsize=8)
     ax_y.grid(True, alpha=0.3)
-    ax_v.plot(data.time, data.v, linewidth=0.8)
+    ax_v.plot(*envelope(data.time, data.v), linewidth=0.8)
     ax_v.set_ylabel("voltage v [V]")
     ax_v.set_xlabel("time [s]")
     ax_v.grid(True, alpha=0.3)
     fig.suptitle(f"{Path(data_path).name}: identified order-{order} Hammerstein model ({result.method})", fontsize=10)
-    fig.tight_layout()
     plot_path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(plot_path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    save_png(fig, plot_path)
     preset_path.parent.mkdir(parents=True, exist_ok=True)
     write_plant_preset(preset_path, result.params, result.fit_pct, data_path, result.method, result.n4sid_problem)
     return IdentifyResult(result, preset_path, plot_path)

@@ -28,8 +28,30 @@ def _line_label(case: Case, facet: str | None) -> str:
     return ", ".join(parts)
 
 
+DPI = 110
+"""Resolution of the PNGs [dots per inch]."""
+
+PNG_COMPRESSION = 1
+"""zlib level of the PNGs: lossless at any level; 1 encodes several times faster than Pillow's default 6."""
+
 MAX_POINTS = 2000
 """Points per drawn line: a 1 ms run of 90 s has 90 001 samples, the 8-inch figure ~880 pixels."""
+
+
+def save_png(fig, path: Path) -> Path:
+    """Lay ``fig`` out (tight), write it to ``path`` as PNG at :data:`DPI` atomically and close it.
+
+    The figure is drawn once: create it with ``dpi=DPI``, so tight_layout measures every text at the
+    dpi savefig draws it at (matplotlib caches a text's layout per dpi).
+    """
+    fig.tight_layout()
+    # tight_layout leaves a placeholder layout engine behind, for which savefig lays the figure out (every
+    # text, the legends' best places) once more before it draws it: the axes are placed already
+    fig.set_layout_engine(None)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
+    plt.close(fig)
+    return path
 
 
 def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
@@ -50,13 +72,32 @@ def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tupl
     if n <= max_points or buckets < 1:
         return t, y
     edges = np.linspace(0, n, buckets + 1).astype(int)
+    starts, lengths = edges[:-1], np.diff(edges)
+    if np.isnan(y).any():  # argmin/argmax pick a NaN; the bucket's first NaN, as bucket_extremes does
+        index = bucket_extremes(y, edges)
+    else:
+        bucket = np.repeat(np.arange(buckets), lengths)
+        lowest = np.flatnonzero(y == np.repeat(np.minimum.reduceat(y, starts), lengths))
+        highest = np.flatnonzero(y == np.repeat(np.maximum.reduceat(y, starts), lengths))
+        # the first sample of each bucket at its minimum (maximum), as numpy.argmin (argmax) picks it
+        a, b = lowest[_firsts(bucket[lowest])], highest[_firsts(bucket[highest])]
+        index = np.column_stack([np.minimum(a, b), np.maximum(a, b)]).ravel()
+    return t[index], y[index]
+
+
+def _firsts(sorted_labels: np.ndarray) -> np.ndarray:
+    """Where each run of equal labels starts in a sorted array."""
+    return np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
+
+
+def bucket_extremes(y: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Indices of each bucket's minimum and maximum in time order, bucket by bucket (the reference of envelope)."""
     index = []
     for lo, hi in zip(edges[:-1], edges[1:]):
         chunk = y[lo:hi]
         a, b = lo + int(np.argmin(chunk)), lo + int(np.argmax(chunk))
         index.extend((a, b) if a <= b else (b, a))
-    index = np.array(index)
-    return t[index], y[index]
+    return np.array(index)
 
 
 def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: list[Case], out_dir: Path) -> list[Path]:
@@ -70,7 +111,7 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
     for figure in scenario.figures:
         for facet_value, group in _facets(figure, cases).items():
             fig, axes = plt.subplots(len(figure.panels), 1, sharex=True, squeeze=False,
-                                     figsize=(8, 2.4 * len(figure.panels) + 0.6))
+                                     figsize=(8, 2.4 * len(figure.panels) + 0.6), dpi=DPI)
             colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
             for ax, panel in zip(axes[:, 0], figure.panels):
                 for i, case in enumerate(group):
@@ -88,11 +129,6 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
             axes[-1, 0].set_xlabel("time [s]")
             title = f"{scenario.id}: {figure.title or figure.name}"
             fig.suptitle(f"{title} — {figure.facet} {facet_value}" if figure.facet else title, fontsize=10)
-            fig.tight_layout()
             name = f"{figure.name}_{facet_value}.png" if figure.facet else f"{figure.name}.png"
-            path = out_dir / name
-            with atomic_path(path) as tmp:
-                fig.savefig(tmp, dpi=110, format="png")
-            plt.close(fig)
-            written.append(path)
+            written.append(save_png(fig, out_dir / name))
     return written

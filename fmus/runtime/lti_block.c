@@ -58,7 +58,8 @@ void tcpa_lti_block_derivatives(const TcpaLtiBlock *block, double u, double *dx)
 }
 
 void tcpa_lti_block_get_states(const TcpaLtiBlock *block, double *x) {
-    memcpy(x, block->x, sizeof(double) * (size_t)N_STATES);
+    int i;
+    for (i = 0; i < N_STATES; i++) x[i] = block->x[i]; /* a few doubles after every output refresh: no memcpy call */
 }
 
 void tcpa_lti_block_set_states(TcpaLtiBlock *block, const double *x) {

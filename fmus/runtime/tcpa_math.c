@@ -127,22 +127,48 @@ const char *tcpa_zoh_problem(int code) {
     }
 }
 
-double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) {
+/* The sums below add their terms in index order starting from 0.0, for every order: the orders 1 to 3 of
+ * the plants written out (no loop counter, no temporary array), the same operations in the same order. */
+static double dot(const double *a, const double *x, int n) {
     double acc = 0.0;
     int i;
-    for (i = 0; i < sys->n; i++) acc += sys->c[i] * x[i];
-    return acc + sys->d * u;
+    switch (n) {
+    case 1: return acc + a[0] * x[0];
+    case 2: return (acc + a[0] * x[0]) + a[1] * x[1];
+    case 3: return ((acc + a[0] * x[0]) + a[1] * x[1]) + a[2] * x[2];
+    default:
+        for (i = 0; i < n; i++) acc += a[i] * x[i];
+        return acc;
+    }
 }
+
+double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) { return dot(sys->c, x, sys->n) + sys->d * u; }
 
 void tcpa_lti_step(const TcpaLti *sys, double *x, double u) {
     double next[TCPA_MAX_ORDER];
-    int i, j;
-    for (i = 0; i < sys->n; i++) {
-        double acc = 0.0;
-        for (j = 0; j < sys->n; j++) acc += sys->a[i][j] * x[j];
-        next[i] = acc + sys->b[i] * u;
+    int i;
+    switch (sys->n) {
+    case 1:
+        x[0] = dot(sys->a[0], x, 1) + sys->b[0] * u;
+        return;
+    case 2:
+        next[0] = dot(sys->a[0], x, 2) + sys->b[0] * u;
+        next[1] = dot(sys->a[1], x, 2) + sys->b[1] * u;
+        x[0] = next[0];
+        x[1] = next[1];
+        return;
+    case 3:
+        next[0] = dot(sys->a[0], x, 3) + sys->b[0] * u;
+        next[1] = dot(sys->a[1], x, 3) + sys->b[1] * u;
+        next[2] = dot(sys->a[2], x, 3) + sys->b[2] * u;
+        x[0] = next[0];
+        x[1] = next[1];
+        x[2] = next[2];
+        return;
+    default:
+        for (i = 0; i < sys->n; i++) next[i] = dot(sys->a[i], x, sys->n) + sys->b[i] * u;
+        for (i = 0; i < sys->n; i++) x[i] = next[i];
     }
-    for (i = 0; i < sys->n; i++) x[i] = next[i];
 }
 
 void tcpa_lti_derivative(const TcpaLti *sys, const double *x, double u, double *dx) {
