@@ -125,7 +125,9 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
                 ax.set_ylabel(panel.ylabel)
                 ax.grid(True, alpha=0.3)
                 if ax.get_legend_handles_labels()[0]:
-                    ax.legend(fontsize=6, ncol=2, loc="best")
+                    # inside the axes: it does not move tight_layout's margins, so the layout skips it (its
+                    # packing of every entry and its search for the best place, the costliest part)
+                    ax.legend(fontsize=6, ncol=2, loc="best").set_in_layout(False)
             axes[-1, 0].set_xlabel("time [s]")
             title = f"{scenario.id}: {figure.title or figure.name}"
             fig.suptitle(f"{title} — {figure.facet} {facet_value}" if figure.facet else title, fontsize=10)
