@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from orchestration.plots import MAX_POINTS, envelope
+from orchestration.plots import DPI, MAX_POINTS, bucket_extremes, envelope, save_png
 
 
 def test_envelope_keeps_the_extremes_of_a_long_line_in_time_order():
@@ -23,3 +24,39 @@ def test_envelope_leaves_a_short_line_alone():
     t = np.linspace(0.0, 1.0, 101)
     td, yd = envelope(t, t ** 2)
     assert td is t and np.array_equal(yd, t ** 2)
+
+
+def _lines():
+    rng = np.random.default_rng(7)
+    n = 20_001
+    walk = np.cumsum(rng.standard_normal(n))
+    plateaus = np.round(rng.standard_normal(n))  # many equal values: the first of a bucket's ties is kept
+    gaps = np.where(rng.random(n) < 0.01, np.nan, walk)
+    return {"random walk": walk, "plateaus": plateaus, "constant": np.zeros(n), "with NaN": gaps,
+            "odd length": walk[:12_345]}
+
+
+@pytest.mark.parametrize("name", list(_lines()))
+def test_envelope_picks_the_samples_of_the_bucket_by_bucket_argmin_and_argmax(name):
+    y = _lines()[name]
+    t = np.arange(len(y)) * 0.001
+    edges = np.linspace(0, len(y), MAX_POINTS // 2 + 1).astype(int)
+    index = bucket_extremes(y, edges)
+    td, yd = envelope(t, y)
+    assert np.array_equal(td, t[index])
+    assert np.array_equal(yd, y[index], equal_nan=True)
+
+
+def test_save_png_lays_the_figure_out_once(tmp_path, monkeypatch):
+    """tight_layout's placeholder layout engine is removed: savefig draws without laying the figure out again."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(dpi=DPI)
+    ax.plot([0, 1], [0, 1], label="y")
+    ax.legend()
+    draws = []
+    original = type(fig).draw
+    monkeypatch.setattr(type(fig), "draw", lambda self, renderer: (draws.append(1), original(self, renderer))[1])
+    save_png(fig, tmp_path / "one.png")
+    assert (tmp_path / "one.png").read_bytes().startswith(b"\x89PNG")
+    assert len(draws) == 1
