@@ -59,7 +59,7 @@
 #define tcpa_not_finite_problems TCPA_NAME(tcpa_not_finite_problems)
 #define tcpa_sample_event TCPA_NAME(tcpa_sample_event)
 /* instance.h: the instance behind the FMI faces (instance.c) */
-#define tcpa_allowed TCPA_NAME(tcpa_allowed)
+#define tcpa_refuse TCPA_NAME(tcpa_refuse)
 #define tcpa_instantiate TCPA_NAME(tcpa_instantiate)
 #define tcpa_free_instance TCPA_NAME(tcpa_free_instance)
 #define tcpa_reset TCPA_NAME(tcpa_reset)
