@@ -45,8 +45,8 @@ from pathlib import Path
 
 from orchestration.master import Master
 from orchestration.scenario import load_scenario
-from orchestration.sweep import SweepSpec, parse_varies, run_sweep
-from orchestration.sweep.execution import dask_client, run_distributed
+from orchestration.sweeps import SweepSpec, parse_varies, run_sweep
+from orchestration.sweeps.execution import dask_client, run_distributed
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = "ch3_2_step"

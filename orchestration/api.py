@@ -1,7 +1,7 @@
 """The Python front door: run a scenario, sweep it, design a controller, identify a plant, find or build an FMU.
 
 Each function is the matching ``tcpa-fmi`` command without the terminal: the same internals
-(:mod:`orchestration.runner`, :mod:`orchestration.sweep`, :mod:`orchestration.design.api`,
+(:mod:`orchestration.runner`, :mod:`orchestration.sweeps`, :mod:`orchestration.controller_design.api`,
 :mod:`orchestration.identification_run`, :func:`orchestration.cli.build.build_all`) and the same
 exceptions with the same messages (:class:`~orchestration.errors.ScenarioError` and its
 :class:`~orchestration.errors.OverrideError` for bad input, :class:`~orchestration.errors.MissingFmuError`,
@@ -27,10 +27,10 @@ if TYPE_CHECKING:
     import numpy as np
 
     from orchestration.claims import ClaimResult
-    from orchestration.design.api import DesignResult
+    from orchestration.controller_design.api import DesignResult
     from orchestration.identification_run import IdentifyResult
     from orchestration.scenario import Scenario
-    from orchestration.sweep import SweepResult
+    from orchestration.sweeps import SweepResult
 
 logger = logging.getLogger(__name__)
 
@@ -158,7 +158,7 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
 
 def _warn_mismatch(scenario: Scenario, presets: dict[str, str], overrides: dict[str, Any]) -> None:
     """Log one warning per controller designed for another plant (the CLI prints them)."""
-    from orchestration.design.mismatch import mismatch_warnings
+    from orchestration.controller_design.mismatch import mismatch_warnings
 
     for text in mismatch_warnings(scenario, presets, overrides):
         logger.warning("%s", text)
@@ -221,7 +221,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
         As for :func:`run`.
     """
     from orchestration.scenario_settings import scenario_with
-    from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_varies, run_serial, run_sweep
+    from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_serial, run_sweep
 
     if scheduler and workers is not None:
         raise SweepOptionError("--workers", workers, "sizes the LocalCluster; with --scheduler the cluster's "
@@ -235,11 +235,10 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     return run_sweep(spec, folder, Path(out), executor, resume)
 
 
-def design_controller(plant: str | Path, controller: str, **options: Any) -> DesignResult:
+def design(plant: str | Path, controller: str, **options: Any) -> DesignResult:
     """Design, optionally tune, and verify a controller, as ``tcpa-fmi design`` does.
 
-    Named ``design_controller`` because ``orchestration.design`` is the package that implements it.
-    Arguments and options are those of :func:`orchestration.design.api.design`: ``plant`` a preset
+    Arguments and options are those of :func:`orchestration.controller_design.api.design`: ``plant`` a preset
     name or identified ``.toml``, ``controller`` one of ``pi``, ``pi-aw``, ``dob``, ``imc``,
     ``pid2dof``; ``targets``, ``amplitudes`` (step heights [%]), ``tune``, ``fmu_dir``, ...
 
@@ -247,11 +246,11 @@ def design_controller(plant: str | Path, controller: str, **options: Any) -> Des
     -------
     DesignResult
         The design (``.gains``), its verification on the FMUs, and the tuning if asked for.
-        :func:`orchestration.design.api.write_design` writes the preset and report.
+        :func:`orchestration.controller_design.api.write_design` writes the preset and report.
     """
-    from orchestration.design.api import design
+    from orchestration.controller_design import api
 
-    return design(plant, controller, **options)
+    return api.design(plant, controller, **options)
 
 
 def identify(data: str | Path, order: int, *, out: str | Path | None = None, plot: str | Path | None = None,

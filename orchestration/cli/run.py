@@ -138,8 +138,8 @@ def print_claims(runs: list[ScenarioRun], console: Console) -> None:
 
 
 def warn_mismatch(scenario: Scenario, presets: dict[str, str], overrides: dict[str, Any]) -> None:
-    """Print one warning per controller designed for another plant (:mod:`orchestration.design.mismatch`)."""
-    from orchestration.design.mismatch import mismatch_warnings
+    """Print one warning per controller designed for another plant (:mod:`orchestration.controller_design.mismatch`)."""
+    from orchestration.controller_design.mismatch import mismatch_warnings
 
     for text in mismatch_warnings(scenario, presets, overrides):
         Console(stderr=True).print(f"[yellow]warning[/yellow]: {text}", highlight=False)

@@ -60,8 +60,8 @@ def scenario_of(args: argparse.Namespace):
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_varies, run_sweep
-    from orchestration.sweep.execution import default_workers
+    from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_sweep
+    from orchestration.sweeps.execution import default_workers
 
     if args.scheduler and args.workers is not None:
         raise SweepOptionError("--workers", args.workers, "sizes the LocalCluster; with --scheduler the cluster's "

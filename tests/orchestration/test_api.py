@@ -99,3 +99,11 @@ def test_sweep_runs_serially_with_one_worker(fmu_build, tmp_path):
     assert result.out_dir == tmp_path / f"{SCENARIO}-sweep"
     assert result.summary["samples"] == 4 and result.summary["failed_runs"] == 0
     assert len({row["values"]["controller.Kp"] for row in result.rows}) == 4
+
+
+def test_api_functions_survive_the_import_of_the_packages_that_implement_them():
+    import orchestration.controller_design.api  # noqa: F401
+    import orchestration.sweeps.run  # noqa: F401
+
+    assert callable(orchestration.sweep) and orchestration.sweep.__module__ == "orchestration.api"
+    assert callable(orchestration.design) and orchestration.design.__module__ == "orchestration.api"

@@ -8,11 +8,11 @@ import tomllib
 import pytest
 
 from orchestration.cli import main
-from orchestration.design.mismatch import mismatch_warnings
+from orchestration.controller_design.mismatch import mismatch_warnings
 from orchestration.errors import ScenarioError
 from orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
 from orchestration.scenario_settings import scenario_with
-from orchestration.sweep import SweepSpec, parse_varies, run_serial, run_sweep
+from orchestration.sweeps import SweepSpec, parse_varies, run_serial, run_sweep
 from tcpa_fmi.presets import load_preset
 
 OWN = "[plant]\norder = 1\na0 = 0.6\na1 = 0.0\na2 = 0.0\nb0 = 0.35\nb1 = 0.0\nb2 = 0.0\n"

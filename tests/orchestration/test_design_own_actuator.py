@@ -13,7 +13,7 @@ import pytest
 from fmpy import read_model_description
 
 from orchestration.cli import main
-from orchestration.design.mismatch import mismatch_warnings
+from orchestration.controller_design.mismatch import mismatch_warnings
 from orchestration.export_fmu.export import host_folder
 from orchestration.master import Master
 from orchestration.scenario import find_case, load_scenario

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from orchestration.scenario import load_scenario
-from orchestration.sweep import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
-from orchestration.sweep.run import batch_size, plan_batches
-from orchestration.sweep.store import SweepStore
-from orchestration.sweep.sampling import draw_sample
+from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
+from orchestration.sweeps.run import batch_size, plan_batches
+from orchestration.sweeps.store import SweepStore
+from orchestration.sweeps.sampling import draw_sample
 
 
 # ch3_2_step cut to 3 s and the 6 % step of PI and PI-AW: two cases of 3000 steps

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from orchestration.scenario import load_scenario
-from orchestration.sweep import SweepSpec, on_dask, parse_varies, run_sweep
+from orchestration.sweeps import SweepSpec, on_dask, parse_varies, run_sweep
 from tests.orchestration.test_sweep import STEP, free_port, stop
 
 SAMPLES = 100

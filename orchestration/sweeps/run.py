@@ -1,11 +1,11 @@
 """Monte Carlo robustness sweep of a scenario: plan the samples, run the batches, write the results.
 
 :func:`run_sweep` checks the sweep against the scenario and its FMUs, draws
-every sample (:mod:`orchestration.sweep.sampling`), cuts them into batches,
+every sample (:mod:`orchestration.sweeps.sampling`), cuts them into batches,
 hands the batches not yet on disk to an executor (by default a dask
-LocalCluster, :func:`on_dask`; :func:`~orchestration.sweep.execution.run_serial`
+LocalCluster, :func:`on_dask`; :func:`~orchestration.sweeps.execution.run_serial`
 runs them in this process), stores each batch as it completes
-(:mod:`orchestration.sweep.store`) and finally writes ``samples.csv``,
+(:mod:`orchestration.sweeps.store`) and finally writes ``samples.csv``,
 ``summary.json``, the figures and ``summary.md`` into
 ``<out_dir>/<scenario>-sweep/``.
 """
@@ -27,12 +27,12 @@ from orchestration.errors import SimulationError
 from orchestration.master import Master, interfaces_of
 from orchestration.results import atomic_path, write_json
 from orchestration.scenario import Case, Scenario
-from orchestration.sweep.execution import (Batch, OnBatch, SampleRun, SweepJob, dask_client, fmu_hashes, read_fmus,
+from orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SweepJob, dask_client, fmu_hashes, read_fmus,
                                            run_distributed)
-from orchestration.sweep.figures import plot_sweep
-from orchestration.sweep.sampling import SweepOptionError, Vary, case_values, draw_sample
-from orchestration.sweep.store import SweepStore
-from orchestration.sweep.summary import summarize, summary_markdown, write_samples_csv
+from orchestration.sweeps.figures import plot_sweep
+from orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
+from orchestration.sweeps.store import SweepStore
+from orchestration.sweeps.summary import summarize, summary_markdown, write_samples_csv
 
 logger = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ class SweepSpec:
     ----------
     scenario : Scenario
     varies : tuple of Vary
-        The varied parameters (:func:`~orchestration.sweep.sampling.parse_varies`).
+        The varied parameters (:func:`~orchestration.sweeps.sampling.parse_varies`).
     samples : int
         Number of samples; each runs every selected case.
     seed : int

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestration.results import write_json
-from orchestration.sweep.sampling import SweepOptionError
+from orchestration.sweeps.sampling import SweepOptionError
 
 logger = logging.getLogger(__name__)
 

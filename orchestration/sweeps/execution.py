@@ -36,7 +36,7 @@ from distributed import WorkerPlugin
 from orchestration.errors import SimulationError
 from orchestration.master import Master
 from orchestration.scenario import Case, Scenario
-from orchestration.sweep.sampling import Sample, SweepOptionError
+from orchestration.sweeps.sampling import Sample, SweepOptionError
 from tcpa_fmi.metrics import METRICS
 
 logger = logging.getLogger(__name__)

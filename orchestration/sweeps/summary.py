@@ -1,6 +1,6 @@
 """A completed sweep's tables: ``samples.csv``, ``summary.json`` and ``summary.md``.
 
-Rows are those of :func:`orchestration.sweep.execution.result_row`, one per
+Rows are those of :func:`orchestration.sweeps.execution.result_row`, one per
 sample and case.  Statistics of a metric use the successful runs with a finite
 value (``n`` says how many); a thesis claim is evaluated per sample on that
 sample's cases, exactly as ``tcpa-fmi run`` evaluates it on a run, and its
@@ -21,7 +21,7 @@ import numpy as np
 from orchestration.claims import evaluate_claim
 from orchestration.results import atomic_path
 from orchestration.scenario import Case, Claim, Scenario
-from orchestration.sweep.sampling import Vary
+from orchestration.sweeps.sampling import Vary
 
 STATISTICS = ("mean", "std", "min", "p5", "p50", "p95", "max")
 

@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from orchestration.results import atomic_path  # noqa: E402
 from orchestration.scenario import Case, Scenario  # noqa: E402
-from orchestration.sweep.sampling import Vary  # noqa: E402
+from orchestration.sweeps.sampling import Vary  # noqa: E402
 
 MAX_LEGEND = 12
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.design.plant import DesignPlant
+from orchestration.controller_design.plant import DesignPlant
 from tcpa_fmi.design import imc as imc_math
 from tcpa_fmi.design import pole_placement
 from tcpa_fmi.design.observer import q_filter_time_constant

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.design.methods import TS, ControllerDesign
+from orchestration.controller_design.methods import TS, ControllerDesign
 from orchestration.master import Master
 from orchestration.scenario import Case, Scenario, parse_scenario
 from tcpa_fmi import metrics

@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import control as ct
 import numpy as np
 
-from orchestration.design.methods import TS, ControllerDesign
+from orchestration.controller_design.methods import TS, ControllerDesign
 from tcpa_fmi.design import imc as imc_math
 from tcpa_fmi.design import pole_placement
 
