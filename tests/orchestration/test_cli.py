@@ -162,22 +162,32 @@ def test_bad_set_exits_2_naming_the_option_and_the_value(small, fmu_dir, tmp_pat
     assert not list(tmp_path.rglob("*.csv"))
 
 
-def test_interrupted_run_leaves_no_result_that_looks_complete(small, fmu_dir, tmp_path, monkeypatch):
-    real_savetxt = np.savetxt
+def _failing_writer(monkeypatch, fail_at: int, error: BaseException) -> list:
+    """Make the CSV writer (the C writer of the loop library, 500 rows a call) raise ``error`` after its
+    ``fail_at``-th call has formatted its rows; return the list of calls."""
+    real = orchestration.results._c_writer()
+    assert real is not None, "the C CSV writer is what runs"
     calls = []
 
-    def savetxt(fname, table, **kwargs):
-        calls.append(fname)
-        if len(calls) == 2:  # second case: write half the rows, then the user presses Ctrl-C
-            real_savetxt(fname, table[: len(table) // 2], **kwargs)
-            raise KeyboardInterrupt
-        real_savetxt(fname, table, **kwargs)
+    def format_rows(*args):
+        calls.append(args)
+        if len(calls) == fail_at:
+            raise error
+        return real(*args)
 
-    monkeypatch.setattr(orchestration.results.np, "savetxt", savetxt)
+    monkeypatch.setattr(orchestration.results, "_c_writer", lambda: format_rows)
+    monkeypatch.setattr(orchestration.results, "ROWS_PER_CHUNK", 500)
+    return calls
+
+
+def test_interrupted_run_leaves_no_result_that_looks_complete(small, fmu_dir, tmp_path, monkeypatch):
+    # 2001 rows a case: 5 calls each; the 8th call is the second case's third chunk, 1000 rows written, when the
+    # user presses Ctrl-C
+    calls = _failing_writer(monkeypatch, 8, KeyboardInterrupt())
     out = tmp_path / "out"
     assert run_cli(small, fmu_dir, out) == 130
     folder = out / "small"
-    assert len(calls) == 2
+    assert len(calls) == 8
     assert (folder / f"{CASES[0]}.csv").is_file()  # the complete first case is kept
     assert len(read_csv(str(folder / f"{CASES[0]}.csv"))) == 2001
     assert not (folder / f"{CASES[1]}.csv").exists()
@@ -187,11 +197,7 @@ def test_interrupted_run_leaves_no_result_that_looks_complete(small, fmu_dir, tm
 
 
 def test_failure_while_writing_leaves_no_partial_file(small, fmu_dir, tmp_path, monkeypatch):
-    def savetxt(fname, table, **kwargs):
-        Path(fname).write_text('"time"\n0\n')
-        raise OSError("disk full")
-
-    monkeypatch.setattr(orchestration.results.np, "savetxt", savetxt)
+    _failing_writer(monkeypatch, 2, OSError("disk full"))  # the first case's header and 500 rows written
     out = tmp_path / "out"
     with pytest.raises(OSError):
         run_cli(small, fmu_dir, out)

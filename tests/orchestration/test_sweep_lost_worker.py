@@ -21,11 +21,14 @@ from pathlib import Path
 import pytest
 
 from orchestration.scenario import load_scenario
-from orchestration.sweeps import SweepSpec, on_dask, parse_varies, run_sweep
+from orchestration.sweeps import SweepSpec, on_dask, parse_varies, run_serial, run_sweep
 from tests.orchestration.test_sweep import STEP, free_port, stop
 
 SAMPLES = 100
 SEED = 5
+SLOW_SAMPLES = 24
+"""Samples of the SIGINT test, whose scenario runs 200 s (about 0.4 s per sample): the command is still running
+when its first batch lands, however fast the machine."""
 VARY = ("plant.b0=pct:20", "plant.a0=pct:20")
 
 
@@ -37,6 +40,23 @@ def scenario_file(tmp_path_factory) -> Path:
                                                                                 "window = [0.0, 20.0]"),
                     encoding="utf-8")
     return path
+
+
+@pytest.fixture(scope="module")
+def slow_scenario_file(tmp_path_factory) -> Path:
+    """The two-case scenario, 200 s long, for the SIGINT test."""
+    path = tmp_path_factory.mktemp("sigint_scenario") / "sweep_step.toml"
+    path.write_text(STEP.replace("stop_time = 3.0", "stop_time = 200.0").replace("window = [0.0, 3.0]",
+                                                                                 "window = [0.0, 200.0]"),
+                    encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def slow_reference(design_fmus, slow_scenario_file, tmp_path_factory):
+    """The SIGINT test's sweep, uninterrupted (in this process: the executors give the same bytes)."""
+    spec = SweepSpec(load_scenario(slow_scenario_file), parse_varies(list(VARY)), SLOW_SAMPLES, SEED)
+    return run_sweep(spec, design_fmus, tmp_path_factory.mktemp("serial"), executor=run_serial)
 
 
 def spec_of(scenario_file: Path) -> SweepSpec:
@@ -102,9 +122,10 @@ def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, r
     assert (result.out_dir / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
 
 
-def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus, scenario_file, reference, tmp_path):
-    command = [str(Path(sys.executable).with_name("tcpa-fmi")), "sweep", str(scenario_file),
-               *(a for v in VARY for a in ("--vary", v)), "--samples", str(SAMPLES), "--seed", str(SEED),
+def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus, slow_scenario_file, slow_reference,
+                                                                     tmp_path):
+    command = [str(Path(sys.executable).with_name("tcpa-fmi")), "sweep", str(slow_scenario_file),
+               *(a for v in VARY for a in ("--vary", v)), "--samples", str(SLOW_SAMPLES), "--seed", str(SEED),
                "--workers", "2", "--fmu-dir", str(design_fmus), "--out", str(tmp_path)]
     folder = tmp_path / "sweep_step-sweep"
     running = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -120,10 +141,10 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
             running.wait()
     assert running.returncode == 130 and "interrupted" in err, err[-2000:]
     kept = len(list(folder.glob("parts/batch-*.json")))
-    batches = math.ceil(SAMPLES / json.loads((folder / "sweep.json").read_text())["batch_size"])
+    batches = math.ceil(SLOW_SAMPLES / json.loads((folder / "sweep.json").read_text())["batch_size"])
     assert 0 < kept < batches and not (folder / "samples.csv").exists()
 
     resumed = subprocess.run([*command, "--resume"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert f"({batches - kept} batches run now)" in " ".join(resumed.stdout.split())
-    assert (folder / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
+    assert (folder / "samples.csv").read_bytes() == (slow_reference.out_dir / "samples.csv").read_bytes()
