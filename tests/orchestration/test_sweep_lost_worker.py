@@ -128,7 +128,10 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
                *(a for v in VARY for a in ("--vary", v)), "--samples", str(SLOW_SAMPLES), "--seed", str(SEED),
                "--workers", "2", "--fmu-dir", str(design_fmus), "--out", str(tmp_path)]
     folder = tmp_path / "sweep_step-sweep"
-    running = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT's default disposition in the child: a shell's background job (as CI may run this suite in) inherits
+    # SIGINT ignored, and Python then installs no KeyboardInterrupt handler
+    running = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not list(folder.glob("parts/batch-*.json")) and running.poll() is None and time.monotonic() < deadline:
