@@ -10,7 +10,7 @@ from orchestration.cli import build, design, export_fmu, export_ssp, identify, l
 from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 from tcpa_fmi.errors import ParameterError, PresetError
 from tcpa_fmi.identification.data import IdentificationDataError
-from tcpa_fmi.identification.n4sid import IdentificationError
+from tcpa_fmi.identification.errors import IdentificationError
 
 SUBCOMMANDS = (build, listing, run, reproduce, identify, validate, export_ssp, export_fmu, sweep, design)
 

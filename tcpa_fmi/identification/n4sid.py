@@ -75,6 +75,7 @@ import numpy as np
 from scipy import linalg, optimize, signal
 
 from tcpa_fmi.identification.data import IdentificationDataError, PulseResponse, check_length
+from tcpa_fmi.identification.errors import IdentificationError
 from tcpa_fmi.identification.fit import model_fit, simulate_u
 from tcpa_fmi.identification.srivc import SrivcError, srivc
 from tcpa_fmi.models.hammerstein import HammersteinParams
@@ -93,10 +94,6 @@ METHOD_N4SID = "N4SID + ZOH d2c"
 METHOD_N4SID_REFINED = "N4SID + ZOH d2c + output-error refinement"
 METHOD_SRIVC = "SRIVC (direct continuous-time)"
 METHOD_SRIVC_REFINED = "SRIVC + output-error refinement"
-
-
-class IdentificationError(ValueError):
-    """The identification failed numerically (no valid model of the requested order)."""
 
 
 class NoZohEquivalentError(IdentificationError):

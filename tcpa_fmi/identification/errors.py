@@ -1,0 +1,5 @@
+"""The identification's failure (its own light module, so the CLI can catch it without importing SciPy's signal tools)."""
+
+
+class IdentificationError(ValueError):
+    """The identification failed numerically (no valid model of the requested order)."""
