@@ -7,7 +7,7 @@ for the plan's outputs and inputs by the generator of the native FMUs
 (:func:`tcpa_fmi.fmu.fmi2.interface_header` / ``interface_source``), with
 ``MODEL_CS_ONLY`` and ``MODEL_HAS_INSTANCE_HOOKS``.  :func:`stage_sources`
 writes them into a folder (the FMU's ``sources/``); :func:`loop_libraries`
-compiles them with the native FMUs' toolchain (``zig cc`` from the ``ziglang``
+compiles them with the native FMUs' toolchain and flags (``zig cc`` from the ``ziglang``
 PyPI package, :mod:`tcpa_fmi.fmu.native_build`) for the platforms of that FMI
 version, into the first writable of
 
@@ -40,8 +40,9 @@ from orchestration.native_loop.build import writable
 from orchestration.plan import LoopPlan
 from tcpa_fmi.fmu import fmi2
 from tcpa_fmi.locations import loop_cache_dirs
-from tcpa_fmi.fmu.native_build import (FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS, RUNTIME_SOURCES,
-                                       CompilerError, Platform, fmi2_headers_dir, zig_executable)
+from tcpa_fmi.fmu.native_build import (CFLAGS, FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS,
+                                       RUNTIME_SOURCES, CompilerError, Platform, fmi2_headers_dir, platform_flags,
+                                       zig_executable)
 from tcpa_fmi.fmu.variables import Variable
 
 logger = logging.getLogger(__name__)
@@ -54,9 +55,6 @@ CORE_HEADERS = ("cosim.h",)
 INTERFACE_FILES = ("model_interface.c", "model_interface.h")
 SWITCHES = ("MODEL_CS_ONLY", "MODEL_HAS_INSTANCE_HOOKS")
 """The runtime's optional switches the loop FMU turns on (defined in its model_interface.h)."""
-CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall",
-          "-Wno-unused-function")
-"""The native FMUs' flags."""
 
 
 @dataclass(frozen=True)
@@ -115,25 +113,33 @@ def cache_dirs() -> list[Path]:
     return loop_cache_dirs("export_fmu", HERE / "_build")
 
 
-def library_name(sources: Sequence[Path], fmi_version: int, platform: Platform) -> str:
+def compiler_flags(identifier: str, platform: Platform) -> list[str]:
+    """The native FMUs' flags for ``platform`` (:data:`~tcpa_fmi.fmu.native_build.CFLAGS` and
+    :func:`~tcpa_fmi.fmu.native_build.platform_flags`), plus ``-ldl`` on Linux (the loop loads FMUs).
+
+    The same flags as the native FMUs also let zig reuse the C runtime it built for them (the
+    mingw-w64 one of Windows takes minutes): other flags, such as debug information, make it build another.
+    """
+    return [*CFLAGS, *platform_flags(identifier, platform), *(["-ldl"] if "linux" in platform.target else [])]
+
+
+def library_name(sources: Sequence[Path], fmi_version: int, platform: Platform, identifier: str) -> str:
     """``loop<version>-<target>-<hash of the staged sources and the flags><suffix>``."""
     digest = hashlib.sha256()
     for path in sources:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
-    digest.update(" ".join(CFLAGS).encode())
+    digest.update(" ".join(compiler_flags(identifier, platform)).encode())
     return f"loop{fmi_version}-{platform.target}-{digest.hexdigest()[:16]}{platform.suffix}"
 
 
-def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, name: str) -> Path:
+def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, name: str, identifier: str) -> Path:
     """Compile in a private temporary folder (zig writes import libraries and debug files beside its
     output on Windows), then move the library into ``folder`` under ``name``."""
     with tempfile.TemporaryDirectory(prefix=f".{name}.", dir=folder) as tmp:
         target = Path(tmp) / f"loop{platform.suffix}"
-        command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
-                   "-o", str(target), *[str(sources / f) for f in source_files(fmi_version)]]
-        if "linux" in platform.target:
-            command += ["-lm", "-ldl"]
+        command = [*zig_executable(), "cc", "-target", platform.target, *compiler_flags(identifier, platform),
+                   "-I", str(sources), "-o", str(target), *[str(sources / f) for f in source_files(fmi_version)]]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise CompilerError(f"zig cc -target {platform.target} failed for the FMI {fmi_version}.0 loop FMU:\n"
@@ -143,10 +149,11 @@ def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, 
     return folder / name
 
 
-def loop_libraries(sources: Path, fmi_version: int,
+def loop_libraries(sources: Path, fmi_version: int, identifier: str,
                    platforms: Sequence[Platform] | None = None) -> dict[Platform, Path]:
     """The compiled loop library of the staged ``sources`` per platform (default: every platform of the
-    native FMUs of the version).
+    native FMUs of the version), for the binaries ``<identifier><suffix>`` of the loop FMU (the Mach-O
+    install name ``@rpath/<identifier>.dylib``).
 
     Raises
     ------
@@ -160,7 +167,7 @@ def loop_libraries(sources: Path, fmi_version: int,
     found: dict[Platform, Path] = {}
     missing = []
     for platform in platforms:
-        name = library_name(files, fmi_version, platform)
+        name = library_name(files, fmi_version, platform, identifier)
         hit = next((folder / name for folder in cache_dirs() if (folder / name).is_file()), None)
         if hit is None:
             missing.append((platform, name))
@@ -171,6 +178,7 @@ def loop_libraries(sources: Path, fmi_version: int,
         if folder is None:
             raise OSError(f"no writable folder for the loop libraries among {', '.join(map(str, cache_dirs()))}")
         with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
-            built = list(pool.map(lambda item: _compile(sources, fmi_version, item[0], folder, item[1]), missing))
+            built = list(pool.map(lambda item: _compile(sources, fmi_version, item[0], folder, item[1], identifier),
+                                  missing))
         found.update({platform: path for (platform, _), path in zip(missing, built)})
     return {platform: found[platform] for platform in platforms}

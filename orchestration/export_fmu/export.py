@@ -186,7 +186,7 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_loop_") as staged, atomic_path(path) as tmp:
         sources = stage_sources(interface(plan, identifier, token), fmi_version, Path(staged))
-        libraries = loop_libraries(Path(staged), fmi_version, platforms)
+        libraries = loop_libraries(Path(staged), fmi_version, identifier, platforms)
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             zf.writestr("modelDescription.xml", description)
             for platform, library in libraries.items():

@@ -29,7 +29,7 @@ from fmpy import read_model_description
 from fmpy.util import read_csv
 
 from tcpa_fmi.fmu.build import fmu_sources
-from tcpa_fmi.fmu.native_build import fmi2_headers_dir, zig_executable
+from tcpa_fmi.fmu.native_build import CFLAGS, fmi2_headers_dir, zig_executable
 from tests.conftest import REPO
 from tests.fmus.test_reproducible_build import fmi3_build  # noqa: F401  (the FMI 3.0 build fixture)
 
@@ -77,8 +77,13 @@ def wine(tmp_path_factory):
         subprocess.run([wineserver, "-k"], env=env, capture_output=True, timeout=60)
 
 
+EXECUTABLE_FLAGS = [f for f in CFLAGS if f not in ("-shared", "-fPIC", "-fvisibility=hidden")]
+"""The native FMUs' flags for an executable; ``-s`` on Windows as theirs: with the same flags zig reuses the
+mingw-w64 C runtime it built for the DLLs (minutes of compiling), other flags make it build another."""
+
+
 def _compile(target: str, out: Path, *libraries: str) -> Path:
-    command = [*zig_executable(), "cc", "-target", target, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+    command = [*zig_executable(), "cc", "-target", target, *EXECUTABLE_FLAGS, "-Wextra", "-Werror",
                "-I", str(fmi2_headers_dir()), "-o", str(out), str(IMPORTER_SOURCE), *libraries]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
@@ -89,7 +94,7 @@ def _compile(target: str, out: Path, *libraries: str) -> Path:
 def importers(tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("importers")
     return {"linux": _compile("x86_64-linux-gnu", folder / "importer", "-ldl", "-lm"),
-            "windows": _compile("x86_64-windows-gnu", folder / "importer.exe")}
+            "windows": _compile("x86_64-windows-gnu", folder / "importer.exe", "-s")}
 
 
 def _windows_path(path: Path) -> str:
