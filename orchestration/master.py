@@ -151,6 +151,7 @@ class Master:
         self._callbacks = self._make_callbacks()
         self._preset_values: dict[tuple[str, str], dict[str, Any]] = {}
         self._time: np.ndarray | None = None
+        self._bound: tuple[Any, BoundPlan, Callable[..., Any]] | None = None
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
         self._initialised: set[str] = set()
@@ -249,11 +250,34 @@ class Master:
         The time array is shared by the runs of equal length (read-only); each signal is a column view of
         the run's own rows.
         """
+        plan = self.plan(case)
+        time, rows = self.run_plan(plan, stop_time)
+        return time, {output.name: rows[:, i] for i, output in enumerate(plan.outputs)}
+
+    def run_plan(self, plan: LoopPlan, stop_time: float | None = None,
+                 rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Co-simulate ``plan`` (of :meth:`plan`, or one with other start values or fewer ``outputs``).
+
+        Parameters
+        ----------
+        plan : LoopPlan
+        stop_time : float, optional
+            [s], default: the scenario's.
+        rows : numpy.ndarray, optional
+            C-contiguous float64 array of shape (steps + 1, len(plan.outputs)) to write the rows into
+            (a caller running many plans reuses one); default: a new one.
+
+        Returns
+        -------
+        time : numpy.ndarray
+            [s], read-only, shared by the runs of equal length.
+        rows : numpy.ndarray
+            One row per communication point, one column per ``plan.outputs``.
+        """
         s = self.scenario
         h, t0 = s.step_size, s.start_time
         stop_time = s.stop_time if stop_time is None else stop_time
         n_steps = int(round((stop_time - t0) / h))
-        plan = self.plan(case)
         for entry in plan.components:
             instance = self._instances[entry.name]
             instance.messages.clear()
@@ -268,10 +292,9 @@ class Master:
             self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
             self._initialised.add(entry.name)
 
-        bound = BoundPlan(plan, [self._instances[entry.name].fmu for entry in plan.components])
-        segment = (functools.partial(python_segment, bound) if self._native is None
-                   else NativeSegments(self._native, bound))
-        rows = np.empty((n_steps + 1, bound.width), dtype=np.float64)
+        bound, segment = self._segments(plan)
+        if rows is None:
+            rows = np.empty((n_steps + 1, bound.width), dtype=np.float64)
         events = {k: list(group) for k, group in itertools.groupby(plan.events, key=lambda e: e.k)}
         begin = 0
         for end in sorted(k for k in events if 0 <= k <= n_steps) + [n_steps + 1]:
@@ -281,7 +304,7 @@ class Master:
                 instance = self._instances[name]
                 log = "; ".join(instance.messages[-5:]) or "no message logged"
                 raise SimulationError(
-                    f"case {case.name}: {name} {failure.call} failed at t = {t0 + failure.k * h:g} s with status "
+                    f"case {plan.case}: {name} {failure.call} failed at t = {t0 + failure.k * h:g} s with status "
                     f"{_STATUS[failure.status]}. FMU log: {log}")
             if end <= n_steps:
                 self._apply_events(plan, events[end])
@@ -289,7 +312,19 @@ class Master:
         if self._time is None or len(self._time) != n_steps + 1:
             self._time = t0 + np.arange(n_steps + 1) * h
             self._time.flags.writeable = False
-        return self._time, {output.name: rows[:, i] for i, output in enumerate(plan.outputs)}
+        return self._time, rows
+
+    def _segments(self, plan: LoopPlan) -> tuple[BoundPlan, Callable[..., Any]]:
+        """The plan bound to the FMUs and its segment runner, kept for the next plan of the same layout
+        (ports, recorded slots, time grid: what the loop reads of a plan; start values and events are not)."""
+        layout = (tuple((e.name, e.state, e.inputs, e.feedthrough) for e in plan.components),
+                  tuple(o.slot for o in plan.outputs), plan.n_slots, plan.start_time, plan.step_size)
+        if self._bound is None or self._bound[0] != layout:
+            bound = BoundPlan(plan, [self._instances[entry.name].fmu for entry in plan.components])
+            segment = (functools.partial(python_segment, bound) if self._native is None
+                       else NativeSegments(self._native, bound))
+            self._bound = (layout, bound, segment)
+        return self._bound[1], self._bound[2]
 
     def reset(self) -> None:
         """``fmi2Reset`` every FMU now (also out of the error state a failed run left); the next run starts from it.

@@ -1,17 +1,26 @@
 """Tracking metrics of SPEC 3, evaluated on sampled signals.
 
-All functions take equally long arrays of time ``t`` [s], output ``y`` and
-reference ``r`` (same unit, here %) already cut to the evaluation window.
-For step-like metrics the step is read off the reference: it starts at the
-first sample where r leaves its initial value (or at the window start when r
-is constant), its target is r at the window end and its base is y at the
-step start.
+All functions take equally long arrays of time ``t`` [s] (increasing), output
+``y`` and reference ``r`` (same unit, here %) already cut to the evaluation
+window.  For step-like metrics the step is read off the reference: it starts at
+the first sample where r leaves its initial value (or at the window start when
+r is constant), its target is r at the window end and its base is y at the step
+start.
+
+Each metric is computed on a :class:`Window`, which finds the step and the
+error ``r - y`` once for every metric asked of it (:func:`window_metrics`, what
+a sweep computes per run); the functions of :data:`METRICS` evaluate one metric
+on a window of their own.  Both scan arrays only (no Python loop over
+samples): the first sample at or past a level is an ``argmax`` of a boolean
+array, the samples from the step start on a slice (``t`` is increasing).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -30,11 +39,99 @@ class Step:
         return self.target - self.base
 
 
+class Window:
+    """The signals of one evaluation window and what the metrics share, each computed on first use.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Time [s], increasing.
+    y, r : numpy.ndarray
+        Output and reference, as long as ``t``.
+    """
+
+    def __init__(self, t: np.ndarray, y: np.ndarray, r: np.ndarray):
+        self.t, self.y, self.r = t, y, r
+
+    @cached_property
+    def step(self) -> Step:
+        """The step of the reference (see the module docstring)."""
+        r = self.r
+        k = int(np.argmax(r != r[0]))  # the first change; 0 when r is constant
+        return Step(start=float(self.t[k]), base=float(self.y[k]), target=float(r[-1]))
+
+    @cached_property
+    def after(self) -> int:
+        """Index of the first sample at or after the step start: ``t[after:]`` are those with t >= start."""
+        return int(np.searchsorted(self.t, self.step.start, "left"))
+
+    @cached_property
+    def error(self) -> np.ndarray:
+        """The tracking error r - y."""
+        return self.r - self.y
+
+    @cached_property
+    def abs_error(self) -> np.ndarray:
+        """|r - y| (= |y - r|)."""
+        return np.abs(self.error)
+
+
 def find_step(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> Step:
     """Locate the step of the reference in the window (see the module docstring)."""
-    changed = np.flatnonzero(r != r[0])
-    k = int(changed[0]) if changed.size else 0
-    return Step(start=float(t[k]), base=float(y[k]), target=float(r[-1]))
+    return Window(t, y, r).step
+
+
+def _overshoot_pct(w: Window) -> float:
+    step = w.step
+    if step.height == 0:
+        return math.nan
+    after = w.y[w.after:]
+    peak = after.max() if step.height > 0 else after.min()
+    return max(0.0, (peak - step.target) / step.height * 100.0)
+
+
+def _rmse(w: Window) -> float:
+    return float(np.sqrt(np.mean(w.error ** 2)))
+
+
+def _max_error(w: Window) -> float:
+    return float(np.max(w.abs_error))
+
+
+def _rise_time_s(w: Window) -> float:
+    step = w.step
+    if step.height == 0:
+        return math.nan
+    t = w.t[w.after:]
+    progress = (w.y[w.after:] - step.base) / step.height
+    t10 = _first_crossing(t, progress, 0.1)
+    t90 = _first_crossing(t, progress, 0.9)
+    return t90 - t10
+
+
+def _settling_time_s(w: Window, band: float = 0.1) -> float:
+    step = w.step
+    if step.height == 0:
+        return math.nan
+    outside = w.abs_error[w.after:] > band * abs(step.height)
+    if not outside.any():
+        return 0.0
+    last = w.after + len(outside) - 1 - int(np.argmax(outside[::-1]))
+    if last == len(w.t) - 1:
+        return math.nan
+    return float(w.t[last + 1] - step.start)
+
+
+def _minimum(w: Window) -> float:
+    return float(np.min(w.y))
+
+
+def _maximum(w: Window) -> float:
+    return float(np.max(w.y))
+
+
+def _steady_state_error(w: Window) -> float:
+    return float(abs(w.r[-1] - w.y[-1]))
 
 
 def overshoot_pct(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
@@ -42,34 +139,22 @@ def overshoot_pct(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
 
     For a downward step the overshoot is the excursion below the target.
     """
-    step = find_step(t, y, r)
-    if step.height == 0:
-        return math.nan
-    after = y[t >= step.start]
-    peak = after.max() if step.height > 0 else after.min()
-    return max(0.0, (peak - step.target) / step.height * 100.0)
+    return _overshoot_pct(Window(t, y, r))
 
 
 def rmse(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """Root-mean-square tracking error sqrt(mean((r - y)^2)) (eq. 31)."""
-    return float(np.sqrt(np.mean((r - y) ** 2)))
+    return _rmse(Window(t, y, r))
 
 
 def max_error(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """Maximum absolute tracking error max |r - y|."""
-    return float(np.max(np.abs(r - y)))
+    return _max_error(Window(t, y, r))
 
 
 def rise_time_s(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """10 % -> 90 % rise time [s] of the step response; NaN if 90 % is never reached."""
-    step = find_step(t, y, r)
-    if step.height == 0:
-        return math.nan
-    progress = (y - step.base) / step.height
-    after = t >= step.start
-    t10 = _first_crossing(t[after], progress[after], 0.1)
-    t90 = _first_crossing(t[after], progress[after], 0.9)
-    return t90 - t10
+    return _rise_time_s(Window(t, y, r))
 
 
 def settling_time_s(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.1) -> float:
@@ -77,47 +162,37 @@ def settling_time_s(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0
 
     NaN if the response is still outside the band at the window end.
     """
-    step = find_step(t, y, r)
-    if step.height == 0:
-        return math.nan
-    outside = np.flatnonzero(np.abs(y - r) > band * abs(step.height))
-    outside = outside[t[outside] >= step.start]
-    if outside.size == 0:
-        return 0.0
-    last = int(outside[-1])
-    if last == len(t) - 1:
-        return math.nan
-    return float(t[last + 1] - step.start)
+    return _settling_time_s(Window(t, y, r), band)
 
 
 def minimum(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """Minimum of y in the window."""
-    return float(np.min(y))
+    return _minimum(Window(t, y, r))
 
 
 def maximum(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """Maximum of y in the window."""
-    return float(np.max(y))
+    return _maximum(Window(t, y, r))
 
 
 def steady_state_error(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """|r - y| at the window end."""
-    return float(abs(r[-1] - y[-1]))
+    return _steady_state_error(Window(t, y, r))
 
 
 def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float:
     """Time the rising signal x first reaches ``level``, linearly interpolated between samples."""
-    above = np.flatnonzero(x >= level)
-    if above.size == 0:
+    above = x >= level
+    k = int(np.argmax(above))
+    if not above[k]:
         return math.nan
-    k = int(above[0])
     if k == 0:
         return float(t[0])
     x0, x1 = x[k - 1], x[k]
     return float(t[k - 1] + (level - x0) / (x1 - x0) * (t[k] - t[k - 1]))
 
 
-METRICS = {
+METRICS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] = {
     "overshoot_pct": overshoot_pct,
     "rmse": rmse,
     "rise_time_s": rise_time_s,
@@ -129,4 +204,22 @@ METRICS = {
 }
 """Metric name -> function(t, y, r); the first five are the standard set of every case."""
 
+ON_WINDOW: dict[str, Callable[[Window], float]] = {
+    "overshoot_pct": _overshoot_pct,
+    "rmse": _rmse,
+    "rise_time_s": _rise_time_s,
+    "settling_time_s": _settling_time_s,
+    "max_error": _max_error,
+    "minimum": _minimum,
+    "maximum": _maximum,
+    "steady_state_error": _steady_state_error,
+}
+"""Metric name -> the same metric on a :class:`Window` (the metrics of :data:`METRICS`, one definition each)."""
+
 STANDARD = ("overshoot_pct", "rmse", "rise_time_s", "settling_time_s", "max_error")
+
+
+def window_metrics(kinds: Sequence[str], t: np.ndarray, y: np.ndarray, r: np.ndarray) -> list[float]:
+    """The metrics ``kinds`` (names of :data:`METRICS`) of one window, sharing its step and error."""
+    window = Window(t, y, r)
+    return [float(ON_WINDOW[kind](window)) for kind in kinds]

@@ -4,17 +4,23 @@ The FMUs travel with the work, as bytes in a :class:`SweepJob` scattered once
 to every worker, so workers need tcpa-fmi installed but no shared filesystem.
 On a worker, a :class:`MasterCachePlugin` holds a :class:`MasterCache`: each
 FMU is written to a local folder and loaded once per worker thread, and that
-:class:`~orchestration.master.Master` co-simulates every sample of every batch
-the thread receives (``fmi2Reset`` between runs), and the metrics are computed
-there on the run's arrays.  A sample whose run raises
-:class:`~orchestration.errors.SimulationError` (an invalid sampled value the
-FMU rejects) is recorded as failed with the FMU's message, and ``fmi2Reset``
-brings the FMUs out of their error state for the next run; only an FMU that
-refuses the reset is loaded again.
+thread's :class:`SampleRunner` co-simulates every sample of every batch the
+thread receives (``fmi2Reset`` between runs, no instantiation).  Its runs
+record only the signals the metrics read (:func:`sweep_scenario`); each case's
+plan is made once and a sample only replaces the varied start values in it;
+the rows go into one buffer reused by every run, and the metrics are computed
+there on the arrays (:func:`tcpa_fmi.metrics.window_metrics`).  A batch comes
+back as a :class:`BatchResult` (a float array of metrics and the errors), from
+which the client makes the rows (:func:`batch_rows`).  A sample whose run
+raises :class:`~orchestration.errors.SimulationError` (an invalid sampled
+value the FMU rejects) is recorded as failed with the FMU's message, and
+``fmi2Reset`` brings the FMUs out of their error state for the next run; only
+an FMU that refuses the reset is loaded again.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import logging
 import os
@@ -35,9 +41,10 @@ from distributed import WorkerPlugin
 
 from orchestration.errors import SimulationError
 from orchestration.master import Master
+from orchestration.plan import LoopPlan, PlanComponent
 from orchestration.scenario import Case, Scenario
 from orchestration.sweeps.sampling import Sample, SweepOptionError
-from tcpa_fmi.metrics import METRICS
+from tcpa_fmi.metrics import window_metrics
 
 logger = logging.getLogger(__name__)
 
@@ -101,39 +108,162 @@ def result_row(sample: Sample, case: Case, values: dict[str, float], metrics: di
             "values": dict(values), "metrics": dict(metrics), "error": error}
 
 
+def sweep_scenario(scenario: Scenario) -> Scenario:
+    """The scenario as a sweep runs it: recording only the signals the loop connects and the metrics read
+    (no ``record``, no figures); the same runs otherwise."""
+    return dataclasses.replace(scenario, record=(), figures=())
+
+
+@dataclass(frozen=True)
+class _Template:
+    """A case's plan made once, and where each varied start value sits in it: target -> (component, start)."""
+
+    plan: LoopPlan
+    places: dict[str, tuple[int, int]]
+
+
+class SampleRunner:
+    """One thread's :class:`~orchestration.master.Master` for a job, running (case, sampled values) to metrics.
+
+    Each case's plan is made once (:meth:`Master.plan`); a sample replaces the varied parameters' start
+    values in it, which is the plan :meth:`Master.plan` would make for the sample, unless an event of the
+    scenario scales a varied parameter (its value is relative to the start value): then every sample's
+    plan is made in full.  Every run records the metrics' signals only, into one buffer.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    folder : Path
+        Folder of the FMUs.
+    """
+
+    def __init__(self, scenario: Scenario, folder: Path):
+        self.scenario = scenario
+        self.master = Master(sweep_scenario(scenario), folder)
+        signals = list(dict.fromkeys(sig for m in scenario.metrics for sig in (m.output, m.reference)))
+        self._signals = signals
+        self._scaled = {key for event in scenario.events for key in event.scales}
+        self._templates: dict[str, _Template] = {}
+        self._rows: np.ndarray | None = None
+        # the metrics grouped by (output, reference, window): each group shares its window's step and error
+        groups: dict[tuple[str, str, tuple[float, float]], list[tuple[int, str]]] = {}
+        for i, spec in enumerate(scenario.metrics):
+            groups.setdefault((spec.output, spec.reference, tuple(spec.window)), []).append((i, spec.kind))
+        self._groups = list(groups.items())
+        self._names = [spec.name for spec in scenario.metrics]
+
+    @property
+    def metric_names(self) -> list[str]:
+        """The scenario's metrics, in the order of :meth:`run`'s values."""
+        return self._names
+
+    def plan(self, case: Case, values: dict[str, float]) -> LoopPlan:
+        """The plan of ``case`` with the start values ``values`` (``component.parameter -> value``), recording
+        only the metrics' signals."""
+        if any(target in self._scaled for target in values):
+            return self._recording(self.master.plan(Case(case.name, case.labels, {**case.settings, **values})))
+        template = self._templates.get(case.name)
+        if template is None or set(template.places) != set(values):
+            template = self._template(case, values)
+            self._templates[case.name] = template
+        components = list(template.plan.components)
+        for target, value in values.items():
+            c, i = template.places[target]
+            entry = components[c]
+            starts = list(entry.starts)
+            starts[i] = dataclasses.replace(starts[i], value=float(value))
+            components[c] = dataclasses.replace(entry, starts=tuple(starts))
+        return dataclasses.replace(template.plan, components=tuple(components))
+
+    def _template(self, case: Case, values: dict[str, float]) -> _Template:
+        plan = self._recording(self.master.plan(Case(case.name, case.labels, {**case.settings, **values})))
+        places = {}
+        for target in values:
+            component, parameter = target.split(".")
+            c = next(c for c, entry in enumerate(plan.components) if entry.name == component)
+            i = next(i for i, setting in enumerate(plan.components[c].starts) if setting.variable == parameter)
+            if plan.components[c].starts[i].type != "R":
+                raise SweepOptionError("--vary", target, "is not a Real parameter")
+            places[target] = (c, i)
+        return _Template(plan, places)
+
+    def _recording(self, plan: LoopPlan) -> LoopPlan:
+        """``plan`` recording the metrics' signals only, in :attr:`_signals` order."""
+        outputs = {o.name: o for o in plan.outputs}
+        return dataclasses.replace(plan, outputs=tuple(outputs[name] for name in self._signals))
+
+    def run(self, case: Case, values: dict[str, float]) -> np.ndarray:
+        """Co-simulate ``case`` with ``values``; its metrics, in :attr:`metric_names` order.
+
+        Raises
+        ------
+        SimulationError
+            If the run fails (the FMUs are left in their error state: :meth:`recover`).
+        """
+        s = self.scenario
+        n_steps = int(round((s.stop_time - s.start_time) / s.step_size))
+        if self._rows is None or self._rows.shape != (n_steps + 1, len(self._signals)):
+            self._rows = np.empty((n_steps + 1, len(self._signals)), dtype=np.float64)
+        time, rows = self.master.run_plan(self.plan(case, values), rows=self._rows)
+        columns = {name: np.ascontiguousarray(rows[:, j]) for j, name in enumerate(self._signals)}
+        half = s.step_size / 2
+        out = np.empty(len(self._names))
+        for (output, reference, (start, stop)), kinds in self._groups:
+            # the window as a slice of the sorted time: the samples of results.case_metrics' mask
+            window = slice(int(np.searchsorted(time, start - half, "left")),
+                           int(np.searchsorted(time, stop + half, "right")))
+            values_ = window_metrics([kind for _, kind in kinds], time[window], columns[output][window],
+                                     columns[reference][window])
+            for (i, _), value in zip(kinds, values_):
+                out[i] = value
+        return out
+
+    def recover(self) -> None:
+        """After a failed run: ``fmi2Reset`` out of the error state.
+
+        Raises
+        ------
+        SimulationError
+            If an FMU refuses the reset.
+        """
+        self.master.reset()
+
+    def close(self) -> None:
+        self.master.close()
+
+
 class MasterCache:
-    """Masters by (job key, thread): each FMU written to a local folder and instantiated once."""
+    """Sample runners by (job key, thread): each FMU written to a local folder and instantiated once."""
 
     def __init__(self) -> None:
-        self._masters: dict[tuple[str, int], Master] = {}
+        self._runners: dict[tuple[str, int], SampleRunner] = {}
         self._folders: dict[str, Path] = {}
         self._lock = threading.Lock()
 
-    def master(self, job: SweepJob) -> Master:
-        """The calling thread's Master for ``job``, created on first use."""
+    def runner(self, job: SweepJob) -> SampleRunner:
+        """The calling thread's runner for ``job``, created on first use."""
         key = (job.key, threading.get_ident())
-        if key not in self._masters:
-            self._masters[key] = Master(job.scenario, self._folder(job))
-        return self._masters[key]
+        if key not in self._runners:
+            self._runners[key] = SampleRunner(job.scenario, self._folder(job))
+        return self._runners[key]
 
     def recover(self, job: SweepJob) -> None:
-        """After a failed run: reset the calling thread's Master for ``job`` out of the error state, or, if an
+        """After a failed run: reset the calling thread's runner for ``job`` out of the error state, or, if an
         FMU refuses the reset, close it (the next run loads a fresh one)."""
-        key = (job.key, threading.get_ident())
-        master = self._masters.get(key)
-        if master is None:
+        runner = self._runners.get((job.key, threading.get_ident()))
+        if runner is None:
             return
         try:
-            master.reset()
+            runner.recover()
         except SimulationError as exc:
             logger.info("%s; loading the FMUs again", exc)
             self.discard(job)
 
     def discard(self, job: SweepJob) -> None:
-        """Close the calling thread's Master for ``job``."""
-        master = self._masters.pop((job.key, threading.get_ident()), None)
-        if master is not None:
-            master.close()
+        """Close the calling thread's runner for ``job``."""
+        runner = self._runners.pop((job.key, threading.get_ident()), None)
+        if runner is not None:
+            runner.close()
 
     def _folder(self, job: SweepJob) -> Path:
         with self._lock:
@@ -145,50 +275,59 @@ class MasterCache:
             return self._folders[job.key]
 
     def close(self) -> None:
-        """Close every Master and remove the FMU folders."""
-        for master in self._masters.values():
-            master.close()
-        self._masters.clear()
+        """Close every runner and remove the FMU folders."""
+        for runner in self._runners.values():
+            runner.close()
+        self._runners.clear()
         for folder in self._folders.values():
             shutil.rmtree(folder, ignore_errors=True)
         self._folders.clear()
 
 
-def window_metrics(scenario: Scenario, time: np.ndarray, columns: dict[str, np.ndarray]) -> dict[str, float]:
-    """Every metric of the scenario on one run's arrays: the values of
-    :func:`~orchestration.results.case_metrics`, with each window cut as a slice of the sorted time [s]
-    (the same samples as its mask, without copying them)."""
-    half = scenario.step_size / 2
-    values = {}
-    signals = {m.output for m in scenario.metrics} | {m.reference for m in scenario.metrics}
-    columns = {name: np.ascontiguousarray(columns[name]) for name in signals}  # a copy each: faster to scan
-    for spec in scenario.metrics:
-        start, stop = spec.window
-        window = slice(int(np.searchsorted(time, start - half, "left")), int(np.searchsorted(time, stop + half, "right")))
-        value = METRICS[spec.kind](time[window], columns[spec.output][window], columns[spec.reference][window])
-        values[spec.name] = float(value)
-    return values
+@dataclass(frozen=True)
+class BatchResult:
+    """What a worker sends back for a batch: per run (sample by sample, case by case) its metrics, and the
+    errors of the runs that failed."""
+
+    index: int
+    metrics: np.ndarray
+    """float64, one row per run, one column per metric of the scenario (NaN for a failed run)."""
+    errors: dict[int, str]
+    """Run number -> the failure's message."""
 
 
-def run_batch_with(cache: MasterCache, job: SweepJob, batch: Batch) -> tuple[int, list[dict[str, Any]]]:
-    """Co-simulate every case of every sample of ``batch``; return (batch index, rows).
+def batch_rows(job: SweepJob, batch: Batch, result: BatchResult) -> list[dict[str, Any]]:
+    """The rows of ``samples.csv`` of a batch's result (:func:`result_row`; a failed run has no metrics)."""
+    names = [spec.name for spec in job.scenario.metrics]
+    rows = []
+    for n, (run, case) in enumerate((run, case) for run in batch.runs for case in job.cases):
+        values = run.values[case.name]
+        if n in result.errors:
+            rows.append(result_row(run.sample, case, values, {}, result.errors[n]))
+        else:
+            rows.append(result_row(run.sample, case, values,
+                                   dict(zip(names, result.metrics[n].tolist()))))
+    return rows
+
+
+def run_batch_with(cache: MasterCache, job: SweepJob, batch: Batch) -> BatchResult:
+    """Co-simulate every case of every sample of ``batch``; return its metrics and errors.
 
     A failed run resets the FMUs out of their error state for the next one (:meth:`MasterCache.recover`).
     """
-    rows = []
+    metrics = np.full((len(batch.runs) * len(job.cases), len(job.scenario.metrics)), np.nan)
+    errors = {}
+    n = 0
     for run in batch.runs:
         for case in job.cases:
-            values = run.values[case.name]
-            master = cache.master(job)
             try:
-                time, columns = master.run_arrays(Case(case.name, case.labels, {**case.settings, **values}))
+                metrics[n] = cache.runner(job).run(case, run.values[case.name])
             except SimulationError as exc:
                 logger.info("sample %d, case %s failed: %s", run.sample.index, case.name, exc)
                 cache.recover(job)
-                rows.append(result_row(run.sample, case, values, {}, str(exc)))
-                continue
-            rows.append(result_row(run.sample, case, values, window_metrics(job.scenario, time, columns)))
-    return batch.index, rows
+                errors[n] = str(exc)
+            n += 1
+    return BatchResult(batch.index, metrics, errors)
 
 
 class MasterCachePlugin(WorkerPlugin):
@@ -224,7 +363,7 @@ class IgnoreInterrupt(WorkerPlugin):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def run_batch(job: SweepJob, batch: Batch, plugin: str) -> tuple[int, list[dict[str, Any]]]:
+def run_batch(job: SweepJob, batch: Batch, plugin: str) -> BatchResult:
     """Task function on a dask worker: run ``batch`` with the worker's cached Masters."""
     from distributed import get_worker
 
@@ -244,7 +383,7 @@ def run_serial(job: SweepJob, batches: list[Batch], on_batch: OnBatch) -> None:
     cache = MasterCache()
     try:
         for batch in batches:
-            on_batch(*run_batch_with(cache, job, batch))
+            on_batch(batch.index, batch_rows(job, batch, run_batch_with(cache, job, batch)))
     finally:
         cache.close()
 
@@ -257,7 +396,7 @@ def load_on_worker(job: SweepJob, plugin: str) -> None:
         cache = get_worker().plugins[plugin].cache
     except KeyError:
         raise RuntimeError(f"worker plugin {plugin!r} is not registered on this worker") from None
-    cache.master(job)
+    cache.runner(job)
 
 
 @dataclass(frozen=True)
@@ -299,8 +438,10 @@ def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBat
         loaded = time.perf_counter()
         futures = [client.submit(run_batch, shared, batch, plugin, key=f"{plugin}-batch-{batch.index}", pure=False)
                    for batch in batches]
+        by_index = {batch.index: batch for batch in batches}
         for future in as_completed(futures):
-            on_batch(*future.result())
+            result = future.result()
+            on_batch(result.index, batch_rows(job, by_index[result.index], result))
         times = DistributedTimes(loaded - began, time.perf_counter() - loaded)
         logger.info("start-up %.2f s (job shipped and loaded on %d workers), batches %.2f s", times.start_up,
                     len(loads), times.simulate)

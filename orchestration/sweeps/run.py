@@ -24,11 +24,11 @@ from typing import Any, Callable
 from fmpy import read_model_description
 
 from orchestration.errors import SimulationError
-from orchestration.master import Master, interfaces_of
+from orchestration.master import interfaces_of
 from orchestration.results import atomic_path, write_json
 from orchestration.scenario import Case, Scenario
-from orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SweepJob, dask_client, fmu_hashes, read_fmus,
-                                           run_distributed)
+from orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
+                                           read_fmus, run_distributed)
 from orchestration.sweeps.figures import plot_sweep
 from orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
 from orchestration.sweeps.store import SweepStore
@@ -154,7 +154,8 @@ def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
 def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[dict[str, dict[str, float | None]],
                                                                                  float]:
     """Per case, the value each varied parameter would take without the sweep (preset, scenario, case); and the
-    measured run time [s] of one sample (the first case run once with those values, times the cases).
+    measured run time [s] of one sample (the first case run as a worker runs it, the second of two runs,
+    times the cases).
 
     Raises
     ------
@@ -163,8 +164,9 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
     MissingFmuError, ScenarioError
         From :class:`~orchestration.master.Master`.
     """
-    with Master(spec.scenario, fmu_dir) as master:
-        start = {case.name: master.start_values(case) for case in cases}
+    runner = SampleRunner(spec.scenario, Path(fmu_dir))
+    try:
+        start = {case.name: runner.master.start_values(case) for case in cases}
         defaults = check_varies(spec, fmu_dir)
         nominal: dict[str, dict[str, float | None]] = {}
         for case in cases:
@@ -176,12 +178,17 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
                                            f"vary by a percentage (value {value!r})")
                 values[vary.target] = None if value is None else float(value)
             nominal[case.name] = values
-        began = time.perf_counter()
-        try:
-            master.run_arrays(cases[0])
-        except SimulationError as exc:  # the nominal values may fail; the samples are what the sweep is about
-            logger.info("timing run of %s failed: %s", cases[0].name, exc)
-        seconds = (time.perf_counter() - began) * len(cases)
+        seconds = 0.0
+        for _ in range(2):  # the first also makes the plan and touches the buffers
+            began = time.perf_counter()
+            try:
+                runner.run(cases[0], {})
+            except SimulationError as exc:  # the nominal values may fail; the samples are what the sweep is about
+                logger.info("timing run of %s failed: %s", cases[0].name, exc)
+                runner.recover()
+            seconds = (time.perf_counter() - began) * len(cases)
+    finally:
+        runner.close()
     return nominal, seconds
 
 
