@@ -13,7 +13,11 @@ Measured one after the other, on the native FMUs of ``--fmu-dir``:
 3. **scheduler sweep**: the same on ``dask scheduler`` + 2 ``dask worker
    --nthreads 1 --no-nanny`` processes started from this venv's ``dask`` CLI.
    Its cluster time includes the processes' start.
-4. with ``--baseline DIR``: ``python -m orchestration sweep`` of the same sweep
+4. **a worker's run, split**: in this process, the thread CPU time of one
+   sample's runs (every case, as a worker runs them: :class:`SampleRunner`)
+   and of the C loop inside them (``NativeSegments`` timed around each call):
+   what a run costs besides the loop, free of the machine's load.
+5. with ``--baseline DIR``: ``python -m orchestration sweep`` of the same sweep
    with the code and FMUs of the checkout DIR (e.g. the commit the issue
    measures against), then this checkout's, on a LocalCluster of 2: wall time
    of the whole command (start-up, simulation, samples.csv, summary, figures).
@@ -124,6 +128,47 @@ def timed_sweep(fmu_dir: Path, out: Path, samples: int, scheduler: str | None) -
     return times
 
 
+def run_split(fmu_dir: Path, samples: int = 3) -> tuple[float, float, int]:
+    """Thread CPU time [s] per run of ``samples`` samples of every case (after one to warm up), and of the
+    C loop in it; and the runs."""
+    import orchestration.native_loop as native_loop
+    from orchestration.sweeps.execution import SampleRunner
+    from orchestration.sweeps.sampling import case_values, draw_sample
+
+    scenario = load_scenario(SCENARIO)
+    varies = parse_varies(list(VARY))
+    in_loop = [0.0]
+    call = native_loop.NativeSegments.__call__
+
+    def timed(self, *args):
+        began = time.thread_time()
+        try:
+            return call(self, *args)
+        finally:
+            in_loop[0] += time.thread_time() - began
+
+    runner = SampleRunner(scenario, fmu_dir)
+    try:
+        nominal = {c.name: {v.target: runner.master.start_values(c)[v.component][v.parameter] for v in varies}
+                   for c in scenario.cases()}
+        native_loop.NativeSegments.__call__ = timed
+        total, runs = 0.0, 0
+        for index in range(samples + 1):
+            sample = draw_sample(varies, 0, index)
+            if index == 1:
+                in_loop[0] = 0.0
+            began = time.thread_time()
+            for case in scenario.cases():
+                runner.run(case, case_values(varies, sample, nominal[case.name]))
+            if index >= 1:
+                total += time.thread_time() - began
+                runs += len(scenario.cases())
+    finally:
+        native_loop.NativeSegments.__call__ = call
+        runner.close()
+    return total / runs, in_loop[0] / runs, runs
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -215,6 +260,10 @@ def main() -> None:
             print(f"{name:<34} {t.cluster:>9.2f} {t.start_up:>10.2f} {t.simulate:>10.2f} {t.rest:>7.2f} "
                   f"{rate:>11,.0f} {rate / t.reference:>10.1%} {with_start / t.reference:>13.1%}")
         print("efficiency: steps/s over the mean of the two C loops measured just before and after the sweep")
+        per_run, in_loop, runs = run_split(args.fmu_dir)
+        print(f"\na worker's run (thread CPU time, mean of {runs} runs in this process): {per_run * 1e3:.3f} ms, "
+              f"of which the C loop {in_loop * 1e3:.3f} ms ({in_loop / per_run:.1%}), the rest (plan, FMI set-up, "
+              f"metrics) {(per_run - in_loop) * 1e3:.3f} ms")
         if args.baseline is not None:
             print(f"\nwhole `sweep` command, LocalCluster of {WORKERS}, wall (steps/s over the wall, share of "
                   "the mean of the two C loops):")

@@ -57,7 +57,7 @@ class Window:
     def step(self) -> Step:
         """The step of the reference (see the module docstring)."""
         r = self.r
-        k = int(np.argmax(r != r[0]))  # the first change; 0 when r is constant
+        k = _first_true(lambda part: r[part] != r[0], len(r))  # the first change; 0 when r is constant
         return Step(start=float(self.t[k]), base=float(self.y[k]), target=float(r[-1]))
 
     @cached_property
@@ -102,11 +102,15 @@ def _rise_time_s(w: Window) -> float:
     step = w.step
     if step.height == 0:
         return math.nan
-    t = w.t[w.after:]
-    progress = (w.y[w.after:] - step.base) / step.height
-    t10 = _first_crossing(t, progress, 0.1)
-    t90 = _first_crossing(t, progress, 0.9)
-    return t90 - t10
+    t, y = w.t[w.after:], w.y[w.after:]
+    size = PREFIX
+    while True:  # on a growing prefix: 90 % reached in it, both first crossings are in it
+        progress = (y[:size] - step.base) / step.height
+        t10 = _first_crossing(t[:size], progress, 0.1)
+        t90 = _first_crossing(t[:size], progress, 0.9)
+        if not math.isnan(t90) or size >= len(y):
+            return t90 - t10
+        size *= 8
 
 
 def _settling_time_s(w: Window, band: float = 0.1) -> float:
@@ -178,6 +182,23 @@ def maximum(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
 def steady_state_error(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     """|r - y| at the window end."""
     return _steady_state_error(Window(t, y, r))
+
+
+PREFIX = 4096
+"""Samples a search for a first occurrence scans first; it scans 8 times as many next, until the end."""
+
+
+def _first_true(condition: Callable[[slice], np.ndarray], n: int) -> int:
+    """The first index < ``n`` where ``condition`` (evaluated on growing prefixes) holds; 0 if none."""
+    size = PREFIX
+    while True:
+        found = condition(slice(0, size))
+        k = int(np.argmax(found))
+        if found[k]:
+            return k
+        if size >= n:
+            return 0
+        size *= 8
 
 
 def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float:

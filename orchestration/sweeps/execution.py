@@ -205,7 +205,7 @@ class SampleRunner:
         if self._rows is None or self._rows.shape != (n_steps + 1, len(self._signals)):
             self._rows = np.empty((n_steps + 1, len(self._signals)), dtype=np.float64)
         time, rows = self.master.run_plan(self.plan(case, values), rows=self._rows)
-        columns = {name: np.ascontiguousarray(rows[:, j]) for j, name in enumerate(self._signals)}
+        columns = {name: rows[:, j] for j, name in enumerate(self._signals)}
         half = s.step_size / 2
         out = np.empty(len(self._names))
         for (output, reference, (start, stop)), kinds in self._groups:

@@ -76,9 +76,10 @@ class SweepResult:
     """Batches run by this call (fewer than all when resuming)."""
 
 
-BATCH_SECONDS = 1.0
-"""Run time [s] a batch aims at: long against a task's round trip, short against the sweep (load balance, the
-work a lost worker takes with it)."""
+BATCH_SECONDS = 0.5
+"""Run time [s] a batch aims at: long against a task's cost in the worker, scheduler and client (a few ms),
+short against the sweep (the last batch keeps one worker busy while the others idle; the work a lost worker
+takes with it)."""
 MIN_BATCHES = 16
 """Batches a sweep is cut into at least (when it has that many samples), so that every worker stays busy."""
 

@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.scenario import load_scenario
+from orchestration.scenario import Case, load_scenario
 from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
+from orchestration.sweeps.execution import SampleRunner
 from orchestration.sweeps.run import batch_size, plan_batches
 from orchestration.sweeps.store import SweepStore
 from orchestration.sweeps.sampling import draw_sample
@@ -153,8 +154,8 @@ def test_batching_does_not_change_the_samples(scenario_file):
 
 
 @pytest.mark.parametrize("samples, sample_seconds, size", [
-    (200, 0.27, 3),      # about a second of runs per batch
-    (200, 5.0, 1),       # a sample longer than a second: one per batch
+    (200, 0.12, 4),      # about half a second of runs per batch
+    (200, 5.0, 1),       # a sample longer than a batch: one per batch
     (1000, 0.001, 63),   # short runs: still at least 16 batches
     (6, 0.01, 1),
 ], ids=["by-time", "long-samples", "at-least-16-batches", "few-samples"])
@@ -213,6 +214,27 @@ def test_failed_sample_is_recorded_with_the_fmu_message(serial):
     assert {p.name for p in serial.figures} >= {"distribution_overshoot_pct.png", "plant.b0_vs_metrics.png",
                                                 "controller.Kp_vs_metrics.png"}
     assert "## Thesis claims" in (serial.out_dir / "summary.md").read_text()
+
+
+def test_a_samples_plan_is_the_one_the_master_makes_for_its_values(fmu_root, scenario_file, tmp_path):
+    """The runner makes a case's plan once and replaces the varied start values in it; with an event that
+    scales a varied parameter (relative to its start value) it makes every sample's plan in full."""
+    scaled = tmp_path / "sweep_step_event.toml"
+    scaled.write_text(STEP.replace('id = "sweep_step"', 'id = "sweep_step_event"')
+                      + '\n[[events]]\ntime = 1.0\nset = { "plant.b0" = { scale = 0.8 } }\n', encoding="utf-8")
+    for path in (scenario_file, scaled):
+        scenario = load_scenario(path)
+        runner = SampleRunner(scenario, fmu_root / "python")
+        try:
+            for values in ({"plant.b0": 90.0, "controller.Kp": 70.0}, {"plant.b0": 101.5, "controller.Kp": 85.0}):
+                for case in scenario.cases():
+                    plan = runner.plan(case, values)
+                    full = runner.master.plan(Case(case.name, case.labels, {**case.settings, **values}))
+                    assert plan.components == full.components and plan.events == full.events
+                    assert [o.name for o in plan.outputs] == ["plant.y", "reference.r"]  # the metrics' signals
+            assert [e.setting.value for e in plan.events] == ([0.8 * 101.5] if path == scaled else [])
+        finally:
+            runner.close()
 
 
 def test_local_cluster_of_two_processes_equals_the_serial_run(serial, fmu_root, scenario_file, tmp_path):

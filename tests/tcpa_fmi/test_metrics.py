@@ -104,3 +104,16 @@ def test_window_helpers():
 def test_standard_metrics_are_registered():
     assert set(metrics.STANDARD) == {"overshoot_pct", "rmse", "rise_time_s", "settling_time_s", "max_error"}
     assert all(name in metrics.METRICS for name in metrics.STANDARD)
+
+
+@pytest.mark.parametrize("signals", [
+    lambda: second_order(0.3, wn=3.0),
+    lambda: first_order(0.05, stop=60.0),  # 90 % at 47 s: found past the first prefixes searched
+    lambda: tuple(5.0 - x if i else x for i, x in enumerate(second_order(0.5, wn=3.0))),  # downward step
+    lambda: first_order(0.01, stop=5.0),  # never settles: NaN
+], ids=["second-order", "slow-first-order", "downward", "unsettled"])
+def test_window_metrics_equal_each_metric_on_its_own(signals):
+    t, y, r = signals()
+    together = metrics.window_metrics(list(metrics.METRICS), t, y, r)
+    np.testing.assert_array_equal(together, [float(f(t, y, r)) for f in metrics.METRICS.values()])
+    assert metrics.find_step(t, y, r).start == pytest.approx(T0)
