@@ -358,6 +358,7 @@ class Master:
             instance.fmu.freeInstance()
             shutil.rmtree(instance.unzipdir, ignore_errors=True)
         self._instances.clear()
+        self._bound = None  # it holds the freed instances
 
     def __enter__(self) -> "Master":
         return self
