@@ -159,22 +159,18 @@ def fra_claims(points: list[FraPoint]) -> list[ClaimResult]:
 
 def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[Path]:
     """Bode plots per condition set and the normalised overlap plot; return the PNG paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from orchestration.plot_canvas import TextCache, best_legend, new_figure
     from orchestration.plots import DPI, save_png
 
     written = []
+    text = TextCache()  # the three figures share their tick labels and legend entries
     sets = {
         "bode_amplitude": ("(a) V_off = 2 V, A varied", _series(points, offset=2.0), False),
         "bode_offset": ("(b) A = 1 V, V_off varied", _series(points, amplitude=1.0), False),
         "normalised": ("gain / (2 V_off), every condition", _series(points), True),
     }
     for name, (title, groups, normalised) in sets.items():
-        fig, axes = plt.subplots(3 if not normalised else 1, 1, sharex=True, squeeze=False,
-                                 figsize=(7, 7 if not normalised else 3.5), dpi=DPI)
+        fig, axes = new_figure(3 if not normalised else 1, (7, 7 if not normalised else 3.5), DPI, text)
         for (a, v), series in sorted(groups.items()):
             series = sorted(series, key=lambda p: p.frequency)
             f = [p.frequency for p in series]
@@ -191,7 +187,7 @@ def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[
                 axes[2, 0].set_ylabel("coherence")
         for ax in axes[:, 0]:
             ax.grid(True, which="both", alpha=0.3)
-        axes[0, 0].legend(fontsize=7)
+        best_legend(axes[0, 0], fontsize=7)
         axes[-1, 0].set_xlabel("frequency [Hz]")
         fig.suptitle(f"{scenario.id}: {title}", fontsize=10)
         written.append(save_png(fig, out_dir / f"{name}.png"))

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from orchestration.plot_canvas import TextCache, attach_canvas, best_legend, new_figure  # noqa: E402
 from orchestration.results import atomic_path  # noqa: E402
 from orchestration.scenario import Case, Figure, Scenario  # noqa: E402
 
@@ -42,15 +43,23 @@ def save_png(fig, path: Path) -> Path:
     """Lay ``fig`` out (tight), write it to ``path`` as PNG at :data:`DPI` atomically and close it.
 
     The figure is drawn once: create it with ``dpi=DPI``, so tight_layout measures every text at the
-    dpi savefig draws it at (matplotlib caches a text's layout per dpi).
+    dpi savefig draws it at (matplotlib caches a text's layout per dpi). A figure on matplotlib's
+    plain Agg canvas is drawn on a :class:`~orchestration.plot_canvas.CachingCanvas` (the same pixels).
     """
+    attach_canvas(fig)
+    write_png(fig, path)
+    plt.close(fig)
+    return path
+
+
+def write_png(fig, path: Path) -> Path:
+    """Lay ``fig`` out (tight) and write it to ``path`` as PNG at :data:`DPI` atomically; leave it open."""
     fig.tight_layout()
     # tight_layout leaves a placeholder layout engine behind, for which savefig lays the figure out (every
     # text, the legends' best places) once more before it draws it: the axes are placed already
     fig.set_layout_engine(None)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
-    plt.close(fig)
     return path
 
 
@@ -106,31 +115,77 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
     One PNG per figure and facet value (``<figure>_<facet value>.png``): a
     column of panels sharing the time axis, one colour per case, the line
     style per signal as the scenario gives it (reference dashed, u_c dotted).
+
+    The facets of a figure whose lines carry the same labels and styles (the
+    other labels of their cases are the same) are drawn on one figure: its
+    lines get each facet's data, its axes their limits and layout anew, and
+    the PNGs are those of a figure drawn afresh per facet.
     """
     written = []
+    text = TextCache()  # the figures repeat their tick labels and legends: each laid out and rendered once
     for figure in scenario.figures:
+        drawing = None
         for facet_value, group in _facets(figure, cases).items():
-            fig, axes = plt.subplots(len(figure.panels), 1, sharex=True, squeeze=False,
-                                     figsize=(8, 2.4 * len(figure.panels) + 0.6), dpi=DPI)
-            colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-            for ax, panel in zip(axes[:, 0], figure.panels):
-                for i, case in enumerate(group):
-                    result = results[case.name]
-                    for signal, style in zip(panel.signals, panel.styles):
-                        label = _line_label(case, figure.facet)
-                        label = f"{signal} ({label})" if label else signal
-                        ax.plot(*envelope(result["time"], result[signal]), linestyle=style,
-                                color=colours[i % len(colours)],
-                                linewidth=1.0, label=label if len(group) * len(panel.signals) <= 12 else None)
-                ax.set_ylabel(panel.ylabel)
-                ax.grid(True, alpha=0.3)
-                if ax.get_legend_handles_labels()[0]:
-                    # inside the axes: it does not move tight_layout's margins, so the layout skips it (its
-                    # packing of every entry and its search for the best place, the costliest part)
-                    ax.legend(fontsize=6, ncol=2, loc="best").set_in_layout(False)
-            axes[-1, 0].set_xlabel("time [s]")
+            curves = [[(results[case.name], signal) for case in group for signal in panel.signals]
+                      for panel in figure.panels]
+            styles = _line_styles(figure, group)
+            if drawing is not None and drawing.styles == styles:
+                drawing.redraw(curves)
+            else:
+                if drawing is not None:
+                    plt.close(drawing.fig)
+                drawing = _Drawing(figure, curves, styles, text)
             title = f"{scenario.id}: {figure.title or figure.name}"
-            fig.suptitle(f"{title} — {figure.facet} {facet_value}" if figure.facet else title, fontsize=10)
+            drawing.fig.suptitle(f"{title} — {figure.facet} {facet_value}" if figure.facet else title, fontsize=10)
             name = f"{figure.name}_{facet_value}.png" if figure.facet else f"{figure.name}.png"
-            written.append(save_png(fig, out_dir / name))
+            written.append(write_png(drawing.fig, out_dir / name))
     return written
+
+
+def _line_styles(figure: Figure, group: list[Case]) -> list[list[tuple[str, str, str | None]]]:
+    """Per panel, each line's (linestyle, colour, legend label or None), in drawing order."""
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    styles = []
+    for panel in figure.panels:
+        labelled = len(group) * len(panel.signals) <= 12
+        lines = []
+        for i, case in enumerate(group):
+            for signal, style in zip(panel.signals, panel.styles):
+                label = _line_label(case, figure.facet)
+                label = f"{signal} ({label})" if label else signal
+                lines.append((style, colours[i % len(colours)], label if labelled else None))
+        styles.append(lines)
+    return styles
+
+
+class _Drawing:
+    """A figure of panels whose lines can take another facet's data (:meth:`redraw`)."""
+
+    def __init__(self, figure: Figure, curves, styles, text: TextCache):
+        self.styles = styles
+        self.fig, axes = new_figure(len(figure.panels), (8, 2.4 * len(figure.panels) + 0.6), DPI, text)
+        self.axes = list(axes[:, 0])
+        self.lines = []
+        for ax, panel, panel_curves, panel_styles in zip(self.axes, figure.panels, curves, styles):
+            self.lines.append([ax.plot(*envelope(result["time"], result[signal]), linestyle=style, color=colour,
+                                       linewidth=1.0, label=label)[0]
+                               for (result, signal), (style, colour, label) in zip(panel_curves, panel_styles)])
+            ax.set_ylabel(panel.ylabel)
+            ax.grid(True, alpha=0.3)
+            if ax.get_legend_handles_labels()[0]:
+                # inside the axes: it does not move tight_layout's margins, so the layout skips it (its
+                # packing of every entry and its search for the best place, the costliest part)
+                best_legend(ax, fontsize=6, ncol=2).set_in_layout(False)
+        self.axes[-1].set_xlabel("time [s]")
+        self.subplotpars = {name: getattr(self.fig.subplotpars, name)
+                            for name in ("left", "bottom", "right", "top", "wspace", "hspace")}
+
+    def redraw(self, curves) -> None:
+        """Give the lines ``curves``' data, the axes their limits and the layout its first place again."""
+        for ax, lines, panel_curves in zip(self.axes, self.lines, curves):
+            for line, (result, signal) in zip(lines, panel_curves):
+                line.set_data(*envelope(result["time"], result[signal]))
+            ax.relim()
+        for ax in self.axes:  # after every relim: the shared time axis spans all panels' data
+            ax.autoscale_view()
+        self.fig.subplots_adjust(**self.subplotpars)  # tight_layout starts where it did on a new figure

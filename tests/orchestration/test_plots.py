@@ -60,3 +60,52 @@ def test_save_png_lays_the_figure_out_once(tmp_path, monkeypatch):
     save_png(fig, tmp_path / "one.png")
     assert (tmp_path / "one.png").read_bytes().startswith(b"\x89PNG")
     assert len(draws) == 1
+
+
+def _step_results(scenario, cases):
+    """Results of ch3_2_step's signals, each case's range its own (the facets' tick labels differ)."""
+    names = ["time", "plant.y", "reference.r", "controller.v", "controller.u", "controller.u_c"]
+    t = np.linspace(0.0, scenario.stop_time, 5001)
+    results = {}
+    for k, case in enumerate(cases):
+        result = np.empty(t.size, dtype=[(name, float) for name in names])
+        result["time"] = t
+        for j, name in enumerate(names[1:]):
+            result[name] = (k + 1) * (j + 1) * (1 - np.exp(-t / (1 + j))) * (1 + 0.1 * np.sin(7 * t + k))
+        results[case.name] = result
+    return results
+
+
+def test_facets_drawn_on_one_figure_are_the_pngs_of_figures_drawn_afresh(tmp_path):
+    from PIL import Image
+
+    from orchestration.plots import plot_scenario
+    from orchestration.scenario import load_scenario
+
+    scenario = load_scenario("ch3_2_step")
+    cases = scenario.cases()
+    results = _step_results(scenario, cases)
+    together = plot_scenario(scenario, results, cases, tmp_path / "together")
+    facet = scenario.figures[0].facet
+    alone = [path for value in dict.fromkeys(str(c.labels[facet]) for c in cases)
+             for path in plot_scenario(scenario, results, [c for c in cases if str(c.labels[facet]) == value],
+                                       tmp_path / "alone")]
+    assert [p.name for p in together] == [p.name for p in alone] and len(together) == 3
+    for a, b in zip(together, alone):
+        assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(b))), a.name
+
+
+def test_a_facet_with_other_lines_gets_a_figure_of_its_own(tmp_path):
+    from PIL import Image
+
+    from orchestration.plots import plot_scenario
+    from orchestration.scenario import load_scenario
+
+    scenario = load_scenario("ch3_2_step")
+    cases = scenario.cases()[:-1]  # the last facet lacks a case: fewer lines, other labels
+    results = _step_results(scenario, cases)
+    together = plot_scenario(scenario, results, cases, tmp_path / "together")
+    last = [c for c in cases if c.labels["controller"] == cases[-1].labels["controller"]]
+    alone = plot_scenario(scenario, results, last, tmp_path / "alone")
+    assert together[-1].name == alone[0].name
+    assert np.array_equal(np.asarray(Image.open(together[-1])), np.asarray(Image.open(alone[0])))
