@@ -48,11 +48,19 @@ _WORKER: dict = {}
 
 
 def _worker_init(scenario_path: str, fmu_dir: str, loop: str) -> None:
+    """Load the scenario and its FMUs in this worker process, once; they are freed when it exits."""
+    from multiprocessing.util import Finalize
+
     from orchestration.master import Master
 
+    if _WORKER.get("key") == (scenario_path, fmu_dir, loop):
+        return
+    if "master" in _WORKER:
+        _WORKER.pop("finalize")()  # another scenario's FMUs
     scenario = load_scenario(Path(scenario_path))
-    _WORKER["scenario"] = scenario
-    _WORKER["master"] = Master(scenario, Path(fmu_dir), loop=loop)
+    master = Master(scenario, Path(fmu_dir), loop=loop)
+    _WORKER.update(key=(scenario_path, fmu_dir, loop), scenario=scenario, master=master,
+                   finalize=Finalize(master, master.close, exitpriority=10))
 
 
 def _duration(scenario: Scenario, f: float) -> tuple[int, int, float]:
@@ -74,6 +82,29 @@ def _run_point(amplitude: float, offset: float, f: float) -> FraPoint:
     return FraPoint(amplitude, offset, f, point.gain_db, point.phase_deg, point.coherence)
 
 
+def fra_tasks(scenario: Scenario) -> list[tuple[float, float, float]]:
+    """The (amplitude [V], offset [V], frequency [Hz]) of every run of ``scenario.fra``, longest run first."""
+    spec = scenario.fra
+    tasks = [(a, v, f) for a, v in spec.conditions for f in spec.frequencies]
+    return sorted(tasks, key=lambda task: -_duration(scenario, task[2])[2])
+
+
+def fra_task_steps(scenario: Scenario, frequency: float) -> int:
+    """Co-simulation steps of the run at ``frequency`` [Hz]."""
+    return int(round(_duration(scenario, frequency)[2] / scenario.step_size))
+
+
+def run_point_in_worker(scenario_path: str, fmu_dir: str, loop: str, amplitude: float, offset: float,
+                        f: float) -> tuple[FraPoint, float]:
+    """Run and analyse one point in any worker process (its FMUs loaded on its first point); return it and its wall time [s]."""
+    import time
+
+    start = time.perf_counter()
+    _worker_init(scenario_path, fmu_dir, loop)
+    point = _run_point(amplitude, offset, f)
+    return point, time.perf_counter() - start
+
+
 def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
             on_point: Callable[[FraPoint], None] | None = None, loop: str = "native") -> list[FraPoint]:
     """Run every (condition, frequency) of ``scenario.fra`` in parallel; return the points sorted.
@@ -84,9 +115,7 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
         from orchestration.native_loop import build_library
 
         build_library()
-    spec = scenario.fra
-    tasks = [(a, v, f) for a, v in spec.conditions for f in spec.frequencies]
-    tasks.sort(key=lambda task: -_duration(scenario, task[2])[2])
+    tasks = fra_tasks(scenario)
     workers = workers or os.cpu_count() or 1
     context = multiprocessing.get_context("spawn")
     points = []
@@ -103,8 +132,7 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
 
 def fra_steps(scenario: Scenario) -> int:
     """Number of co-simulation steps of the whole analysis."""
-    return sum(int(round(_duration(scenario, f)[2] / scenario.step_size))
-               for _ in scenario.fra.conditions for f in scenario.fra.frequencies)
+    return sum(fra_task_steps(scenario, f) for _ in scenario.fra.conditions for f in scenario.fra.frequencies)
 
 
 def _series(points: list[FraPoint], amplitude: float | None = None, offset: float | None = None):
@@ -224,12 +252,25 @@ def run_fra_scenario(scenario: Scenario, fmu_dir: Path, out_dir: Path, workers: 
     summary and claims, ``write CSV`` and ``figures`` as in
     :func:`~orchestration.runner.run_scenario`.
     """
-    from orchestration.runner import ScenarioRun, timed
+    from orchestration.runner import timed
 
-    target = Path(out_dir) / scenario.id
     timings: dict[str, float] = {}
     with timed(timings, "simulate"):
         points = run_fra(scenario, fmu_dir, workers, on_point, loop)
+    return finish_fra_scenario(scenario, points, out_dir, timings)
+
+
+def finish_fra_scenario(scenario: Scenario, points: list[FraPoint], out_dir: Path, timings: dict[str, float]):
+    """Write ``fra.csv``, ``metrics.json`` and the plots of ``points``, evaluate the claims; return a ScenarioRun.
+
+    ``timings`` (``simulate`` of the points) gets the phases of this work added, as in
+    :func:`run_fra_scenario`.
+    """
+    from orchestration.runner import ScenarioRun, timed
+
+    points = sorted(points, key=lambda p: (p.amplitude, p.offset, p.frequency))
+    target = Path(out_dir) / scenario.id
+    timings = dict(timings)
     with timed(timings, "write CSV"):
         write_fra_csv(target / "fra.csv", points)
     with timed(timings, "metrics"):

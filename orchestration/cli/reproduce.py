@@ -8,14 +8,16 @@ import time
 
 from rich import box
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from orchestration.cli.build import build_all
 from orchestration.cli.paths import fmu_folder
-from orchestration.cli.run import add_common, print_claims, run_with_progress
+from orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
 from orchestration.report import write_report
 from orchestration.runner import ScenarioRun
-from orchestration.scenario import available_scenarios, load_scenario
+from orchestration.scenario import Scenario, available_scenarios, load_scenario
+from orchestration.scenario_pool import run_pooled
 
 COLUMNS = {"simulate": ("simulate",), "identify": ("identify",), "CSV": ("write CSV",), "figures": ("figures",),
            "other": ("load FMUs", "metrics")}
@@ -28,8 +30,8 @@ def register(sub) -> None:
     p.add_argument("--no-build", action="store_true", help="use the FMUs already in --fmu-dir")
     p.add_argument("--only", nargs="*", help="scenario ids to run (default: all)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                   help="worker processes for the scenarios (the FRA uses every core by itself; "
-                        "default: the cores, %(default)s)")
+                   help="worker processes for the scenarios and the FRA's runs, in one pool "
+                        "(default: the cores, %(default)s)")
     p.set_defaults(execute=execute)
 
 
@@ -37,7 +39,8 @@ def timing_table(runs: list[ScenarioRun], build: float | None, report: float, to
     """Wall time [s] per scenario and phase, the totals and each phase's share of their sum.
 
     ``other`` is loading the FMUs plus metrics and claims; the FRA's ``simulate``
-    is its worker pool's wall time.
+    is the sum of its runs' wall times in the workers (with ``--jobs 1``, its own
+    worker pool's wall time).
     """
     def cell(run: ScenarioRun, column: str) -> float:
         return sum(run.timings.get(phase, 0.0) for phase in COLUMNS[column])
@@ -73,7 +76,7 @@ def execute(args: argparse.Namespace) -> int:
 
         build_library()  # once here, not in each FRA worker
     scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
-    runs = run_with_progress(scenarios, fmu_folder(args), args.out, loop=args.loop, jobs=args.jobs)
+    runs = run_all(scenarios, fmu_folder(args), args.out, args.loop, args.jobs)
     report_start = time.perf_counter()
     report = write_report(runs, args.out)
     report_time = time.perf_counter() - report_start
@@ -82,3 +85,19 @@ def execute(args: argparse.Namespace) -> int:
     agreed = sum(c.agrees for r in runs for c in r.claims)
     console.print(f"{agreed} of {sum(len(r.claims) for r in runs)} thesis claims reproduced; report {report}")
     return 0
+
+
+def run_all(scenarios: list[Scenario], fmu_dir, out, loop: str, jobs: int) -> list[ScenarioRun]:
+    """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~orchestration.scenario_pool.run_pooled`),
+    or with ``jobs`` 1 one after the other here (an FRA over the cores by itself)."""
+    if jobs <= 1:
+        return run_with_progress(scenarios, fmu_dir, out, loop=loop, jobs=jobs)
+    total = sum(len(s.fra.conditions) * len(s.fra.frequencies) if s.fra else len(s.cases()) for s in scenarios)
+    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                        console=Console(stderr=True))
+    task = progress.add_task(f"{len(scenarios)} scenarios in {jobs} processes", total=total)
+    try:
+        return run_pooled(scenarios, fmu_dir, out, loop, jobs, run_with_identification,
+                          on_progress=lambda n: progress.advance(task, n), before_wait=progress.start)
+    finally:
+        progress.stop()
