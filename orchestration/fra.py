@@ -6,7 +6,10 @@ settling and measured periods of :func:`tcpa_fmi.identification.fra.periods_for`
 The pairs run in worker processes (``spawn``: each worker imports SciPy and
 loads its own FMU instances, once) over all cores, longest first, each with
 the master's native loop unless ``loop="python"`` (the library is built in
-the parent first, so the workers only load it).
+the parent first, so the workers only load it). ``tcpa-fmi reproduce`` runs
+the pairs in its one pool of every scenario instead
+(:mod:`orchestration.scenario_pool`, :func:`run_point_in_worker`,
+:func:`finish_fra_scenario`).
 """
 
 from __future__ import annotations

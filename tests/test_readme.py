@@ -55,6 +55,7 @@ def test_main_job_builds_the_fmus_into_its_fmu_dir_before_running(monkeypatch, t
 
     monkeypatch.setattr(reproduce, "build_all", build_all)
     monkeypatch.setattr(reproduce, "run_with_progress", lambda *a, **k: pytest.fail("ran before building"))
+    monkeypatch.setattr(reproduce, "run_all", lambda *a, **k: pytest.fail("ran before building"))
     with pytest.raises(BuildCalled) as built:
         main([*main_job()[1:], "--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")])
     assert built.value.args == (tmp_path / "fmus",)
