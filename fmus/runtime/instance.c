@@ -5,6 +5,7 @@
  *   step (CS) | event (ME) <--> continuous (ME) --terminate--> terminated; reset -> instantiated.
  * The faces check the mode of every call; nothing here aborts the importer.
  */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -12,6 +13,18 @@
 #include <string.h>
 
 #include "instance.h"
+
+/* Kept out of line, so that the callers on the hot path inline their fast checks and stay small (COLD: rarely
+ * called, also optimised for size); INLINE: inlined into the faces' calls, where the type is a constant. */
+#if defined(__GNUC__) || defined(__clang__)
+#define NOINLINE __attribute__((noinline))
+#define INLINE __attribute__((always_inline)) inline
+#define COLD __attribute__((noinline, cold))
+#else
+#define NOINLINE
+#define INLINE
+#define COLD
+#endif
 
 static const char *MODE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode", "EventMode",
                                    "ContinuousTimeMode", "Terminated", "Error"};
@@ -83,7 +96,7 @@ double tcpa_sample_event(Instance *inst) {
 }
 
 /* An argument the importer passed as NULL: an error. */
-static TcpaStatus missing(Instance *inst, const char *what) {
+static COLD TcpaStatus missing(Instance *inst, const char *what) {
     tcpa_log_error(inst, "%s: %s is NULL", inst->name, what);
     return TCPA_ERROR;
 }
@@ -114,9 +127,8 @@ static void publish_states(Instance *inst) {
     publish(inst, x, VR_FIRST_STATE);
 }
 
-static TcpaStatus refresh_outputs(Instance *inst) {
+static NOINLINE TcpaStatus recompute_outputs(Instance *inst) {
     size_t i;
-    if (!inst->core.outputs_stale) return TCPA_OK;
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
     publish_states(inst);
@@ -136,12 +148,16 @@ static TcpaStatus refresh_outputs(Instance *inst) {
     return TCPA_OK;
 }
 
+static TcpaStatus refresh_outputs(Instance *inst) {
+    return inst->core.outputs_stale ? recompute_outputs(inst) : TCPA_OK;
+}
+
 static int live(Instance *inst) {
     return inst->mode == MODE_STEP || inst->mode == MODE_EVENT || inst->mode == MODE_CONTINUOUS;
 }
 
 /* Outputs readable in initialisation mode: from the values set so far, if they are valid. */
-static void initial_outputs(Instance *inst) {
+static COLD void initial_outputs(Instance *inst) {
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     (void)inst; /* the hooks call out of the instance: no trial run, the outputs keep their values */
 }
@@ -217,8 +233,8 @@ static int set_real_inputs(Instance *inst, const uint32_t vr[], size_t nvr, cons
     return 1;
 }
 
-TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                    const void *values, TcpaStore store) {
+INLINE TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+                           const void *values, TcpaStore store) {
     Variables before;
     int parameters = 0;
     size_t i;
@@ -239,8 +255,8 @@ refuse:
     return TCPA_ERROR;
 }
 
-TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                    void *values, TcpaLoad load) {
+INLINE TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+                           void *values, TcpaLoad load) {
     TcpaStatus status = TCPA_OK;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
@@ -360,7 +376,7 @@ TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h
         tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
         return TCPA_ERROR;
     }
-    if (!(h > 0.0) || !isfinite(h) || !isfinite(t)) {
+    if (!(h > 0.0 && h <= DBL_MAX) || !isfinite(t)) { /* h > 0 and finite: two comparisons, NaN fails both */
         tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name,
                        function, TCPA_NUMBER(h), TCPA_NUMBER(t));
         return TCPA_ERROR;

@@ -85,8 +85,10 @@ FMI3_PLATFORMS: tuple[Platform, ...] = (
 PLATFORMS_OF = {2: PLATFORMS, 3: FMI3_PLATFORMS}
 
 CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
-          "-Wall", "-Wno-unused-function", "-g0")
-"""zig cc flags of every binary; ``-g0``: no debug information, which would hold the temporary build paths."""
+          "-fomit-frame-pointer", "-Wall", "-Wno-unused-function", "-g0")
+"""zig cc flags of every binary; ``-g0``: no debug information, which would hold the temporary build paths;
+``-fomit-frame-pointer``: no frame set up in each call of the step's hot path (zig cc keeps frame pointers
+otherwise)."""
 
 
 def platform_flags(name: str, platform: Platform) -> list[str]:
@@ -147,6 +149,17 @@ def stage_sources(source: Path, interface: fmi2.NativeInterface, dest: Path, fmi
     (dest / "model_interface.c").write_text(fmi2.interface_source(interface), encoding="utf-8")
 
 
+def unity_source(files: list[str]) -> str:
+    """One translation unit that includes ``files`` (relative to ``sources/``, found through ``-I``).
+
+    The binaries are compiled from it rather than from the files one by one: the compiler then inlines the
+    runtime's calls into the model, the FMI functions' calls into the runtime, and so on, across what are
+    separate files for an importer (link-time optimisation would do the same, but zig cc has it for ELF only).
+    The files' static names are distinct, so they do not collide in one unit.
+    """
+    return "".join(f'#include "{name}"\n' for name in files)
+
+
 def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path, fmi_version: int = 2) -> Path:
     """Compile ``sources`` (the FMI ``fmi_version`` face) into ``out_dir/<name><suffix>`` for ``platform`` with zig cc.
 
@@ -157,9 +170,10 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{name}{platform.suffix}"
+    unity = out_dir / f"{name}_unity.c"
+    unity.write_text(unity_source(source_files(name, fmi_version)), encoding="utf-8")
     command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
-               "-o", str(target), *[str(sources / f) for f in source_files(name, fmi_version)],
-               *platform_flags(name, platform)]
+               "-o", str(target), str(unity), *platform_flags(name, platform)]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise CompilerError(f"zig cc -target {platform.target} failed for {name}:\n{result.stderr.strip()}")
