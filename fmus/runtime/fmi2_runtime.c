@@ -14,6 +14,12 @@
 #include "fmi2Functions.h"
 #include "instance.h"
 
+#if defined(__GNUC__) || defined(__clang__)
+#define NOINLINE __attribute__((noinline))
+#else
+#define NOINLINE
+#endif
+
 #define CHECK(function, modes) \
     Instance *inst = (Instance *)c; \
     if (!tcpa_allowed(inst, function, modes)) return fmi2Error
@@ -40,27 +46,48 @@ static void load_boolean(void *values, size_t i, const void *field) {
 }
 static void load_string(void *values, size_t i, const void *field) { ((fmi2String *)values)[i] = (fmi2String)field; }
 
-#define SETTER(NAME, CTYPE, TYPE, STORE)                                                              \
-    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CTYPE value[]) { \
-        CHECK(#NAME, SET_MODES);                                                                      \
-        return (fmi2Status)tcpa_set(inst, #NAME, vr, nvr, TYPE, value, STORE);                        \
+#define SETTER_OF(FUNCTION, NAME, CTYPE, TYPE, STORE)                                                     \
+    fmi2Status FUNCTION(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const CTYPE value[]) { \
+        CHECK(NAME, SET_MODES);                                                                           \
+        return (fmi2Status)tcpa_set(inst, NAME, vr, nvr, TYPE, value, STORE);                             \
     }
+#define SETTER(NAME, CTYPE, TYPE, STORE) SETTER_OF(NAME, #NAME, CTYPE, TYPE, STORE)
 
-SETTER(fmi2SetReal, fmi2Real, TCPA_REAL, store_real)
+/* The general paths of fmi2SetReal and fmi2GetReal, out of line: the fast paths below stay leaf functions. */
+static NOINLINE SETTER_OF(set_real, "fmi2SetReal", fmi2Real, TCPA_REAL, store_real)
 SETTER(fmi2SetInteger, fmi2Integer, TCPA_INTEGER, store_integer)
 SETTER(fmi2SetBoolean, fmi2Boolean, TCPA_BOOLEAN, store_boolean)
 SETTER(fmi2SetString, fmi2String, TCPA_STRING, store_string)
 
-#define GETTER(NAME, CTYPE, TYPE, LOAD)                                                          \
-    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CTYPE value[]) { \
-        CHECK(#NAME, ANY_MODE);                                                                  \
-        return (fmi2Status)tcpa_get(inst, #NAME, vr, nvr, TYPE, value, LOAD);                    \
+#define GETTER_OF(FUNCTION, NAME, CTYPE, TYPE, LOAD)                                                \
+    fmi2Status FUNCTION(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CTYPE value[]) { \
+        CHECK(NAME, ANY_MODE);                                                                       \
+        return (fmi2Status)tcpa_get(inst, NAME, vr, nvr, TYPE, value, LOAD);                         \
     }
+#define GETTER(NAME, CTYPE, TYPE, LOAD) GETTER_OF(NAME, #NAME, CTYPE, TYPE, LOAD)
 
-GETTER(fmi2GetReal, fmi2Real, TCPA_REAL, load_real)
+static NOINLINE GETTER_OF(get_real, "fmi2GetReal", fmi2Real, TCPA_REAL, load_real)
 GETTER(fmi2GetInteger, fmi2Integer, TCPA_INTEGER, load_integer)
 GETTER(fmi2GetBoolean, fmi2Boolean, TCPA_BOOLEAN, load_boolean)
 GETTER(fmi2GetString, fmi2String, TCPA_STRING, load_string)
+
+/* The calls of every co-simulation step: Real inputs set, Real values got in step mode, without the general
+ * path's checks when there is nothing to refuse (the general path takes every other call, and logs). */
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    Instance *inst = (Instance *)c;
+    if (inst && (SET_MODES & MODE_MASK(inst->mode)) && vr && value && tcpa_set_real_inputs(inst, vr, nvr, value))
+        return fmi2OK;
+    return set_real(c, vr, nvr, value);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    Instance *inst = (Instance *)c;
+    if (inst && inst->mode == MODE_STEP && vr && value) {
+        const fmi2Status status = inst->core.outputs_stale ? (fmi2Status)tcpa_recompute_outputs(inst) : fmi2OK;
+        if (tcpa_get_reals(inst, vr, nvr, value)) return status;
+    }
+    return get_real(c, vr, nvr, value);
+}
 
 /* ---- life cycle ------------------------------------------------------------------- */
 

@@ -103,9 +103,7 @@ static COLD TcpaStatus missing(Instance *inst, const char *what) {
 
 /* ---- variables ---------------------------------------------------------------------- */
 
-static void *field(Instance *inst, uint32_t vr) {
-    return (char *)&inst->core.var + TCPA_VARIABLES[vr].offset;
-}
+#define field tcpa_field
 
 static int valid_vr(Instance *inst, const char *function, uint32_t vr, TcpaType type) {
     if (vr < (uint32_t)TCPA_N_VARIABLES && TCPA_VARIABLES[vr].type == type) return 1;
@@ -127,7 +125,23 @@ static void publish_states(Instance *inst) {
     publish(inst, x, VR_FIRST_STATE);
 }
 
-static NOINLINE TcpaStatus recompute_outputs(Instance *inst) {
+/* The first Real output that is not finite, logged. */
+static COLD TcpaStatus not_finite_output(Instance *inst) {
+    int vr;
+    for (vr = 0; vr < TCPA_N_VARIABLES; vr++) {
+        const double *value = (const double *)field(inst, (uint32_t)vr);
+        if (TCPA_VARIABLES[vr].type != TCPA_REAL || TCPA_VARIABLES[vr].causality != TCPA_OUTPUT || isfinite(*value))
+            continue;
+        tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
+                       TCPA_NUMBER(*value), TCPA_NUMBER(inst->core.time));
+        return TCPA_ERROR;
+    }
+    return TCPA_OK;
+}
+
+NOINLINE TcpaStatus tcpa_recompute_outputs(Instance *inst) {
+    const char *const var = (const char *)&inst->core.var;
+    double check = 0.0;
     size_t i;
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
@@ -136,20 +150,20 @@ static NOINLINE TcpaStatus recompute_outputs(Instance *inst) {
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     if (inst->mode == MODE_ERROR) return TCPA_ERROR; /* a call out of the instance failed (logged) */
 #endif
-    for (i = 0; i < inst->n_real_outputs; i++) {
-        const uint32_t vr = inst->real_outputs[i];
-        const double value = *(double *)field(inst, vr);
-        if (!isfinite(value)) {
-            tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
-                           TCPA_NUMBER(value), TCPA_NUMBER(inst->core.time));
-            return TCPA_ERROR;
-        }
-    }
-    return TCPA_OK;
+    /* x * 0 is 0 for a finite x, NaN for an infinite or NaN one: one test for all the outputs.  The loop runs over
+     * the variable table, a constant the compiler folds into the outputs' loads when it sees the table (in the
+     * binaries' single translation unit). */
+#if defined(__clang__)
+#pragma clang loop unroll(full)
+#endif
+    for (i = 0; i < (size_t)TCPA_N_VARIABLES; i++)
+        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT)
+            check += *(const double *)(var + TCPA_VARIABLES[i].offset) * 0.0;
+    return check == 0.0 ? TCPA_OK : not_finite_output(inst);
 }
 
 static TcpaStatus refresh_outputs(Instance *inst) {
-    return inst->core.outputs_stale ? recompute_outputs(inst) : TCPA_OK;
+    return inst->core.outputs_stale ? tcpa_recompute_outputs(inst) : TCPA_OK;
 }
 
 static int live(Instance *inst) {
@@ -218,28 +232,13 @@ static TcpaStatus apply_parameters(Instance *inst, const Variables *before) {
     return TCPA_OK;
 }
 
-/* The call of every co-simulation step, Real inputs only and every value finite: nothing to refuse, so the values
- * are stored without the copy of the variables that undoes a refused call.  Returns 0, storing nothing, if the
- * call is anything else (the general path then stores it or logs what it refuses). */
-static int set_real_inputs(Instance *inst, const uint32_t vr[], size_t nvr, const double values[]) {
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] >= (uint32_t)TCPA_N_VARIABLES || TCPA_VARIABLES[vr[i]].type != TCPA_REAL ||
-            TCPA_VARIABLES[vr[i]].causality != TCPA_INPUT || !isfinite(values[i]))
-            return 0;
-    }
-    for (i = 0; i < nvr; i++) *(double *)field(inst, vr[i]) = values[i];
-    inst->core.outputs_stale = 1;
-    return 1;
-}
-
-INLINE TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
                            const void *values, TcpaStore store) {
     Variables before;
     int parameters = 0;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
-    if (type == TCPA_REAL && set_real_inputs(inst, vr, nvr, (const double *)values)) return TCPA_OK;
+    if (type == TCPA_REAL && tcpa_set_real_inputs(inst, vr, nvr, (const double *)values)) return TCPA_OK;
     before = inst->core.var;
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type) || !accept(inst, vr[i])) goto refuse;
@@ -255,7 +254,7 @@ refuse:
     return TCPA_ERROR;
 }
 
-INLINE TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
+TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
                            void *values, TcpaLoad load) {
     TcpaStatus status = TCPA_OK;
     size_t i;
@@ -293,20 +292,6 @@ void tcpa_reset(Instance *inst) {
     inst->first_error[0] = '\0';
 }
 
-/* inst->real_outputs from the variable table; 0 if out of memory. */
-static int find_real_outputs(Instance *inst) {
-    int i;
-    size_t n = 0;
-    for (i = 0; i < TCPA_N_VARIABLES; i++)
-        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT) n++;
-    inst->real_outputs = (unsigned int *)malloc((n ? n : 1) * sizeof(unsigned int));
-    if (!inst->real_outputs) return 0;
-    for (i = 0; i < TCPA_N_VARIABLES; i++)
-        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT)
-            inst->real_outputs[inst->n_real_outputs++] = (unsigned int)i;
-    return 1;
-}
-
 Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *logger, void *env,
                            void (*emit)(Instance *, int, const char *, const char *)) {
     Instance *inst = (Instance *)calloc(1, sizeof(Instance));
@@ -320,12 +305,6 @@ Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *lo
         return NULL;
     }
     strcpy(inst->name, name);
-    if (!find_real_outputs(inst)) {
-        free(inst->model);
-        free(inst->name);
-        free(inst);
-        return NULL;
-    }
     inst->is_me = is_me;
     inst->logging_on = logging_on;
     inst->logger = logger;
@@ -342,7 +321,6 @@ void tcpa_free_instance(Instance *inst) {
 #endif
     free(inst->model);
     free(inst->name);
-    free(inst->real_outputs);
     free(inst);
 }
 

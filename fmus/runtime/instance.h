@@ -7,6 +7,7 @@
 #ifndef TCPA_INSTANCE_H
 #define TCPA_INSTANCE_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -64,6 +65,40 @@ TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], s
 /* Get nvr variables of one type, outputs computed first (in initialisation mode from the values set so far). */
 TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
                     void *values, TcpaLoad load);
+/* The outputs (and local variables) from the state and the inputs, when a call set an input, a parameter, the
+ * time or the state since they were last computed (inst->core.outputs_stale), then checked finite: an error
+ * (logged) if one is not. */
+TcpaStatus tcpa_recompute_outputs(Instance *inst);
+
+/* The fast paths of the calls of every co-simulation step, inlined into the faces: nothing to refuse and nothing
+ * to log, else they return 0 having stored nothing (a set) and the face takes its general path (tcpa_set,
+ * tcpa_get), which logs what it refuses.  Real inputs and finite values: stored, the outputs stale; Real
+ * variables: copied into values[] (the outputs computed first by the caller). */
+static inline void *tcpa_field(Instance *inst, uint32_t vr) {
+    return (char *)&inst->core.var + TCPA_VARIABLES[vr].offset;
+}
+
+static inline int tcpa_set_real_inputs(Instance *inst, const uint32_t vr[], size_t nvr, const double values[]) {
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] >= (uint32_t)TCPA_N_VARIABLES || TCPA_VARIABLES[vr[i]].type != TCPA_REAL ||
+            TCPA_VARIABLES[vr[i]].causality != TCPA_INPUT || !isfinite(values[i]))
+            return 0;
+    }
+    for (i = 0; i < nvr; i++) *(double *)tcpa_field(inst, vr[i]) = values[i];
+    inst->core.outputs_stale = 1;
+    return 1;
+}
+
+static inline int tcpa_get_reals(Instance *inst, const uint32_t vr[], size_t nvr, double values[]) {
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] >= (uint32_t)TCPA_N_VARIABLES || TCPA_VARIABLES[vr[i]].type != TCPA_REAL) return 0;
+        values[i] = *(const double *)tcpa_field(inst, vr[i]);
+    }
+    return 1;
+}
+
 /* A String field <- text (truncated to TCPA_STRING_SIZE - 1 bytes; NULL stores ""). */
 void tcpa_store_string(void *field, const char *text);
 

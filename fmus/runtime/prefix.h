@@ -67,6 +67,7 @@
 #define tcpa_exit_initialization TCPA_NAME(tcpa_exit_initialization)
 #define tcpa_set TCPA_NAME(tcpa_set)
 #define tcpa_get TCPA_NAME(tcpa_get)
+#define tcpa_recompute_outputs TCPA_NAME(tcpa_recompute_outputs)
 #define tcpa_store_string TCPA_NAME(tcpa_store_string)
 #define tcpa_do_step TCPA_NAME(tcpa_do_step)
 #define tcpa_update_discrete_states TCPA_NAME(tcpa_update_discrete_states)

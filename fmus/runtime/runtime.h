@@ -67,10 +67,6 @@ struct Instance {
     void *model;            /* model.c's private data (ModelData), MODEL_STATE_SIZE bytes, plain data */
     int quiet;              /* logs nothing and keeps the mode (initialisation outputs from unchecked values) */
     char first_error[512];  /* MODE_ERROR: the message of the error that entered it */
-    /* the value references of the Real outputs in table order, found once at instantiation: the finite
-     * check after every computation of the outputs runs over these, not over the whole table */
-    size_t n_real_outputs;
-    unsigned int *real_outputs;
     /* a discrete block's last accepted communication step h [s] at sample period ts [s] and its samples h/ts
      * (found once, not by a division and a rounding every step) */
     double step_h, step_ts, step_samples;

@@ -1,6 +1,8 @@
 /* The co-simulation core (see cosim.h). */
 #include "cosim.h"
 
+#include <stdlib.h>
+
 #define FAILED(status) ((status) > 1)
 
 static int fail(CosimFailure *failure, size_t component, int call, long long k, int status) {
@@ -76,13 +78,127 @@ int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure) { retu
 int cosim_point(const CosimPlan *plan, long long k, CosimFailure *failure) { return point(plan, k, failure); }
 int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) { return step(plan, k, failure); }
 
+/* ---- the segment loop ---------------------------------------------------------------- */
+
+/* One call of a point, found once per cosim_run from the plan: the same calls in the same order as point(), with
+ * the tests of what a component has done once, not at every point. */
+typedef struct {
+    int call;                       /* COSIM_GET_REAL or COSIM_SET_REAL */
+    size_t component;
+    void *function;                 /* CosimGetReal or CosimSetReal */
+    void *instance;
+    const unsigned int *vr;
+    size_t n;
+    double *values;                 /* GetReal: its slots; SetReal: its consecutive input slots, or c->input */
+    const size_t *gather;           /* SetReal of inputs in slots that are not consecutive: input_slot, else NULL */
+    const double *slots;
+} Call;
+
+/* A component's inputs in consecutive slots are handed to SetReal from the slots themselves (the same doubles). */
+static double *consecutive_inputs(const CosimComponent *c, double *slots) {
+    size_t j;
+    for (j = 1; j < c->n_inputs; j++)
+        if (c->input_slot[j] != c->input_slot[0] + j) return NULL;
+    return slots + c->input_slot[0];
+}
+
+/* The calls of a point into calls[], at most 3 per component; their number. */
+static size_t point_calls(const CosimPlan *plan, Call calls[]) {
+    double *const slots = plan->slots;
+    size_t i, n = 0;
+    for (i = 0; i < plan->n_components; i++) {
+        const CosimComponent *c = &plan->components[i];
+        if (!c->n_state) continue;
+        calls[n].call = COSIM_GET_REAL;
+        calls[n].component = i;
+        calls[n].function = (void *)c->get_real;
+        calls[n].instance = c->instance;
+        calls[n].vr = c->state_vr;
+        calls[n].n = c->n_state;
+        calls[n].values = slots + c->state_slot;
+        calls[n].gather = NULL;
+        calls[n++].slots = slots;
+    }
+    for (i = 0; i < plan->n_components; i++) {
+        const CosimComponent *c = &plan->components[i];
+        if (c->n_inputs) {
+            double *direct = consecutive_inputs(c, slots);
+            calls[n].call = COSIM_SET_REAL;
+            calls[n].component = i;
+            calls[n].function = (void *)c->set_real;
+            calls[n].instance = c->instance;
+            calls[n].vr = c->input_vr;
+            calls[n].n = c->n_inputs;
+            calls[n].values = direct ? direct : c->input;
+            calls[n].gather = direct ? NULL : c->input_slot;
+            calls[n++].slots = slots;
+        }
+        if (c->n_feedthrough) {
+            calls[n].call = COSIM_GET_REAL;
+            calls[n].component = i;
+            calls[n].function = (void *)c->get_real;
+            calls[n].instance = c->instance;
+            calls[n].vr = c->feedthrough_vr;
+            calls[n].n = c->n_feedthrough;
+            calls[n].values = slots + c->feedthrough_slot;
+            calls[n].gather = NULL;
+            calls[n++].slots = slots;
+        }
+    }
+    return n;
+}
+
+static int run_calls(const CosimPlan *plan, const Call *calls, size_t n_calls, long long k_begin, long long k_end,
+                     long long n_steps, const size_t record[], size_t width, double rows[], CosimFailure *failure) {
+    const CosimComponent *const components = plan->components;
+    const size_t n = plan->n_components;
+    const double *const slots = plan->slots;
+    const double t0 = plan->start_time, h = plan->step;
+    double t;
+    int worst = 0, status;
+    long long k;
+    size_t i, j;
+    for (k = k_begin; k < k_end; k++) {
+        double *const row = rows + (size_t)k * width;
+        for (i = 0; i < n_calls; i++) {
+            const Call *call = &calls[i];
+            if (call->call == COSIM_GET_REAL) {
+                status = ((CosimGetReal)call->function)(call->instance, call->vr, call->n, call->values);
+            } else {
+                if (call->gather)
+                    for (j = 0; j < call->n; j++) call->values[j] = call->slots[call->gather[j]];
+                status = ((CosimSetReal)call->function)(call->instance, call->vr, call->n, call->values);
+            }
+            if (FAILED(status)) return fail(failure, call->component, call->call, k, status);
+            if (status > worst) worst = status;
+        }
+        for (j = 0; j < width; j++) row[j] = slots[record[j]];
+        if (k == n_steps) break;
+        t = t0 + (double)k * h; /* time_of */
+        for (i = 0; i < n; i++) {
+            const CosimComponent *c = &components[i];
+            status = c->do_step(c->instance, t, h, 1);
+            if (FAILED(status)) return fail(failure, i, COSIM_DO_STEP, k, status);
+            if (status > worst) worst = status;
+        }
+    }
+    return worst;
+}
+
 int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps, const size_t record[],
               size_t width, double rows[], CosimFailure *failure) {
+    Call *calls = (Call *)malloc((3 * plan->n_components + 1) * sizeof(Call));
     const double *const slots = plan->slots;
     int worst = 0, status;
     long long k;
     size_t j;
-    for (k = k_begin; k < k_end; k++) {
+    if (calls) {
+        status = run_calls(plan, calls, point_calls(plan, calls), k_begin, k_end, n_steps, record, width, rows,
+                           failure);
+        free(calls);
+        return status;
+    }
+    for (k = k_begin; k < k_end; k++) { /* no memory for the calls: the same calls from the plan at each point */
         double *row = rows + (size_t)k * width;
         status = point(plan, k, failure);
         if (FAILED(status)) return status;
