@@ -347,18 +347,26 @@ TcpaStatus tcpa_exit_initialization(Instance *inst) {
 
 /* ---- co-simulation ---------------------------------------------------------------- */
 
+/* The refusals of a step, out of line: the step's fast path keeps no buffers for their messages. */
+static COLD TcpaStatus refuse_step(Instance *inst, const char *function, double t, double h) {
+    if (inst->is_me) tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
+    else
+        tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name, function,
+                       TCPA_NUMBER(h), TCPA_NUMBER(t));
+    return TCPA_ERROR;
+}
+
+static COLD TcpaStatus refuse_samples(Instance *inst, double h, double ts) {
+    tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s", inst->name,
+                   TCPA_NUMBER(h), TCPA_NUMBER(ts));
+    return TCPA_ERROR;
+}
+
 TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
     const double ts = model_sample_period(inst);
     TcpaStatus status;
-    if (inst->is_me) {
-        tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
-        return TCPA_ERROR;
-    }
-    if (!(h > 0.0 && h <= DBL_MAX) || !isfinite(t)) { /* h > 0 and finite: two comparisons, NaN fails both */
-        tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name,
-                       function, TCPA_NUMBER(h), TCPA_NUMBER(t));
-        return TCPA_ERROR;
-    }
+    /* h > 0 and finite: two comparisons, NaN fails both */
+    if (inst->is_me || !(h > 0.0 && h <= DBL_MAX) || !isfinite(t)) return refuse_step(inst, function, t, h);
     status = refresh_outputs(inst);
     if (status != TCPA_OK) return status;
     if (ts > 0.0) { /* a discrete block: k samples of Ts with the inputs held, as k time events in ME */
@@ -367,11 +375,7 @@ TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h
             samples = inst->step_samples; /* the step of the last call, accepted then */
         } else {
             samples = nearbyint(h / ts);
-            if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) {
-                tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s",
-                               inst->name, TCPA_NUMBER(h), TCPA_NUMBER(ts));
-                return TCPA_ERROR;
-            }
+            if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) return refuse_samples(inst, h, ts);
             inst->step_h = h;
             inst->step_ts = ts;
             inst->step_samples = samples;

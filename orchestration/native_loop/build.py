@@ -37,8 +37,10 @@ HEADER = CORE_DIR / "cosim.h"
 EXTRA_SOURCES = (CORE_DIR / "csv_rows.c", CORE_DIR / "csv_rows.h")
 """Compiled into the library beside the core (not into the loop FMU): the CSV writer of the results."""
 
-CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-Wall", "-Wextra", "-DCOSIM_SHARED_LIBRARY")
-"""As the native FMUs' flags (no fused multiply-add), with the entry point ``cosim_run`` exported."""
+CFLAGS = ("-std=c99", "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fomit-frame-pointer", "-Wall", "-Wextra",
+          "-DCOSIM_SHARED_LIBRARY")
+"""As the native FMUs' flags (no fused multiply-add, no frame pointers), with the entry point ``cosim_run``
+exported."""
 
 
 class NativeLoopBuildError(SimulationError):
