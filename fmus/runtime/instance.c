@@ -14,16 +14,19 @@
 
 #include "instance.h"
 
-/* Kept out of line, so that the callers on the hot path inline their fast checks and stay small (COLD: rarely
- * called, also optimised for size); INLINE: inlined into the faces' calls, where the type is a constant. */
+/* COLD: kept out of line, so that the callers on the hot path inline their fast checks and stay small (rarely
+ * called, also optimised for size). */
 #if defined(__GNUC__) || defined(__clang__)
-#define NOINLINE __attribute__((noinline))
-#define INLINE __attribute__((always_inline)) inline
 #define COLD __attribute__((noinline, cold))
 #else
-#define NOINLINE
-#define INLINE
 #define COLD
+#endif
+/* HOT: a runtime function of every step that clang inlines into the faces' calls of the same translation unit
+ * (the binaries' single one; an importer's separate files call it) */
+#if defined(__clang__)
+#define HOT __attribute__((always_inline))
+#else
+#define HOT
 #endif
 
 static const char *MODE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode", "EventMode",
@@ -139,7 +142,7 @@ static COLD TcpaStatus not_finite_output(Instance *inst) {
     return TCPA_OK;
 }
 
-NOINLINE TcpaStatus tcpa_recompute_outputs(Instance *inst) {
+HOT TcpaStatus tcpa_recompute_outputs(Instance *inst) {
     const char *const var = (const char *)&inst->core.var;
     double check = 0.0;
     size_t i;
@@ -362,7 +365,7 @@ static COLD TcpaStatus refuse_samples(Instance *inst, double h, double ts) {
     return TCPA_ERROR;
 }
 
-TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
+HOT TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
     const double ts = model_sample_period(inst);
     TcpaStatus status;
     /* h > 0 and finite: two comparisons, NaN fails both */
