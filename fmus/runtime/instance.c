@@ -5,6 +5,7 @@
  *   step (CS) | event (ME) <--> continuous (ME) --terminate--> terminated; reset -> instantiated.
  * The faces check the mode of every call; nothing here aborts the importer.
  */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -12,6 +13,21 @@
 #include <string.h>
 
 #include "instance.h"
+
+/* COLD: kept out of line, so that the callers on the hot path inline their fast checks and stay small (rarely
+ * called, also optimised for size). */
+#if defined(__GNUC__) || defined(__clang__)
+#define COLD __attribute__((noinline, cold))
+#else
+#define COLD
+#endif
+/* HOT: a runtime function of every step that clang inlines into the faces' calls of the same translation unit
+ * (the binaries' single one; an importer's separate files call it) */
+#if defined(__clang__)
+#define HOT __attribute__((always_inline))
+#else
+#define HOT
+#endif
 
 static const char *MODE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode", "EventMode",
                                    "ContinuousTimeMode", "Terminated", "Error"};
@@ -83,16 +99,14 @@ double tcpa_sample_event(Instance *inst) {
 }
 
 /* An argument the importer passed as NULL: an error. */
-static TcpaStatus missing(Instance *inst, const char *what) {
+static COLD TcpaStatus missing(Instance *inst, const char *what) {
     tcpa_log_error(inst, "%s: %s is NULL", inst->name, what);
     return TCPA_ERROR;
 }
 
 /* ---- variables ---------------------------------------------------------------------- */
 
-static void *field(Instance *inst, uint32_t vr) {
-    return (char *)&inst->core.var + TCPA_VARIABLES[vr].offset;
-}
+#define field tcpa_field
 
 static int valid_vr(Instance *inst, const char *function, uint32_t vr, TcpaType type) {
     if (vr < (uint32_t)TCPA_N_VARIABLES && TCPA_VARIABLES[vr].type == type) return 1;
@@ -114,9 +128,24 @@ static void publish_states(Instance *inst) {
     publish(inst, x, VR_FIRST_STATE);
 }
 
-static TcpaStatus refresh_outputs(Instance *inst) {
+/* The first Real output that is not finite, logged. */
+static COLD TcpaStatus not_finite_output(Instance *inst) {
+    int vr;
+    for (vr = 0; vr < TCPA_N_VARIABLES; vr++) {
+        const double *value = (const double *)field(inst, (uint32_t)vr);
+        if (TCPA_VARIABLES[vr].type != TCPA_REAL || TCPA_VARIABLES[vr].causality != TCPA_OUTPUT || isfinite(*value))
+            continue;
+        tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
+                       TCPA_NUMBER(*value), TCPA_NUMBER(inst->core.time));
+        return TCPA_ERROR;
+    }
+    return TCPA_OK;
+}
+
+HOT TcpaStatus tcpa_recompute_outputs(Instance *inst) {
+    const char *const var = (const char *)&inst->core.var;
+    double check = 0.0;
     size_t i;
-    if (!inst->core.outputs_stale) return TCPA_OK;
     if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
     else model_outputs(inst);
     publish_states(inst);
@@ -124,16 +153,20 @@ static TcpaStatus refresh_outputs(Instance *inst) {
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     if (inst->mode == MODE_ERROR) return TCPA_ERROR; /* a call out of the instance failed (logged) */
 #endif
-    for (i = 0; i < inst->n_real_outputs; i++) {
-        const uint32_t vr = inst->real_outputs[i];
-        const double value = *(double *)field(inst, vr);
-        if (!isfinite(value)) {
-            tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
-                           TCPA_NUMBER(value), TCPA_NUMBER(inst->core.time));
-            return TCPA_ERROR;
-        }
-    }
-    return TCPA_OK;
+    /* x * 0 is 0 for a finite x, NaN for an infinite or NaN one: one test for all the outputs.  The loop runs over
+     * the variable table, a constant the compiler folds into the outputs' loads when it sees the table (in the
+     * binaries' single translation unit). */
+#if defined(__clang__)
+#pragma clang loop unroll(full)
+#endif
+    for (i = 0; i < (size_t)TCPA_N_VARIABLES; i++)
+        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT)
+            check += *(const double *)(var + TCPA_VARIABLES[i].offset) * 0.0;
+    return check == 0.0 ? TCPA_OK : not_finite_output(inst);
+}
+
+static TcpaStatus refresh_outputs(Instance *inst) {
+    return inst->core.outputs_stale ? tcpa_recompute_outputs(inst) : TCPA_OK;
 }
 
 static int live(Instance *inst) {
@@ -141,7 +174,7 @@ static int live(Instance *inst) {
 }
 
 /* Outputs readable in initialisation mode: from the values set so far, if they are valid. */
-static void initial_outputs(Instance *inst) {
+static COLD void initial_outputs(Instance *inst) {
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     (void)inst; /* the hooks call out of the instance: no trial run, the outputs keep their values */
 }
@@ -202,28 +235,13 @@ static TcpaStatus apply_parameters(Instance *inst, const Variables *before) {
     return TCPA_OK;
 }
 
-/* The call of every co-simulation step, Real inputs only and every value finite: nothing to refuse, so the values
- * are stored without the copy of the variables that undoes a refused call.  Returns 0, storing nothing, if the
- * call is anything else (the general path then stores it or logs what it refuses). */
-static int set_real_inputs(Instance *inst, const uint32_t vr[], size_t nvr, const double values[]) {
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] >= (uint32_t)TCPA_N_VARIABLES || TCPA_VARIABLES[vr[i]].type != TCPA_REAL ||
-            TCPA_VARIABLES[vr[i]].causality != TCPA_INPUT || !isfinite(values[i]))
-            return 0;
-    }
-    for (i = 0; i < nvr; i++) *(double *)field(inst, vr[i]) = values[i];
-    inst->core.outputs_stale = 1;
-    return 1;
-}
-
 TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                    const void *values, TcpaStore store) {
+                           const void *values, TcpaStore store) {
     Variables before;
     int parameters = 0;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
-    if (type == TCPA_REAL && set_real_inputs(inst, vr, nvr, (const double *)values)) return TCPA_OK;
+    if (type == TCPA_REAL && tcpa_set_real_inputs(inst, vr, nvr, (const double *)values)) return TCPA_OK;
     before = inst->core.var;
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type) || !accept(inst, vr[i])) goto refuse;
@@ -240,7 +258,7 @@ refuse:
 }
 
 TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                    void *values, TcpaLoad load) {
+                           void *values, TcpaLoad load) {
     TcpaStatus status = TCPA_OK;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
@@ -277,20 +295,6 @@ void tcpa_reset(Instance *inst) {
     inst->first_error[0] = '\0';
 }
 
-/* inst->real_outputs from the variable table; 0 if out of memory. */
-static int find_real_outputs(Instance *inst) {
-    int i;
-    size_t n = 0;
-    for (i = 0; i < TCPA_N_VARIABLES; i++)
-        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT) n++;
-    inst->real_outputs = (unsigned int *)malloc((n ? n : 1) * sizeof(unsigned int));
-    if (!inst->real_outputs) return 0;
-    for (i = 0; i < TCPA_N_VARIABLES; i++)
-        if (TCPA_VARIABLES[i].type == TCPA_REAL && TCPA_VARIABLES[i].causality == TCPA_OUTPUT)
-            inst->real_outputs[inst->n_real_outputs++] = (unsigned int)i;
-    return 1;
-}
-
 Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *logger, void *env,
                            void (*emit)(Instance *, int, const char *, const char *)) {
     Instance *inst = (Instance *)calloc(1, sizeof(Instance));
@@ -304,12 +308,6 @@ Instance *tcpa_instantiate(const char *name, int is_me, int logging_on, void *lo
         return NULL;
     }
     strcpy(inst->name, name);
-    if (!find_real_outputs(inst)) {
-        free(inst->model);
-        free(inst->name);
-        free(inst);
-        return NULL;
-    }
     inst->is_me = is_me;
     inst->logging_on = logging_on;
     inst->logger = logger;
@@ -326,7 +324,6 @@ void tcpa_free_instance(Instance *inst) {
 #endif
     free(inst->model);
     free(inst->name);
-    free(inst->real_outputs);
     free(inst);
 }
 
@@ -353,18 +350,26 @@ TcpaStatus tcpa_exit_initialization(Instance *inst) {
 
 /* ---- co-simulation ---------------------------------------------------------------- */
 
-TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
+/* The refusals of a step, out of line: the step's fast path keeps no buffers for their messages. */
+static COLD TcpaStatus refuse_step(Instance *inst, const char *function, double t, double h) {
+    if (inst->is_me) tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
+    else
+        tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name, function,
+                       TCPA_NUMBER(h), TCPA_NUMBER(t));
+    return TCPA_ERROR;
+}
+
+static COLD TcpaStatus refuse_samples(Instance *inst, double h, double ts) {
+    tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s", inst->name,
+                   TCPA_NUMBER(h), TCPA_NUMBER(ts));
+    return TCPA_ERROR;
+}
+
+HOT TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
     const double ts = model_sample_period(inst);
     TcpaStatus status;
-    if (inst->is_me) {
-        tcpa_log_error(inst, "%s: %s on a model-exchange instance", inst->name, function);
-        return TCPA_ERROR;
-    }
-    if (!(h > 0.0) || !isfinite(h) || !isfinite(t)) {
-        tcpa_log_error(inst, "%s: %s: communication step %s at t = %s must be finite and > 0", inst->name,
-                       function, TCPA_NUMBER(h), TCPA_NUMBER(t));
-        return TCPA_ERROR;
-    }
+    /* h > 0 and finite: two comparisons, NaN fails both */
+    if (inst->is_me || !(h > 0.0 && h <= DBL_MAX) || !isfinite(t)) return refuse_step(inst, function, t, h);
     status = refresh_outputs(inst);
     if (status != TCPA_OK) return status;
     if (ts > 0.0) { /* a discrete block: k samples of Ts with the inputs held, as k time events in ME */
@@ -373,11 +378,7 @@ TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h
             samples = inst->step_samples; /* the step of the last call, accepted then */
         } else {
             samples = nearbyint(h / ts);
-            if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) {
-                tcpa_log_error(inst, "%s: communication step h = %s is not a multiple of the sample period Ts = %s",
-                               inst->name, TCPA_NUMBER(h), TCPA_NUMBER(ts));
-                return TCPA_ERROR;
-            }
+            if (!(samples >= 1.0 && fabs(h / ts - samples) <= 1e-9)) return refuse_samples(inst, h, ts);
             inst->step_h = h;
             inst->step_ts = ts;
             inst->step_samples = samples;
