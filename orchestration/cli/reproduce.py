@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import TYPE_CHECKING
 
 from rich import box
 from rich.console import Console
@@ -14,10 +15,10 @@ from rich.table import Table
 from orchestration.cli.build import build_all
 from orchestration.cli.paths import fmu_folder
 from orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
-from orchestration.report import write_report
-from orchestration.runner import ScenarioRun
 from orchestration.scenario import Scenario, available_scenarios, load_scenario
-from orchestration.scenario_pool import run_pooled
+
+if TYPE_CHECKING:  # the runner imports matplotlib and SciPy: only a command that runs imports it
+    from orchestration.runner import ScenarioRun
 
 COLUMNS = {"simulate": ("simulate",), "identify": ("identify",), "CSV": ("write CSV",), "figures": ("figures",),
            "other": ("load FMUs", "metrics")}
@@ -78,6 +79,8 @@ def execute(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
     runs = run_all(scenarios, fmu_folder(args), args.out, args.loop, args.jobs)
     report_start = time.perf_counter()
+    from orchestration.report import write_report
+
     report = write_report(runs, args.out)
     report_time = time.perf_counter() - report_start
     print_claims(runs, console)
@@ -90,6 +93,9 @@ def execute(args: argparse.Namespace) -> int:
 def run_all(scenarios: list[Scenario], fmu_dir, out, loop: str, jobs: int) -> list[ScenarioRun]:
     """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~orchestration.scenario_pool.run_pooled`),
     or with ``jobs`` 1 one after the other here (an FRA over the cores by itself)."""
+    # imported here, before the pool forks its workers: they inherit SciPy and matplotlib loaded
+    from orchestration.scenario_pool import run_pooled
+
     if jobs <= 1:
         return run_with_progress(scenarios, fmu_dir, out, loop=loop, jobs=jobs)
     total = sum(len(s.fra.conditions) * len(s.fra.frequencies) if s.fra else len(s.cases()) for s in scenarios)

@@ -8,17 +8,18 @@ import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
 from orchestration.master import LOOPS
-from orchestration.report import write_report
-from orchestration.runner import ScenarioRun, run_scenario, timed
 from orchestration.errors import ScenarioError
 from orchestration.scenario import Scenario, load_scenario
+
+if TYPE_CHECKING:  # the runner imports matplotlib and SciPy: only a command that runs imports it
+    from orchestration.runner import ScenarioRun
 
 
 def register(sub) -> None:
@@ -72,6 +73,7 @@ def run_with_identification(scenario: Scenario, fmu_dir: Path, out: Path, overri
     The identification's wall time is added to the run's ``timings`` as ``identify``.
     """
     from orchestration.identification_run import identify_scenario_run
+    from orchestration.runner import run_scenario, timed
 
     run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=on_case, loop=loop)
     if scenario.identify is None:
@@ -155,6 +157,8 @@ def execute(args: argparse.Namespace) -> int:
     warn_mismatch(scenario, presets, overrides)
     runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, presets,
                              loop=args.loop)
+    from orchestration.report import write_report
+
     report = write_report(runs, args.out)
     console = Console()
     print_claims(runs, console)
