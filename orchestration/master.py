@@ -341,7 +341,7 @@ class Master:
             self._initialised.discard(name)
 
     def _apply_events(self, plan: LoopPlan, events: list[PlanEvent]) -> None:
-        """The values due at one point, one call per value, a component's values together."""
+        """The values due at one point, a component's values together (:func:`_set`)."""
         for component, group in itertools.groupby(events, key=lambda e: e.component):
             instance = self._instances[plan.components[component].name]
             settings = [e.setting for e in group]
@@ -368,10 +368,12 @@ class Master:
 
 
 def _set(fmu: FMU2Slave, settings: tuple[Setting, ...] | list[Setting]) -> None:
-    """Set each value with its own call of the setter of its type."""
+    """Set the values in their order, each run of consecutive values of one type with one call of its setter
+    (``fmi2SetReal`` of an array sets its values in order: the same as one call per value)."""
     setters = {"R": fmu.setReal, "I": fmu.setInteger, "B": fmu.setBoolean, "S": fmu.setString}
-    for setting in settings:
-        setters[setting.type]([setting.vr], [setting.value])
+    for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
+        group = list(group)
+        setters[type_]([setting.vr for setting in group], [setting.value for setting in group])
 
 
 def _preset_table(unzipdir: Path) -> str | None:

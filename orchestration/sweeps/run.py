@@ -29,7 +29,6 @@ from orchestration.results import atomic_path, write_json
 from orchestration.scenario import Case, Scenario
 from orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
                                            read_fmus, run_distributed)
-from orchestration.sweeps.figures import plot_sweep
 from orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
 from orchestration.sweeps.store import SweepStore
 from orchestration.sweeps.summary import summarize, summary_markdown, write_samples_csv
@@ -276,6 +275,9 @@ def write_outputs(folder: Path, spec: SweepSpec, cases: list[Case], config: dict
     write_samples_csv(folder / "samples.csv", spec.scenario, spec.varies, rows)
     summary = summarize(spec.scenario, cases, spec.varies, config, rows)
     write_json(folder / "summary.json", summary)
+    # imported here: matplotlib is not needed by the workers, which import this package to run batches
+    from orchestration.sweeps.figures import plot_sweep
+
     figures = plot_sweep(spec.scenario, cases, spec.varies, rows, folder)
     with atomic_path(folder / "summary.md") as tmp:
         tmp.write_text(summary_markdown(summary, spec.scenario, figures), encoding="utf-8")
