@@ -10,9 +10,10 @@ which writes it into ``resources/loop.cfg`` for the same C):
   order, one call per value), the outputs it reads before the flow (state
   only: no direct dependency on an input), the inputs it sets and the
   feedthrough outputs it reads after them;
-- the *slots*, the doubles the values move through: per component its state
-  outputs then its feedthrough outputs (contiguous, in component order), then
-  one per loop input;
+- the *slots*, the doubles the values move through: the state outputs of every
+  component, then the feedthrough outputs of every component (each component's
+  contiguous, in component order: the order the point reads them), then one per
+  loop input;
 - the recorded signals (:func:`recorded_signals`, the columns of the CSV
   ``tcpa-fmi run`` writes; the loop FMU's outputs) and the loop FMU's inputs;
 - the scenario's events as (communication point k, component, value), grouped
@@ -308,8 +309,12 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
         state = [v for v in needed[name] if not _depends_on_inputs(variables[name][v], dependencies[name])]
         feedthrough = [v for v in needed[name] if v not in state]
         split[name] = (state, feedthrough)
-        for v in state + feedthrough:
-            slot[f"{name}.{v}"] = len(slot)
+    # in the order the point reads them: the state outputs of all the components, then their feedthrough outputs
+    # (a controller's inputs from the state reads, e.g. r and y, are then consecutive slots, handed over as they are)
+    for part in (0, 1):
+        for name in kept:
+            for v in split[name][part]:
+                slot[f"{name}.{v}"] = len(slot)
     input_slot = {signal: len(slot) + i for i, signal in enumerate(inputs)}
 
     components = []

@@ -49,8 +49,11 @@ void model_restart(Instance *inst) {
     tcpa_lti_block_rest(&DATA(inst)->g, v->y0 != 0.0 ? v->y0 / (v->b0 / v->a0) : 0.0); /* y0 / dc_gain */
 }
 
+/* The output that depends on the inputs (y depends on the state only: G is strictly proper). */
+void model_feedthrough_outputs(Instance *inst) { VARS(inst)->u = block_input(inst); }
+
 void model_outputs(Instance *inst) {
-    VARS(inst)->u = block_input(inst);
+    model_feedthrough_outputs(inst);
     VARS(inst)->y = tcpa_lti_block_output(&DATA(inst)->g, 0.0);
 }
 

@@ -146,9 +146,17 @@ HOT TcpaStatus tcpa_recompute_outputs(Instance *inst) {
     const char *const var = (const char *)&inst->core.var;
     double check = 0.0;
     size_t i;
-    if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) model_me_outputs(inst);
-    else model_outputs(inst);
-    publish_states(inst);
+    if (inst->mode == MODE_CONTINUOUS || (inst->is_me && inst->mode == MODE_EVENT)) {
+        model_me_outputs(inst);
+        publish_states(inst);
+#ifdef MODEL_FEEDTHROUGH_OUTPUTS
+    } else if (inst->core.outputs_stale == TCPA_INPUTS_STALE) {
+        model_feedthrough_outputs(inst); /* only inputs were set: the state and the other outputs are as computed */
+#endif
+    } else {
+        model_outputs(inst);
+        publish_states(inst);
+    }
     inst->core.outputs_stale = 0;
 #ifdef MODEL_HAS_INSTANCE_HOOKS
     if (inst->mode == MODE_ERROR) return TCPA_ERROR; /* a call out of the instance failed (logged) */
@@ -370,7 +378,7 @@ HOT TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, doub
     TcpaStatus status;
     /* h > 0 and finite: two comparisons, NaN fails both */
     if (inst->is_me || !(h > 0.0 && h <= DBL_MAX) || !isfinite(t)) return refuse_step(inst, function, t, h);
-    status = refresh_outputs(inst);
+    status = inst->core.outputs_stale ? refresh_outputs(inst) : TCPA_OK; /* the test inline, the refresh a call */
     if (status != TCPA_OK) return status;
     if (ts > 0.0) { /* a discrete block: k samples of Ts with the inputs held, as k time events in ME */
         double samples, k;

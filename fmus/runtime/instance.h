@@ -70,6 +70,15 @@ TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], s
  * (logged) if one is not. */
 TcpaStatus tcpa_recompute_outputs(Instance *inst);
 
+/* inst->core.outputs_stale after Real inputs were set: a model with model_feedthrough_outputs (runtime.h) then has
+ * only its outputs that depend on inputs to recompute (TCPA_INPUTS_STALE), unless more was stale already. */
+#define TCPA_INPUTS_STALE 2
+#ifdef MODEL_FEEDTHROUGH_OUTPUTS
+#define TCPA_STALE_AFTER_INPUTS(stale) ((stale) ? (stale) : TCPA_INPUTS_STALE)
+#else
+#define TCPA_STALE_AFTER_INPUTS(stale) 1
+#endif
+
 /* The fast paths of the calls of every co-simulation step, inlined into the faces: nothing to refuse and nothing
  * to log, else they return 0 having stored nothing (a set) and the face takes its general path (tcpa_set,
  * tcpa_get), which logs what it refuses.  Real inputs and finite values: stored, the outputs stale; Real
@@ -86,7 +95,7 @@ static inline int tcpa_set_real_inputs(Instance *inst, const uint32_t vr[], size
             return 0;
     }
     for (i = 0; i < nvr; i++) *(double *)tcpa_field(inst, vr[i]) = values[i];
-    inst->core.outputs_stale = 1;
+    inst->core.outputs_stale = TCPA_STALE_AFTER_INPUTS(inst->core.outputs_stale);
     return 1;
 }
 

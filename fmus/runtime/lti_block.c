@@ -38,7 +38,7 @@ void tcpa_lti_block_rest(TcpaLtiBlock *block, double u) {
 
 double tcpa_lti_block_output(const TcpaLtiBlock *block, double u) { return tcpa_lti_output(&block->sys, block->x, u); }
 
-int tcpa_lti_block_advance(Instance *inst, TcpaLtiBlock *block, double h, double u) {
+TCPA_HOT int tcpa_lti_block_advance(Instance *inst, TcpaLtiBlock *block, double h, double u) {
     if (h != block->sys.dt) {
         int status = tcpa_lti_discretize(&block->sys, h);
         if (status != 0) {

@@ -41,6 +41,7 @@
 #define model_configure TCPA_NAME(model_configure)
 #define model_restart TCPA_NAME(model_restart)
 #define model_outputs TCPA_NAME(model_outputs)
+#define model_feedthrough_outputs TCPA_NAME(model_feedthrough_outputs)
 #define model_advance TCPA_NAME(model_advance)
 #define model_sample_period TCPA_NAME(model_sample_period)
 #define model_get_states TCPA_NAME(model_get_states)

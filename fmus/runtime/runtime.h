@@ -46,7 +46,8 @@ typedef struct Instance Instance;
 typedef struct {
     double time;            /* current time [s] */
     double next_event;      /* next time event [s] (ME), INFINITY if none */
-    int outputs_stale;      /* outputs must be recomputed before they are read or used */
+    int outputs_stale;      /* outputs must be recomputed before they are read or used: 1, or TCPA_INPUTS_STALE
+                             * (instance.h) when only Real inputs were set since they were computed */
     TcpaClock samples;      /* samples of a discrete block or a sampled sensor, started at the start time */
     Variables var;
 } TcpaCore;
@@ -87,6 +88,13 @@ int model_configure(Instance *inst);
 void model_restart(Instance *inst);
 /* Outputs (and local variables) from the state and the inputs. */
 void model_outputs(Instance *inst);
+#ifdef MODEL_FEEDTHROUGH_OUTPUTS
+/* Optional (model_interface.h defines MODEL_FEEDTHROUGH_OUTPUTS when model.c defines it): what model_outputs
+ * computes from the inputs, the same way; everything else model_outputs computes must not depend on the inputs
+ * (TcpaPlant: u = v^2 + d, while y depends on the state only).  The runtime calls it instead of model_outputs
+ * when only inputs were set since the outputs were computed. */
+void model_feedthrough_outputs(Instance *inst);
+#endif
 /* Co-simulation: advance the state from t to t + h with the inputs held; outputs are current.  A discrete
  * block is only called with h = its sample period (the runtime runs k samples for a step of k Ts). */
 int model_advance(Instance *inst, double t, double h);

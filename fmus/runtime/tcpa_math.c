@@ -144,7 +144,7 @@ static double dot(const double *a, const double *x, int n) {
 
 double tcpa_lti_output(const TcpaLti *sys, const double *x, double u) { return dot(sys->c, x, sys->n) + sys->d * u; }
 
-void tcpa_lti_step(const TcpaLti *sys, double *x, double u) {
+TCPA_HOT void tcpa_lti_step(const TcpaLti *sys, double *x, double u) {
     double next[TCPA_MAX_ORDER];
     int i;
     switch (sys->n) {

@@ -12,6 +12,14 @@
 #include <stdint.h>
 #include <stddef.h>
 
+/* TCPA_HOT: a function of every step that clang inlines into its callers of the same translation unit (the
+ * binaries' single one; an importer's separate files call it). */
+#if defined(__clang__)
+#define TCPA_HOT __attribute__((always_inline))
+#else
+#define TCPA_HOT
+#endif
+
 #define TCPA_MAX_ORDER 6            /* largest realisation order (step-average blocks: 3 n = 6 with n = 2) */
 #define TCPA_MAX_MATRIX 9           /* largest matrix expm is asked for */
 

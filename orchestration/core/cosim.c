@@ -94,12 +94,17 @@ typedef struct {
     const double *slots;
 } Call;
 
+/* 1 if slot[j] = slot[0] + j for the n slots. */
+static int consecutive_slots(const size_t slot[], size_t n) {
+    size_t j;
+    for (j = 1; j < n; j++)
+        if (slot[j] != slot[0] + j) return 0;
+    return 1;
+}
+
 /* A component's inputs in consecutive slots are handed to SetReal from the slots themselves (the same doubles). */
 static double *consecutive_inputs(const CosimComponent *c, double *slots) {
-    size_t j;
-    for (j = 1; j < c->n_inputs; j++)
-        if (c->input_slot[j] != c->input_slot[0] + j) return NULL;
-    return slots + c->input_slot[0];
+    return consecutive_slots(c->input_slot, c->n_inputs) ? slots + c->input_slot[0] : NULL;
 }
 
 /* The calls of a point into calls[], at most 3 per component; their number. */
@@ -150,18 +155,21 @@ static size_t point_calls(const CosimPlan *plan, Call calls[]) {
 
 static int run_calls(const CosimPlan *plan, const Call *calls, size_t n_calls, long long k_begin, long long k_end,
                      long long n_steps, const size_t record[], size_t width, double rows[], CosimFailure *failure) {
-    const CosimComponent *const components = plan->components;
-    const size_t n = plan->n_components;
+    const CosimComponent *const components = plan->components, *const components_end = components + plan->n_components;
+    const Call *const calls_end = calls + n_calls;
     const double *const slots = plan->slots;
     const double t0 = plan->start_time, h = plan->step;
+    /* recorded slots that are consecutive (the plan lays them out so when it can): copied without their indices */
+    const double *const consecutive = consecutive_slots(record, width) ? slots + (width ? record[0] : 0) : NULL;
     double t;
     int worst = 0, status;
     long long k;
-    size_t i, j;
+    size_t j;
     for (k = k_begin; k < k_end; k++) {
         double *const row = rows + (size_t)k * width;
-        for (i = 0; i < n_calls; i++) {
-            const Call *call = &calls[i];
+        const Call *call;
+        const CosimComponent *c;
+        for (call = calls; call != calls_end; call++) {
             if (call->call == COSIM_GET_REAL) {
                 status = ((CosimGetReal)call->function)(call->instance, call->vr, call->n, call->values);
             } else {
@@ -172,13 +180,15 @@ static int run_calls(const CosimPlan *plan, const Call *calls, size_t n_calls, l
             if (FAILED(status)) return fail(failure, call->component, call->call, k, status);
             if (status > worst) worst = status;
         }
-        for (j = 0; j < width; j++) row[j] = slots[record[j]];
+        if (consecutive)
+            for (j = 0; j < width; j++) row[j] = consecutive[j];
+        else
+            for (j = 0; j < width; j++) row[j] = slots[record[j]];
         if (k == n_steps) break;
         t = t0 + (double)k * h; /* time_of */
-        for (i = 0; i < n; i++) {
-            const CosimComponent *c = &components[i];
+        for (c = components; c != components_end; c++) {
             status = c->do_step(c->instance, t, h, 1);
-            if (FAILED(status)) return fail(failure, i, COSIM_DO_STEP, k, status);
+            if (FAILED(status)) return fail(failure, (size_t)(c - components), COSIM_DO_STEP, k, status);
             if (status > worst) worst = status;
         }
     }

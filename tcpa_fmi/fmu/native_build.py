@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -135,6 +136,15 @@ def source_files(name: str, fmi_version: int = 2) -> list[str]:
     return ["model_interface.c", MODEL_SOURCE, *RUNTIME_SOURCES[_check_version(fmi_version)]]
 
 
+FEEDTHROUGH_HOOK = re.compile(r"^void model_feedthrough_outputs\(Instance \*inst\)", re.MULTILINE)
+"""The definition of the optional hook ``model_feedthrough_outputs`` (``fmus/runtime/runtime.h``) in a model.c."""
+
+
+def defines_feedthrough_outputs(model_source: Path) -> bool:
+    """Whether ``model_source`` (a model.c) defines the optional hook ``model_feedthrough_outputs``."""
+    return FEEDTHROUGH_HOOK.search(model_source.read_text(encoding="utf-8")) is not None
+
+
 def stage_sources(source: Path, interface: fmi2.NativeInterface, dest: Path, fmi_version: int = 2) -> None:
     """Write everything needed to compile the FMU into ``dest`` (the FMU's ``sources/``)."""
     dest.mkdir(parents=True, exist_ok=True)
@@ -145,7 +155,8 @@ def stage_sources(source: Path, interface: fmi2.NativeInterface, dest: Path, fmi
     for name in FMI_HEADERS[fmi_version]:
         shutil.copy2(fmi2_headers_dir() / name, dest / name)
     shutil.copy2(source / MODEL_SOURCE, dest / MODEL_SOURCE)
-    (dest / "model_interface.h").write_text(fmi2.interface_header(interface), encoding="utf-8")
+    header = fmi2.interface_header(interface, feedthrough_outputs=defines_feedthrough_outputs(source / MODEL_SOURCE))
+    (dest / "model_interface.h").write_text(header, encoding="utf-8")
     (dest / "model_interface.c").write_text(fmi2.interface_source(interface), encoding="utf-8")
 
 
