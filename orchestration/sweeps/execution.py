@@ -233,12 +233,23 @@ class SampleRunner:
 
 
 class MasterCache:
-    """Sample runners by (job key, thread): each FMU written to a local folder and instantiated once."""
+    """Sample runners, and Masters, by (job key, thread): each FMU written to a local folder and instantiated
+    once."""
 
     def __init__(self) -> None:
         self._runners: dict[tuple[str, int], SampleRunner] = {}
+        self._masters: dict[tuple[str, int], Master] = {}
         self._folders: dict[str, Path] = {}
         self._lock = threading.Lock()
+
+    def master(self, job: SweepJob) -> Master:
+        """The calling thread's Master of ``job``'s whole scenario (its ``record`` kept, which a sweep's
+        runner leaves out), created on first use: for a caller reading more than the metrics' signals, such as
+        the controller design's figures of merit (u and u_c)."""
+        key = (job.key, threading.get_ident())
+        if key not in self._masters:
+            self._masters[key] = Master(job.scenario, self._folder(job))
+        return self._masters[key]
 
     def runner(self, job: SweepJob) -> SampleRunner:
         """The calling thread's runner for ``job``, created on first use."""
@@ -275,10 +286,13 @@ class MasterCache:
             return self._folders[job.key]
 
     def close(self) -> None:
-        """Close every runner and remove the FMU folders."""
+        """Close every runner and Master and remove the FMU folders."""
         for runner in self._runners.values():
             runner.close()
         self._runners.clear()
+        for master in self._masters.values():
+            master.close()
+        self._masters.clear()
         for folder in self._folders.values():
             shutil.rmtree(folder, ignore_errors=True)
         self._folders.clear()
