@@ -107,48 +107,42 @@ static double *consecutive_inputs(const CosimComponent *c, double *slots) {
     return consecutive_slots(c->input_slot, c->n_inputs) ? slots + c->input_slot[0] : NULL;
 }
 
+/* One call of a point: `n` values of `vr` got into, or set from, `values` (SetReal: gathered by `gather`). */
+static Call make_call(int call, size_t component, void *function, const CosimComponent *c, const unsigned int *vr,
+                      size_t n, double *values, const size_t *gather, const double *slots) {
+    Call made;
+    made.call = call;
+    made.component = component;
+    made.function = function;
+    made.instance = c->instance;
+    made.vr = vr;
+    made.n = n;
+    made.values = values;
+    made.gather = gather;
+    made.slots = slots;
+    return made;
+}
+
 /* The calls of a point into calls[], at most 3 per component; their number. */
 static size_t point_calls(const CosimPlan *plan, Call calls[]) {
     double *const slots = plan->slots;
     size_t i, n = 0;
     for (i = 0; i < plan->n_components; i++) {
         const CosimComponent *c = &plan->components[i];
-        if (!c->n_state) continue;
-        calls[n].call = COSIM_GET_REAL;
-        calls[n].component = i;
-        calls[n].function = (void *)c->get_real;
-        calls[n].instance = c->instance;
-        calls[n].vr = c->state_vr;
-        calls[n].n = c->n_state;
-        calls[n].values = slots + c->state_slot;
-        calls[n].gather = NULL;
-        calls[n++].slots = slots;
+        if (c->n_state)
+            calls[n++] = make_call(COSIM_GET_REAL, i, (void *)c->get_real, c, c->state_vr, c->n_state,
+                                   slots + c->state_slot, NULL, slots);
     }
     for (i = 0; i < plan->n_components; i++) {
         const CosimComponent *c = &plan->components[i];
         if (c->n_inputs) {
             double *direct = consecutive_inputs(c, slots);
-            calls[n].call = COSIM_SET_REAL;
-            calls[n].component = i;
-            calls[n].function = (void *)c->set_real;
-            calls[n].instance = c->instance;
-            calls[n].vr = c->input_vr;
-            calls[n].n = c->n_inputs;
-            calls[n].values = direct ? direct : c->input;
-            calls[n].gather = direct ? NULL : c->input_slot;
-            calls[n++].slots = slots;
+            calls[n++] = make_call(COSIM_SET_REAL, i, (void *)c->set_real, c, c->input_vr, c->n_inputs,
+                                   direct ? direct : c->input, direct ? NULL : c->input_slot, slots);
         }
-        if (c->n_feedthrough) {
-            calls[n].call = COSIM_GET_REAL;
-            calls[n].component = i;
-            calls[n].function = (void *)c->get_real;
-            calls[n].instance = c->instance;
-            calls[n].vr = c->feedthrough_vr;
-            calls[n].n = c->n_feedthrough;
-            calls[n].values = slots + c->feedthrough_slot;
-            calls[n].gather = NULL;
-            calls[n++].slots = slots;
-        }
+        if (c->n_feedthrough)
+            calls[n++] = make_call(COSIM_GET_REAL, i, (void *)c->get_real, c, c->feedthrough_vr, c->n_feedthrough,
+                                   slots + c->feedthrough_slot, NULL, slots);
     }
     return n;
 }

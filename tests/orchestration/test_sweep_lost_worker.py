@@ -32,24 +32,24 @@ when its first batch lands, however fast the machine."""
 VARY = ("plant.b0=pct:20", "plant.a0=pct:20")
 
 
+def write_step_scenario(folder: Path, stop_time: float) -> Path:
+    """The sweep tests' two-case scenario, run to ``stop_time`` [s] (its metrics' window with it)."""
+    path = folder / "sweep_step.toml"
+    path.write_text(STEP.replace("stop_time = 3.0", f"stop_time = {stop_time}")
+                    .replace("window = [0.0, 3.0]", f"window = [0.0, {stop_time}]"), encoding="utf-8")
+    return path
+
+
 @pytest.fixture(scope="module")
 def scenario_file(tmp_path_factory) -> Path:
-    """The sweep tests' two-case scenario, 20 s long: about 40 ms of native runs per sample."""
-    path = tmp_path_factory.mktemp("lost_worker_scenario") / "sweep_step.toml"
-    path.write_text(STEP.replace("stop_time = 3.0", "stop_time = 20.0").replace("window = [0.0, 3.0]",
-                                                                                "window = [0.0, 20.0]"),
-                    encoding="utf-8")
-    return path
+    """The scenario 20 s long: about 40 ms of native runs per sample."""
+    return write_step_scenario(tmp_path_factory.mktemp("lost_worker_scenario"), 20.0)
 
 
 @pytest.fixture(scope="module")
 def slow_scenario_file(tmp_path_factory) -> Path:
-    """The two-case scenario, 200 s long, for the SIGINT test."""
-    path = tmp_path_factory.mktemp("sigint_scenario") / "sweep_step.toml"
-    path.write_text(STEP.replace("stop_time = 3.0", "stop_time = 200.0").replace("window = [0.0, 3.0]",
-                                                                                 "window = [0.0, 200.0]"),
-                    encoding="utf-8")
-    return path
+    """The scenario 200 s long, for the SIGINT test."""
+    return write_step_scenario(tmp_path_factory.mktemp("sigint_scenario"), 200.0)
 
 
 @pytest.fixture(scope="module")
