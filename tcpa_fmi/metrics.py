@@ -39,6 +39,27 @@ class Step:
         return self.target - self.base
 
 
+class Scratch:
+    """Float64 buffers reused by the :class:`Window` objects given it, one window after the other.
+
+    A window's error arrays (``r - y``, its magnitude and its square: as long as the window) are written into
+    these instead of arrays allocated per window, which costs a fresh mapping of their pages each time when
+    the allocator returns freed memory to the system at once (as dask's workers have it do, with
+    ``MALLOC_TRIM_THRESHOLD_``).  The arrays of a window are valid until the next window using the same
+    scratch computes its own.
+    """
+
+    def __init__(self) -> None:
+        self._buffers: dict[str, np.ndarray] = {}
+
+    def array(self, name: str, n: int) -> np.ndarray:
+        """The buffer ``name`` as a contiguous float64 array of ``n`` values (grown when shorter)."""
+        buffer = self._buffers.get(name)
+        if buffer is None or len(buffer) < n:
+            buffer = self._buffers[name] = np.empty(n, dtype=np.float64)
+        return buffer[:n]
+
+
 class Window:
     """The signals of one evaluation window and what the metrics share, each computed on first use.
 
@@ -48,10 +69,19 @@ class Window:
         Time [s], increasing.
     y, r : numpy.ndarray
         Output and reference, as long as ``t``.
+    scratch : Scratch, optional
+        Buffers for the error arrays (default: new arrays).
     """
 
-    def __init__(self, t: np.ndarray, y: np.ndarray, r: np.ndarray):
+    def __init__(self, t: np.ndarray, y: np.ndarray, r: np.ndarray, scratch: Scratch | None = None):
         self.t, self.y, self.r = t, y, r
+        self._scratch = scratch
+
+    def _out(self, name: str) -> np.ndarray | None:
+        """Where the array ``name`` is written: a scratch buffer, or None for a new array."""
+        if self._scratch is None:
+            return None
+        return self._scratch.array(name, len(self.r))
 
     @cached_property
     def step(self) -> Step:
@@ -68,12 +98,17 @@ class Window:
     @cached_property
     def error(self) -> np.ndarray:
         """The tracking error r - y."""
-        return self.r - self.y
+        return np.subtract(self.r, self.y, out=self._out("error"))
 
     @cached_property
     def abs_error(self) -> np.ndarray:
         """|r - y| (= |y - r|)."""
-        return np.abs(self.error)
+        return np.abs(self.error, out=self._out("abs_error"))
+
+    @cached_property
+    def squared_error(self) -> np.ndarray:
+        """(r - y)^2."""
+        return np.square(self.error, out=self._out("squared_error"))
 
 
 def find_step(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> Step:
@@ -91,7 +126,7 @@ def _overshoot_pct(w: Window) -> float:
 
 
 def _rmse(w: Window) -> float:
-    return float(np.sqrt(np.mean(w.error ** 2)))
+    return float(np.sqrt(np.mean(w.squared_error)))
 
 
 def _max_error(w: Window) -> float:
@@ -240,7 +275,9 @@ ON_WINDOW: dict[str, Callable[[Window], float]] = {
 STANDARD = ("overshoot_pct", "rmse", "rise_time_s", "settling_time_s", "max_error")
 
 
-def window_metrics(kinds: Sequence[str], t: np.ndarray, y: np.ndarray, r: np.ndarray) -> list[float]:
-    """The metrics ``kinds`` (names of :data:`METRICS`) of one window, sharing its step and error."""
-    window = Window(t, y, r)
+def window_metrics(kinds: Sequence[str], t: np.ndarray, y: np.ndarray, r: np.ndarray,
+                   scratch: Scratch | None = None) -> list[float]:
+    """The metrics ``kinds`` (names of :data:`METRICS`) of one window, sharing its step and error (in the
+    buffers of ``scratch``, if given)."""
+    window = Window(t, y, r, scratch)
     return [float(ON_WINDOW[kind](window)) for kind in kinds]

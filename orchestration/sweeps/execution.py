@@ -9,7 +9,8 @@ thread receives (``fmi2Reset`` between runs, no instantiation).  Its runs
 record only the signals the metrics read (:func:`sweep_scenario`); each case's
 plan is made once and a sample only replaces the varied start values in it;
 the rows go into one buffer reused by every run, and the metrics are computed
-there on the arrays (:func:`tcpa_fmi.metrics.window_metrics`).  A batch comes
+there on the arrays (:func:`tcpa_fmi.metrics.window_metrics`, their error
+arrays in buffers reused too).  A batch comes
 back as a :class:`BatchResult` (a float array of metrics and the errors), from
 which the client makes the rows (:func:`batch_rows`).  A sample whose run
 raises :class:`~orchestration.errors.SimulationError` (an invalid sampled
@@ -44,7 +45,7 @@ from orchestration.master import Master
 from orchestration.plan import LoopPlan, PlanComponent
 from orchestration.scenario import Case, Scenario
 from orchestration.sweeps.sampling import Sample, SweepOptionError
-from tcpa_fmi.metrics import window_metrics
+from tcpa_fmi.metrics import Scratch, window_metrics
 
 logger = logging.getLogger(__name__)
 
@@ -145,6 +146,7 @@ class SampleRunner:
         self._scaled = {key for event in scenario.events for key in event.scales}
         self._templates: dict[str, _Template] = {}
         self._rows: np.ndarray | None = None
+        self._scratch = Scratch()
         # the metrics grouped by (output, reference, window): each group shares its window's step and error
         groups: dict[tuple[str, str, tuple[float, float]], list[tuple[int, str]]] = {}
         for i, spec in enumerate(scenario.metrics):
@@ -213,7 +215,7 @@ class SampleRunner:
             window = slice(int(np.searchsorted(time, start - half, "left")),
                            int(np.searchsorted(time, stop + half, "right")))
             values_ = window_metrics([kind for _, kind in kinds], time[window], columns[output][window],
-                                     columns[reference][window])
+                                     columns[reference][window], self._scratch)
             for (i, _), value in zip(kinds, values_):
                 out[i] = value
         return out

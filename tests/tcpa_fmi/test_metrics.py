@@ -117,3 +117,22 @@ def test_window_metrics_equal_each_metric_on_its_own(signals):
     together = metrics.window_metrics(list(metrics.METRICS), t, y, r)
     np.testing.assert_array_equal(together, [float(f(t, y, r)) for f in metrics.METRICS.values()])
     assert metrics.find_step(t, y, r).start == pytest.approx(T0)
+
+
+def test_window_metrics_in_a_reused_scratch_equal_those_in_new_arrays():
+    scratch = metrics.Scratch()
+    windows = [second_order(0.3, wn=3.0), first_order(2.0, stop=4.0), second_order(0.5, wn=3.0, stop=30.0),
+               first_order(0.01, stop=5.0)]  # shorter and longer than the scratch's buffers so far
+    for t, y, r in windows:
+        in_scratch = metrics.window_metrics(list(metrics.METRICS), t, y, r, scratch)
+        np.testing.assert_array_equal(in_scratch, metrics.window_metrics(list(metrics.METRICS), t, y, r))
+        np.testing.assert_array_equal(in_scratch, [float(f(t, y, r)) for f in metrics.METRICS.values()])
+
+
+def test_a_windows_error_arrays_are_written_into_its_scratch():
+    scratch = metrics.Scratch()
+    t, y, r = second_order(0.3, wn=3.0)
+    window = metrics.Window(t, y, r, scratch)
+    for name in ("error", "abs_error", "squared_error"):
+        assert np.shares_memory(getattr(window, name), scratch.array(name, len(t)))
+    np.testing.assert_array_equal(window.squared_error, (r - y) ** 2)
