@@ -371,6 +371,36 @@ class MasterCachePlugin(WorkerPlugin):
             self.cache.close()
 
 
+class PauseProfiler(WorkerPlugin):
+    """Pause a worker's statistical profiler while the plugin is registered (restarted on teardown).
+
+    Every 10 ms the profiler walks the stack of the thread running a task, on the worker's event loop and
+    holding the GIL: for a sweep's batches (time spent in the C loop, the rest in a few short calls) that is
+    about a tenth of the worker process's CPU time besides the tasks, which on a machine with as many cores as
+    workers is taken from the tasks.  A worker started with ``distributed.worker.profile.enabled: false``
+    has no profiler to pause.
+    """
+
+    CALLBACKS = ("profile", "profile-cycle")
+    """The worker's periodic callbacks of the profiler (``Worker.periodic_callbacks``)."""
+
+    def __init__(self) -> None:
+        self.paused: list[str] = []
+
+    def setup(self, worker) -> None:
+        self.paused = []
+        for name in self.CALLBACKS:
+            callback = worker.periodic_callbacks.get(name)
+            if callback is not None and callback.is_running():
+                callback.stop()
+                self.paused.append(name)
+
+    def teardown(self, worker) -> None:
+        for name in self.paused:
+            worker.periodic_callbacks[name].start()
+        self.paused = []
+
+
 class IgnoreInterrupt(WorkerPlugin):
     """Workers of a LocalCluster ignore Ctrl-C: it reaches the whole process group, and the client closes them."""
 
@@ -429,7 +459,8 @@ def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBat
                     worker_log_level: int | None = None) -> DistributedTimes:
     """Run ``batches`` as tasks on the workers of a ``distributed.Client``, handling each as it completes.
 
-    The job is scattered to every worker and loaded there first (one task per worker, on the thread its
+    The workers' profiler is paused meanwhile (:class:`PauseProfiler`).  The job is scattered to every worker
+    and loaded there first (one task per worker, on the thread its
     batches run on: workers of one thread, as :func:`dask_client` makes them); a worker that joins later,
     or a batch that lands on another thread, loads it on first use.  ``worker_log_level`` is passed to
     :class:`MasterCachePlugin`.
@@ -443,6 +474,7 @@ def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBat
     client.register_plugin(MasterCachePlugin(worker_log_level), name=plugin)
     futures = []
     try:
+        client.register_plugin(PauseProfiler(), name=f"{plugin}-pause-profiler")
         shared = client.scatter(job, broadcast=True, hash=False)
         loads = [client.submit(load_on_worker, shared, plugin, key=f"{plugin}-load-{i}", workers=[address],
                                allow_other_workers=True, pure=False)  # a worker lost meanwhile: another loads it
@@ -466,6 +498,7 @@ def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBat
         try:
             client.cancel(futures)
             client.unregister_worker_plugin(plugin)
+            client.unregister_worker_plugin(f"{plugin}-pause-profiler")
         except Exception as exc:
             logger.debug("cleaning up the tasks and plugin %s failed: %s", plugin, exc)
 

@@ -243,6 +243,23 @@ def test_local_cluster_of_two_processes_equals_the_serial_run(serial, fmu_root, 
     assert (result.out_dir / "samples.csv").read_bytes() == (serial.out_dir / "samples.csv").read_bytes()
 
 
+def test_pause_profiler_stops_the_workers_profiler_until_it_is_unregistered():
+    from distributed import Client, LocalCluster
+
+    from orchestration.sweeps.execution import PauseProfiler
+
+    def running(dask_worker):
+        return [dask_worker.periodic_callbacks[name].is_running() for name in PauseProfiler.CALLBACKS]
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        assert list(client.run(running).values()) == [[True, True]]
+        client.register_plugin(PauseProfiler(), name="pause-profiler")
+        assert list(client.run(running).values()) == [[False, False]]
+        client.unregister_worker_plugin("pause-profiler")
+        assert list(client.run(running).values()) == [[True, True]]
+
+
 def test_interrupted_sweep_keeps_its_batches_and_resume_finishes_it(serial, fmu_root, scenario_file, tmp_path):
     seen = []
 
