@@ -76,7 +76,7 @@ class SweepResult:
 
 
 BATCH_SECONDS = 0.5
-"""Run time [s] a batch aims at: long against a task's cost in the worker, scheduler and client (a few ms),
+"""Run time [s] (CPU time) a batch aims at: long against a task's cost in the worker, scheduler and client (a few ms),
 short against the sweep (the last batch keeps one worker busy while the others idle; the work a lost worker
 takes with it)."""
 MIN_BATCHES = 16
@@ -155,7 +155,8 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
                                                                                  float]:
     """Per case, the value each varied parameter would take without the sweep (preset, scenario, case); and the
     measured run time [s] of one sample (the first case run as a worker runs it, the second of two runs,
-    times the cases).
+    times the cases), in this thread's CPU time: the batches the sweep is cut into do not shrink with the
+    load the machine has at that moment (its other jobs, a cluster still starting).
 
     Raises
     ------
@@ -180,13 +181,13 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
             nominal[case.name] = values
         seconds = 0.0
         for _ in range(2):  # the first also makes the plan and touches the buffers
-            began = time.perf_counter()
+            began = time.thread_time()
             try:
                 runner.run(cases[0], {})
             except SimulationError as exc:  # the nominal values may fail; the samples are what the sweep is about
                 logger.info("timing run of %s failed: %s", cases[0].name, exc)
                 runner.recover()
-            seconds = (time.perf_counter() - began) * len(cases)
+            seconds = (time.thread_time() - began) * len(cases)
     finally:
         runner.close()
     return nominal, seconds

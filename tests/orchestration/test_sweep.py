@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ import pytest
 from orchestration.scenario import Case, load_scenario
 from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
 from orchestration.sweeps.execution import SampleRunner
-from orchestration.sweeps.run import batch_size, plan_batches
+from orchestration.sweeps.run import batch_size, nominal_values, plan_batches, selected_cases
 from orchestration.sweeps.store import SweepStore
 from orchestration.sweeps.sampling import draw_sample
 
@@ -161,6 +162,20 @@ def test_batching_does_not_change_the_samples(scenario_file):
 ], ids=["by-time", "long-samples", "at-least-16-batches", "few-samples"])
 def test_batches_are_sized_from_the_measured_sample_time(samples, sample_seconds, size):
     assert batch_size(samples, sample_seconds) == size
+
+
+def test_a_sample_is_timed_in_cpu_time_not_in_wall_time(fmu_root, scenario_file, monkeypatch):
+    spec = spec_of(scenario_file)
+    run = SampleRunner.run
+
+    def waiting(self, case, values):  # a loaded machine: wall time passes, the thread does not run
+        time.sleep(1.0)
+        return run(self, case, values)
+
+    monkeypatch.setattr(SampleRunner, "run", waiting)
+    cases = selected_cases(spec.scenario, ())
+    _, seconds = nominal_values(spec, cases, fmu_root / "python")
+    assert 0 < seconds < 1.0 * len(cases)
 
 
 def test_resume_keeps_the_batch_size_the_sweep_started_with(tmp_path):
