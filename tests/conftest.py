@@ -2,7 +2,8 @@
 
 The suite runs on several pytest-xdist workers (``-n auto`` in pyproject.toml); what a fixture makes
 (the FMU builds, a bare venv) is made once for all workers, under a file lock in the run's base
-temporary folder, and reused by the others.
+temporary folder, and reused by the others.  :func:`pytest_collection_modifyitems` orders the test files
+so that the others have work while one worker builds the FMUs.
 """
 
 from __future__ import annotations
@@ -37,6 +38,30 @@ def shared_folder(tmp_path_factory, name: str, make: Callable[[Path], None]) -> 
             make(target)
             (target / ".complete").touch()
     return target
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Order the test files (xdist hands them out in this order: ``--no-loadscope-reorder`` in pyproject.toml).
+
+    A fresh install spends minutes of one core in zig's first build of the mingw-w64 C runtime, which every
+    Windows binary waits on: the shared FMU build (:func:`fmu_build`) and the tests marked
+    ``cross_compiles``.  So the first file is one that needs :func:`fmu_build` (its worker starts the build
+    at once), then come the files that need neither (the other workers run them meanwhile), then the rest;
+    within each group the files with more tests first, as xdist orders them by default.
+    """
+    files: dict[str, list] = {}
+    for item in items:
+        files.setdefault(item.nodeid.split("::")[0], []).append(item)
+
+    def waits_on_windows(file_items) -> bool:
+        return any("fmu_build" in item.fixturenames or item.get_closest_marker("cross_compiles")
+                   for item in file_items)
+
+    by_size = sorted(files.values(), key=len, reverse=True)  # stable: collection order among equals
+    late = [f for f in by_size if waits_on_windows(f)]
+    early = [f for f in by_size if not waits_on_windows(f)]
+    first = [f for f in late if any("fmu_build" in item.fixturenames for item in f)][:1]
+    items[:] = [item for f in first + early + [f for f in late if f not in first] for item in f]
 
 
 def _build_both_flavors(out: Path) -> None:

@@ -31,6 +31,7 @@ from setuptools import find_namespace_packages
 import tcpa_fmi
 
 REPO = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.cross_compiles  # the installed wheel builds FMUs for every platform
 SOURCE_ITEMS = ("pyproject.toml", "README.md", "tcpa_fmi", "orchestration", "fmus")
 IGNORED = shutil.ignore_patterns("__pycache__", "_build", "build", "*.egg-info", "*.pyc")
 

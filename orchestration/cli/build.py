@@ -7,12 +7,17 @@ pythonfmu FMUs (FMI 2.0 only) to ``DEST/python``.
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from rich.console import Console
 
 from orchestration.cli.paths import add_flavor, default_fmu_dir, flavors_of, fmu_sources_dir
 from orchestration.errors import MissingFmuError
+
+NATIVE_BUILDS_AT_ONCE = 16
+"""Native FMU builds in flight at once: enough that every target's compiles find work while another target
+waits on zig (:func:`tcpa_fmi.fmu.native_build.zig_slot` bounds the compilers per target)."""
 
 FMI3_SUBDIR = "fmi3"
 """Folder of the native FMI 3.0 FMUs under a build folder."""
@@ -80,18 +85,30 @@ def build_all(dest: Path, names: list[str] | None = None, preset: str | None = N
     unknown = sorted(set(names or []) - known)
     if unknown:
         raise MissingFmuError(f"no FMU source named {', '.join(unknown)} (known: {', '.join(sorted(known))})")
-    built = []
+    jobs = [(source, flavor, version) for source in sources if not names or source.name in names
+            for flavor, version in pairs]
     console = console or Console(stderr=True)
-    with console.status("building FMUs") as status:
-        for source in sources:
-            if names and source.name not in names:
-                continue
-            for flavor, version in pairs:
-                builder, folder = builders[flavor, version]
-                status.update(f"building {source.name} ({flavor}, FMI {version}.0)")
-                built.append(builder(source, folder, preset))
-                console.print(f"built {built[-1]}")
-    return built
+    built = {}
+    with console.status("building FMUs") as status, \
+            ThreadPoolExecutor(max_workers=NATIVE_BUILDS_AT_ONCE) as pool:
+        # the native builds run in the pool (each waits on its zig processes); the pythonfmu builds, which
+        # import their slave scripts and so are not thread-safe, run here in the meantime
+        native = {job: pool.submit(builders[job[1:]][0], job[0], builders[job[1:]][1], preset)
+                  for job in jobs if job[1] == "native"}
+        try:
+            for job in jobs:
+                if job not in native:
+                    status.update(f"building {job[0].name} ({job[1]}, FMI {job[2]}.0)")
+                    built[job] = builders[job[1:]][0](job[0], builders[job[1:]][1], preset)
+                    console.print(f"built {built[job]}")
+            status.update("building the native FMUs")
+            for job, future in native.items():
+                built[job] = future.result()
+                console.print(f"built {built[job]}")
+        except BaseException:
+            pool.shutdown(cancel_futures=True)  # the builds not started yet; those running end their compile
+            raise
+    return [built[job] for job in jobs]
 
 
 def execute(args: argparse.Namespace) -> int:

@@ -11,8 +11,9 @@ The library is built on first use with the toolchain of the native FMUs
 
 as ``tcpa_loop-<hash><suffix>`` where the hash covers the sources, the flags
 and the host.  A library already present in either folder is reused.  The
-compiler writes to a temporary name that is renamed into place, so processes
-building at the same time (the FRA's workers) never load a half-written file.
+compiler writes into a temporary folder of its own, from which the library is renamed into place, so
+processes building at the same time (the FRA's workers) never load a half-written file nor remove each
+other's temporary files.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import hashlib
 import logging
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -100,21 +102,18 @@ def build_library(source: Path = SOURCE) -> Path:
     if folder is None:
         raise NativeLoopBuildError(f"no writable folder for the native master loop among "
                                    f"{', '.join(map(str, folders))}; run with --loop python")
-    fd, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=folder)
-    os.close(fd)
-    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", partial, str(source),
+    # compiled in a folder of its own, beside the target: the linker's temporary files and, on Windows,
+    # zig's import library and debug files stay in it, out of reach of another process building at once
+    private = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=folder))
+    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", str(private / name), str(source),
                *[str(f) for f in EXTRA_SOURCES if f.suffix == ".c"]]
     try:
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise NativeLoopBuildError(f"zig cc failed to build the native master loop {source} "
                                        f"(run with --loop python to do without it):\n{result.stderr.strip()}")
-        os.replace(partial, folder / name)
+        os.replace(private / name, folder / name)
     finally:
-        if os.path.exists(partial):
-            os.unlink(partial)
-        for leftover in folder.glob(f".{name}.*"):  # zig's import library and debug files on Windows
-            if leftover.suffix != ".partial":
-                leftover.unlink(missing_ok=True)
+        shutil.rmtree(private, ignore_errors=True)
     logger.info("built the native master loop %s", folder / name)
     return folder / name

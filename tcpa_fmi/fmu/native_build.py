@@ -28,6 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -103,6 +104,19 @@ def platform_flags(name: str, platform: Platform) -> list[str]:
     if platform.suffix == ".dll":
         return ["-s"]
     return ["-lm"]  # Linux: the C math library is separate from libc
+
+
+_ZIG_SLOTS: dict[str, threading.BoundedSemaphore] = {}
+
+
+def zig_slot(target: str) -> threading.BoundedSemaphore:
+    """How many ``zig cc -target target`` run at once in this process: the CPU count, per target.
+
+    Per target, so that while the compiles of one target wait on zig's first build of its C runtime
+    (mingw-w64 for Windows: minutes of one core in a fresh install, under a lock in zig's cache), those of
+    the other targets go on.
+    """
+    return _ZIG_SLOTS.setdefault(target, threading.BoundedSemaphore(os.cpu_count() or 1))  # atomic
 
 
 class CompilerError(RuntimeError):
@@ -185,7 +199,8 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     unity.write_text(unity_source(source_files(name, fmi_version)), encoding="utf-8")
     command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
                "-o", str(target), str(unity), *platform_flags(name, platform)]
-    result = subprocess.run(command, capture_output=True, text=True)
+    with zig_slot(platform.target):
+        result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise CompilerError(f"zig cc -target {platform.target} failed for {name}:\n{result.stderr.strip()}")
     for leftover in out_dir.iterdir():
@@ -236,7 +251,7 @@ def build_native_fmu(source: Path, dest: Path, slave: type, starts: dict[str, An
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_native_") as tmp:
         stage = Path(tmp) / "fmu"
         stage_sources(source, interface, stage / "sources", fmi_version)
-        with ThreadPoolExecutor(max_workers=max(1, min(len(platforms), os.cpu_count() or 1))) as pool:
+        with ThreadPoolExecutor(max_workers=max(1, len(platforms))) as pool:  # zig_slot bounds the compiles
             list(pool.map(lambda p: compile_library(stage / "sources", name, p, stage / "binaries" / p.folder,
                                                     fmi_version), platforms))
         files = source_files(name, fmi_version)

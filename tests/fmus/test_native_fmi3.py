@@ -8,6 +8,7 @@ the same continuous response, events included.
 
 from __future__ import annotations
 
+import io
 import math
 import platform
 import subprocess
@@ -24,10 +25,11 @@ from fmpy.fmi2 import fmi2Error
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Error
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
+from rich.console import Console
 
-from orchestration.cli.build import BuildOptionError, targets
-from tcpa_fmi.fmu.build import fmu_sources, load_slave_class, resolve_parameters
-from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, build_native_fmu, zig_executable
+from orchestration.cli.build import BuildOptionError, build_all, fmi3_dir, targets
+from tcpa_fmi.fmu.build import fmu_sources, load_slave_class
+from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, zig_executable
 from tests.conftest import REPO, shared_folder
 from tests.fmus.fmu_stepper import LoggedFmu
 
@@ -43,16 +45,14 @@ _BINARY_HEADERS = {
 
 
 def _build_fmi3(out: Path) -> None:
-    for name in NATIVE:
-        source = REPO / "fmus" / name
-        slave = load_slave_class(source)
-        build_native_fmu(source, out, slave, resolve_parameters(slave), fmi_version=3)
+    build_all(out, NATIVE, console=Console(file=io.StringIO()), flavors=("native",), fmi_versions=(3,))
 
 
 @pytest.fixture(scope="module")
 def fmi3_fmu_dir(tmp_path_factory) -> Path:
-    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``."""
-    return shared_folder(tmp_path_factory, "native_fmi3", _build_fmi3)
+    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``, built as
+    ``tcpa-fmi build --fmi 3`` builds them."""
+    return fmi3_dir(shared_folder(tmp_path_factory, "native_fmi3", _build_fmi3))
 
 
 def _reference(name):
