@@ -1,0 +1,140 @@
+"""Instructions per communication step of the C master loop (callgrind), ch3_2_step PI-AW, noise-free.
+
+Wall time on a shared machine varies by 2x from run to run; the instructions
+the CPU executes do not.  This script runs a child Python under
+``valgrind --tool=callgrind`` that makes one
+:class:`orchestration.master.Master` (``loop="native"``) on the native FMUs
+and runs the PI-AW case of ``ch3_2_step`` (Reference -> PiController ->
+TcpaPlant at 1 ms, as ``benchmarks/cosim_throughput.py`` does) for
+``--steps`` and then ``2 --steps`` communication steps, collecting only
+inside libffi's ``ffi_call`` (see :data:`COLLECTED`): the C loop's entry point
+(``cosim_run``; ``tcpa_loop_run`` in f8dd445) with everything it calls (the
+FMUs' fmi2GetReal/SetReal/DoStep, libm), and the few FMI calls Python makes
+per run.  The difference of the two runs divided by ``--steps`` is what one
+communication step costs, the per-run calls cancelled.
+
+With ``--baseline DIR`` (a second checkout, its native FMUs in
+``DIR/fmus/build``) the same child runs on that checkout too (``PYTHONPATH=DIR``,
+so its Master, loop and FMUs are used) and the ratio is printed.
+
+Needs valgrind and callgrind_annotate (about a minute per checkout).
+
+Run:  python benchmarks/loop_instructions.py [--steps N] [--fmu-dir DIR] [--baseline DIR] [--keep DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+COLLECTED = "ffi_call"
+"""The function of libffi through which ctypes calls C: the C loop's entry point (``cosim_run``, or
+``tcpa_loop_run`` in f8dd445) and the per-run FMI calls from Python.  Callgrind is told to collect inside it
+rather than inside the loop's entry point because valgrind 3.19 reads no symbols of the loop library that zig cc
+links for the host (two writable segments), so it cannot find ``cosim_run`` by name."""
+
+CHILD = """
+import sys
+from pathlib import Path
+import orchestration
+from orchestration.master import Master
+from orchestration.scenario import load_scenario
+
+fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
+scenario = load_scenario("ch3_2_step")
+case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
+master = Master(scenario, fmu_dir, loop="native")
+result = master.run_case(case, steps * 0.001)
+master.close()
+print(Path(orchestration.__file__).resolve().parent.parent, len(result["plant.y"]))
+"""
+
+
+def child_command(fmu_dir: Path, steps: int) -> list[str]:
+    return [sys.executable, "-c", CHILD, str(fmu_dir), str(steps)]
+
+
+def run_child(checkout: Path, command: list[str]) -> str:
+    """Run ``command`` with the imports resolving to ``checkout``; its last line of output (checked)."""
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    result = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"{' '.join(command[:3])} ... failed in {checkout}:\n{result.stderr[-3000:]}")
+    line = result.stdout.strip().splitlines()[-1]
+    imported = Path(line.split()[0])
+    if imported.resolve() != checkout.resolve():
+        raise RuntimeError(f"the run in {checkout} imported orchestration from {imported}")
+    return line
+
+
+TOTALS = re.compile(r"^\s*([\d,]+)\s+\(100\.0%\)\s+PROGRAM TOTALS", re.MULTILINE)
+
+
+def collected(checkout: Path, fmu_dir: Path, steps: int, keep: Path | None, label: str) -> int:
+    """Instructions executed inside ``ffi_call`` (every call from Python into C through ctypes) in a run of
+    ``steps`` steps on ``checkout`` under callgrind."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "callgrind.out"
+        valgrind = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
+                    f"--toggle-collect={COLLECTED}"]
+        line = run_child(checkout, [*valgrind, *child_command(fmu_dir, steps)])
+        if int(line.split()[1]) != steps + 1:
+            raise RuntimeError(f"{checkout}: {line.split()[1]} rows, expected {steps + 1}")
+        annotated = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--auto=no", "--threshold=100", str(out)],
+                                   capture_output=True, text=True, check=True).stdout
+        if keep:
+            keep.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(out, keep / f"callgrind.{label}.{steps}.out")
+            (keep / f"callgrind.{label}.{steps}.txt").write_text(annotated, encoding="utf-8")
+    match = TOTALS.search(annotated)
+    if not match:
+        raise RuntimeError(f"no instructions collected in {COLLECTED} on {checkout}:\n{annotated[:3000]}")
+    return int(match.group(1).replace(",", ""))
+
+
+def instructions_per_step(checkout: Path, fmu_dir: Path, steps: int, keep: Path | None,
+                          label: str) -> tuple[int, int, float]:
+    """The instructions inside ffi_call of a run of ``steps`` and of ``2 steps`` steps, and their difference
+    per step: what one more step costs, the per-run calls (instantiation, initialisation, reset) cancelled."""
+    run_child(checkout, child_command(fmu_dir, 10))  # outside valgrind: builds the loop library if need be
+    one = collected(checkout, fmu_dir, steps, keep, label)
+    two = collected(checkout, fmu_dir, 2 * steps, keep, label)
+    return one, two, (two - one) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=100_000, help="communication steps of the run")
+    parser.add_argument("--fmu-dir", type=Path, default=REPO / "fmus" / "build",
+                        help="this tree's native FMUs (default: fmus/build)")
+    parser.add_argument("--baseline", type=Path, help="another checkout measured the same way (its fmus/build)")
+    parser.add_argument("--baseline-fmu-dir", type=Path, help="its native FMUs (default: BASELINE/fmus/build)")
+    parser.add_argument("--keep", type=Path, help="folder to keep the callgrind profiles and annotations in")
+    args = parser.parse_args()
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        sys.exit("valgrind and callgrind_annotate are needed (apt-get install valgrind)")
+    trees = [("this tree", REPO, args.fmu_dir)]
+    if args.baseline:
+        trees.insert(0, ("baseline", args.baseline, args.baseline_fmu_dir or args.baseline / "fmus" / "build"))
+    per_step = {}
+    print(f"ch3_2_step, PI-AW, 6 % step, C loop + native FMUs: callgrind instructions inside {COLLECTED} "
+          f"(the C loop and every FMI call from Python) of runs of {args.steps} and {2 * args.steps} steps "
+          f"of 1 ms; per step: their difference / {args.steps}")
+    for label, checkout, fmu_dir in trees:
+        one, two, per_step[label] = instructions_per_step(checkout, fmu_dir, args.steps, args.keep,
+                                                          label.replace(" ", "_"))
+        print(f"  {label:<10} {str(checkout):<24} {one:>14,} {two:>14,} instructions  "
+              f"{per_step[label]:>9,.1f} per step")
+    if args.baseline:
+        print(f"  ratio {per_step['baseline'] / per_step['this tree']:.2f}x fewer instructions per step")
+
+
+if __name__ == "__main__":
+    main()
