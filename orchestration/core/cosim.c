@@ -81,17 +81,21 @@ int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure) { retu
 /* ---- the segment loop ---------------------------------------------------------------- */
 
 /* One call of a point, found once per cosim_run from the plan: the same calls in the same order as point(), with
- * the tests of what a component has done once, not at every point. */
+ * the tests of what a component has done once, not at every point.  Its values are at an offset from the point's
+ * slots (see cosim_run): no pointer of a call changes from point to point. */
 typedef struct {
     int call;                       /* COSIM_GET_REAL or COSIM_SET_REAL */
     size_t component;
-    void *function;                 /* CosimGetReal or CosimSetReal */
+    union {
+        CosimGetReal get;
+        CosimSetReal set;
+    } function;
     void *instance;
     const unsigned int *vr;
     size_t n;
-    double *values;                 /* GetReal: its slots; SetReal: its consecutive input slots, or c->input */
+    size_t slot;                    /* GetReal: its first slot; SetReal: its first input's, when they are consecutive */
     const size_t *gather;           /* SetReal of inputs in slots that are not consecutive: input_slot, else NULL */
-    const double *slots;
+    double *input;                  /* and then the buffer they are gathered into (c->input) */
 } Call;
 
 /* 1 if slot[j] = slot[0] + j for the n slots. */
@@ -102,91 +106,164 @@ static int consecutive_slots(const size_t slot[], size_t n) {
     return 1;
 }
 
-/* A component's inputs in consecutive slots are handed to SetReal from the slots themselves (the same doubles). */
-static double *consecutive_inputs(const CosimComponent *c, double *slots) {
-    return consecutive_slots(c->input_slot, c->n_inputs) ? slots + c->input_slot[0] : NULL;
-}
-
-/* One call of a point: `n` values of `vr` got into, or set from, `values` (SetReal: gathered by `gather`). */
-static Call make_call(int call, size_t component, void *function, const CosimComponent *c, const unsigned int *vr,
-                      size_t n, double *values, const size_t *gather, const double *slots) {
+/* A call of component c: n values of vr got into, or set from, the point's slots slot .. slot + n - 1. */
+static Call make_call(int call, size_t component, const CosimComponent *c, const unsigned int *vr, size_t n,
+                      size_t slot) {
     Call made;
     made.call = call;
     made.component = component;
-    made.function = function;
+    if (call == COSIM_GET_REAL) made.function.get = c->get_real;
+    else made.function.set = c->set_real;
     made.instance = c->instance;
     made.vr = vr;
     made.n = n;
-    made.values = values;
-    made.gather = gather;
-    made.slots = slots;
+    made.slot = slot;
+    made.gather = NULL;
+    made.input = NULL;
+    return made;
+}
+
+/* A component's SetReal: from its consecutive slots as they are, else gathered into c->input. */
+static Call set_call(size_t component, const CosimComponent *c) {
+    Call made = make_call(COSIM_SET_REAL, component, c, c->input_vr, c->n_inputs, c->input_slot[0]);
+    if (!consecutive_slots(c->input_slot, c->n_inputs)) {
+        made.slot = 0;
+        made.gather = c->input_slot;
+        made.input = c->input;
+    }
     return made;
 }
 
 /* The calls of a point into calls[], at most 3 per component; their number. */
 static size_t point_calls(const CosimPlan *plan, Call calls[]) {
-    double *const slots = plan->slots;
     size_t i, n = 0;
     for (i = 0; i < plan->n_components; i++) {
         const CosimComponent *c = &plan->components[i];
-        if (c->n_state)
-            calls[n++] = make_call(COSIM_GET_REAL, i, (void *)c->get_real, c, c->state_vr, c->n_state,
-                                   slots + c->state_slot, NULL, slots);
+        if (c->n_state) calls[n++] = make_call(COSIM_GET_REAL, i, c, c->state_vr, c->n_state, c->state_slot);
     }
     for (i = 0; i < plan->n_components; i++) {
         const CosimComponent *c = &plan->components[i];
-        if (c->n_inputs) {
-            double *direct = consecutive_inputs(c, slots);
-            calls[n++] = make_call(COSIM_SET_REAL, i, (void *)c->set_real, c, c->input_vr, c->n_inputs,
-                                   direct ? direct : c->input, direct ? NULL : c->input_slot, slots);
-        }
+        if (c->n_inputs) calls[n++] = set_call(i, c);
         if (c->n_feedthrough)
-            calls[n++] = make_call(COSIM_GET_REAL, i, (void *)c->get_real, c, c->feedthrough_vr, c->n_feedthrough,
-                                   slots + c->feedthrough_slot, NULL, slots);
+            calls[n++] = make_call(COSIM_GET_REAL, i, c, c->feedthrough_vr, c->n_feedthrough, c->feedthrough_slot);
     }
     return n;
 }
 
-static int run_calls(const CosimPlan *plan, const Call *calls, size_t n_calls, long long k_begin, long long k_end,
-                     long long n_steps, const size_t record[], size_t width, double rows[], CosimFailure *failure) {
+/* 1 if the point's calls can use its row as their slots: the row records slots 0 .. width - 1 in order, the calls
+ * use no other, and each slot is got by a call of the point, before any call sets from it, so that no slot carries
+ * a value from one point to the next (a row is filled afresh at each point). */
+static int row_is_slots(const Call *calls, size_t n_calls, const size_t record[], size_t width) {
+    unsigned char *got = (unsigned char *)calloc(width ? width : 1, 1);
+    int fits = got != NULL;
+    size_t i, j;
+    for (j = 0; fits && j < width; j++) fits = record[j] == j;
+    for (i = 0; fits && i < n_calls; i++) {
+        const Call *call = &calls[i];
+        for (j = 0; fits && j < call->n; j++) {
+            const size_t slot = call->gather ? call->gather[j] : call->slot + j;
+            fits = slot < width && (call->call == COSIM_GET_REAL || got[slot]);
+            if (fits && call->call == COSIM_GET_REAL) got[slot] = 1;
+        }
+    }
+    for (j = 0; fits && j < width; j++) fits = got[j];
+    free(got);
+    return fits;
+}
+
+#if defined(__GNUC__) || defined(__clang__)
+#define NOINLINE __attribute__((noinline))
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define NOINLINE
+#define ALWAYS_INLINE
+#endif
+
+/* Row k of a point whose slots are the plan's: the recorded slots copied into it (consecutive ones without their
+ * indices: the plan lays them out so when it can).  Out of line, as gather(): the loop around the calls keeps its
+ * registers. */
+static NOINLINE void record_row(double row[], const double slots[], const size_t record[], size_t width) {
+    size_t j;
+    if (width && consecutive_slots(record, width))
+        for (j = 0; j < width; j++) row[j] = slots[record[0] + j];
+    else
+        for (j = 0; j < width; j++) row[j] = slots[record[j]];
+}
+
+/* The inputs of a SetReal whose slots are not consecutive, gathered into its buffer. */
+static NOINLINE double *gather(const Call *call, const double slots[]) {
+    size_t j;
+    for (j = 0; j < call->n; j++) call->input[j] = slots[call->gather[j]];
+    return call->input;
+}
+
+/* 1 if a call's status is above Warning; a Warning goes into *worst.  A call that returned OK, nearly every one,
+ * costs the loop one test (worst then stays out of the registers the loop needs across the calls). */
+static ALWAYS_INLINE int failed(int status, int *worst) {
+    if (status == 0) return 0;
+    if (FAILED(status)) return 1;
+    if (status > *worst) *worst = status;
+    return 0;
+}
+
+/* The points k_begin .. k_end - 1 (see cosim_run); in_row: the point's slots are its row (row_is_slots), a constant
+ * each call site gives, so that each has its own loop without the test. */
+static ALWAYS_INLINE int run_points(const CosimPlan *plan, const Call *calls, const Call *calls_end, long long k_begin,
+                                    long long k_end, long long n_steps, const size_t record[], size_t width,
+                                    double rows[], CosimFailure *failure, const int in_row) {
     const CosimComponent *const components = plan->components, *const components_end = components + plan->n_components;
-    const Call *const calls_end = calls + n_calls;
-    const double *const slots = plan->slots;
+    double *const slots = plan->slots;
     const double t0 = plan->start_time, h = plan->step;
-    /* recorded slots that are consecutive (the plan lays them out so when it can): copied without their indices */
-    const double *const consecutive = consecutive_slots(record, width) ? slots + (width ? record[0] : 0) : NULL;
-    double t;
+    double *point_slots = in_row ? rows + (size_t)k_begin * width : slots;
+    const double *complete = NULL;
     int worst = 0, status;
     long long k;
     size_t j;
     for (k = k_begin; k < k_end; k++) {
-        double *const row = rows + (size_t)k * width;
         const Call *call;
         const CosimComponent *c;
+        double t;
         for (call = calls; call != calls_end; call++) {
             if (call->call == COSIM_GET_REAL) {
-                status = ((CosimGetReal)call->function)(call->instance, call->vr, call->n, call->values);
+                status = call->function.get(call->instance, call->vr, call->n, point_slots + call->slot);
             } else {
-                if (call->gather)
-                    for (j = 0; j < call->n; j++) call->values[j] = call->slots[call->gather[j]];
-                status = ((CosimSetReal)call->function)(call->instance, call->vr, call->n, call->values);
+                const double *values = call->gather ? gather(call, point_slots) : point_slots + call->slot;
+                status = call->function.set(call->instance, call->vr, call->n, values);
             }
-            if (FAILED(status)) return fail(failure, call->component, call->call, k, status);
-            if (status > worst) worst = status;
+            if (failed(status, &worst)) {
+                worst = fail(failure, call->component, call->call, k, status);
+                goto done;
+            }
         }
-        if (consecutive)
-            for (j = 0; j < width; j++) row[j] = consecutive[j];
-        else
-            for (j = 0; j < width; j++) row[j] = slots[record[j]];
+        if (in_row) {
+            complete = point_slots;
+            point_slots += width;
+        } else {
+            record_row(rows + (size_t)k * width, slots, record, width);
+        }
         if (k == n_steps) break;
         t = t0 + (double)k * h; /* time_of */
         for (c = components; c != components_end; c++) {
             status = c->do_step(c->instance, t, h, 1);
-            if (FAILED(status)) return fail(failure, (size_t)(c - components), COSIM_DO_STEP, k, status);
-            if (status > worst) worst = status;
+            if (failed(status, &worst)) {
+                worst = fail(failure, (size_t)(c - components), COSIM_DO_STEP, k, status);
+                goto done;
+            }
         }
     }
+done:
+    if (in_row && complete) /* the plan's slots as the last point whose calls all returned left them */
+        for (j = 0; j < width; j++) slots[j] = complete[j];
     return worst;
+}
+
+static int run_calls(const CosimPlan *plan, const Call *calls, size_t n_calls, long long k_begin, long long k_end,
+                     long long n_steps, const size_t record[], size_t width, double rows[], CosimFailure *failure) {
+    /* The slots of point k: row k itself when it can be (nothing to copy into the row), else the plan's slots and
+     * the recorded ones copied into the row. */
+    if (row_is_slots(calls, n_calls, record, width))
+        return run_points(plan, calls, calls + n_calls, k_begin, k_end, n_steps, record, width, rows, failure, 1);
+    return run_points(plan, calls, calls + n_calls, k_begin, k_end, n_steps, record, width, rows, failure, 0);
 }
 
 int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps, const size_t record[],

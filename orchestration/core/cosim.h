@@ -79,7 +79,11 @@ int cosim_flow(const CosimPlan *plan, long long k, CosimFailure *failure);
 /* DoStep(t_k, h) of every component. */
 int cosim_step(const CosimPlan *plan, long long k, CosimFailure *failure);
 /* The points k_begin .. k_end - 1 of an event-free segment: each point, then its row
- * rows[k * width + j] = slots[record[j]], then (unless k == n_steps) the step. */
+ * rows[k * width + j] = slots[record[j]], then (unless k == n_steps) the step.  The calls are found
+ * once per call of cosim_run; when the row records every slot the calls use, in slot order, and no slot
+ * is set from before it is got in the same point, the row itself serves as the point's slots (the FMUs
+ * write their outputs straight into it) and the plan's slots get the values of the last point whose
+ * calls all returned, at the end.  After a failure at point k, the rows from k on are not defined. */
 COSIM_API int cosim_run(const CosimPlan *plan, long long k_begin, long long k_end, long long n_steps,
                         const size_t record[], size_t width, double rows[], CosimFailure *failure);
 
