@@ -29,7 +29,6 @@ import hashlib
 import logging
 import os
 import shutil
-import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -42,7 +41,7 @@ from tcpa_fmi.fmu import fmi2
 from tcpa_fmi.locations import loop_cache_dirs
 from tcpa_fmi.fmu.native_build import (CFLAGS, FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS,
                                        RUNTIME_SOURCES, CompilerError, Platform, fmi2_headers_dir, platform_flags,
-                                       zig_executable)
+                                       run_zig)
 from tcpa_fmi.fmu.variables import Variable
 
 logger = logging.getLogger(__name__)
@@ -138,9 +137,9 @@ def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, 
     output on Windows), then move the library into ``folder`` under ``name``."""
     with tempfile.TemporaryDirectory(prefix=f".{name}.", dir=folder) as tmp:
         target = Path(tmp) / f"loop{platform.suffix}"
-        command = [*zig_executable(), "cc", "-target", platform.target, *compiler_flags(identifier, platform),
-                   "-I", str(sources), "-o", str(target), *[str(sources / f) for f in source_files(fmi_version)]]
-        result = subprocess.run(command, capture_output=True, text=True)
+        sources = Path(sources).resolve()
+        result = run_zig(["cc", "-target", platform.target, *compiler_flags(identifier, platform), "-I", str(sources),
+                          "-o", str(target.resolve()), *[str(sources / f) for f in source_files(fmi_version)]])
         if result.returncode != 0:
             raise CompilerError(f"zig cc -target {platform.target} failed for the FMI {fmi_version}.0 loop FMU:\n"
                                 f"{result.stderr.strip()}")

@@ -23,7 +23,6 @@ import logging
 import os
 import platform
 import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -91,7 +90,7 @@ def build_library(source: Path = SOURCE) -> Path:
     NativeLoopBuildError
         If zig cc fails (or is missing) or no cache folder is writable.
     """
-    from tcpa_fmi.fmu.native_build import zig_executable
+    from tcpa_fmi.fmu.native_build import run_zig
 
     name = library_name(source)
     folders = cache_dirs()
@@ -105,10 +104,10 @@ def build_library(source: Path = SOURCE) -> Path:
     # compiled in a folder of its own, beside the target: the linker's temporary files and, on Windows,
     # zig's import library and debug files stay in it, out of reach of another process building at once
     private = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=folder))
-    command = [*zig_executable(), "cc", *CFLAGS, "-I", str(CORE_DIR), "-o", str(private / name), str(source),
-               *[str(f) for f in EXTRA_SOURCES if f.suffix == ".c"]]
+    arguments = ["cc", *CFLAGS, "-I", str(CORE_DIR), "-o", str(private.resolve() / name), str(Path(source).resolve()),
+                 *[str(f) for f in EXTRA_SOURCES if f.suffix == ".c"]]
     try:
-        result = subprocess.run(command, capture_output=True, text=True)
+        result = run_zig(arguments)
         if result.returncode != 0:
             raise NativeLoopBuildError(f"zig cc failed to build the native master loop {source} "
                                        f"(run with --loop python to do without it):\n{result.stderr.strip()}")

@@ -26,7 +26,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -123,9 +122,27 @@ class CompilerError(RuntimeError):
     """zig cc failed: the message carries the target and the compiler's output."""
 
 
+def zig_dir() -> Path:
+    """Folder of the ``ziglang`` package: its ``zig`` binary and zig's ``lib/``."""
+    import ziglang
+
+    return Path(ziglang.__file__).parent
+
+
 def zig_executable() -> list[str]:
-    """Command that runs zig: the ``ziglang`` package's binary (``python -m ziglang``)."""
-    return [sys.executable, "-m", "ziglang"]
+    """Command that runs zig: the ``ziglang`` package's binary (what ``python -m ziglang`` runs)."""
+    return [str(zig_dir() / "zig")]
+
+
+def run_zig(args: list[str]) -> subprocess.CompletedProcess:
+    """Run ``zig *args`` from :func:`zig_dir`, its output captured; the paths in ``args`` must be absolute.
+
+    zig names the files of its own ``lib/`` relative to the working folder when it can, and its cache tells
+    the C runtimes it builds on first use apart by those names: run from a source checkout (the venv inside
+    it) and then from another folder, it builds the mingw-w64 runtime of the Windows target (minutes of one
+    core) a second time.  From one fixed folder each runtime is built once per zig installation.
+    """
+    return subprocess.run([*zig_executable(), *args], cwd=zig_dir(), capture_output=True, text=True)
 
 
 def fmi2_headers_dir() -> Path:
@@ -197,10 +214,10 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     target = out_dir / f"{name}{platform.suffix}"
     unity = out_dir / f"{name}_unity.c"
     unity.write_text(unity_source(source_files(name, fmi_version)), encoding="utf-8")
-    command = [*zig_executable(), "cc", "-target", platform.target, *CFLAGS, "-I", str(sources),
-               "-o", str(target), str(unity), *platform_flags(name, platform)]
+    arguments = ["cc", "-target", platform.target, *CFLAGS, "-I", str(sources.resolve()),
+                 "-o", str(target.resolve()), str(unity.resolve()), *platform_flags(name, platform)]
     with zig_slot(platform.target):
-        result = subprocess.run(command, capture_output=True, text=True)
+        result = run_zig(arguments)
     if result.returncode != 0:
         raise CompilerError(f"zig cc -target {platform.target} failed for {name}:\n{result.stderr.strip()}")
     for leftover in out_dir.iterdir():

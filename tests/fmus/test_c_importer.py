@@ -24,7 +24,7 @@ from fmpy import extract, read_model_description
 from fmpy.util import read_csv
 
 from tcpa_fmi.fmu.build import fmu_sources
-from tcpa_fmi.fmu.native_build import fmi2_headers_dir, zig_executable
+from tcpa_fmi.fmu.native_build import fmi2_headers_dir, run_zig
 from tests.conftest import REPO
 
 NATIVE = [s.name for s in fmu_sources(REPO / "fmus") if (s / "model.c").is_file()]
@@ -49,9 +49,8 @@ def _environment_without_python() -> dict[str, str]:
 def importer(tmp_path_factory) -> Path:
     """The importer compiled for x86_64-linux-gnu."""
     exe = tmp_path_factory.mktemp("c_importer") / "importer"
-    command = [*zig_executable(), "cc", "-target", "x86_64-linux-gnu", "-std=c99", "-O2", "-Wall", "-Wextra",
-               "-Werror", "-I", str(fmi2_headers_dir()), "-o", str(exe), str(IMPORTER_SOURCE), "-ldl", "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = run_zig(["cc", "-target", "x86_64-linux-gnu", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+                      "-I", str(fmi2_headers_dir()), "-o", str(exe), str(IMPORTER_SOURCE), "-ldl", "-lm"])
     assert result.returncode == 0, result.stderr
     return exe
 

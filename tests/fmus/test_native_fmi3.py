@@ -8,13 +8,13 @@ the same continuous response, events included.
 
 from __future__ import annotations
 
-import io
 import math
 import platform
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -25,11 +25,10 @@ from fmpy.fmi2 import fmi2Error
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Error
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
-from rich.console import Console
 
-from orchestration.cli.build import BuildOptionError, build_all, fmi3_dir, targets
-from tcpa_fmi.fmu.build import fmu_sources, load_slave_class
-from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, zig_executable
+from orchestration.cli.build import BuildOptionError, targets
+from tcpa_fmi.fmu.build import build_native, fmu_sources, load_slave_class
+from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, run_zig
 from tests.conftest import REPO, shared_folder
 from tests.fmus.fmu_stepper import LoggedFmu
 
@@ -45,14 +44,14 @@ _BINARY_HEADERS = {
 
 
 def _build_fmi3(out: Path) -> None:
-    build_all(out, NATIVE, console=Console(file=io.StringIO()), flavors=("native",), fmi_versions=(3,))
+    with ThreadPoolExecutor(max_workers=len(NATIVE)) as pool:  # as build_all: zig_slot bounds the compilers
+        list(pool.map(lambda name: build_native(REPO / "fmus" / name, out, fmi_version=3), NATIVE))
 
 
 @pytest.fixture(scope="module")
 def fmi3_fmu_dir(tmp_path_factory) -> Path:
-    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``, built as
-    ``tcpa-fmi build --fmi 3`` builds them."""
-    return fmi3_dir(shared_folder(tmp_path_factory, "native_fmi3", _build_fmi3))
+    """Folder holding the native FMI 3.0 ``<Name>.fmu`` of every FMU source with a ``model.c``."""
+    return shared_folder(tmp_path_factory, "native_fmi3", _build_fmi3)
 
 
 def _reference(name):
@@ -380,9 +379,8 @@ def test_fmi3_sources_rebuild_the_binary_from_the_build_description(fmi3_fmu_dir
     libraries = [f"-l{lib.get('name')}" for lib in config.iter("Library")]
     binary = unzipped / "binaries" / "x86_64-linux" / f"{name}.so"
     binary.unlink()
-    command = [*zig_executable(), "cc", "-target", "x86_64-linux-gnu", "-std=c99", "-O2", "-shared", "-fPIC",
-               *options, "-I", str(sources), "-o", str(binary), *files, *libraries]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = run_zig(["cc", "-target", "x86_64-linux-gnu", "-std=c99", "-O2", "-shared", "-fPIC", *options,
+                      "-I", str(sources), "-o", str(binary), *files, *libraries])
     assert result.returncode == 0, result.stderr
     ref, _ = _reference(name)
     rebuilt = _simulate(unzipped, name)

@@ -335,7 +335,6 @@ def unstable_models(n, seed):
 def test_unstable_imc_model_is_refused_by_routh_hurwitz_where_numpy_finds_a_pole_with_re_ge_0(native_fmu_dir):
     """Refused exactly where a pole is in the closed right half plane (numpy.roots, away from the
     boundary), with one message per violated inequality."""
-    base = starts("ImcController")
     mismatches = []
     models = unstable_models(100, seed=4) + [(6.0, 11.0, 6.0), (1.0, 3.0, 3.0), (0.5, 2.0, 1.5)]  # stable ones too
     for a0, a1, a2 in models:

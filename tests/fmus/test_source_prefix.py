@@ -30,7 +30,7 @@ from orchestration.master import Master
 from orchestration.scenario import find_case, load_scenario
 from orchestration.validation import REFERENCE_RESULTS, decimate
 from tcpa_fmi.fmu.build import fmu_sources
-from tcpa_fmi.fmu.native_build import fmi2_headers_dir, source_files, zig_executable
+from tcpa_fmi.fmu.native_build import fmi2_headers_dir, run_zig, source_files
 from tests.conftest import REPO
 from tests.fmus.test_reproducible_build import fmi3_build  # noqa: F401  (the FMI 3.0 build fixture)
 
@@ -50,7 +50,7 @@ pytestmark = pytest.mark.skipif(not (sys.platform.startswith("linux") and platfo
 
 
 def _zig_cc(*args: str) -> None:
-    result = subprocess.run([*zig_executable(), "cc", *args], capture_output=True, text=True)
+    result = run_zig(["cc", *args])
     assert result.returncode == 0, result.stderr
 
 

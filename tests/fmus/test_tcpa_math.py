@@ -7,14 +7,13 @@ from __future__ import annotations
 import ctypes
 import math
 import random
-import subprocess
 
 import numpy as np
 import pytest
 import scipy.linalg
 import scipy.signal
 
-from tcpa_fmi.fmu.native_build import CFLAGS, RUNTIME_DIR, zig_executable
+from tcpa_fmi.fmu.native_build import CFLAGS, RUNTIME_DIR, run_zig
 from tcpa_fmi.models.lti import zoh_discretize
 from tcpa_fmi.models.noise import NoiseGenerator
 
@@ -45,8 +44,8 @@ def tcpa_math(tmp_path_factory):
     """tcpa_math.c as a shared library for this platform, loaded with ctypes."""
     out = tmp_path_factory.mktemp("tcpa_math") / "tcpa_math.so"
     flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
-    done = subprocess.run([*zig_executable(), "cc", "-target", "x86_64-linux-gnu", *flags, "-o", str(out),
-                           str(RUNTIME_DIR / "tcpa_math.c"), "-lm"], capture_output=True, text=True)
+    done = run_zig(["cc", "-target", "x86_64-linux-gnu", *flags, "-o", str(out), str(RUNTIME_DIR / "tcpa_math.c"),
+                    "-lm"])
     assert done.returncode == 0, done.stderr
     lib = ctypes.CDLL(str(out))
     lib.tcpa_format_number.restype = ctypes.c_char_p

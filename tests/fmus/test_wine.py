@@ -29,7 +29,7 @@ from fmpy import read_model_description
 from fmpy.util import read_csv
 
 from tcpa_fmi.fmu.build import fmu_sources
-from tcpa_fmi.fmu.native_build import CFLAGS, fmi2_headers_dir, zig_executable
+from tcpa_fmi.fmu.native_build import CFLAGS, fmi2_headers_dir, run_zig
 from tests.conftest import REPO
 from tests.fmus.test_reproducible_build import fmi3_build  # noqa: F401  (the FMI 3.0 build fixture)
 
@@ -83,9 +83,8 @@ mingw-w64 C runtime it built for the DLLs (minutes of compiling), other flags ma
 
 
 def _compile(target: str, out: Path, *libraries: str) -> Path:
-    command = [*zig_executable(), "cc", "-target", target, *EXECUTABLE_FLAGS, "-Wextra", "-Werror",
-               "-I", str(fmi2_headers_dir()), "-o", str(out), str(IMPORTER_SOURCE), *libraries]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = run_zig(["cc", "-target", target, *EXECUTABLE_FLAGS, "-Wextra", "-Werror", "-I", str(fmi2_headers_dir()),
+                      "-o", str(out), str(IMPORTER_SOURCE), *libraries])
     assert result.returncode == 0, result.stderr
     return out
 
