@@ -131,7 +131,7 @@ def zig_dir() -> Path:
 
 def zig_executable() -> list[str]:
     """Command that runs zig: the ``ziglang`` package's binary (what ``python -m ziglang`` runs)."""
-    return [str(zig_dir() / "zig")]
+    return [str(zig_dir() / ("zig.exe" if os.name == "nt" else "zig"))]
 
 
 def run_zig(args: list[str]) -> subprocess.CompletedProcess:
