@@ -21,13 +21,6 @@
 #else
 #define COLD
 #endif
-/* HOT: a runtime function of every step that clang inlines into the faces' calls of the same translation unit
- * (the binaries' single one; an importer's separate files call it) */
-#if defined(__clang__)
-#define HOT __attribute__((always_inline))
-#else
-#define HOT
-#endif
 
 static const char *MODE_NAMES[] = {"Instantiated", "InitializationMode", "StepMode", "EventMode",
                                    "ContinuousTimeMode", "Terminated", "Error"};
@@ -106,8 +99,6 @@ static COLD TcpaStatus missing(Instance *inst, const char *what) {
 
 /* ---- variables ---------------------------------------------------------------------- */
 
-#define field tcpa_field
-
 static int valid_vr(Instance *inst, const char *function, uint32_t vr, TcpaType type) {
     if (vr < (uint32_t)TCPA_N_VARIABLES && TCPA_VARIABLES[vr].type == type) return 1;
     tcpa_log_error(inst, "%s: %s: no variable of this type has value reference %u", inst->name, function,
@@ -118,7 +109,7 @@ static int valid_vr(Instance *inst, const char *function, uint32_t vr, TcpaType 
 /* The continuous states (and derivatives) into their variables x.. (der(x..)), VR_FIRST_STATE on. */
 static void publish(Instance *inst, const double *values, int first) {
     int i;
-    for (i = 0; i < N_STATES; i++) *(double *)field(inst, (uint32_t)(first + i)) = values[i];
+    for (i = 0; i < N_STATES; i++) *(double *)tcpa_field(inst, (uint32_t)(first + i)) = values[i];
 }
 
 static void publish_states(Instance *inst) {
@@ -132,7 +123,7 @@ static void publish_states(Instance *inst) {
 static COLD TcpaStatus not_finite_output(Instance *inst) {
     int vr;
     for (vr = 0; vr < TCPA_N_VARIABLES; vr++) {
-        const double *value = (const double *)field(inst, (uint32_t)vr);
+        const double *value = (const double *)tcpa_field(inst, (uint32_t)vr);
         if (TCPA_VARIABLES[vr].type != TCPA_REAL || TCPA_VARIABLES[vr].causality != TCPA_OUTPUT || isfinite(*value))
             continue;
         tcpa_log_error(inst, "%s: output %s = %s is not finite at t = %s", inst->name, TCPA_VARIABLES[vr].name,
@@ -142,7 +133,7 @@ static COLD TcpaStatus not_finite_output(Instance *inst) {
     return TCPA_OK;
 }
 
-HOT TcpaStatus tcpa_recompute_outputs(Instance *inst) {
+TCPA_HOT TcpaStatus tcpa_recompute_outputs(Instance *inst) {
     const char *const var = (const char *)&inst->core.var;
     double check = 0.0;
     size_t i;
@@ -227,7 +218,7 @@ static int finite_input(Instance *inst, uint32_t vr) {
     const TcpaVariable *v = &TCPA_VARIABLES[vr];
     double value;
     if (v->type != TCPA_REAL || v->causality != TCPA_INPUT) return 1;
-    value = *(double *)field(inst, vr);
+    value = *(double *)tcpa_field(inst, vr);
     if (isfinite(value)) return 1;
     tcpa_log_error(inst, "%s: input %s = %s is not finite", inst->name, v->name, TCPA_NUMBER(value));
     return 0;
@@ -244,7 +235,7 @@ static TcpaStatus apply_parameters(Instance *inst, const Variables *before) {
 }
 
 TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                           const void *values, TcpaStore store) {
+                    const void *values, TcpaStore store) {
     Variables before;
     int parameters = 0;
     size_t i;
@@ -253,7 +244,7 @@ TcpaStatus tcpa_set(Instance *inst, const char *function, const uint32_t vr[], s
     before = inst->core.var;
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type) || !accept(inst, vr[i])) goto refuse;
-        store(field(inst, vr[i]), values, i);
+        store(tcpa_field(inst, vr[i]), values, i);
         if (!finite_input(inst, vr[i])) goto refuse;
         if (TCPA_VARIABLES[vr[i]].causality == TCPA_PARAMETER) parameters = 1;
     }
@@ -266,7 +257,7 @@ refuse:
 }
 
 TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], size_t nvr, TcpaType type,
-                           void *values, TcpaLoad load) {
+                    void *values, TcpaLoad load) {
     TcpaStatus status = TCPA_OK;
     size_t i;
     if (nvr > 0 && (!vr || !values)) return missing(inst, "the value reference or value array");
@@ -276,13 +267,13 @@ TcpaStatus tcpa_get(Instance *inst, const char *function, const uint32_t vr[], s
         double *out = (double *)values;
         for (i = 0; i < nvr; i++) {
             if (!valid_vr(inst, function, vr[i], type)) return TCPA_ERROR;
-            out[i] = *(const double *)field(inst, vr[i]);
+            out[i] = *(const double *)tcpa_field(inst, vr[i]);
         }
         return status;
     }
     for (i = 0; i < nvr; i++) {
         if (!valid_vr(inst, function, vr[i], type)) return TCPA_ERROR;
-        load(values, i, field(inst, vr[i]));
+        load(values, i, tcpa_field(inst, vr[i]));
     }
     return status;
 }
@@ -373,7 +364,7 @@ static COLD TcpaStatus refuse_samples(Instance *inst, double h, double ts) {
     return TCPA_ERROR;
 }
 
-HOT TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
+TCPA_HOT TcpaStatus tcpa_do_step(Instance *inst, const char *function, double t, double h) {
     const double ts = model_sample_period(inst);
     TcpaStatus status;
     /* h > 0 and finite: two comparisons, NaN fails both */

@@ -88,18 +88,23 @@ def build_all(dest: Path, names: list[str] | None = None, preset: str | None = N
     jobs = [(source, flavor, version) for source in sources if not names or source.name in names
             for flavor, version in pairs]
     console = console or Console(stderr=True)
+
+    def build(job: tuple[Path, str, int]) -> Path:
+        source, flavor, version = job
+        builder, folder = builders[flavor, version]
+        return builder(source, folder, preset)
+
     built = {}
     with console.status("building FMUs") as status, \
             ThreadPoolExecutor(max_workers=NATIVE_BUILDS_AT_ONCE) as pool:
         # the native builds run in the pool (each waits on its zig processes); the pythonfmu builds, which
         # import their slave scripts and so are not thread-safe, run here in the meantime
-        native = {job: pool.submit(builders[job[1:]][0], job[0], builders[job[1:]][1], preset)
-                  for job in jobs if job[1] == "native"}
+        native = {job: pool.submit(build, job) for job in jobs if job[1] == "native"}
         try:
             for job in jobs:
                 if job not in native:
                     status.update(f"building {job[0].name} ({job[1]}, FMI {job[2]}.0)")
-                    built[job] = builders[job[1:]][0](job[0], builders[job[1:]][1], preset)
+                    built[job] = build(job)
                     console.print(f"built {built[job]}")
             status.update("building the native FMUs")
             for job, future in native.items():

@@ -42,7 +42,7 @@ from distributed import WorkerPlugin
 
 from orchestration.errors import SimulationError
 from orchestration.master import Master
-from orchestration.plan import LoopPlan, PlanComponent
+from orchestration.plan import LoopPlan
 from orchestration.scenario import Case, Scenario
 from orchestration.sweeps.sampling import Sample, SweepOptionError
 from tcpa_fmi.metrics import Scratch, window_metrics
@@ -141,8 +141,7 @@ class SampleRunner:
     def __init__(self, scenario: Scenario, folder: Path):
         self.scenario = scenario
         self.master = Master(sweep_scenario(scenario), folder)
-        signals = list(dict.fromkeys(sig for m in scenario.metrics for sig in (m.output, m.reference)))
-        self._signals = signals
+        self._signals = list(dict.fromkeys(sig for m in scenario.metrics for sig in (m.output, m.reference)))
         self._scaled = {key for event in scenario.events for key in event.scales}
         self._templates: dict[str, _Template] = {}
         self._rows: np.ndarray | None = None
@@ -151,7 +150,9 @@ class SampleRunner:
         groups: dict[tuple[str, str, tuple[float, float]], list[tuple[int, str]]] = {}
         for i, spec in enumerate(scenario.metrics):
             groups.setdefault((spec.output, spec.reference, tuple(spec.window)), []).append((i, spec.kind))
-        self._groups = list(groups.items())
+        self._groups = [(key, [i for i, _ in members], [kind for _, kind in members])
+                        for key, members in groups.items()]
+        self._windows: list[slice] | None = None  # each group's window in the run's time, found on the first run
         self._names = [spec.name for spec in scenario.metrics]
 
     @property
@@ -207,17 +208,17 @@ class SampleRunner:
         if self._rows is None or self._rows.shape != (n_steps + 1, len(self._signals)):
             self._rows = np.empty((n_steps + 1, len(self._signals)), dtype=np.float64)
         time, rows = self.master.run_plan(self.plan(case, values), rows=self._rows)
-        columns = {name: rows[:, j] for j, name in enumerate(self._signals)}
-        half = s.step_size / 2
-        out = np.empty(len(self._names))
-        for (output, reference, (start, stop)), kinds in self._groups:
+        if self._windows is None:  # every run has the same time grid
+            half = s.step_size / 2
             # the window as a slice of the sorted time: the samples of results.case_metrics' mask
-            window = slice(int(np.searchsorted(time, start - half, "left")),
-                           int(np.searchsorted(time, stop + half, "right")))
-            values_ = window_metrics([kind for _, kind in kinds], time[window], columns[output][window],
-                                     columns[reference][window], self._scratch)
-            for (i, _), value in zip(kinds, values_):
-                out[i] = value
+            self._windows = [slice(int(np.searchsorted(time, start - half, "left")),
+                                   int(np.searchsorted(time, stop + half, "right")))
+                             for (_, _, (start, stop)), _, _ in self._groups]
+        columns = {name: rows[:, j] for j, name in enumerate(self._signals)}
+        out = np.empty(len(self._names))
+        for ((output, reference, _), places, kinds), window in zip(self._groups, self._windows):
+            out[places] = window_metrics(kinds, time[window], columns[output][window], columns[reference][window],
+                                         self._scratch)
         return out
 
     def recover(self) -> None:
