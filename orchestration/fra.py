@@ -3,13 +3,13 @@
 Each (condition, frequency) pair is one co-simulation of the scenario's FMUs
 with the Reference set to v = A sin(2 pi f t) + V_off, long enough for the
 settling and measured periods of :func:`tcpa_fmi.identification.fra.periods_for`.
-The pairs run in worker processes (``spawn``: each worker imports SciPy and
-loads its own FMU instances, once) over all cores, longest first, each with
-the master's native loop unless ``loop="python"`` (the library is built in
-the parent first, so the workers only load it). ``tcpa-fmi reproduce`` runs
-the pairs in its one pool of every scenario instead
-(:mod:`orchestration.scenario_pool`, :func:`run_point_in_worker`,
-:func:`finish_fra_scenario`).
+The pairs run in worker processes (``spawn``: each worker imports SciPy,
+loads its own FMU instances once, and its BLAS gets its share of the cores)
+over all cores, longest first, each with the master's native loop unless
+``loop="python"`` (the library is built in the parent first, so the workers
+only load it). ``tcpa-fmi reproduce`` runs the pairs in its one pool of
+every scenario instead (:mod:`orchestration.scenario_pool`,
+:func:`run_point_in_worker`, :func:`finish_fra_scenario`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 from orchestration.claims import ClaimResult
 from orchestration.results import atomic_path, write_json
 from orchestration.scenario import Case, Claim, Scenario, load_scenario
+from orchestration.worker_threads import share_cores
 from tcpa_fmi.identification.fra import analyse, periods_for
 
 
@@ -48,6 +49,12 @@ class FraPoint:
 
 
 _WORKER: dict = {}
+
+
+def _pool_worker_init(workers: int, scenario_path: str, fmu_dir: str, loop: str) -> None:
+    """A worker of :func:`run_fra`'s pool of ``workers``: its share of the cores, then the FMUs."""
+    share_cores(workers)
+    _worker_init(scenario_path, fmu_dir, loop)
 
 
 def _worker_init(scenario_path: str, fmu_dir: str, loop: str) -> None:
@@ -79,9 +86,8 @@ def _run_point(amplitude: float, offset: float, f: float) -> FraPoint:
     settle, measure, duration = _duration(scenario, f)
     settings = {f"{spec.input}.amplitude": amplitude, f"{spec.input}.offset": offset,
                 f"{spec.input}.frequency": f}
-    result = master.run_case(Case(f"A{amplitude:g}_Voff{offset:g}_f{f:.4g}", {}, settings), duration)
-    point = analyse(result["time"], result[f"{spec.input}.r"], result[spec.output], f, amplitude, offset,
-                    settle, measure)
+    time, signals = master.run_arrays(Case(f"A{amplitude:g}_Voff{offset:g}_f{f:.4g}", {}, settings), duration)
+    point = analyse(time, signals[f"{spec.input}.r"], signals[spec.output], f, amplitude, offset, settle, measure)
     return FraPoint(amplitude, offset, f, point.gain_db, point.phase_deg, point.coherence)
 
 
@@ -122,8 +128,8 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
     workers = workers or os.cpu_count() or 1
     context = multiprocessing.get_context("spawn")
     points = []
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init,
-                             initargs=(str(scenario.path), str(fmu_dir), loop)) as pool:
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_pool_worker_init,
+                             initargs=(workers, str(scenario.path), str(fmu_dir), loop)) as pool:
         futures = [pool.submit(_run_point, *task) for task in tasks]
         for future in as_completed(futures):
             point = future.result()

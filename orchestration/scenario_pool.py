@@ -3,21 +3,23 @@
 ``tcpa-fmi reproduce`` ran the FRA first (its sine runs over every core),
 then the other scenarios in a second pool: the FRA's last long runs left
 cores idle, and each pool started and imported its workers anew. Here one
-pool of ``jobs`` workers takes every task, ordered by expected length
-(longest processing time first keeps the cores busy to the end):
+pool of ``jobs`` workers takes every task, in three groups, each longest
+first (longest processing time first keeps the cores busy to the end):
 
 1. scenarios with an identification (the longest single tasks),
-2. the other scenarios, most co-simulation steps first,
-3. the FRA runs, longest first: many short tasks that fill the cores
-   while the last scenarios finish.
+2. the FRA runs: an FRA's CSV, metrics and plots are written in this
+   process as soon as its last run is in, while the workers go on with the
+   other scenarios (run last, the FRA left this process drawing its plots
+   with every worker idle: 0.9 s of a 10 s ``reproduce``),
+3. the other scenarios, most co-simulation steps first.
 
 A worker loads an FRA's FMUs on its first run of it and keeps them for the
-next (:func:`orchestration.fra.run_point_in_worker`); an FRA's CSV, metrics
-and plots are written in this process as soon as its last run is in,
-while the workers go on. Where the platform can ``fork``, the workers are
-forked from this process (its imports and loaded fonts come along: no
-worker imports SciPy or matplotlib again); they are started before any
-thread (the progress bar's) is, as forking is only safe then.
+next (:func:`orchestration.fra.run_point_in_worker`). Where the platform
+can ``fork``, the workers are forked from this process (its imports and
+loaded fonts come along: no worker imports SciPy or matplotlib again); they
+are started before any thread (the progress bar's) is, as forking is only
+safe then. Each worker's BLAS gets its share of the cores
+(:func:`~orchestration.worker_threads.share_cores`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from typing import Callable
 from orchestration.fra import FraPoint, finish_fra_scenario, fra_task_steps, fra_tasks, run_point_in_worker
 from orchestration.runner import ScenarioRun
 from orchestration.scenario import Scenario
+from orchestration.worker_threads import share_cores
 
 
 def _start_method() -> str:
@@ -73,10 +76,10 @@ def run_pooled(scenarios: list[Scenario], fmu_dir: Path, out: Path, loop: str, j
     for scenario in scenarios:
         if scenario.fra is not None:
             for amplitude, offset, f in fra_tasks(scenario):
-                tasks.append((fra_task_steps(scenario, f), 2, (run_point_in_worker, str(scenario.path), str(fmu_dir),
+                tasks.append((fra_task_steps(scenario, f), 1, (run_point_in_worker, str(scenario.path), str(fmu_dir),
                                                                loop, amplitude, offset, f), scenario))
         else:
-            rank = 0 if scenario.identify is not None else 1
+            rank = 0 if scenario.identify is not None else 2
             tasks.append((_scenario_steps(scenario), rank, (run_scenario, scenario, fmu_dir, out, None, None, loop),
                           scenario))
     tasks.sort(key=lambda task: (task[1], -task[0]))
@@ -85,7 +88,7 @@ def run_pooled(scenarios: list[Scenario], fmu_dir: Path, out: Path, loop: str, j
     fra_time = dict.fromkeys(fra_left, 0.0)
     runs: dict[str, ScenarioRun] = {}
     context = multiprocessing.get_context(_start_method())
-    pool = ProcessPoolExecutor(max(1, jobs), mp_context=context)
+    pool = ProcessPoolExecutor(max(1, jobs), mp_context=context, initializer=share_cores, initargs=(max(1, jobs),))
     try:
         pending: dict[Future, Scenario] = {pool.submit(*args): scenario for _, _, args, scenario in tasks}
         if before_wait is not None:

@@ -17,6 +17,7 @@ from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
 from orchestration.master import LOOPS
 from orchestration.errors import ScenarioError
 from orchestration.scenario import Scenario, load_scenario
+from orchestration.worker_threads import share_cores
 
 if TYPE_CHECKING:  # the runner imports matplotlib and SciPy: only a command that runs imports it
     from orchestration.runner import ScenarioRun
@@ -117,7 +118,9 @@ def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overr
         if jobs > 1 and len(plain) > 1:
             progress.update(task, description=f"{len(plain)} scenarios in {min(jobs, len(plain))} processes")
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(min(jobs, len(plain)), mp_context=context) as pool:
+            workers = min(jobs, len(plain))
+            with ProcessPoolExecutor(workers, mp_context=context, initializer=share_cores,
+                                     initargs=(workers,)) as pool:
                 futures = {pool.submit(run_with_identification, s, fmu_dir, out, overrides, presets, loop): s
                            for s in plain}
                 for future in as_completed(futures):

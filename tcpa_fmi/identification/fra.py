@@ -119,8 +119,13 @@ def excitation(f: float, amplitude: float, offset: float, settle_periods: int, m
     return t, amplitude * np.sin(2.0 * math.pi * f * t) + offset
 
 
-def _coefficient(t: np.ndarray, x: np.ndarray, f: float) -> complex:
-    return complex(2j / len(x) * np.sum((x - x.mean()) * np.exp(-2j * math.pi * f * t)))
+def _coefficient(x: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> complex:
+    """(2j / N) sum_k (x_k - mean x) exp(-j w t_k), given cos(w t_k) and sin(w t_k).
+
+    Summed by NumPy (pairwise), not by a BLAS dot product, whose sum depends on its number of threads.
+    """
+    centred = x - x.mean()
+    return 2j / len(x) * complex(np.sum(centred * cos), -np.sum(centred * sin))
 
 
 def analyse(t, v, y, f: float, amplitude: float, offset: float, settle_periods: int,
@@ -169,12 +174,16 @@ def analyse(t, v, y, f: float, amplitude: float, offset: float, settle_periods: 
             f"record of {t[-1] - t[0]:.3f} s is too short for {settle_periods} + {measure_periods} periods "
             f"at {float(f):g} Hz"
         )
-    edges = [start + int(round(m * length / measure_periods)) for m in range(measure_periods + 1)]
-    v_m = np.array([_coefficient(t[a:b], v[a:b], f) for a, b in zip(edges[:-1], edges[1:])])
-    y_m = np.array([_coefficient(t[a:b], y[a:b], f) for a, b in zip(edges[:-1], edges[1:])])
     window = slice(start, start + length)
-    v1 = _coefficient(t[window], v[window], f)
-    y1 = _coefficient(t[window], y[window], f)
+    v, y = v[window], y[window]
+    phase = (2.0 * math.pi * f) * t[window]
+    cos, sin = np.cos(phase), np.sin(phase)  # once: the periods' and the window's correlations share them
+    edges = [int(round(m * length / measure_periods)) for m in range(measure_periods + 1)]
+    periods = [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
+    v_m = np.array([_coefficient(v[p], cos[p], sin[p]) for p in periods])
+    y_m = np.array([_coefficient(y[p], cos[p], sin[p]) for p in periods])
+    v1 = _coefficient(v, cos, sin)
+    y1 = _coefficient(y, cos, sin)
     if abs(abs(v1) - amplitude) > 0.02 * amplitude:
         raise ValueError(f"v has a first harmonic of {abs(v1):.4g} V at {float(f):g} Hz, "
                          f"not the stated amplitude {float(amplitude):g} V")

@@ -1,0 +1,47 @@
+"""A pool's worker processes share the cores out: each one's BLAS runs on its share, not on every core."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from orchestration.cli.run import run_with_identification
+from orchestration.scenario import load_scenario
+from orchestration.scenario_pool import run_pooled
+from orchestration.worker_threads import share_cores, threads_per_worker
+from tests.orchestration.test_cli import SMALL
+
+
+def _blas_threads() -> list[int]:
+    from threadpoolctl import threadpool_info
+
+    return sorted({info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas"})
+
+
+def _run_recording_blas_threads(scenario, fmu_dir, out, *args):
+    (Path(out) / f"{scenario.id}.blas").write_text(" ".join(map(str, _blas_threads())))
+    return run_with_identification(scenario, fmu_dir, out, *args)
+
+
+def test_threads_per_worker_divides_the_cores_and_gives_each_worker_at_least_one():
+    assert threads_per_worker(2, cores=8) == 4
+    assert threads_per_worker(3, cores=8) == 2
+    assert threads_per_worker(4, cores=2) == 1
+    assert threads_per_worker(0, cores=2) == 2
+
+
+def test_a_spawned_worker_limits_numpy_and_scipy_blas_before_importing_them():
+    cores = os.cpu_count() or 1
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=share_cores,
+                             initargs=(cores,)) as pool:
+        assert pool.submit(_blas_threads).result() == [1]
+
+
+def test_reproduces_pool_workers_run_blas_on_their_share_of_the_cores(native_fmu_dir, tmp_path):
+    (tmp_path / "small.toml").write_text(SMALL)
+    scenario = load_scenario(tmp_path / "small.toml")
+    jobs = os.cpu_count() or 1
+    run_pooled([scenario], native_fmu_dir, tmp_path, "native", jobs, _run_recording_blas_threads)
+    assert (tmp_path / f"{scenario.id}.blas").read_text() == str(threads_per_worker(jobs))
