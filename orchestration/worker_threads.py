@@ -3,15 +3,19 @@
 NumPy and SciPy each load an OpenBLAS that starts one thread per core for a
 large enough product. In a pool of as many worker processes as cores, every
 worker's BLAS then competes with the others' for the same cores: on 2 cores,
-``tcpa-fmi reproduce``'s FRA runs (two dot products per period of each
-sine) took twice their time alone. Each worker of a pool calls
-:func:`share_cores` first, as joblib's loky does with its workers: the cores
-divided by the workers, at least one, through :mod:`threadpoolctl`.
+``tcpa-fmi reproduce``'s identification and FRA took up to twice their time
+alone. Each worker of a pool calls :func:`share_cores` first, as joblib's
+loky does for its workers: the cores divided by the workers, at least one.
+A user's own ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` or
+``MKL_NUM_THREADS`` wins.
 """
 
 from __future__ import annotations
 
 import os
+
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""What OpenBLAS, OpenMP and MKL read for their number of threads when they are loaded."""
 
 
 def threads_per_worker(workers: int, cores: int | None = None) -> int:
@@ -21,13 +25,17 @@ def threads_per_worker(workers: int, cores: int | None = None) -> int:
 
 
 def share_cores(workers: int) -> None:
-    """In a worker process of a pool of ``workers``: limit BLAS and OpenMP to :func:`threads_per_worker` threads.
+    """In a worker process of a pool of ``workers``: BLAS and OpenMP on :func:`threads_per_worker` threads.
 
-    NumPy's and SciPy's BLAS are loaded first (a spawned worker has not imported them yet, and
-    threadpoolctl limits the libraries loaded); the limit holds for the process's lifetime.
+    The libraries this process loads later read it from :data:`THREAD_VARIABLES`; those loaded
+    already (a forked worker's NumPy) are limited through threadpoolctl. Nothing changes if the
+    user set any of the variables.
     """
-    import numpy  # noqa: F401  (loads NumPy's OpenBLAS)
-    import scipy.linalg  # noqa: F401  (and SciPy's)
+    if any(name in os.environ for name in THREAD_VARIABLES):
+        return
+    threads = str(threads_per_worker(workers))
+    for name in THREAD_VARIABLES:
+        os.environ[name] = threads
     from threadpoolctl import threadpool_limits
 
-    threadpool_limits(threads_per_worker(workers))
+    threadpool_limits(int(threads))

@@ -20,6 +20,7 @@ typedef struct {
     double y;           /* true displacement [%] */
     double w;           /* displacement rate [%/s] */
     double noise;       /* sensor noise of this sample [%] */
+    double rate;        /* max(mechanical_rate, thermal_rate_bound) of the parameters configured [1/s] */
     int contact;        /* ME: the coil is solid (y = y_max, y' = 0) */
 } ModelData;
 
@@ -42,6 +43,12 @@ static double thermal_rate_bound(const Variables *v) {
     if (!(r_min < 1.0)) r_min = 1.0;  /* min(1.0, r_min) */
     joule = U_RANGE * fabs(v->alpha_R) / ((v->R0 * r_min) * r_min);
     return (convection + joule) / v->Cv;
+}
+
+/* max(mechanical_rate, thermal_rate_bound) [1/s]: what substeps needs of the parameters */
+static double fastest_rate(const Variables *v) {
+    double mech = mechanical_rate(v), thermal = thermal_rate_bound(v);
+    return thermal > mech ? thermal : mech;  /* max(mech, thermal) */
 }
 
 /* LabPlantParams._rate_problems: rates needing more than MAX_SUBSTEPS RK4 sub-steps per 1 ms step */
@@ -106,14 +113,13 @@ int model_configure(Instance *inst) {
         problems++;
     }
     if (!problems) problems = rate_problems(inst);
+    if (!problems && !sample) DATA(inst)->rate = fastest_rate(v);  /* the parameters change only through here */
     return sample + problems;
 }
 
 /* lab_plant.substeps: RK4 sub-steps per step dt [s] keeping h |lambda| <= 0.25 for the mechanical and
- * thermal rates. */
-static long long substeps(const Variables *v, double dt) {
-    double mech = mechanical_rate(v), thermal = thermal_rate_bound(v);
-    double rate = thermal > mech ? thermal : mech;  /* max(mech, thermal) */
+ * thermal rates, the larger given as rate [1/s] (fastest_rate). */
+static long long substeps(double rate, double dt) {
     double n = ceil(dt * rate / RK4_RATE_STEP);
     return n > 1.0 ? (long long)n : 1;
 }
@@ -179,7 +185,7 @@ int model_advance(Instance *inst, double t, double dt) {
     ModelData *s = DATA(inst);
     const Variables *v = VARS(inst);
     const Rates r = rates(v);
-    const long long n = substeps(v, dt);
+    const long long n = substeps(s->rate, dt);
     const double h = dt / (double)n, half = 0.5 * h, y_max = v->y_max;
     double T = s->dT, y = s->y, w = s->w;
     long long i;

@@ -10,14 +10,21 @@ from pathlib import Path
 from orchestration.cli.run import run_with_identification
 from orchestration.scenario import load_scenario
 from orchestration.scenario_pool import run_pooled
-from orchestration.worker_threads import share_cores, threads_per_worker
+from orchestration.worker_threads import THREAD_VARIABLES, share_cores, threads_per_worker
 from tests.orchestration.test_cli import SMALL
 
 
 def _blas_threads() -> list[int]:
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_info
 
     return sorted({info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas"})
+
+
+def _no_thread_variables(monkeypatch):
+    for name in THREAD_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
 
 
 def _run_recording_blas_threads(scenario, fmu_dir, out, *args):
@@ -32,14 +39,24 @@ def test_threads_per_worker_divides_the_cores_and_gives_each_worker_at_least_one
     assert threads_per_worker(0, cores=2) == 2
 
 
-def test_a_spawned_worker_limits_numpy_and_scipy_blas_before_importing_them():
+def test_a_spawned_worker_limits_numpys_and_scipys_blas_imported_after_it(monkeypatch):
+    _no_thread_variables(monkeypatch)
     cores = os.cpu_count() or 1
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=share_cores,
                              initargs=(cores,)) as pool:
         assert pool.submit(_blas_threads).result() == [1]
 
 
-def test_reproduces_pool_workers_run_blas_on_their_share_of_the_cores(native_fmu_dir, tmp_path):
+def test_a_users_thread_variable_wins(monkeypatch):
+    _no_thread_variables(monkeypatch)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=share_cores,
+                             initargs=(64,)) as pool:
+        assert pool.submit(_blas_threads).result() == [2]
+
+
+def test_reproduces_pool_workers_run_blas_on_their_share_of_the_cores(native_fmu_dir, tmp_path, monkeypatch):
+    _no_thread_variables(monkeypatch)
     (tmp_path / "small.toml").write_text(SMALL)
     scenario = load_scenario(tmp_path / "small.toml")
     jobs = os.cpu_count() or 1
