@@ -12,15 +12,19 @@ A record is a CSV file with a header row and one row per sample:
 quotes the header names, e.g. ``"time","plant.v","plant.y"``) are read with an
 explicit column mapping, ``columns={"v": "plant.v", "y": "plant.y"}``.
 
-The file is parsed with the :mod:`csv` module (it handles quoted names), and
-every problem raises :class:`IdentificationDataError` naming the file and the
-line or column at fault.  Line numbers are those of the file, header = line 1.
+The header is parsed with the :mod:`csv` module (it handles quoted names) and
+the numbers by :func:`numpy.loadtxt`; a file it cannot read as plain numbers,
+or whose record fails a check, is read again row by row with the :mod:`csv`
+module, and every problem raises :class:`IdentificationDataError` naming the
+file and the line or column at fault.  Line numbers are those of the file,
+header = line 1.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -146,18 +150,55 @@ def read_pulse_response(path: str | Path, columns: Mapping[str, str] | None = No
         mapping.update(columns)
     try:
         with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
+            header = next(csv.reader(handle), None)
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise IdentificationDataError(f"{label}: cannot read: {exc}") from exc
-    if not rows:
+    if header is None:
         raise IdentificationDataError(f"{label}: empty file (expected a header row {', '.join(mapping.values())})")
-    header = [name.strip() for name in rows[0]]
+    header = [name.strip() for name in header]
     missing = [f"'{name}' (for {role})" for role, name in mapping.items() if name not in header]
     if missing:
         raise IdentificationDataError(
             f"{label}: line 1 (header): missing column {', '.join(missing)}; found {header}"
         )
     index = {role: header.index(name) for role, name in mapping.items()}
+    numbers = _plain_numbers(path, len(header))
+    if numbers is not None:
+        named = {role: numbers[:, index[role]].copy() for role in ("time", "v", "y")}
+        try:
+            _check(named, label, lines=range(2, len(numbers) + 2), row_word="line", names=mapping)
+        except IdentificationDataError:
+            pass  # its line may be off by blank lines: the row-by-row reader names it
+        else:
+            return PulseResponse(named["time"], named["v"], named["y"], label)
+    return _read_row_by_row(path, label, header, index, mapping)
+
+
+def _plain_numbers(path: str | Path, width: int) -> np.ndarray | None:
+    """The rows after the header as a (rows, ``width``) float array, or None unless every field is a finite number.
+
+    :func:`numpy.loadtxt` parses a number as Python's ``float`` does (correctly rounded), in C.
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data": the rows are checked here
+            numbers = np.loadtxt(path, delimiter=",", skiprows=1, comments=None, ndmin=2, dtype=float,
+                                 encoding="utf-8")
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if numbers.shape[0] == 0 or numbers.shape[1] != width or not np.isfinite(numbers).all():
+        return None
+    return numbers
+
+
+def _read_row_by_row(path: str | Path, label: str, header: list[str], index: Mapping[str, int],
+                     mapping: Mapping[str, str]) -> PulseResponse:
+    """:func:`read_pulse_response` with the :mod:`csv` module, field by field: raises naming what is wrong."""
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise IdentificationDataError(f"{label}: cannot read: {exc}") from exc
     body = [(line, row) for line, row in enumerate(rows[1:], start=2) if row]  # blank lines skipped
     values = {role: np.empty(len(body)) for role in mapping}
     for k, (line, row) in enumerate(body):

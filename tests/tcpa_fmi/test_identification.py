@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from tcpa_fmi.identification.data import IdentificationDataError, from_arrays, read_pulse_response
+from tcpa_fmi.identification.data import (DEFAULT_COLUMNS, IdentificationDataError, _plain_numbers,
+                                          _read_row_by_row, from_arrays, read_pulse_response)
 from tcpa_fmi.identification.fit import fit_ratio, simulate
 from orchestration.cli import main
 from tcpa_fmi.identification.n4sid import (METHOD_N4SID, METHOD_N4SID_REFINED, NoZohEquivalentError, d2c_zoh,
@@ -200,6 +201,23 @@ def test_reads_fmpy_csv_with_column_mapping(tmp_path):
 def test_bad_files_name_file_and_row_or_column(tmp_path, header, rows, match):
     with pytest.raises(IdentificationDataError, match=match):
         read_pulse_response(write_csv(tmp_path / "bad.csv", header, rows))
+
+
+def test_a_file_of_plain_numbers_reads_as_the_row_by_row_reader_reads_it(tmp_path):
+    rows = [f"{k * DT!r},{2.0 * math.sin(k / 7.0)!r},{math.exp(-k / 13.0) / 3.0!r}, {k}" for k in range(200)]
+    path = write_csv(tmp_path / "plain.csv", '"time","v","y","k"', rows)
+    assert _plain_numbers(path, 4) is not None  # the NumPy path
+    data = read_pulse_response(path)
+    by_rows = _read_row_by_row(path, str(path), ["time", "v", "y", "k"], {"time": 0, "v": 1, "y": 2},
+                               DEFAULT_COLUMNS)
+    for name in ("time", "v", "y"):
+        assert np.array_equal(getattr(data, name), getattr(by_rows, name))
+
+
+def test_a_time_that_does_not_increase_after_blank_lines_is_named_by_its_line_in_the_file(tmp_path):
+    rows = good_rows()[:3] + ["", ""] + good_rows()[3:5] + ["0.003,1.0,0.1"] + good_rows()[6:]
+    with pytest.raises(IdentificationDataError, match=r"line 9, column 'time'.*does not increase"):
+        read_pulse_response(write_csv(tmp_path / "bad.csv", "time,v,y", rows))
 
 
 def test_missing_file_and_unknown_role(tmp_path):
