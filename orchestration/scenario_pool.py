@@ -16,7 +16,7 @@ first (longest processing time first keeps the cores busy to the end):
 A worker loads an FRA's FMUs on its first run of it and keeps them for the
 next (:func:`orchestration.fra.run_point_in_worker`). Where the platform
 can ``fork``, the workers are forked from this process (its imports and
-loaded fonts come along: no worker imports SciPy or matplotlib again); they
+loaded fonts come along: no worker imports matplotlib again); they
 are started before any thread (the progress bar's) is, as forking is only
 safe then. Each worker's BLAS gets its share of the cores
 (:func:`~orchestration.worker_threads.share_cores`).

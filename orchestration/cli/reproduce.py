@@ -17,7 +17,7 @@ from orchestration.cli.paths import fmu_folder
 from orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
 from orchestration.scenario import Scenario, available_scenarios, load_scenario
 
-if TYPE_CHECKING:  # the runner imports matplotlib and SciPy: only a command that runs imports it
+if TYPE_CHECKING:  # the runner imports matplotlib: only a command that runs imports it
     from orchestration.runner import ScenarioRun
 
 COLUMNS = {"simulate": ("simulate",), "identify": ("identify",), "CSV": ("write CSV",), "figures": ("figures",),
@@ -93,7 +93,7 @@ def execute(args: argparse.Namespace) -> int:
 def run_all(scenarios: list[Scenario], fmu_dir, out, loop: str, jobs: int) -> list[ScenarioRun]:
     """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~orchestration.scenario_pool.run_pooled`),
     or with ``jobs`` 1 one after the other here (an FRA over the cores by itself)."""
-    # imported here, before the pool forks its workers: they inherit SciPy and matplotlib loaded
+    # imported here, before the pool forks its workers: they inherit matplotlib loaded
     from orchestration.scenario_pool import run_pooled
 
     if jobs <= 1:
