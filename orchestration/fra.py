@@ -3,7 +3,7 @@
 Each (condition, frequency) pair is one co-simulation of the scenario's FMUs
 with the Reference set to v = A sin(2 pi f t) + V_off, long enough for the
 settling and measured periods of :func:`tcpa_fmi.identification.fra.periods_for`.
-The pairs run in worker processes (``spawn``: each worker imports SciPy,
+The pairs run in worker processes (``spawn``: each worker imports the package,
 loads its own FMU instances once, and its BLAS gets its share of the cores)
 over all cores, longest first, each with the master's native loop unless
 ``loop="python"`` (the library is built in the parent first, so the workers

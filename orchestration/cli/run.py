@@ -19,7 +19,7 @@ from orchestration.errors import ScenarioError
 from orchestration.scenario import Scenario, load_scenario
 from orchestration.worker_threads import share_cores
 
-if TYPE_CHECKING:  # the runner imports matplotlib and SciPy: only a command that runs imports it
+if TYPE_CHECKING:  # the runner imports matplotlib: only a command that runs imports it
     from orchestration.runner import ScenarioRun
 
 
