@@ -22,12 +22,12 @@
  *
  * Exit status 0 on success, 1 if an FMI call returns more than fmi2Warning, 2 for a bad plan.
  */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"
+#include "fmi2_logger.h"
 
 #ifndef LINKED_FMUS
 #error "compile with -DLINKED_FMUS='X(Name1) X(Name2) ...'"
@@ -107,17 +107,6 @@ typedef struct {
     size_t component;
     Setting setting;
 } Event;
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s] %s (status %d): ", category ? category : "", instance ? instance : "", (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
 
 static void check(fmi2Status status, const Component *c, const char *call) {
     if (status > fmi2Warning) {
