@@ -51,8 +51,8 @@ def test_a_users_thread_variable_wins(monkeypatch):
     _no_thread_variables(monkeypatch)
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=share_cores,
-                             initargs=(64,)) as pool:
-        assert pool.submit(_blas_threads).result() == [2]
+                             initargs=(64,)) as pool:  # share_cores alone would give 1 thread
+        assert pool.submit(_blas_threads).result() == [min(2, os.cpu_count() or 1)]  # OpenBLAS: at most the cores
 
 
 def test_reproduces_pool_workers_run_blas_on_their_share_of_the_cores(native_fmu_dir, tmp_path, monkeypatch):
