@@ -41,7 +41,7 @@ from tcpa_fmi.fmu import fmi2
 from tcpa_fmi.locations import loop_cache_dirs
 from tcpa_fmi.fmu.native_build import (CFLAGS, FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS,
                                        RUNTIME_SOURCES, CompilerError, Platform, fmi2_headers_dir, platform_flags,
-                                       run_zig)
+                                       zig_cc)
 from tcpa_fmi.fmu.variables import Variable
 
 logger = logging.getLogger(__name__)
@@ -138,8 +138,9 @@ def _compile(sources: Path, fmi_version: int, platform: Platform, folder: Path, 
     with tempfile.TemporaryDirectory(prefix=f".{name}.", dir=folder) as tmp:
         target = Path(tmp) / f"loop{platform.suffix}"
         sources = Path(sources).resolve()
-        result = run_zig(["cc", "-target", platform.target, *compiler_flags(identifier, platform), "-I", str(sources),
-                          "-o", str(target.resolve()), *[str(sources / f) for f in source_files(fmi_version)]])
+        result = zig_cc(platform.target, [*compiler_flags(identifier, platform), "-I", str(sources),
+                                          "-o", str(target.resolve()),
+                                          *[str(sources / f) for f in source_files(fmi_version)]])
         if result.returncode != 0:
             raise CompilerError(f"zig cc -target {platform.target} failed for the FMI {fmi_version}.0 loop FMU:\n"
                                 f"{result.stderr.strip()}")

@@ -145,6 +145,12 @@ def run_zig(args: list[str]) -> subprocess.CompletedProcess:
     return subprocess.run([*zig_executable(), *args], cwd=zig_dir(), capture_output=True, text=True)
 
 
+def zig_cc(target: str, args: list[str]) -> subprocess.CompletedProcess:
+    """``zig cc -target target *args`` through :func:`run_zig`, in one of the target's :func:`zig_slot` places."""
+    with zig_slot(target):
+        return run_zig(["cc", "-target", target, *args])
+
+
 def fmi2_headers_dir() -> Path:
     """FMPy's copy of the FMI headers (FMI 2.0 and 3.0)."""
     import fmpy
@@ -214,10 +220,8 @@ def compile_library(sources: Path, name: str, platform: Platform, out_dir: Path,
     target = out_dir / f"{name}{platform.suffix}"
     unity = out_dir / f"{name}_unity.c"
     unity.write_text(unity_source(source_files(name, fmi_version)), encoding="utf-8")
-    arguments = ["cc", "-target", platform.target, *CFLAGS, "-I", str(sources.resolve()),
-                 "-o", str(target.resolve()), str(unity.resolve()), *platform_flags(name, platform)]
-    with zig_slot(platform.target):
-        result = run_zig(arguments)
+    result = zig_cc(platform.target, [*CFLAGS, "-I", str(sources.resolve()), "-o", str(target.resolve()),
+                                      str(unity.resolve()), *platform_flags(name, platform)])
     if result.returncode != 0:
         raise CompilerError(f"zig cc -target {platform.target} failed for {name}:\n{result.stderr.strip()}")
     for leftover in out_dir.iterdir():
