@@ -5,11 +5,11 @@ core, measured in the same process one after the other:
 
 1. **inline pure Python**: the same equations called directly from tcpa_fmi
    (reference_value, pi_output / pi_update, DiscreteStateSpace.step) in one loop;
-2. **Python loop + pythonfmu FMUs**: orchestration.master.Master with
+2. **Python loop + pythonfmu FMUs**: tcpa_fmi.orchestration.master.Master with
    ``loop="python"`` on the pythonfmu flavor;
 3. **Python loop + native FMUs**: the same loop on the native (C) flavor;
-4. **native loop + native FMUs**: ``loop="native"`` (orchestration.native_loop);
-5. **libcosim + native FMUs**: orchestration.libcosim_check.run_with_libcosim
+4. **native loop + native FMUs**: ``loop="native"`` (tcpa_fmi.orchestration.native_loop);
+5. **libcosim + native FMUs**: tcpa_fmi.orchestration.libcosim_check.run_with_libcosim
    (libcosim's fixed-step Jacobi algorithm, one step of lag per feedthrough
    connection, so its y is not expected to equal the others bit for bit);
    at most 9 999 steps (its observer buffers 10 000 samples), the time of a 1-step run
@@ -50,8 +50,8 @@ from typing import Callable
 
 import numpy as np
 
-from orchestration.master import Master
-from orchestration.scenario import Case, Scenario, load_scenario
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import Case, Scenario, load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import pi
 from tcpa_fmi.models import hammerstein
@@ -113,7 +113,7 @@ LIBCOSIM_STEPS = 9_999
 
 def libcosim_loop(fmu_dir: Path) -> Callable[[int], tuple[float, np.ndarray]]:
     """A runner of ``n`` steps with libcosim; the set-up (loading the FMUs, a 1-step run) is subtracted."""
-    from orchestration.libcosim_check import run_with_libcosim
+    from tcpa_fmi.orchestration.libcosim_check import run_with_libcosim
 
     scenario = load_scenario("ch3_2_step")
     case = pi_aw_case(scenario)
@@ -176,7 +176,7 @@ def native_loop_worker(fmu_dir: Path, steps: int, repeat: int) -> None:
     finally:
         run.close()
     print(json.dumps({"steps": steps, "elapsed": elapsed, "y": hashlib.sha256(np.ascontiguousarray(y)).hexdigest(),
-                      "orchestration": str(Path(sys.modules["orchestration.master"].__file__).parents[1])}))
+                      "orchestration": str(Path(sys.modules["tcpa_fmi.orchestration.master"].__file__).parents[1])}))
 
 
 def baseline_row(checkout: Path, fmu_dir: Path, steps: int, repeat: int) -> dict:

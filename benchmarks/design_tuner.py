@@ -17,10 +17,10 @@ import argparse
 import time
 from pathlib import Path
 
-from orchestration.controller_design.methods import Targets, design_controller
-from orchestration.controller_design.plant import load_plant
-from orchestration.controller_design.simulation import StepEvaluator
-from orchestration.controller_design.tuning import _Plants, tune_design
+from tcpa_fmi.orchestration.controller_design.methods import Targets, design_controller
+from tcpa_fmi.orchestration.controller_design.plant import load_plant
+from tcpa_fmi.orchestration.controller_design.simulation import StepEvaluator
+from tcpa_fmi.orchestration.controller_design.tuning import _Plants, tune_design
 
 REPO = Path(__file__).resolve().parents[1]
 AMPLITUDES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)

@@ -3,7 +3,7 @@
 Wall time on a shared machine varies by 2x from run to run; the instructions
 the CPU executes do not.  This script runs a child Python under
 ``valgrind --tool=callgrind`` that makes one
-:class:`orchestration.master.Master` (``loop="native"``) on the native FMUs
+:class:`tcpa_fmi.orchestration.master.Master` (``loop="native"``) on the native FMUs
 and runs the PI-AW case of ``ch3_2_step`` (Reference -> PiController ->
 TcpaPlant at 1 ms, as ``benchmarks/cosim_throughput.py`` does) for
 ``--steps`` and then ``2 --steps`` communication steps, collecting only
@@ -43,9 +43,9 @@ links for the host (two writable segments), so it cannot find ``cosim_run`` by n
 CHILD = """
 import sys
 from pathlib import Path
-import orchestration
-from orchestration.master import Master
-from orchestration.scenario import load_scenario
+import tcpa_fmi
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
 
 fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
 scenario = load_scenario("ch3_2_step")
@@ -53,7 +53,7 @@ case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "
 master = Master(scenario, fmu_dir, loop="native")
 result = master.run_case(case, steps * 0.001)
 master.close()
-print(Path(orchestration.__file__).resolve().parent.parent, len(result["plant.y"]))
+print(Path(tcpa_fmi.orchestration.__file__).resolve().parent.parent, len(result["plant.y"]))
 """
 
 

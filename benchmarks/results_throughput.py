@@ -6,9 +6,9 @@ decimated) interpolated linearly onto the scenario's communication grid
 (t0 + k step_size up to stop_time: as many rows as a run writes), so both
 trees write and draw the same arrays:
 
-- **CSV**: :func:`orchestration.results.write_case_csv` of every case into a
+- **CSV**: :func:`tcpa_fmi.orchestration.results.write_case_csv` of every case into a
   temporary folder, best of ``--repeat``; values/s = rows x columns / wall;
-- **figures**: :func:`orchestration.plots.plot_scenario` of the scenario, best
+- **figures**: :func:`tcpa_fmi.orchestration.plots.plot_scenario` of the scenario, best
   of ``--repeat`` after one warm-up (fonts, caches).
 
 With ``--baseline DIR`` (a checkout of e.g. commit f8dd445) the same
@@ -52,10 +52,10 @@ def measure(scenario_id: str, repeat: int) -> dict:
     """CSV and figure timings of the tree the imports resolve to (this checkout, or PYTHONPATH's)."""
     from fmpy.util import read_csv
 
-    import orchestration
-    from orchestration.plots import plot_scenario
-    from orchestration.results import write_case_csv
-    from orchestration.scenario import load_scenario
+    import tcpa_fmi
+    from tcpa_fmi.orchestration.plots import plot_scenario
+    from tcpa_fmi.orchestration.results import write_case_csv
+    from tcpa_fmi.orchestration.scenario import load_scenario
 
     scenario = load_scenario(scenario_id)
     cases = scenario.cases()
@@ -79,7 +79,7 @@ def measure(scenario_id: str, repeat: int) -> dict:
             pngs = plot_scenario(scenario, results, cases, out / f"figures{i}")
             figure_walls.append(time.perf_counter() - start)
     return {"values": values, "csv": min(csv_walls), "figures": min(figure_walls), "pngs": len(pngs),
-            "csv_sha256": digest.hexdigest(), "tree": str(Path(orchestration.__file__).resolve().parents[1])}
+            "csv_sha256": digest.hexdigest(), "tree": str(Path(tcpa_fmi.orchestration.__file__).resolve().parents[1])}
 
 
 def baseline_run(checkout: Path, scenario_id: str, repeat: int) -> dict:

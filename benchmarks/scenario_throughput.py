@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.master import Master
-from orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import arm_pi_aw, dob
 from tcpa_fmi.fmu.build import build_fmu, build_native, flavor_dir, fmu_sources

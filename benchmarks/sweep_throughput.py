@@ -47,10 +47,10 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestration.master import Master
-from orchestration.scenario import load_scenario
-from orchestration.sweeps import SweepSpec, parse_varies, run_sweep
-from orchestration.sweeps.execution import dask_client, run_distributed
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.sweeps import SweepSpec, parse_varies, run_sweep
+from tcpa_fmi.orchestration.sweeps.execution import dask_client, run_distributed
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = "ch3_2_step"
@@ -131,9 +131,9 @@ def timed_sweep(fmu_dir: Path, out: Path, samples: int, scheduler: str | None) -
 def run_split(fmu_dir: Path, samples: int = 3) -> tuple[float, float, int]:
     """Thread CPU time [s] per run of ``samples`` samples of every case (after one to warm up), and of the
     C loop in it; and the runs."""
-    import orchestration.native_loop as native_loop
-    from orchestration.sweeps.execution import SampleRunner
-    from orchestration.sweeps.sampling import case_values, draw_sample
+    import tcpa_fmi.orchestration.native_loop as native_loop
+    from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+    from tcpa_fmi.orchestration.sweeps.sampling import case_values, draw_sample
 
     scenario = load_scenario(SCENARIO)
     varies = parse_varies(list(VARY))

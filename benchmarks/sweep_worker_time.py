@@ -32,9 +32,9 @@ from pathlib import Path
 
 import psutil
 
-from orchestration.scenario import load_scenario
-from orchestration.sweeps import SweepSpec, parse_varies, run_sweep
-from orchestration.sweeps.execution import dask_client, run_distributed
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.sweeps import SweepSpec, parse_varies, run_sweep
+from tcpa_fmi.orchestration.sweeps.execution import dask_client, run_distributed
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = "ch3_2_step"
@@ -44,8 +44,8 @@ WORKERS = 2
 
 def install_timers() -> None:
     """In a worker: time every batch and every C loop call (thread CPU); once per process."""
-    import orchestration.native_loop as native_loop
-    import orchestration.sweeps.execution as execution
+    import tcpa_fmi.orchestration.native_loop as native_loop
+    import tcpa_fmi.orchestration.sweeps.execution as execution
 
     if hasattr(execution, "_worker_times"):
         return
@@ -74,7 +74,7 @@ def worker_state() -> dict:
     """In a worker: its batches so far, process CPU time [s], minor page faults and clock."""
     import resource
 
-    import orchestration.sweeps.execution as execution
+    import tcpa_fmi.orchestration.sweeps.execution as execution
 
     cpu = psutil.Process().cpu_times()
     return {"batches": list(execution._worker_times["batches"]), "cpu": cpu.user + cpu.system,

@@ -12,7 +12,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 CELLS = [
     ("md", """# tcpa-fmi quickstart
 
-Co-simulate the thesis scenarios from Python. `orchestration.run` returns, per case, the NumPy
+Co-simulate the thesis scenarios from Python. `tcpa_fmi.run` returns, per case, the NumPy
 structured array `fmpy.simulate_fmu` returns (`time` [s] and one `component.variable` field per
 signal). FMUs are built on first use into `fmus/build` (a source checkout), the per-user cache (an
 installed wheel) or `$TCPA_FMI_FMU_DIR`; nothing is written unless `out=` is given."""),
@@ -20,13 +20,13 @@ installed wheel) or `$TCPA_FMI_FMU_DIR`; nothing is written unless `out=` is giv
 import numpy as np
 from fmpy import simulate_fmu
 
-import orchestration"""),
+import tcpa_fmi"""),
     ("md", """## Run a scenario: PI against PI with anti-windup (thesis Figs. 15-17)
 
 `ch3_2_step` steps the reference of the TCPA plant under a PI controller with and without
 anti-windup; here the 6 % step of each."""),
     ("code", """cases = ["controller-PI_amplitude-6", "controller-PI-AW_amplitude-6"]
-result = orchestration.run("ch3_2_step", cases=cases)
+result = tcpa_fmi.run("ch3_2_step", cases=cases)
 for case in cases:
     print(f"{case}: overshoot {result.metrics[case]['overshoot_pct']:.2f} %, "
           f"settling time {result.metrics[case]['settling_time_s']:.3f} s")"""),
@@ -44,7 +44,7 @@ ax.legend()"""),
 `set=` overrides a parameter of every case, as `tcpa-fmi run --set controller.Kp=30` does
 (Kp in V/%)."""),
     ("code", """aw = cases[1]
-lower = orchestration.run("ch3_2_step", cases=[aw], set={"controller.Kp": 30.0})
+lower = tcpa_fmi.run("ch3_2_step", cases=[aw], set={"controller.Kp": 30.0})
 print(f"Kp nominal: overshoot {result.metrics[aw]['overshoot_pct']:.2f} %; "
       f"Kp = 30 V/%: overshoot {lower.metrics[aw]['overshoot_pct']:.2f} %")
 assert not np.array_equal(lower.results[aw]["plant.y"], result.results[aw]["plant.y"])"""),
@@ -53,7 +53,7 @@ assert not np.array_equal(lower.results[aw]["plant.y"], result.results[aw]["plan
 Kp and Ki drawn within +/- 20 % of their design values; `workers=1` runs the samples in this
 process (`workers=None` starts a dask LocalCluster on every core). The sweep writes
 `results/ch3_2_step-sweep/` (samples.csv, summary, figures)."""),
-    ("code", """sweep = orchestration.sweep("ch3_2_step", ["controller.Kp=pct:20", "controller.Ki=pct:20"], 50,
+    ("code", """sweep = tcpa_fmi.sweep("ch3_2_step", ["controller.Kp=pct:20", "controller.Ki=pct:20"], 50,
                             cases=[aw], workers=1, out="results")
 overshoot = [row["metrics"]["overshoot_pct"] for row in sweep.rows]
 print(f"{sweep.summary['runs']} runs, {sweep.summary['failed_runs']} failed; "
@@ -62,9 +62,9 @@ plt.hist(overshoot, bins=15)
 plt.xlabel("overshoot [%]")"""),
     ("md", """## One FMU with plain FMPy
 
-`orchestration.fmu_path` gives the built FMU (building it on first use); any FMI importer runs it.
+`tcpa_fmi.fmu_path` gives the built FMU (building it on first use); any FMI importer runs it.
 Here the TCPA plant alone, 1 V held on its input `v`."""),
-    ("code", """plant = orchestration.fmu_path("TcpaPlant")
+    ("code", """plant = tcpa_fmi.fmu_path("TcpaPlant")
 alone = simulate_fmu(str(plant), stop_time=10.0, output_interval=0.01, start_values={"v": 1.0}, output=["y", "u"])
 print(f"y(10 s) = {alone['y'][-1]:.4f} %, u = {alone['u'][-1]:.3f} V^2")
 plt.plot(alone["time"], alone["y"])

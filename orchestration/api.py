@@ -1,11 +1,11 @@
 """The Python front door: run a scenario, sweep it, design a controller, identify a plant, find or build an FMU.
 
 Each function is the matching ``tcpa-fmi`` command without the terminal: the same internals
-(:mod:`orchestration.runner`, :mod:`orchestration.sweeps`, :mod:`orchestration.controller_design.api`,
-:mod:`orchestration.identification_run`, :func:`orchestration.cli.build.build_all`) and the same
-exceptions with the same messages (:class:`~orchestration.errors.ScenarioError` and its
-:class:`~orchestration.errors.OverrideError` for bad input, :class:`~orchestration.errors.MissingFmuError`,
-:class:`~orchestration.errors.SimulationError` for a failed FMU call, ...).
+(:mod:`tcpa_fmi.orchestration.runner`, :mod:`tcpa_fmi.orchestration.sweeps`, :mod:`tcpa_fmi.orchestration.controller_design.api`,
+:mod:`tcpa_fmi.orchestration.identification_run`, :func:`tcpa_fmi.orchestration.cli.build.build_all`) and the same
+exceptions with the same messages (:class:`~tcpa_fmi.orchestration.errors.ScenarioError` and its
+:class:`~tcpa_fmi.orchestration.errors.OverrideError` for bad input, :class:`~tcpa_fmi.orchestration.errors.MissingFmuError`,
+:class:`~tcpa_fmi.orchestration.errors.SimulationError` for a failed FMU call, ...).
 
 Results are what FMPy users expect: :func:`run` returns, per case, the NumPy structured array
 :func:`fmpy.simulate_fmu` returns (a ``time`` field [s] and one ``component.variable`` field per
@@ -26,11 +26,11 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 if TYPE_CHECKING:
     import numpy as np
 
-    from orchestration.claims import ClaimResult
-    from orchestration.controller_design.api import DesignResult
-    from orchestration.identification_run import IdentifyResult
-    from orchestration.scenario import Scenario
-    from orchestration.sweeps import SweepResult
+    from tcpa_fmi.orchestration.claims import ClaimResult
+    from tcpa_fmi.orchestration.controller_design.api import DesignResult
+    from tcpa_fmi.orchestration.identification_run import IdentifyResult
+    from tcpa_fmi.orchestration.scenario import Scenario
+    from tcpa_fmi.orchestration.sweeps import SweepResult
 
 logger = logging.getLogger(__name__)
 
@@ -68,7 +68,7 @@ class RunResult:
 
 
 def _scenario(scenario: str | Path | Scenario) -> Scenario:
-    from orchestration.scenario import Scenario, load_scenario
+    from tcpa_fmi.orchestration.scenario import Scenario, load_scenario
 
     return scenario if isinstance(scenario, Scenario) else load_scenario(str(scenario))
 
@@ -132,10 +132,10 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
     SimulationError
         An FMU call failed.
     """
-    from orchestration.errors import ScenarioError
-    from orchestration.report import write_report
-    from orchestration.runner import run_scenario
-    from orchestration.scenario import resolve_scaled_events
+    from tcpa_fmi.orchestration.errors import ScenarioError
+    from tcpa_fmi.orchestration.report import write_report
+    from tcpa_fmi.orchestration.runner import run_scenario
+    from tcpa_fmi.orchestration.scenario import resolve_scaled_events
 
     loaded = _scenario(scenario)
     if loaded.fra is not None:
@@ -158,7 +158,7 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
 
 def _warn_mismatch(scenario: Scenario, presets: dict[str, str], overrides: dict[str, Any]) -> None:
     """Log one warning per controller designed for another plant (the CLI prints them)."""
-    from orchestration.controller_design.mismatch import mismatch_warnings
+    from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
 
     for text in mismatch_warnings(scenario, presets, overrides):
         logger.warning("%s", text)
@@ -168,8 +168,8 @@ def run_with_identification_of(scenario, folder, out, overrides, presets, loop, 
     """The CLI's run (CSVs, figures, the scenario's ``[identify]``), keeping the result arrays."""
     from dataclasses import replace
 
-    from orchestration.identification_run import identify_scenario_run
-    from orchestration.runner import run_scenario
+    from tcpa_fmi.orchestration.identification_run import identify_scenario_run
+    from tcpa_fmi.orchestration.runner import run_scenario
 
     done = run_scenario(scenario, folder, out, overrides, presets, loop=loop, cases=cases, keep_results=True)
     if scenario.identify is None:
@@ -220,8 +220,8 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     ScenarioError
         As for :func:`run`.
     """
-    from orchestration.scenario_settings import scenario_with
-    from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_serial, run_sweep
+    from tcpa_fmi.orchestration.scenario_settings import scenario_with
+    from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_serial, run_sweep
 
     if scheduler and workers is not None:
         raise SweepOptionError("--workers", workers, "sizes the LocalCluster; with --scheduler the cluster's "
@@ -238,7 +238,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
 def design(plant: str | Path, controller: str, **options: Any) -> DesignResult:
     """Design, optionally tune, and verify a controller, as ``tcpa-fmi design`` does.
 
-    Arguments and options are those of :func:`orchestration.controller_design.api.design`: ``plant`` a preset
+    Arguments and options are those of :func:`tcpa_fmi.orchestration.controller_design.api.design`: ``plant`` a preset
     name or identified ``.toml``, ``controller`` one of ``pi``, ``pi-aw``, ``dob``, ``imc``,
     ``pid2dof``; ``targets``, ``amplitudes`` (step heights [%]), ``tune``, ``fmu_dir``, ...
 
@@ -246,9 +246,9 @@ def design(plant: str | Path, controller: str, **options: Any) -> DesignResult:
     -------
     DesignResult
         The design (``.gains``), its verification on the FMUs, and the tuning if asked for.
-        :func:`orchestration.controller_design.api.write_design` writes the preset and report.
+        :func:`tcpa_fmi.orchestration.controller_design.api.write_design` writes the preset and report.
     """
-    from orchestration.controller_design import api
+    from tcpa_fmi.orchestration.controller_design import api
 
     return api.design(plant, controller, **options)
 
@@ -284,7 +284,7 @@ def identify(data: str | Path, order: int, *, out: str | Path | None = None, plo
     IdentificationError
         No model could be identified.
     """
-    from orchestration.identification_run import identify_file
+    from tcpa_fmi.orchestration.identification_run import identify_file
     from tcpa_fmi.identification.data import IdentificationDataError
     from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION
 
@@ -321,7 +321,7 @@ def fmu_path(name: str, fmi: int = 2, flavor: str = "native", fmu_dir: str | Pat
     BuildOptionError
         ``fmi=3`` with the pythonfmu flavor, or a version other than 2 and 3.
     """
-    from orchestration.cli.build import BuildOptionError, fmi3_dir, targets
+    from tcpa_fmi.orchestration.cli.build import BuildOptionError, fmi3_dir, targets
     from tcpa_fmi.locations import default_fmu_dir
 
     if fmi not in (2, 3):
@@ -364,7 +364,7 @@ def build(names: Sequence[str] | None = None, *, flavor: str = "all", fmi: Seque
     """
     from rich.console import Console
 
-    from orchestration.cli.build import build_all, targets
+    from tcpa_fmi.orchestration.cli.build import build_all, targets
     from tcpa_fmi.locations import default_fmu_dir
 
     flavors = FLAVORS if flavor == "all" else (flavor,)

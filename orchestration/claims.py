@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from orchestration.scenario import Claim, Scenario
+from tcpa_fmi.orchestration.scenario import Claim, Scenario
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ def _label(entry: dict[str, Any], skip: set[str]) -> str:
 
 
 def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
-    """Evaluate one claim on metrics.json-style entries (see :func:`orchestration.results.metrics_entry`)."""
+    """Evaluate one claim on metrics.json-style entries (see :func:`tcpa_fmi.orchestration.results.metrics_entry`)."""
     selected = [e for e in entries if _matches(e, claim.where)]
     value = lambda e: e["metrics"].get(claim.metric, math.nan)  # noqa: E731
     if not selected:

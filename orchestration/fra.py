@@ -8,7 +8,7 @@ loads its own FMU instances once, and its BLAS gets its share of the cores)
 over all cores, longest first, each with the master's native loop unless
 ``loop="python"`` (the library is built in the parent first, so the workers
 only load it). ``tcpa-fmi reproduce`` runs the pairs in its one pool of
-every scenario instead (:mod:`orchestration.scenario_pool`,
+every scenario instead (:mod:`tcpa_fmi.orchestration.scenario_pool`,
 :func:`run_point_in_worker`, :func:`finish_fra_scenario`).
 """
 
@@ -24,10 +24,10 @@ import multiprocessing
 
 import numpy as np
 
-from orchestration.claims import ClaimResult
-from orchestration.results import atomic_path, write_json
-from orchestration.scenario import Case, Claim, Scenario, load_scenario
-from orchestration.worker_threads import share_cores
+from tcpa_fmi.orchestration.claims import ClaimResult
+from tcpa_fmi.orchestration.results import atomic_path, write_json
+from tcpa_fmi.orchestration.scenario import Case, Claim, Scenario, load_scenario
+from tcpa_fmi.orchestration.worker_threads import share_cores
 from tcpa_fmi.identification.fra import analyse, periods_for
 
 
@@ -61,7 +61,7 @@ def _worker_init(scenario_path: str, fmu_dir: str, loop: str) -> None:
     """Load the scenario and its FMUs in this worker process, once; they are freed when it exits."""
     from multiprocessing.util import Finalize
 
-    from orchestration.master import Master
+    from tcpa_fmi.orchestration.master import Master
 
     if _WORKER.get("key") == (scenario_path, fmu_dir, loop):
         return
@@ -118,10 +118,10 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
             on_point: Callable[[FraPoint], None] | None = None, loop: str = "native") -> list[FraPoint]:
     """Run every (condition, frequency) of ``scenario.fra`` in parallel; return the points sorted.
 
-    ``loop`` is the master's loop in the workers (see :class:`~orchestration.master.Master`).
+    ``loop`` is the master's loop in the workers (see :class:`~tcpa_fmi.orchestration.master.Master`).
     """
     if loop == "native":
-        from orchestration.native_loop import build_library
+        from tcpa_fmi.orchestration.native_loop import build_library
 
         build_library()
     tasks = fra_tasks(scenario)
@@ -196,8 +196,8 @@ def fra_claims(points: list[FraPoint]) -> list[ClaimResult]:
 
 def plot_fra(scenario: Scenario, points: list[FraPoint], out_dir: Path) -> list[Path]:
     """Bode plots per condition set and the normalised overlap plot; return the PNG paths."""
-    from orchestration.plot_canvas import TextCache, best_legend, new_figure
-    from orchestration.plots import DPI, save_png
+    from tcpa_fmi.orchestration.plot_canvas import TextCache, best_legend, new_figure
+    from tcpa_fmi.orchestration.plots import DPI, save_png
 
     written = []
     text = TextCache()  # the three figures share their tick labels and legend entries
@@ -259,9 +259,9 @@ def run_fra_scenario(scenario: Scenario, fmu_dir: Path, out_dir: Path, workers: 
     Its ``timings``: ``simulate`` is the wall time of the worker pool (starting
     the workers and loading their FMUs included), ``metrics`` the analysis
     summary and claims, ``write CSV`` and ``figures`` as in
-    :func:`~orchestration.runner.run_scenario`.
+    :func:`~tcpa_fmi.orchestration.runner.run_scenario`.
     """
-    from orchestration.runner import timed
+    from tcpa_fmi.orchestration.runner import timed
 
     timings: dict[str, float] = {}
     with timed(timings, "simulate"):
@@ -275,7 +275,7 @@ def finish_fra_scenario(scenario: Scenario, points: list[FraPoint], out_dir: Pat
     ``timings`` (``simulate`` of the points) gets the phases of this work added, as in
     :func:`run_fra_scenario`.
     """
-    from orchestration.runner import ScenarioRun, timed
+    from tcpa_fmi.orchestration.runner import ScenarioRun, timed
 
     points = sorted(points, key=lambda p: (p.amplitude, p.offset, p.frequency))
     target = Path(out_dir) / scenario.id

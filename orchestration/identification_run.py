@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from orchestration.plots import DPI, envelope, save_png  # noqa: E402
+from tcpa_fmi.orchestration.plots import DPI, envelope, save_png  # noqa: E402
 from tcpa_fmi.identification.data import read_pulse_response  # noqa: E402
 from tcpa_fmi.identification.fit import simulate  # noqa: E402
 from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION, Identification, identify  # noqa: E402
@@ -63,13 +63,13 @@ def identify_scenario_run(run):
 
     Parameters
     ----------
-    run : orchestration.runner.ScenarioRun
+    run : tcpa_fmi.orchestration.runner.ScenarioRun
         A run of an open-loop scenario with an ``identify`` specification.
     """
     from dataclasses import replace
 
-    from orchestration.claims import ClaimResult
-    from orchestration.scenario import Claim
+    from tcpa_fmi.orchestration.claims import ClaimResult
+    from tcpa_fmi.orchestration.scenario import Claim
 
     spec = run.scenario.identify
     order = spec.order

@@ -1,12 +1,12 @@
 """Run a scenario in a second co-simulation engine: the Open Simulation Platform's libcosim.
 
 :func:`run_with_libcosim` builds a libcosim execution (through the
-``libcosimpy`` package) from a :class:`~orchestration.scenario.Scenario`: one
+``libcosimpy`` package) from a :class:`~tcpa_fmi.orchestration.scenario.Scenario`: one
 local slave per component, one libcosim connection per scenario connection,
-the start values of :meth:`Master.start_values <orchestration.master.Master.start_values>`
+the start values of :meth:`Master.start_values <tcpa_fmi.orchestration.master.Master.start_values>`
 as libcosim initial values, and the scenario's events as override-manipulator
 values.  It returns the same columns as :meth:`Master.run_case
-<orchestration.master.Master.run_case>`, recorded by a libcosim time-series
+<tcpa_fmi.orchestration.master.Master.run_case>`, recorded by a libcosim time-series
 observer, so the two engines can be compared signal by signal.
 
 libcosim's fixed-step algorithm is Jacobi-style: in a communication step every
@@ -14,7 +14,7 @@ slave steps with the inputs transferred at the end of the previous step, and
 after the step the outputs are read and transferred for the next one.  An
 output that depends on the state only (a plant's ``y``) therefore reaches its
 target at the same communication point as in the Gauss-Seidel
-:class:`~orchestration.master.Master`, but an output with direct feedthrough
+:class:`~tcpa_fmi.orchestration.master.Master`, but an output with direct feedthrough
 (a controller's ``v`` from ``r`` and ``y``) is read after the step, i.e. it
 was computed from the inputs of one step earlier: each feedthrough connection
 adds one step h of delay (see ``tests/orchestration/test_libcosim_check.py``
@@ -22,7 +22,7 @@ for the band this implies).
 
 libcosim loads each FMU's shared library in this process, so the pythonfmu
 FMUs run on this interpreter; import SciPy before calling this function (as
-:mod:`orchestration.master` does on import) for the reason given there.
+:mod:`tcpa_fmi.orchestration.master` does on import) for the reason given there.
 """
 
 from __future__ import annotations
@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.errors import SimulationError, plain
-from orchestration.master import Master
-from orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.errors import SimulationError, plain
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import Case, Scenario
 
 logger = logging.getLogger(__name__)
 
@@ -76,14 +76,14 @@ def run_with_libcosim(scenario: Scenario, case: Case, fmu_dir: Path,
     -------
     numpy.ndarray
         Structured array with ``time`` [s] and the columns of
-        :meth:`Master.run_case <orchestration.master.Master.run_case>`
+        :meth:`Master.run_case <tcpa_fmi.orchestration.master.Master.run_case>`
         (``"component.variable"``), one row per communication point
         t_k = k h, k = 0 .. round(stop_time / h).
 
     Raises
     ------
     MissingFmuError, ScenarioError
-        As :class:`~orchestration.master.Master` (the scenario is checked by it).
+        As :class:`~tcpa_fmi.orchestration.master.Master` (the scenario is checked by it).
     SimulationError
         If libcosim refuses a slave, a connection or a value, or a step fails;
         the message carries libcosim's last error.

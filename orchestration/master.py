@@ -13,20 +13,20 @@ signal flow:
 4. ``fmi2DoStep(t_k, h)`` on every FMU.
 
 The signal-flow order is a topological order of the feedthrough connections
-(:func:`orchestration.plan.signal_flow_order`); a cycle of feedthrough
+(:func:`tcpa_fmi.orchestration.plan.signal_flow_order`); a cycle of feedthrough
 connections is an algebraic loop and is rejected.  What a case does is its
-plan (:func:`orchestration.plan.make_plan`), the one the loop FMU runs too.
+plan (:func:`tcpa_fmi.orchestration.plan.make_plan`), the one the loop FMU runs too.
 
 Each FMU is extracted and instantiated once per :class:`Master` and
 ``fmi2Reset`` between cases.  The hot loop calls the FMUs' C functions with
 value-reference and value buffers allocated once per case
-(:class:`orchestration.native_loop.BoundPlan`), so a step does no allocation or
+(:class:`tcpa_fmi.orchestration.native_loop.BoundPlan`), so a step does no allocation or
 name lookup.  It runs, one event-free segment at a time, in one of two
 implementations with bit-identical results:
 
 - ``loop="native"`` (default): ``cosim_run`` of ``orchestration/core/cosim.c``,
   the co-simulation core, writing the rows into a preallocated NumPy array;
-- ``loop="python"``: :func:`orchestration.native_loop.python_segment`, the same
+- ``loop="python"``: :func:`tcpa_fmi.orchestration.native_loop.python_segment`, the same
   loop in Python, kept as the reference.
 
 Scenario events are applied between segments, in Python, by both.
@@ -56,11 +56,11 @@ from fmpy.fmi2 import (
 from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
-from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
-from orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
-from orchestration.overrides import check_overrides
-from orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
-from orchestration.scenario import Case, Scenario, check_interfaces
+from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from tcpa_fmi.orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
+from tcpa_fmi.orchestration.overrides import check_overrides
+from tcpa_fmi.orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
+from tcpa_fmi.orchestration.scenario import Case, Scenario, check_interfaces
 
 logger = logging.getLogger(__name__)
 
@@ -111,7 +111,7 @@ class Master:
         (the CLI's ``--preset``).
     loop : {"native", "python"}
         Implementation of the hot loop (the CLI's ``--loop``): the C loop of
-        :mod:`orchestration.native_loop`, built on first use, or the Python
+        :mod:`tcpa_fmi.orchestration.native_loop`, built on first use, or the Python
         reference loop.  Both give bit-identical results.
 
     Raises
@@ -228,7 +228,7 @@ class Master:
         return values
 
     def plan(self, case: Case) -> LoopPlan:
-        """The plan of ``case`` (:func:`orchestration.plan.make_plan`) on these FMUs."""
+        """The plan of ``case`` (:func:`tcpa_fmi.orchestration.plan.make_plan`) on these FMUs."""
         return make_plan(self.scenario, case, self.start_values(case), self._descriptions())
 
     def run_case(self, case: Case, stop_time: float | None = None) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 The master applies the overrides after presets, scenario and case values; :func:`check_overrides`
 is run once, before any FMU is instantiated, so a wrong component, variable or value is reported
-as bad input naming the option (:class:`~orchestration.errors.OverrideError`) rather than failing
+as bad input naming the option (:class:`~tcpa_fmi.orchestration.errors.OverrideError`) rather than failing
 in the middle of a run.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from orchestration.errors import OverrideError, override_text
-from orchestration.scenario import Scenario
+from tcpa_fmi.orchestration.errors import OverrideError, override_text
+from tcpa_fmi.orchestration.scenario import Scenario
 
 
 def _is_number(value: Any) -> bool:
@@ -39,7 +39,7 @@ def check_overrides(scenario: Scenario, interfaces: dict[str, dict[str, tuple[st
     ----------
     scenario : Scenario
     interfaces : dict
-        ``{FMU name -> {variable -> (causality, type)}}`` (:func:`orchestration.master.interfaces_of`).
+        ``{FMU name -> {variable -> (causality, type)}}`` (:func:`tcpa_fmi.orchestration.master.interfaces_of`).
     overrides : dict
         ``"component.variable" -> value``.
 

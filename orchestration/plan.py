@@ -1,7 +1,7 @@
 """The co-simulation plan: one case of a scenario as the calls of one communication step, as data.
 
 :func:`make_plan` is built once per case and serves both the master
-(:class:`orchestration.master.Master`, whose C loop ``orchestration/core/cosim.c``
+(:class:`tcpa_fmi.orchestration.master.Master`, whose C loop ``orchestration/core/cosim.c``
 and Python reference loop both run it) and the loop FMU (``tcpa-fmi export-fmu``,
 which writes it into ``resources/loop.cfg`` for the same C):
 
@@ -18,7 +18,7 @@ which writes it into ``resources/loop.cfg`` for the same C):
   ``tcpa-fmi run`` writes; the loop FMU's outputs) and the loop FMU's inputs;
 - the scenario's events as (communication point k, component, value), grouped
   and ordered as the master applies them; time is ``start_time + k h``.  A
-  relative event value (``{ scale = f }``, :attr:`orchestration.scenario.Event.scales`)
+  relative event value (``{ scale = f }``, :attr:`tcpa_fmi.orchestration.scenario.Event.scales`)
   is f times the case's own start value of the variable (``start_values``: the
   preset, the scenario, the case's settings, a sweep sample's drawn value,
   ``--set``), so a sweep that draws a0 scales each drawn a0, not the nominal one.
@@ -48,8 +48,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from orchestration.errors import ScenarioError
-from orchestration.scenario import Case, Event, Scenario
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.scenario import Case, Event, Scenario
 
 logger = logging.getLogger(__name__)
 

@@ -10,9 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestration.plot_canvas import TextCache, attach_canvas, best_legend, new_figure  # noqa: E402
-from orchestration.results import atomic_path  # noqa: E402
-from orchestration.scenario import Case, Figure, Scenario  # noqa: E402
+from tcpa_fmi.orchestration.plot_canvas import TextCache, attach_canvas, best_legend, new_figure  # noqa: E402
+from tcpa_fmi.orchestration.results import atomic_path  # noqa: E402
+from tcpa_fmi.orchestration.scenario import Case, Figure, Scenario  # noqa: E402
 
 
 def _facets(figure: Figure, cases: list[Case]) -> dict[str, list[Case]]:
@@ -44,7 +44,7 @@ def save_png(fig, path: Path) -> Path:
 
     The figure is drawn once: create it with ``dpi=DPI``, so tight_layout measures every text at the
     dpi savefig draws it at (matplotlib caches a text's layout per dpi). A figure on matplotlib's
-    plain Agg canvas is drawn on a :class:`~orchestration.plot_canvas.CachingCanvas` (the same pixels).
+    plain Agg canvas is drawn on a :class:`~tcpa_fmi.orchestration.plot_canvas.CachingCanvas` (the same pixels).
     """
     attach_canvas(fig)
     write_png(fig, path)

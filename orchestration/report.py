@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from orchestration.results import atomic_path
-from orchestration.runner import ScenarioRun
+from tcpa_fmi.orchestration.results import atomic_path
+from tcpa_fmi.orchestration.runner import ScenarioRun
 
 
 def _fmt(value) -> str:

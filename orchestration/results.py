@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.metrics import METRICS
 
 logger = logging.getLogger(__name__)
@@ -46,7 +46,7 @@ ROWS_PER_CHUNK = 16384
 @functools.cache
 def _c_writer() -> Callable[..., int] | None:
     """``csv_format_rows`` of the loop library (orchestration/core/csv_rows.c), or None if it cannot be built."""
-    from orchestration.native_loop import NativeLoopBuildError, load_library
+    from tcpa_fmi.orchestration.native_loop import NativeLoopBuildError, load_library
 
     try:
         library = load_library()

@@ -11,12 +11,12 @@ from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from orchestration.claims import ClaimResult, evaluate_claims
-from orchestration.errors import ScenarioError
-from orchestration.master import Master
-from orchestration.plots import plot_scenario
-from orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
-from orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.claims import ClaimResult, evaluate_claims
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.plots import plot_scenario
+from tcpa_fmi.orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
+from tcpa_fmi.orchestration.scenario import Case, Scenario
 
 logger = logging.getLogger(__name__)
 
@@ -70,13 +70,13 @@ def run_scenario(
         Results root; the scenario writes ``<out_dir>/<id>/<case>.csv``,
         ``metrics.json`` and the figures.  None writes nothing.
     overrides, presets : dict, optional
-        Passed to :class:`~orchestration.master.Master`.
+        Passed to :class:`~tcpa_fmi.orchestration.master.Master`.
     on_case : callable, optional
         Called after each case (progress reporting).
     figures : bool
         Draw the figures.
     loop : {"native", "python"}
-        The master's loop (see :class:`~orchestration.master.Master`).
+        The master's loop (see :class:`~tcpa_fmi.orchestration.master.Master`).
     cases : sequence of str, optional
         Names of the cases to run, in the scenario's order (default: every case).
     keep_results : bool

@@ -60,7 +60,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.metrics import METRICS
 
 CHECKS = ("increasing", "decreasing", "below", "above", "ratio_below", "ratio_above")
@@ -550,7 +550,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     """
     path = Path(name_or_path)
     if path.suffix != ".toml":
-        path = Path(str(resources.files("orchestration").joinpath("scenarios", f"{name_or_path}.toml")))
+        path = Path(str(resources.files("tcpa_fmi.orchestration").joinpath("scenarios", f"{name_or_path}.toml")))
         if not path.is_file():
             raise ScenarioError(name_or_path, "id", str(name_or_path),
                                 f"no such scenario (known: {', '.join(available_scenarios())})")
@@ -586,7 +586,7 @@ def find_case(scenario: Scenario, case: Case | str | None, option: str = "case",
 
 def available_scenarios() -> list[str]:
     """Ids of the scenarios shipped in ``orchestration/scenarios``."""
-    folder = resources.files("orchestration").joinpath("scenarios")
+    folder = resources.files("tcpa_fmi.orchestration").joinpath("scenarios")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 

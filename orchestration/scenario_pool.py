@@ -14,12 +14,12 @@ first (longest processing time first keeps the cores busy to the end):
 3. the other scenarios, most co-simulation steps first.
 
 A worker loads an FRA's FMUs on its first run of it and keeps them for the
-next (:func:`orchestration.fra.run_point_in_worker`). Where the platform
+next (:func:`tcpa_fmi.orchestration.fra.run_point_in_worker`). Where the platform
 can ``fork``, the workers are forked from this process (its imports and
 loaded fonts come along: no worker imports matplotlib again); they
 are started before any thread (the progress bar's) is, as forking is only
 safe then. Each worker's BLAS gets its share of the cores
-(:func:`~orchestration.worker_threads.share_cores`).
+(:func:`~tcpa_fmi.orchestration.worker_threads.share_cores`).
 """
 
 from __future__ import annotations
@@ -29,10 +29,10 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from pathlib import Path
 from typing import Callable
 
-from orchestration.fra import FraPoint, finish_fra_scenario, fra_task_steps, fra_tasks, run_point_in_worker
-from orchestration.runner import ScenarioRun
-from orchestration.scenario import Scenario
-from orchestration.worker_threads import share_cores
+from tcpa_fmi.orchestration.fra import FraPoint, finish_fra_scenario, fra_task_steps, fra_tasks, run_point_in_worker
+from tcpa_fmi.orchestration.runner import ScenarioRun
+from tcpa_fmi.orchestration.scenario import Scenario
+from tcpa_fmi.orchestration.worker_threads import share_cores
 
 
 def _start_method() -> str:
@@ -70,7 +70,7 @@ def run_pooled(scenarios: list[Scenario], fmu_dir: Path, out: Path, loop: str, j
 
     A non-FRA scenario's run is that of ``run_scenario``; an FRA's ``simulate`` is the
     sum of its runs' wall times in the workers (their FMUs loaded included), its other
-    phases those of :func:`orchestration.fra.finish_fra_scenario` in this process.
+    phases those of :func:`tcpa_fmi.orchestration.fra.finish_fra_scenario` in this process.
     """
     tasks = []  # (expected steps, rank, submit arguments, what it is)
     for scenario in scenarios:

@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from orchestration.errors import OverrideError, ScenarioError
-from orchestration.scenario import Scenario, resolve_scaled_events
+from tcpa_fmi.orchestration.errors import OverrideError, ScenarioError
+from tcpa_fmi.orchestration.scenario import Scenario, resolve_scaled_events
 
 
 def scenario_with(scenario: Scenario, presets: dict[str, str] | None = None,

@@ -7,7 +7,7 @@ The package (a zip, ``.ssp``) holds
     scenario component (``source="resources/<Fmu>.fmu"``), its connectors (the
     inputs and outputs the connections use plus the recorded outputs, each with
     its ``ssc:`` type), the connections, and the start values of the case
-    (:meth:`~orchestration.master.Master.start_values`: preset, scenario, case)
+    (:meth:`~tcpa_fmi.orchestration.master.Master.start_values`: preset, scenario, case)
     as an inline ``ssv:ParameterSet`` in the component's ``ssd:ParameterBindings``;
     ``ssd:DefaultExperiment`` carries the scenario's start and stop time, and the
     description names the case and the communication step;
@@ -37,10 +37,10 @@ from xml.etree import ElementTree as ET
 
 from fmpy import read_model_description
 
-from orchestration.errors import ScenarioError
-from orchestration.master import Master
-from orchestration.results import atomic_path
-from orchestration.scenario import Case, Scenario, find_case
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.results import atomic_path
+from tcpa_fmi.orchestration.scenario import Case, Scenario, find_case
 
 logger = logging.getLogger(__name__)
 

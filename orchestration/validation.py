@@ -29,7 +29,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv, validate_signal
 from fmpy.validation import validate_fmu
 
-from orchestration.results import atomic_path, write_case_csv
+from tcpa_fmi.orchestration.results import atomic_path, write_case_csv
 
 REL_TOL = 1e-6
 """Vertical half-width of the band, relative to the reference signal's range."""
@@ -37,7 +37,7 @@ REL_TOL = 1e-6
 SCENARIO_DECIMATION = 200
 """Scenario references keep every 200th step (0.2 s at 1 ms)."""
 
-REFERENCE_RESULTS = Path(str(resources.files("orchestration").joinpath("reference_results")))
+REFERENCE_RESULTS = Path(str(resources.files("tcpa_fmi.orchestration").joinpath("reference_results")))
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class Problem:
 
 def input_spec() -> dict:
     """The reference-case input signals (``orchestration/reference_inputs.toml``)."""
-    text = resources.files("orchestration").joinpath("reference_inputs.toml").read_text(encoding="utf-8")
+    text = resources.files("tcpa_fmi.orchestration").joinpath("reference_inputs.toml").read_text(encoding="utf-8")
     return tomllib.loads(text)
 
 
@@ -234,7 +234,7 @@ def decimate(result: np.ndarray) -> np.ndarray:
 
 def scenario_results(scenario, fmu_dir: Path, on_case: Callable | None = None):
     """(case, decimated result) for every case of a scenario, co-simulated with the master."""
-    from orchestration.master import Master
+    from tcpa_fmi.orchestration.master import Master
 
     with Master(scenario, fmu_dir) as master:
         for case in scenario.cases():
@@ -257,7 +257,7 @@ def write_scenario_reference(scenario, fmu_dir: Path, root: Path = REFERENCE_RES
 def check_scenario(scenario, fmu_dir: Path, root: Path = REFERENCE_RESULTS,
                    on_case: Callable | None = None) -> list[Problem]:
     """Replay every case of ``scenario`` and compare it with its committed reference."""
-    from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+    from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 
     problems = []
     try:

@@ -6,7 +6,7 @@ A **source checkout** is the folder holding ``pyproject.toml`` and ``fmus/`` nex
 (falling back to the user cache when the checkout is read-only).
 
 An **installed wheel** carries ``fmus/`` (sources, runtime, common C, reference CSVs; not
-``fmus/build``) as the data package ``tcpa_fmi_fmus``.  Nothing is ever written next to the
+``fmus/build``) as the data package ``tcpa_fmi.fmu_sources``.  Nothing is ever written next to the
 installed packages: built FMUs go to the per-user cache of :mod:`platformdirs`,
 ``user_cache_dir("tcpa-fmi")/fmus/<version>-<hash>``, the hash covering the FMU sources, the
 runtime, the variable tables, the presets and the FMU generator, so an upgrade (or any edit) never
@@ -19,7 +19,6 @@ commands' ``--dest`` / ``--fmu-dir`` options override both.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import os
 from pathlib import Path
 
@@ -28,10 +27,10 @@ import tcpa_fmi
 FMU_DIR_VARIABLE = "TCPA_FMI_FMU_DIR"
 """Environment variable naming the folder of the built FMUs (``tcpa-fmi build``'s default ``--dest``)."""
 
-SOURCES_PACKAGE = "tcpa_fmi_fmus"
-"""Name under which a wheel installs the repository's ``fmus/`` tree (a data-only namespace package)."""
-
 PACKAGE_DIR = Path(tcpa_fmi.__file__).resolve().parent
+
+INSTALLED_SOURCES = PACKAGE_DIR / "fmu_sources"
+"""Where a wheel installs the repository's ``fmus/`` tree (the data package ``tcpa_fmi.fmu_sources``)."""
 
 
 def checkout_root() -> Path | None:
@@ -43,17 +42,12 @@ def checkout_root() -> Path | None:
 
 
 def fmu_sources_dir() -> Path:
-    """Folder of the FMU sources: the checkout's ``fmus/``, or the installed ``tcpa_fmi_fmus`` package.
+    """Folder of the FMU sources: the checkout's ``fmus/``, or the installed ``tcpa_fmi.fmu_sources``.
 
     The folder need not exist (an install missing its data): callers check and say so.
     """
     root = checkout_root()
-    if root is not None:
-        return root / "fmus"
-    spec = importlib.util.find_spec(SOURCES_PACKAGE)
-    if spec is not None and spec.submodule_search_locations:
-        return Path(next(iter(spec.submodule_search_locations)))
-    return PACKAGE_DIR.parent / SOURCES_PACKAGE
+    return root / "fmus" if root is not None else INSTALLED_SOURCES
 
 
 def user_cache() -> Path:

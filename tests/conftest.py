@@ -68,7 +68,7 @@ def _build_both_flavors(out: Path) -> None:
     """What the quickstart's main job, ``tcpa-fmi reproduce``, builds first (its build step itself)."""
     from rich.console import Console
 
-    from orchestration.cli.build import build_all
+    from tcpa_fmi.orchestration.cli.build import build_all
 
     build_all(out, console=Console(file=io.StringIO()))
 

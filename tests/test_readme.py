@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.scenario import available_scenarios, load_scenario
+from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,8 +47,8 @@ class BuildCalled(Exception):
 
 def test_main_job_builds_the_fmus_into_its_fmu_dir_before_running(monkeypatch, tmp_path):
     """The main job's first step is the build of every FMU (the one the ``fmu_build`` fixture runs)."""
-    from orchestration.cli import main
-    from orchestration.cli import reproduce
+    from tcpa_fmi.orchestration.cli import main
+    from tcpa_fmi.orchestration.cli import reproduce
 
     def build_all(dest, *args, **kwargs):
         raise BuildCalled(dest)

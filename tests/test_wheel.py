@@ -85,25 +85,31 @@ def test_sdist_and_wheel_pass_twine_check(dist):
 def test_wheel_carries_the_fmu_sources_the_c_loops_and_the_data_but_no_builds(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     fmus = sorted(p.name for p in (REPO / "fmus").iterdir() if (p / f"{p.name}.py").is_file())
-    expected = {"tcpa_fmi_fmus/README.md", "tcpa_fmi_fmus/common/controllers.h", "orchestration/core/cosim.c",
-                "orchestration/core/cosim.h", "orchestration/export_fmu/loop.c", "orchestration/reference_inputs.toml"}
-    expected |= {f"tcpa_fmi_fmus/runtime/{p.name}" for p in (REPO / "fmus" / "runtime").iterdir()}
-    expected |= {f"tcpa_fmi_fmus/{n}/{f}" for n in fmus for f in (f"{n}.py", "model.c", "readme.md", f"{n}_ref.csv")}
-    expected |= {f"orchestration/scenarios/{p.name}" for p in (REPO / "orchestration" / "scenarios").glob("*.toml")}
-    expected |= {f"orchestration/{p.relative_to(REPO / 'orchestration').as_posix()}"
+    sources, orchestration = "tcpa_fmi/fmu_sources", "tcpa_fmi/orchestration"
+    expected = {f"{sources}/README.md", f"{sources}/common/controllers.h", f"{orchestration}/core/cosim.c",
+                f"{orchestration}/core/cosim.h", f"{orchestration}/export_fmu/loop.c",
+                f"{orchestration}/reference_inputs.toml"}
+    expected |= {f"{sources}/runtime/{p.name}" for p in (REPO / "fmus" / "runtime").iterdir()}
+    expected |= {f"{sources}/{n}/{f}" for n in fmus for f in (f"{n}.py", "model.c", "readme.md", f"{n}_ref.csv")}
+    expected |= {f"{orchestration}/scenarios/{p.name}" for p in (REPO / "orchestration" / "scenarios").glob("*.toml")}
+    expected |= {f"{orchestration}/{p.relative_to(REPO / 'orchestration').as_posix()}"
                  for p in (REPO / "orchestration" / "reference_results").rglob("*.csv")}
     expected |= {f"tcpa_fmi/presets/{p.name}" for p in (REPO / "tcpa_fmi" / "presets").glob("*.toml")}
     expected |= {f"tcpa_fmi/fmu/interfaces/{p.name}" for p in (REPO / "tcpa_fmi" / "fmu" / "interfaces").glob("*.toml")}
     assert sorted(expected - names) == []
+    assert sorted({n.split("/")[0] for n in names if not n.startswith("tcpa_fmi-")}) == ["tcpa_fmi"]
     assert [n for n in names if "/build/" in n or "/_build/" in n or n.endswith((".fmu", ".so", ".pyc"))] == []
 
 
 def test_pyproject_lists_every_package_of_the_source_tree():
     listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
-    found = {p for p in find_namespace_packages(str(REPO), include=["tcpa_fmi*", "orchestration*"])
+    found = {p for p in find_namespace_packages(str(REPO), include=["tcpa_fmi*"])
              if (REPO / p.replace(".", "/") / "__init__.py").is_file()}
+    found |= {f"tcpa_fmi.{p}" for p in find_namespace_packages(str(REPO), include=["orchestration*"])
+              if (REPO / p.replace(".", "/") / "__init__.py").is_file()}
     assert sorted(found - listed) == []
-    assert "tcpa_fmi_fmus" in listed
+    assert "tcpa_fmi.fmu_sources" in listed
+    assert not [p for p in listed if not p.startswith("tcpa_fmi")]
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="points the per-user cache at a temporary "
@@ -135,7 +141,13 @@ def test_installed_wheel_builds_runs_and_validates_from_an_empty_folder(venv, tm
     assert built[0].parent.name.startswith(f"{tcpa_fmi.__version__}-")
     listing = tcpa_fmi_cli("list")
     assert str(built[0].parent) in listing.replace("\n", "")
-    assert str(purelib / "tcpa_fmi_fmus") in listing.replace("\n", "")
+    assert str(purelib / "tcpa_fmi" / "fmu_sources") in listing.replace("\n", "")
+
+    tcpa_fmi_cli("build", "Reference", "--flavor", "python", "--dest", str(tmp_path / "pythonfmu"))
+    (bundle,) = (tmp_path / "pythonfmu").rglob("Reference.fmu")
+    carried = zipfile.ZipFile(bundle).namelist()
+    assert [n for n in carried if "/orchestration/" in n or "/fmu_sources/" in n or n.endswith(".csv")] == []
+    assert any(n.endswith("/models/lti.py") for n in carried)  # the model layer is in it
 
     tcpa_fmi_cli("run", "ch3_2_step")
     csvs = sorted((work / "results" / "ch3_2_step").glob("*.csv"))
@@ -144,3 +156,36 @@ def test_installed_wheel_builds_runs_and_validates_from_an_empty_folder(venv, tm
     assert "checked 3 FMUs and 1 scenarios in native flavor: 0 problem(s)" in " ".join(out.split())
     assert sorted(p.name for p in (cache / "tcpa-fmi").iterdir()) == ["fmus", "native_loop"]
     assert sorted(p for p in purelib.rglob("*")) == installed_before
+
+
+def test_wheel_installs_beside_pypi_orchestration_and_neither_overwrites_the_other(wheel, tmp_path):
+    """PyPI's ``orchestration`` 1.1.3 (a cron scheduler) installs a top-level ``orchestration`` package:
+    with tcpa-fmi under the one name ``tcpa_fmi`` both import, and no file belongs to both."""
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    purelib = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                  capture_output=True, text=True, check=True).stdout.strip())
+    (purelib / "_tcpa_fmi_test_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    pip = [sys.executable, "-m", "pip", "--python", str(python), "install", "-q"]
+    subprocess.run([*pip, "--no-deps", "--no-index", str(wheel)], check=True)
+    result = subprocess.run([*pip, "--no-build-isolation", "orchestration==1.1.3"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+
+    def record(dist: str) -> set[str]:
+        (info,) = purelib.glob(f"{dist}-*.dist-info")
+        return {line.split(",")[0] for line in (info / "RECORD").read_text().splitlines()
+                if not line.split(",")[0].endswith(".pyc")}
+
+    ours, theirs = record("tcpa_fmi"), record("orchestration")
+    assert any(name.startswith("orchestration/") for name in theirs)
+    assert not any(name.startswith("orchestration/") for name in ours)
+    assert sorted(ours & theirs) == []
+    check = ("import orchestration, tcpa_fmi; "
+             "print(orchestration.Orchestrator.__module__, tcpa_fmi.run.__module__, tcpa_fmi.orchestration.__name__)")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run([str(python), "-c", check], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["orchestration.orchestrator", "tcpa_fmi.orchestration.api", "tcpa_fmi.orchestration"]
+    cli = subprocess.run([str(venv / "bin" / "tcpa-fmi"), "list"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert cli.returncode == 0, cli.stderr[-2000:]

@@ -3,7 +3,7 @@
  *   a2 = 0 selects the order 2, b0/(s^2 + a1 s + a0), a2 = a1 = 0 the order 1, b0/(s + a0), F of the same order
  *   e_M = y - G_D,d u (0 with feedforward),  u_c = G_C,d (r - e_M),  u = sat(u_c),  v = sqrt(u),
  *   y_desired = G_D,d G_C,d r (two feedforward copies),
- * G_C and G_D ZOH-discretised for the sample period Ts (tcpa_fmi/design/imc.py: design_imc).
+ * G_C and G_D ZOH-discretised for the sample period Ts (tcpa_fmi/synthesis/imc.py: design_imc).
  * A discrete block sampling r and y every Ts (CS: h = k Ts runs k samples; ME: time events). */
 #include <math.h>
 #include <string.h>

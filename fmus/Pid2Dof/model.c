@@ -1,5 +1,5 @@
 /* Pid2Dof: feedforward plus pole-placement PID of the antagonistic actuator (eqs. 44-53),
- * tcpa_fmi/controllers/pid2dof.py and tcpa_fmi/design/pole_placement.py:
+ * tcpa_fmi/controllers/pid2dof.py and tcpa_fmi/synthesis/pole_placement.py:
  *   y_ref = G_r r,  G_r = 1/(Ts_r s + 1)^2                         ZOH
  *   u_ff  = G_FF r, G_FF = (s^2 + a1 s + a0)/(b0 (Ts_r s + 1)^2)    step average (mean output over the step)
  *   e = y_ref - y,  u_fb = Kp e + Ki I + Kd s/(Tf s + 1) [e]        D filter ZOH, I <- I + h e

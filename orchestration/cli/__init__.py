@@ -6,8 +6,8 @@ import argparse
 import logging
 import sys
 
-from orchestration.cli import build, design, export_fmu, export_ssp, identify, listing, reproduce, run, sweep, validate
-from orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from tcpa_fmi.orchestration.cli import build, design, export_fmu, export_ssp, identify, listing, reproduce, run, sweep, validate
+from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
 from tcpa_fmi.errors import ParameterError, PresetError
 from tcpa_fmi.identification.data import IdentificationDataError
 from tcpa_fmi.identification.errors import IdentificationError

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import add_flavor, default_fmu_dir, flavors_of, fmu_sources_dir
-from orchestration.errors import MissingFmuError
+from tcpa_fmi.orchestration.cli.paths import add_flavor, default_fmu_dir, flavors_of, fmu_sources_dir
+from tcpa_fmi.orchestration.errors import MissingFmuError
 
 NATIVE_BUILDS_AT_ONCE = 16
 """Native FMU builds in flight at once: enough that every target's compiles find work while another target

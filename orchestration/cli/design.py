@@ -11,8 +11,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from orchestration.cli.paths import add_fmu_dir
-from orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.cli.paths import add_fmu_dir
+from tcpa_fmi.orchestration.errors import ScenarioError
 
 HELP = """Design a controller for PLANT (a preset name or a .toml written by `tcpa-fmi identify`) and write
 it as a controller preset (-o) that `build --preset`, `run --preset controller=FILE`, `sweep --preset` and
@@ -90,7 +90,7 @@ def parse_amplitudes(text: str | None) -> tuple[float, ...] | None:
 
 
 def targets_of(args: argparse.Namespace):
-    from orchestration.controller_design import Targets
+    from tcpa_fmi.orchestration.controller_design import Targets
 
     for name in ("settling_time", "rise_time", "bandwidth", "crossover", "ts_r", "tc", "lam", "max_ms", "max_ks"):
         value = getattr(args, name)
@@ -105,7 +105,7 @@ def targets_of(args: argparse.Namespace):
 
 
 def print_rows(console: Console, title: str, rows) -> None:
-    from orchestration.controller_design.api import COLUMNS
+    from tcpa_fmi.orchestration.controller_design.api import COLUMNS
 
     table = Table(title=title)
     for c in COLUMNS:
@@ -149,7 +149,7 @@ def print_result(console: Console, result) -> None:
     console.print(f"ITAE sum {v.itae:.4g} % s^2")
     if v.bench_rows is not None:
         print_rows(console, f"virtual bench {v.bench}", v.bench_rows)
-    from orchestration.controller_design.thesis import thesis_claims
+    from tcpa_fmi.orchestration.controller_design.thesis import thesis_claims
 
     for claim in thesis_claims(d):
         mark = "[green]agrees[/green]" if claim.agrees else "[red]differs[/red]"
@@ -160,7 +160,7 @@ def print_result(console: Console, result) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.controller_design import InfeasibleTargetError, design, write_design
+    from tcpa_fmi.orchestration.controller_design import InfeasibleTargetError, design, write_design
     from tcpa_fmi.errors import ParameterError
 
     targets = targets_of(args)

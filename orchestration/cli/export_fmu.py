@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import add_fmu_dir
+from tcpa_fmi.orchestration.cli.paths import add_fmu_dir
 
 
 def register(sub) -> None:
@@ -28,16 +28,16 @@ def register(sub) -> None:
                         "x86_64-linux, x86_64-windows, x86_64-darwin, aarch64-darwin) or 'host', this machine's "
                         "(default: all of the FMI version; each is compiled once and cached)")
     add_fmu_dir(p, "build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/")
-    from orchestration.cli.sweep import add_presets_and_sets
+    from tcpa_fmi.orchestration.cli.sweep import add_presets_and_sets
 
     add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.cli.sweep import scenario_of
-    from orchestration.export_fmu import export_fmu
-    from orchestration.export_fmu.export import select_platforms
+    from tcpa_fmi.orchestration.cli.sweep import scenario_of
+    from tcpa_fmi.orchestration.export_fmu import export_fmu
+    from tcpa_fmi.orchestration.export_fmu.export import select_platforms
 
     scenario = scenario_of(args)
     result = export_fmu(scenario, args.case, args.fmu_dir, args.output, fmi_version=int(args.fmi),

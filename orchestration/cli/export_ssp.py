@@ -7,9 +7,9 @@ from pathlib import Path
 
 from rich.console import Console
 
-from orchestration.cli.paths import add_flavor, add_fmu_dir, fmu_folder
-from orchestration.scenario import load_scenario
-from orchestration.ssp import export_ssp, find_case
+from tcpa_fmi.orchestration.cli.paths import add_flavor, add_fmu_dir, fmu_folder
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.ssp import export_ssp, find_case
 
 
 def register(sub) -> None:

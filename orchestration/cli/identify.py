@@ -33,7 +33,7 @@ def register(sub) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.identification_run import identify_file
+    from tcpa_fmi.orchestration.identification_run import identify_file
     from tcpa_fmi.identification.data import IdentificationDataError
     from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION
 

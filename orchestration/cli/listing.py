@@ -7,8 +7,8 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-from orchestration.cli.paths import add_fmu_dir, fmu_sources_dir
-from orchestration.scenario import available_scenarios, load_scenario
+from tcpa_fmi.orchestration.cli.paths import add_fmu_dir, fmu_sources_dir
+from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
 
 
 def register(sub) -> None:
@@ -45,7 +45,7 @@ def execute(args: argparse.Namespace) -> int:
 
 def loop_caches() -> list[str]:
     """Folders the native master loop's and the loop FMU's compiled libraries are cached in, first choice first."""
-    from orchestration.export_fmu.build import cache_dirs as export_dirs
-    from orchestration.native_loop.build import cache_dirs as loop_dirs
+    from tcpa_fmi.orchestration.export_fmu.build import cache_dirs as export_dirs
+    from tcpa_fmi.orchestration.native_loop.build import cache_dirs as loop_dirs
 
     return [*loop_dirs(), *export_dirs()]

@@ -12,13 +12,13 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from orchestration.cli.build import build_all
-from orchestration.cli.paths import fmu_folder
-from orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
-from orchestration.scenario import Scenario, available_scenarios, load_scenario
+from tcpa_fmi.orchestration.cli.build import build_all
+from tcpa_fmi.orchestration.cli.paths import fmu_folder
+from tcpa_fmi.orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
+from tcpa_fmi.orchestration.scenario import Scenario, available_scenarios, load_scenario
 
 if TYPE_CHECKING:  # the runner imports matplotlib: only a command that runs imports it
-    from orchestration.runner import ScenarioRun
+    from tcpa_fmi.orchestration.runner import ScenarioRun
 
 COLUMNS = {"simulate": ("simulate",), "identify": ("identify",), "CSV": ("write CSV",), "figures": ("figures",),
            "other": ("load FMUs", "metrics")}
@@ -73,13 +73,13 @@ def execute(args: argparse.Namespace) -> int:
         build_all(args.fmu_dir)
         build = time.perf_counter() - start
     if args.loop == "native":
-        from orchestration.native_loop import build_library
+        from tcpa_fmi.orchestration.native_loop import build_library
 
         build_library()  # once here, not in each FRA worker
     scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
     runs = run_all(scenarios, fmu_folder(args), args.out, args.loop, args.jobs)
     report_start = time.perf_counter()
-    from orchestration.report import write_report
+    from tcpa_fmi.orchestration.report import write_report
 
     report = write_report(runs, args.out)
     report_time = time.perf_counter() - report_start
@@ -91,10 +91,10 @@ def execute(args: argparse.Namespace) -> int:
 
 
 def run_all(scenarios: list[Scenario], fmu_dir, out, loop: str, jobs: int) -> list[ScenarioRun]:
-    """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~orchestration.scenario_pool.run_pooled`),
+    """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~tcpa_fmi.orchestration.scenario_pool.run_pooled`),
     or with ``jobs`` 1 one after the other here (an FRA over the cores by itself)."""
     # imported here, before the pool forks its workers: they inherit matplotlib loaded
-    from orchestration.scenario_pool import run_pooled
+    from tcpa_fmi.orchestration.scenario_pool import run_pooled
 
     if jobs <= 1:
         return run_with_progress(scenarios, fmu_dir, out, loop=loop, jobs=jobs)

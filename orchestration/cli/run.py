@@ -13,14 +13,14 @@ from typing import TYPE_CHECKING, Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
-from orchestration.master import LOOPS
-from orchestration.errors import ScenarioError
-from orchestration.scenario import Scenario, load_scenario
-from orchestration.worker_threads import share_cores
+from tcpa_fmi.orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
+from tcpa_fmi.orchestration.master import LOOPS
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.scenario import Scenario, load_scenario
+from tcpa_fmi.orchestration.worker_threads import share_cores
 
 if TYPE_CHECKING:  # the runner imports matplotlib: only a command that runs imports it
-    from orchestration.runner import ScenarioRun
+    from tcpa_fmi.orchestration.runner import ScenarioRun
 
 
 def register(sub) -> None:
@@ -46,7 +46,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
 
 def parse_override(text: str) -> tuple[str, Any]:
     """``"controller.Kp=40"`` -> ``("controller.Kp", 40.0)``; values are TOML literals or bare strings."""
-    from orchestration.errors import ScenarioError
+    from tcpa_fmi.orchestration.errors import ScenarioError
 
     key, sep, raw = text.partition("=")
     if not sep or key.count(".") != 1 or not raw:
@@ -69,12 +69,12 @@ def parse_presets(items: list[str]) -> dict[str, str]:
 
 def run_with_identification(scenario: Scenario, fmu_dir: Path, out: Path, overrides=None, presets=None,
                             loop: str = "native", on_case=None) -> ScenarioRun:
-    """:func:`~orchestration.runner.run_scenario`, then the scenario's ``[identify]`` if it has one.
+    """:func:`~tcpa_fmi.orchestration.runner.run_scenario`, then the scenario's ``[identify]`` if it has one.
 
     The identification's wall time is added to the run's ``timings`` as ``identify``.
     """
-    from orchestration.identification_run import identify_scenario_run
-    from orchestration.runner import run_scenario, timed
+    from tcpa_fmi.orchestration.identification_run import identify_scenario_run
+    from tcpa_fmi.orchestration.runner import run_scenario, timed
 
     run = run_scenario(scenario, fmu_dir, out, overrides, presets, on_case=on_case, loop=loop)
     if scenario.identify is None:
@@ -93,13 +93,13 @@ def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overr
                       console: Console | None = None, loop: str = "native", jobs: int = 1) -> list[ScenarioRun]:
     """Run scenarios with a progress bar over their cases; return the runs in the order given.
 
-    An FRA scenario runs first, over all cores by itself (:func:`~orchestration.fra.run_fra_scenario`).
+    An FRA scenario runs first, over all cores by itself (:func:`~tcpa_fmi.orchestration.fra.run_fra_scenario`).
     With ``jobs > 1`` the other scenarios run in that many worker processes,
     longest first (simulation, CSVs, figures and identification of a scenario
     in one worker; the bar then advances when a scenario is complete),
     otherwise one after the other in this process.
     """
-    from orchestration.fra import run_fra_scenario
+    from tcpa_fmi.orchestration.fra import run_fra_scenario
 
     console = console or Console(stderr=True)
     runs: dict[str, ScenarioRun] = {}
@@ -143,15 +143,15 @@ def print_claims(runs: list[ScenarioRun], console: Console) -> None:
 
 
 def warn_mismatch(scenario: Scenario, presets: dict[str, str], overrides: dict[str, Any]) -> None:
-    """Print one warning per controller designed for another plant (:mod:`orchestration.controller_design.mismatch`)."""
-    from orchestration.controller_design.mismatch import mismatch_warnings
+    """Print one warning per controller designed for another plant (:mod:`tcpa_fmi.orchestration.controller_design.mismatch`)."""
+    from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
 
     for text in mismatch_warnings(scenario, presets, overrides):
         Console(stderr=True).print(f"[yellow]warning[/yellow]: {text}", highlight=False)
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.scenario import resolve_scaled_events
+    from tcpa_fmi.orchestration.scenario import resolve_scaled_events
 
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(o) for o in args.overrides)
@@ -160,7 +160,7 @@ def execute(args: argparse.Namespace) -> int:
     warn_mismatch(scenario, presets, overrides)
     runs = run_with_progress([scenario], fmu_folder(args), args.out, overrides, presets,
                              loop=args.loop)
-    from orchestration.report import write_report
+    from tcpa_fmi.orchestration.report import write_report
 
     report = write_report(runs, args.out)
     console = Console()

@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
+from tcpa_fmi.orchestration.cli.paths import RESULTS, add_flavor, add_fmu_dir, fmu_folder
 
 
 def register(sub) -> None:
@@ -48,9 +48,9 @@ def add_presets_and_sets(p: argparse.ArgumentParser) -> None:
 
 def scenario_of(args: argparse.Namespace):
     """The scenario with ``--preset``/``--set`` applied, after the design-mismatch warning."""
-    from orchestration.cli.run import parse_override, parse_presets, warn_mismatch
-    from orchestration.scenario import load_scenario
-    from orchestration.scenario_settings import scenario_with
+    from tcpa_fmi.orchestration.cli.run import parse_override, parse_presets, warn_mismatch
+    from tcpa_fmi.orchestration.scenario import load_scenario
+    from tcpa_fmi.orchestration.scenario_settings import scenario_with
 
     scenario = load_scenario(args.scenario)
     overrides = dict(parse_override(o) for o in args.overrides)
@@ -60,8 +60,8 @@ def scenario_of(args: argparse.Namespace):
 
 
 def execute(args: argparse.Namespace) -> int:
-    from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_sweep
-    from orchestration.sweeps.execution import default_workers
+    from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_sweep
+    from tcpa_fmi.orchestration.sweeps.execution import default_workers
 
     if args.scheduler and args.workers is not None:
         raise SweepOptionError("--workers", args.workers, "sizes the LocalCluster; with --scheduler the cluster's "

@@ -6,9 +6,9 @@ import argparse
 
 from rich.console import Console
 
-from orchestration.cli.paths import add_flavor, add_fmu_dir, flavors_of, fmu_folder, fmu_sources_dir
-from orchestration.errors import MissingFmuError
-from orchestration.scenario import available_scenarios, load_scenario
+from tcpa_fmi.orchestration.cli.paths import add_flavor, add_fmu_dir, flavors_of, fmu_folder, fmu_sources_dir
+from tcpa_fmi.orchestration.errors import MissingFmuError
+from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
 
 FRA_NOT_REPLAYED = "a frequency response sweep (about 20 million steps): its properties are tested, its result not replayed"
 
@@ -38,7 +38,7 @@ def _replayed(args) -> list[str]:
 
 
 def execute_validate(args: argparse.Namespace) -> int:
-    from orchestration.validation import check_fmu, check_scenario, fmu_names
+    from tcpa_fmi.orchestration.validation import check_fmu, check_scenario, fmu_names
 
     console = Console()
     problems = []
@@ -71,7 +71,7 @@ def execute_validate(args: argparse.Namespace) -> int:
 
 
 def execute_references(args: argparse.Namespace) -> int:
-    from orchestration.validation import write_fmu_reference, write_scenario_reference, fmu_names
+    from tcpa_fmi.orchestration.validation import write_fmu_reference, write_scenario_reference, fmu_names
 
     console = Console()
     sources = fmu_sources_dir()

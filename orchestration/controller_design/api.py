@@ -8,10 +8,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from orchestration.controller_design.methods import FMU_OF, TUNED, ControllerDesign, Targets, design_controller
-from orchestration.controller_design.outputs import plain_json, preset_text, write_atomic
-from orchestration.controller_design.plant import load_plant
-from orchestration.controller_design.verification import Verification, default_amplitudes, stop_time_for, verify
+from tcpa_fmi.orchestration.controller_design.methods import FMU_OF, TUNED, ControllerDesign, Targets, design_controller
+from tcpa_fmi.orchestration.controller_design.outputs import plain_json, preset_text, write_atomic
+from tcpa_fmi.orchestration.controller_design.plant import load_plant
+from tcpa_fmi.orchestration.controller_design.verification import Verification, default_amplitudes, stop_time_for, verify
 from tcpa_fmi.presets import preset_sources
 
 logger = logging.getLogger(__name__)
@@ -90,14 +90,14 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
         Preset name or ``.toml`` written by ``tcpa-fmi identify`` (``[plant]``; ``[pid2dof]`` for pid2dof).
     controller : {"pi", "pi-aw", "dob", "imc", "pid2dof"}
     targets : Targets, optional
-        Targets (:class:`~orchestration.controller_design.methods.Targets`).
+        Targets (:class:`~tcpa_fmi.orchestration.controller_design.methods.Targets`).
     amplitudes : tuple of float, optional
-        Step heights [%] (default: :func:`~orchestration.controller_design.verification.default_amplitudes`).
+        Step heights [%] (default: :func:`~tcpa_fmi.orchestration.controller_design.verification.default_amplitudes`).
     fmu_dir : Path, optional
         Native FMUs (default: :func:`tcpa_fmi.locations.default_fmu_dir`, ``fmus/build`` in a checkout).
     tune : bool
         Minimise the summed ITAE on the FMU co-simulation under the constraints
-        (:mod:`~orchestration.controller_design.tuning`).
+        (:mod:`~tcpa_fmi.orchestration.controller_design.tuning`).
     robust : tuple of str
         ``plant.a0=pct:20``-style distributions (as ``tcpa-fmi sweep --vary``): tune the worst case
         (or ``percentile``) over ``samples`` plants, evaluated on Dask (``scheduler`` or a LocalCluster
@@ -109,7 +109,7 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
     on_progress : callable, optional
         Called with (evaluations, best ITAE) during tuning.
     max_evaluations : int, optional
-        The tuner's budget (default :data:`~orchestration.controller_design.tuning.MAX_EVALUATIONS`).
+        The tuner's budget (default :data:`~tcpa_fmi.orchestration.controller_design.tuning.MAX_EVALUATIONS`).
 
     Returns
     -------
@@ -136,7 +136,7 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
     initial_verification = verify(first, amplitudes, fmu_dir, bench=bench)
     final, verification, tuning = first, initial_verification, None
     if tune:
-        from orchestration.controller_design.tuning import tune_design
+        from tcpa_fmi.orchestration.controller_design.tuning import tune_design
 
         max_ks = targets.max_ks if targets.max_ks is not None else 2.0 * initial_verification.margins.max_ks
         max_ms = targets.max_ms if targets.max_ms is not None else 2.0
@@ -158,8 +158,8 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
 
 def refresh_details(design: ControllerDesign) -> ControllerDesign:
     """``design`` with the derived details (placed poles, the FMU's PID gains) recomputed from its parameters."""
-    from tcpa_fmi.design import pole_placement
-    from tcpa_fmi.design.pi_placement import PiGains, poles_from_gains
+    from tcpa_fmi.synthesis import pole_placement
+    from tcpa_fmi.synthesis.pi_placement import PiGains, poles_from_gains
 
     details = dict(design.details)
     p = design.params
@@ -175,7 +175,7 @@ def refresh_details(design: ControllerDesign) -> ControllerDesign:
 
 def verify_checks(design: ControllerDesign, verification: Verification):
     """The target checks of ``verification`` redone for ``design``'s targets."""
-    from orchestration.controller_design.verification import check_targets
+    from tcpa_fmi.orchestration.controller_design.verification import check_targets
 
     return check_targets(design.targets, verification.margins, verification.rows)
 
@@ -218,7 +218,7 @@ def design_table(result: DesignResult, command: str) -> dict[str, Any]:
         del targets["poles"]
     if targets:
         table["targets"] = targets
-    from orchestration.controller_design.plant import PAIR_BENCH
+    from tcpa_fmi.orchestration.controller_design.plant import PAIR_BENCH
 
     if d.kind == "pid2dof" and d.plant.source in PAIR_BENCH:  # meant to be tried there: no mismatch warning
         table["benches"] = [PAIR_BENCH[d.plant.source]]
@@ -242,7 +242,7 @@ def markdown(result: DesignResult, command: str) -> str:
     lines += ["", "## Targets", "", "| target | bound | measured | |", "|---|---|---|---|"]
     lines += [f"| {c.name} | {_fmt(c.target)} | {_fmt(c.measured)} | {'pass' if c.passed else 'FAIL'} |"
               for c in v.checks]
-    from orchestration.controller_design.thesis import thesis_claims
+    from tcpa_fmi.orchestration.controller_design.thesis import thesis_claims
 
     claims = thesis_claims(d)
     if claims:
@@ -300,8 +300,8 @@ def write_design(result: DesignResult, out: Path | None, report_dir: Path | None
     if out is not None:
         written.append(write_atomic(Path(out), text))
     if report is not None:
-        from orchestration.controller_design.figures import design_figures
-        from orchestration.controller_design.simulation import StepEvaluator
+        from tcpa_fmi.orchestration.controller_design.figures import design_figures
+        from tcpa_fmi.orchestration.controller_design.simulation import StepEvaluator
         from tcpa_fmi.locations import default_fmu_dir
 
         report_dir = Path(report_dir)

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.controller_design.margins import frequency_responses
-from orchestration.controller_design.methods import ControllerDesign
-from orchestration.controller_design.outputs import write_atomic
-from orchestration.controller_design.verification import Verification
+from tcpa_fmi.orchestration.controller_design.margins import frequency_responses
+from tcpa_fmi.orchestration.controller_design.methods import ControllerDesign
+from tcpa_fmi.orchestration.controller_design.outputs import write_atomic
+from tcpa_fmi.orchestration.controller_design.verification import Verification
 
 
 def _save(fig, path: Path) -> Path:

@@ -24,9 +24,9 @@ from dataclasses import asdict, dataclass
 import control as ct
 import numpy as np
 
-from orchestration.controller_design.methods import TS, ControllerDesign
-from tcpa_fmi.design import imc as imc_math
-from tcpa_fmi.design import pole_placement
+from tcpa_fmi.orchestration.controller_design.methods import TS, ControllerDesign
+from tcpa_fmi.synthesis import imc as imc_math
+from tcpa_fmi.synthesis import pole_placement
 
 
 @dataclass(frozen=True)

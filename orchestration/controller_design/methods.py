@@ -1,6 +1,6 @@
 """From a plant and targets to a controller's parameters: one function per controller kind.
 
-The mathematics is :mod:`tcpa_fmi.design` (NumPy only); this module chooses
+The mathematics is :mod:`tcpa_fmi.synthesis` (NumPy only); this module chooses
 what to apply, fills the FMU's whole parameter table (the thesis preset's
 values for what the design does not set: saturation limits, switches) and
 records how every designed value was obtained.  SciPy appears only where a
@@ -16,14 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.controller_design.plant import DesignPlant
-from tcpa_fmi.design import imc as imc_math
-from tcpa_fmi.design import pole_placement
-from tcpa_fmi.design.observer import q_filter_time_constant
-from tcpa_fmi.design.pi_placement import (LN50, gains_for_phase_margin, gains_from_poles, poles_for_settling_time,
+from tcpa_fmi.orchestration.controller_design.plant import DesignPlant
+from tcpa_fmi.synthesis import imc as imc_math
+from tcpa_fmi.synthesis import pole_placement
+from tcpa_fmi.synthesis.observer import q_filter_time_constant
+from tcpa_fmi.synthesis.pi_placement import (LN50, gains_for_phase_margin, gains_from_poles, poles_for_settling_time,
                                           poles_from_gains)
-from tcpa_fmi.design.reduction import first_order
-from tcpa_fmi.design.reference_models import imc_lambda, pid_poles
+from tcpa_fmi.synthesis.reduction import first_order
+from tcpa_fmi.synthesis.reference_models import imc_lambda, pid_poles
 from tcpa_fmi.errors import ParameterError, PresetError
 from tcpa_fmi.presets import load_preset
 
@@ -62,7 +62,7 @@ class Targets:
     Ts_r : float, optional
         Time constant of the pid2dof reference model [s].
     Tc : float, optional
-        DOB Q-filter time constant [s] (default: chosen, see :mod:`tcpa_fmi.design.observer`).
+        DOB Q-filter time constant [s] (default: chosen, see :mod:`tcpa_fmi.synthesis.observer`).
     lam : float, optional
         IMC lambda [s] given directly.
     max_ms, max_ks : float, optional

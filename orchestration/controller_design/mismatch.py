@@ -14,7 +14,7 @@ preset), the component's preset (``--preset``), the scenario's parameters and ``
   mechanics.f1``, ``controller.v2 -> force2.v``, ``force2.f -> mechanics.f2``, ``mechanics.y ->
   controller.y``).  Its plant is no table of its own: each element's voltage model
   G_OL,i = G_VF,i G_FY,m / elements is composed from the force and mechanics values
-  (:func:`tcpa_fmi.design.pair.element_model`; G_VY/2 for ``ch4_2``) and compared, as a transfer
+  (:func:`tcpa_fmi.synthesis.pair.element_model`; G_VY/2 for ``ch4_2``) and compared, as a transfer
   function, with the ``[design.plant]`` model b0/(s^2 + a1 s + a0).  A ``[design]`` table may name
   ``benches``: presets holding ``[force]`` and ``[mechanics]`` the design is meant to be tried on
   (``ch4_2``'s names ``ch4_2_bench``, the virtual bench of ``ch4_2_2dof``, which differs from the
@@ -29,8 +29,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from orchestration.scenario import Scenario
-from tcpa_fmi.design.pair import ElementModel, element_model
+from tcpa_fmi.orchestration.scenario import Scenario
+from tcpa_fmi.synthesis.pair import ElementModel, element_model
 from tcpa_fmi.errors import PresetError
 from tcpa_fmi.presets import _read, load_preset
 

@@ -10,7 +10,7 @@ Two table formats are read:
   ``b0``, ``a1``, ``a0``, G_OL(s) = b0/(s^2 + a1 s + a0), input u [V] in [-10, 10];
   for ``pid2dof`` a preset without it but with ``[force]`` and ``[mechanics]``
   (the pair's FMUs, as ``ch4_2_bench``) gives G_OL composed from them
-  (:func:`tcpa_fmi.design.pair.element_model`: G_VY b0_fy,m/(b0_fy elements) when
+  (:func:`tcpa_fmi.synthesis.pair.element_model`: G_VY b0_fy,m/(b0_fy elements) when
   the two G_FY cancel, else the method refuses the fourth-order model).
 
 A missing table or parameter, or a value that is not a finite number, raises
@@ -136,7 +136,7 @@ def load_plant(name_or_path: str | Path, kind: str) -> DesignPlant:
 
 def _pair_plant(label: str, source: str, data: dict) -> DesignPlant:
     """The voltage model of the pair in ``[force]`` and ``[mechanics]`` (see the module docstring)."""
-    from tcpa_fmi.design.pair import FORCE_KEYS, MECHANICS_KEYS, element_model
+    from tcpa_fmi.synthesis.pair import FORCE_KEYS, MECHANICS_KEYS, element_model
 
     force, mechanics = _values(data, label, "force"), _values(data, label, "mechanics")
     f = {k: _number(label, "force", force, k) for k in FORCE_KEYS}

@@ -7,7 +7,7 @@ plant FMU with the design's plant (``TcpaPlant``; for ``pid2dof`` the
 antagonistic pair of ``ch4_2_2dof``: two ``TcpaForce`` and the
 ``AntagonisticMechanics`` of the plant preset; the bench ``TcpaLabPlant`` for
 the virtual bench).  :class:`StepEvaluator` keeps one
-:class:`~orchestration.master.Master` (the native loop) and runs a case per
+:class:`~tcpa_fmi.orchestration.master.Master` (the native loop) and runs a case per
 amplitude for any controller parameters, so the tuner pays the FMU loading once.
 
 Figures of merit per amplitude A (step at t_s, run to T):
@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.controller_design.methods import TS, ControllerDesign
-from orchestration.master import Master
-from orchestration.scenario import Case, Scenario, parse_scenario
+from tcpa_fmi.orchestration.controller_design.methods import TS, ControllerDesign
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import Case, Scenario, parse_scenario
 from tcpa_fmi import metrics
 
 STEP_TIME = 1.0

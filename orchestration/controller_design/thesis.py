@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from orchestration.controller_design.methods import ControllerDesign, Targets, design_controller
-from orchestration.controller_design.plant import load_plant
-from tcpa_fmi.design import pole_placement
-from tcpa_fmi.design.imc import rise_time_factor
-from tcpa_fmi.design.pi_placement import PiGains, gains_from_poles, poles_from_gains
+from tcpa_fmi.orchestration.controller_design.methods import ControllerDesign, Targets, design_controller
+from tcpa_fmi.orchestration.controller_design.plant import load_plant
+from tcpa_fmi.synthesis import pole_placement
+from tcpa_fmi.synthesis.imc import rise_time_factor
+from tcpa_fmi.synthesis.pi_placement import PiGains, gains_from_poles, poles_from_gains
 
 
 @dataclass(frozen=True)

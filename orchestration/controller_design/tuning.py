@@ -1,6 +1,6 @@
 """``--tune``: minimise the summed ITAE on the FMU co-simulation under constraints; ``--robust`` on Dask.
 
-Problem: the parameters the method designed (:data:`~orchestration.controller_design.methods.TUNED`: Kp, Ki for
+Problem: the parameters the method designed (:data:`~tcpa_fmi.orchestration.controller_design.methods.TUNED`: Kp, Ki for
 the PI kinds, lambda for the IMC, the pole pair and the real pole of the 2-DOF PID, the pair kept
 conjugate) in log coordinates, starting from the method's design; objective the ITAE summed over the
 amplitudes (SPEC 7); constraints
@@ -19,7 +19,7 @@ Robust (``robust`` distributions as ``tcpa-fmi sweep --vary`` on ``plant.*``): `
 drawn with the sweep's per-sample seeds; the objective is the worst (or the ``percentile``) summed
 ITAE over them, the constraints hold for the worst plant (or the percentile).  The plants are co-simulated
 on Dask workers (a LocalCluster, or ``scheduler``) holding the FMUs once per worker
-(:class:`~orchestration.sweeps.execution.MasterCachePlugin`).  Finally a fresh draw of as many plants
+(:class:`~tcpa_fmi.orchestration.sweeps.execution.MasterCachePlugin`).  Finally a fresh draw of as many plants
 (seed + 1) gives the pass rate of every target.
 """
 
@@ -36,12 +36,12 @@ from typing import Any, Callable
 import control as ct
 import numpy as np
 
-from orchestration.controller_design.margins import sampled_controller
-from orchestration.controller_design.methods import TS, TUNED, ControllerDesign
-from orchestration.controller_design.simulation import STOP_TIME, StepEvaluator, step_metrics
-from orchestration.errors import SimulationError
-from orchestration.scenario import Case
-from orchestration.sweeps.sampling import SweepOptionError, draw_sample, parse_vary
+from tcpa_fmi.orchestration.controller_design.margins import sampled_controller
+from tcpa_fmi.orchestration.controller_design.methods import TS, TUNED, ControllerDesign
+from tcpa_fmi.orchestration.controller_design.simulation import STOP_TIME, StepEvaluator, step_metrics
+from tcpa_fmi.orchestration.errors import SimulationError
+from tcpa_fmi.orchestration.scenario import Case
+from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, draw_sample, parse_vary
 
 logger = logging.getLogger(__name__)
 
@@ -159,7 +159,7 @@ class _Runner:
         self.client = client
         self.limits = self.evaluator._limits(design.params)
         if client is not None:
-            from orchestration.sweeps.execution import MasterCachePlugin, SweepJob, read_fmus
+            from tcpa_fmi.orchestration.sweeps.execution import MasterCachePlugin, SweepJob, read_fmus
 
             scenario = self.evaluator.scenario
             self.job = SweepJob(scenario, tuple(scenario.cases()), read_fmus(scenario, fmu_dir))
@@ -228,7 +228,7 @@ def tune_design(design: ControllerDesign, amplitudes, fmu_dir: Path, stop_time: 
     ----------
     design : ControllerDesign
         The method's design; its targets carry ``max_ms`` and ``max_ks`` (set by
-        :func:`~orchestration.controller_design.api.design`) and optionally ``overshoot_pct``.
+        :func:`~tcpa_fmi.orchestration.controller_design.api.design`) and optionally ``overshoot_pct``.
     amplitudes : tuple of float
         Step heights [%].
     fmu_dir : Path
@@ -251,7 +251,7 @@ def tune_design(design: ControllerDesign, amplitudes, fmu_dir: Path, stop_time: 
     started = time.perf_counter()
     client_context = None
     if robust:
-        from orchestration.sweeps.execution import dask_client
+        from tcpa_fmi.orchestration.sweeps.execution import dask_client
 
         client_context = dask_client(scheduler, workers)
     client = client_context.__enter__() if client_context is not None else None

@@ -9,9 +9,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from orchestration.controller_design.margins import LoopMargins, loop_margins
-from orchestration.controller_design.methods import ControllerDesign, Targets
-from orchestration.controller_design.simulation import STOP_TIME, StepEvaluator, itae_sum, worst
+from tcpa_fmi.orchestration.controller_design.margins import LoopMargins, loop_margins
+from tcpa_fmi.orchestration.controller_design.methods import ControllerDesign, Targets
+from tcpa_fmi.orchestration.controller_design.simulation import STOP_TIME, StepEvaluator, itae_sum, worst
 
 TCPA_AMPLITUDES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
 """Step heights [%] of SPEC 7."""

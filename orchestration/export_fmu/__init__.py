@@ -1,12 +1,12 @@
 """One case of a scenario as a single co-simulation FMU: the *loop FMU* (``tcpa-fmi export-fmu``).
 
 The loop FMU contains the case's component FMUs (extracted under
-``resources/<Fmu>/``), its plan (:mod:`orchestration.plan`: connections,
+``resources/<Fmu>/``), its plan (:mod:`tcpa_fmi.orchestration.plan`: connections,
 parameter values, events, in ``resources/loop.cfg``) and a small C
 co-simulation master as its binary: ``loop.c``, a model on the hooks of
 ``fmus/runtime`` (which gives it the FMI 2.0 and FMI 3.0 faces of the native
 FMUs), loads the component FMUs with dlopen / LoadLibrary and runs the
-communication step of :class:`orchestration.master.Master` with the same C,
+communication step of :class:`tcpa_fmi.orchestration.master.Master` with the same C,
 ``orchestration/core/cosim.c``: events due, state-only outputs, then inputs and
 feedthrough outputs per component in signal-flow order, then ``DoStep(t_k, h)``
 of every component, with t_k = t0 + k h from the step count.  Its outputs are the scenario's
@@ -31,13 +31,13 @@ plant would step with a controller output computed from the previous
 reference: one step of delay on the feedthrough path).  So the loop is our
 own, one more model of ``fmus/runtime``.
 
-Modules: :mod:`orchestration.plan` (the master's calls as data, ``--input``
+Modules: :mod:`tcpa_fmi.orchestration.plan` (the master's calls as data, ``--input``
 and the components it leaves out), :mod:`~.config` (loop.cfg),
 :mod:`~.model_description`, :mod:`~.build` (the variable table, zig cc, cached
 per source), :mod:`~.export` (the zip).
 """
 
-from orchestration.export_fmu.export import ExportedFmu, export_fmu, find_case, model_identifier
-from orchestration.plan import ExportOptionError, LoopPlan, make_plan
+from tcpa_fmi.orchestration.export_fmu.export import ExportedFmu, export_fmu, find_case, model_identifier
+from tcpa_fmi.orchestration.plan import ExportOptionError, LoopPlan, make_plan
 
 __all__ = ["ExportOptionError", "ExportedFmu", "LoopPlan", "export_fmu", "find_case", "make_plan", "model_identifier"]

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from orchestration.native_loop.build import writable
-from orchestration.plan import LoopPlan
+from tcpa_fmi.orchestration.native_loop.build import writable
+from tcpa_fmi.orchestration.plan import LoopPlan
 from tcpa_fmi.fmu import fmi2
 from tcpa_fmi.locations import loop_cache_dirs
 from tcpa_fmi.fmu.native_build import (CFLAGS, FMI_HEADERS, PLATFORMS_OF, RUNTIME_DIR, RUNTIME_HEADERS,

@@ -13,7 +13,7 @@ import uuid
 from dataclasses import dataclass
 from urllib.parse import quote
 
-from orchestration.plan import LoopPlan, Setting
+from tcpa_fmi.orchestration.plan import LoopPlan, Setting
 
 FORMAT = "2"
 CONFIG_FILE = "loop.cfg"

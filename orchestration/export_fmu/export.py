@@ -1,4 +1,4 @@
-"""Write one case of a scenario as a loop FMU (see :mod:`orchestration.export_fmu`)."""
+"""Write one case of a scenario as a loop FMU (see :mod:`tcpa_fmi.orchestration.export_fmu`)."""
 
 from __future__ import annotations
 
@@ -12,15 +12,15 @@ from typing import Sequence
 
 from fmpy import read_model_description
 
-from orchestration.errors import MissingFmuError, ScenarioError
-from orchestration.export_fmu.build import interface, loop_libraries, source_files, stage_sources
-from orchestration.export_fmu.config import CONFIG_FILE, EmbeddedFmu, write_config
-from orchestration.export_fmu.model_description import build_description, model_description
-from orchestration.master import Master
-from orchestration.plan import ExportOptionError, LoopPlan, make_plan
-from orchestration.results import atomic_path
-from orchestration.scenario import Case, Scenario
-from orchestration.scenario import find_case as scenario_case
+from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError
+from tcpa_fmi.orchestration.export_fmu.build import interface, loop_libraries, source_files, stage_sources
+from tcpa_fmi.orchestration.export_fmu.config import CONFIG_FILE, EmbeddedFmu, write_config
+from tcpa_fmi.orchestration.export_fmu.model_description import build_description, model_description
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.plan import ExportOptionError, LoopPlan, make_plan
+from tcpa_fmi.orchestration.results import atomic_path
+from tcpa_fmi.orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.scenario import find_case as scenario_case
 from tcpa_fmi.fmu.native_build import PLATFORMS_OF, Platform
 
 logger = logging.getLogger(__name__)
@@ -161,8 +161,8 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"FMI version {fmi_version!r} is not one of {', '.join(map(str, FMI_VERSIONS))}")
     chosen = find_case(scenario, case)
-    # the build folder's layout, in one place; imported here because orchestration.cli imports this package
-    from orchestration.cli.build import fmi3_dir
+    # the build folder's layout, in one place; imported here because tcpa_fmi.orchestration.cli imports this package
+    from tcpa_fmi.orchestration.cli.build import fmi3_dir
 
     fmu_dir = Path(fmu_dir)
     with Master(scenario, fmu_dir) as master:

@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ET
 from typing import Sequence
 
 import tcpa_fmi
-from orchestration.plan import LoopPlan
+from tcpa_fmi.orchestration.plan import LoopPlan
 from tcpa_fmi.fmu.model_description import insert_unit_definitions
 from tcpa_fmi.fmu.reproducible import generation_date_attribute
 

@@ -1,7 +1,7 @@
 """The master's loop: a plan bound to the instantiated FMUs, run a segment at a time in C or in Python.
 
 :class:`BoundPlan` allocates, once per case, the buffers of a
-:class:`~orchestration.plan.LoopPlan` (value references, slots, input buffers)
+:class:`~tcpa_fmi.orchestration.plan.LoopPlan` (value references, slots, input buffers)
 next to the FMUs' ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep``
 (taken from FMPy's loaded libraries).  A segment (communication points
 ``k_begin .. k_end - 1``, no event inside) then runs either
@@ -27,8 +27,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestration.native_loop.build import NativeLoopBuildError, build_library
-from orchestration.plan import LoopPlan
+from tcpa_fmi.orchestration.native_loop.build import NativeLoopBuildError, build_library
+from tcpa_fmi.orchestration.plan import LoopPlan
 
 __all__ = ["CALLS", "BoundPlan", "LoopFailure", "NativeLoopBuildError", "NativeSegments", "build_library",
            "load_library", "python_segment"]

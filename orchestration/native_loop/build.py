@@ -27,7 +27,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from orchestration.errors import SimulationError
+from tcpa_fmi.orchestration.errors import SimulationError
 
 logger = logging.getLogger(__name__)
 

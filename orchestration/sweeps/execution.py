@@ -13,7 +13,7 @@ there on the arrays (:func:`tcpa_fmi.metrics.window_metrics`, their error
 arrays in buffers reused too).  A batch comes
 back as a :class:`BatchResult` (a float array of metrics and the errors), from
 which the client makes the rows (:func:`batch_rows`).  A sample whose run
-raises :class:`~orchestration.errors.SimulationError` (an invalid sampled
+raises :class:`~tcpa_fmi.orchestration.errors.SimulationError` (an invalid sampled
 value the FMU rejects) is recorded as failed with the FMU's message, and
 ``fmi2Reset`` brings the FMUs out of their error state for the next run; only
 an FMU that refuses the reset is loaded again.
@@ -40,11 +40,11 @@ from typing import Any, Callable, Iterator
 import numpy as np
 from distributed import WorkerPlugin
 
-from orchestration.errors import SimulationError
-from orchestration.master import Master
-from orchestration.plan import LoopPlan
-from orchestration.scenario import Case, Scenario
-from orchestration.sweeps.sampling import Sample, SweepOptionError
+from tcpa_fmi.orchestration.errors import SimulationError
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.plan import LoopPlan
+from tcpa_fmi.orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.sweeps.sampling import Sample, SweepOptionError
 from tcpa_fmi.metrics import Scratch, window_metrics
 
 logger = logging.getLogger(__name__)
@@ -124,7 +124,7 @@ class _Template:
 
 
 class SampleRunner:
-    """One thread's :class:`~orchestration.master.Master` for a job, running (case, sampled values) to metrics.
+    """One thread's :class:`~tcpa_fmi.orchestration.master.Master` for a job, running (case, sampled values) to metrics.
 
     Each case's plan is made once (:meth:`Master.plan`); a sample replaces the varied parameters' start
     values in it, which is the plan :meth:`Master.plan` would make for the sample, unless an event of the
@@ -364,7 +364,7 @@ class MasterCachePlugin(WorkerPlugin):
 
     def setup(self, worker) -> None:
         if self.log_level is not None:
-            logging.getLogger("orchestration").setLevel(self.log_level)
+            logging.getLogger("tcpa_fmi.orchestration").setLevel(self.log_level)
         self.cache = MasterCache()
 
     def teardown(self, worker) -> None:

@@ -11,9 +11,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from orchestration.results import atomic_path  # noqa: E402
-from orchestration.scenario import Case, Scenario  # noqa: E402
-from orchestration.sweeps.sampling import Vary  # noqa: E402
+from tcpa_fmi.orchestration.results import atomic_path  # noqa: E402
+from tcpa_fmi.orchestration.scenario import Case, Scenario  # noqa: E402
+from tcpa_fmi.orchestration.sweeps.sampling import Vary  # noqa: E402
 
 MAX_LEGEND = 12
 

@@ -1,11 +1,11 @@
 """Monte Carlo robustness sweep of a scenario: plan the samples, run the batches, write the results.
 
 :func:`run_sweep` checks the sweep against the scenario and its FMUs, draws
-every sample (:mod:`orchestration.sweeps.sampling`), cuts them into batches,
+every sample (:mod:`tcpa_fmi.orchestration.sweeps.sampling`), cuts them into batches,
 hands the batches not yet on disk to an executor (by default a dask
-LocalCluster, :func:`on_dask`; :func:`~orchestration.sweeps.execution.run_serial`
+LocalCluster, :func:`on_dask`; :func:`~tcpa_fmi.orchestration.sweeps.execution.run_serial`
 runs them in this process), stores each batch as it completes
-(:mod:`orchestration.sweeps.store`) and finally writes ``samples.csv``,
+(:mod:`tcpa_fmi.orchestration.sweeps.store`) and finally writes ``samples.csv``,
 ``summary.json``, the figures and ``summary.md`` into
 ``<out_dir>/<scenario>-sweep/``.
 """
@@ -23,15 +23,15 @@ from typing import Any, Callable
 
 from fmpy import read_model_description
 
-from orchestration.errors import SimulationError
-from orchestration.master import interfaces_of
-from orchestration.results import atomic_path, write_json
-from orchestration.scenario import Case, Scenario
-from orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
+from tcpa_fmi.orchestration.errors import SimulationError
+from tcpa_fmi.orchestration.master import interfaces_of
+from tcpa_fmi.orchestration.results import atomic_path, write_json
+from tcpa_fmi.orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
                                            read_fmus, run_distributed)
-from orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
-from orchestration.sweeps.store import SweepStore
-from orchestration.sweeps.summary import summarize, summary_markdown, write_samples_csv
+from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
+from tcpa_fmi.orchestration.sweeps.store import SweepStore
+from tcpa_fmi.orchestration.sweeps.summary import summarize, summary_markdown, write_samples_csv
 
 logger = logging.getLogger(__name__)
 
@@ -47,7 +47,7 @@ class SweepSpec:
     ----------
     scenario : Scenario
     varies : tuple of Vary
-        The varied parameters (:func:`~orchestration.sweeps.sampling.parse_varies`).
+        The varied parameters (:func:`~tcpa_fmi.orchestration.sweeps.sampling.parse_varies`).
     samples : int
         Number of samples; each runs every selected case.
     seed : int
@@ -163,7 +163,7 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
     SweepOptionError
         A ``--vary`` that is not a Real parameter, or a ``pct`` one without a number to scale.
     MissingFmuError, ScenarioError
-        From :class:`~orchestration.master.Master`.
+        From :class:`~tcpa_fmi.orchestration.master.Master`.
     """
     runner = SampleRunner(spec.scenario, Path(fmu_dir))
     try:
@@ -277,7 +277,7 @@ def write_outputs(folder: Path, spec: SweepSpec, cases: list[Case], config: dict
     summary = summarize(spec.scenario, cases, spec.varies, config, rows)
     write_json(folder / "summary.json", summary)
     # imported here: matplotlib is not needed by the workers, which import this package to run batches
-    from orchestration.sweeps.figures import plot_sweep
+    from tcpa_fmi.orchestration.sweeps.figures import plot_sweep
 
     figures = plot_sweep(spec.scenario, cases, spec.varies, rows, folder)
     with atomic_path(folder / "summary.md") as tmp:

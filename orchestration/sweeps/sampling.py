@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.errors import ScenarioError
 
 DISTRIBUTIONS = ("pct", "uniform", "normal")
 

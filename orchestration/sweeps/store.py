@@ -17,8 +17,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from orchestration.results import write_json
-from orchestration.sweeps.sampling import SweepOptionError
+from tcpa_fmi.orchestration.results import write_json
+from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError
 
 logger = logging.getLogger(__name__)
 

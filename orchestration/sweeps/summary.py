@@ -1,6 +1,6 @@
 """A completed sweep's tables: ``samples.csv``, ``summary.json`` and ``summary.md``.
 
-Rows are those of :func:`orchestration.sweeps.execution.result_row`, one per
+Rows are those of :func:`tcpa_fmi.orchestration.sweeps.execution.result_row`, one per
 sample and case.  Statistics of a metric use the successful runs with a finite
 value (``n`` says how many); a thesis claim is evaluated per sample on that
 sample's cases, exactly as ``tcpa-fmi run`` evaluates it on a run, and its
@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.claims import evaluate_claim
-from orchestration.results import atomic_path
-from orchestration.scenario import Case, Claim, Scenario
-from orchestration.sweeps.sampling import Vary
+from tcpa_fmi.orchestration.claims import evaluate_claim
+from tcpa_fmi.orchestration.results import atomic_path
+from tcpa_fmi.orchestration.scenario import Case, Claim, Scenario
+from tcpa_fmi.orchestration.sweeps.sampling import Vary
 
 STATISTICS = ("mean", "std", "min", "p5", "p50", "p95", "max")
 

@@ -3,7 +3,7 @@
 Model G_D = b0/(s^n + ... + a0) of order n = 1..3 (the thesis's n = 3: b0/(s^3 + a2 s^2 + a1 s + a0);
 unused coefficients are 0: a2 = 0 selects n = 2, b0/(s^2 + a1 s + a0), and a2 = a1 = 0 n = 1, b0/(s + a0),
 which no stable higher-order model can be, since Routh-Hurwitz needs a2 > 0 for n = 3 and a1 > 0 for n = 2),
-reference model F = 1/(lambda s + 1)^n, controller G_C = F G_D^-1 (:mod:`tcpa_fmi.design.imc`); both ZOH-discretised
+reference model F = 1/(lambda s + 1)^n, controller G_C = F G_D^-1 (:mod:`tcpa_fmi.synthesis.imc`); both ZOH-discretised
 with :func:`tcpa_fmi.models.lti.zoh_discretize` (subscript d).  At each sample:
 
     e_M = y - G_D,d u        model error (eq. 38); 0 with feedforward = True (SPEC 2.4)
@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 from tcpa_fmi.bounds import Bound, Checked, greater
 from tcpa_fmi.controllers.saturation import saturate, voltage_from_power
-from tcpa_fmi.design import imc as imc_design
+from tcpa_fmi.synthesis import imc as imc_design
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, routh_hurwitz_problems, zoh_discretize
 
 

@@ -15,7 +15,7 @@ the step (ZOH), like the plants; G_FF advances the same way but outputs the
 mean of its continuous output over the step (:func:`step_average_discretize`,
 which explains why).  G_r is strictly proper, so y_ref
 depends on r up to the previous sample; u_FF and D have direct feedthrough
-from r and from y.  The gains come from :func:`tcpa_fmi.design.pole_placement.pid_gains`.
+from r and from y.  The gains come from :func:`tcpa_fmi.synthesis.pole_placement.pid_gains`.
 
 Derivative filter time constant: Tf = 5 ms (preset ``ch4_2``).  Its pole at
 -1/Tf = -200 1/s is about 20 times the magnitude of the placed poles
@@ -37,7 +37,7 @@ import numpy as np
 
 from tcpa_fmi.bounds import Bound, Checked
 from tcpa_fmi.controllers.antagonistic_p import split
-from tcpa_fmi.design import pole_placement
+from tcpa_fmi.synthesis import pole_placement
 from tcpa_fmi.models.lti import DiscreteStateSpace, State, expm, realize, trim_leading_zeros, zoh_discretize
 
 

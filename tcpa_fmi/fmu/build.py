@@ -135,12 +135,21 @@ def resolve_parameters(fmu: FmuInterface | type, preset: str | Path | None = Non
 
 _IMPORT = re.compile(r"(?m)^(\s*)(from|import)\s+tcpa_fmi(?=[\s.]|$)")
 
+NOT_BUNDLED = ("orchestration", "fmu_sources", "__pycache__")
+"""What an FMU does not carry of the package: the orchestration layer and the FMU sources (in an
+installed wheel they are folders of ``tcpa_fmi``), and byte code."""
+
+
+def _bundled(path: Path, package_dir: Path) -> bool:
+    parts = path.relative_to(package_dir).parts
+    return path.is_file() and not any(part in NOT_BUNDLED for part in parts)
+
 
 def bundled_package_name(fmu_name: str, package_dir: Path) -> str:
     """Private name of the package copy inside an FMU: FMU name plus a hash of the sources."""
     digest = hashlib.sha256()
     for path in sorted(package_dir.rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
+        if _bundled(path, package_dir):
             digest.update(path.relative_to(package_dir).as_posix().encode())
             digest.update(path.read_bytes())
     return f"_tcpa_fmi_{fmu_name}_{digest.hexdigest()[:10]}"
@@ -152,7 +161,11 @@ def _rename_imports(text: str, name: str) -> str:
 
 def _copy_package(package_dir: Path, dest: Path, name: str) -> None:
     """Copy the package to ``dest`` with its imports of itself renamed to ``name``."""
-    shutil.copytree(package_dir, dest, ignore=shutil.ignore_patterns("__pycache__"))
+    def ignore(folder: str, names: list[str]) -> list[str]:
+        top = Path(folder).resolve() == package_dir.resolve()
+        return [n for n in names if n == "__pycache__" or (top and n in NOT_BUNDLED)]
+
+    shutil.copytree(package_dir, dest, ignore=ignore)
     for path in dest.rglob("*.py"):
         path.write_text(_rename_imports(path.read_text(encoding="utf-8"), name), encoding="utf-8")
 

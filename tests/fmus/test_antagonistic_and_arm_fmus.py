@@ -9,7 +9,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from tcpa_fmi.controllers import antagonistic_p, arm_pi_aw, pid2dof
-from tcpa_fmi.design import pole_placement
+from tcpa_fmi.synthesis import pole_placement
 from tcpa_fmi.models import antagonistic, arm
 from tcpa_fmi.models.noise import NoiseGenerator
 from tcpa_fmi.presets import load_preset

@@ -446,9 +446,9 @@ def test_non_finite_plant_input_is_rejected_naming_v(make, value):
 
 
 def test_invalid_parameter_via_master_gives_simulation_error_with_log(fmu_dir, tmp_path):
-    from orchestration.errors import SimulationError
-    from orchestration.master import Master
-    from orchestration.scenario import load_scenario
+    from tcpa_fmi.orchestration.errors import SimulationError
+    from tcpa_fmi.orchestration.master import Master
+    from tcpa_fmi.orchestration.scenario import load_scenario
 
     scenario_path = tmp_path / "bad.toml"
     scenario_path.write_text(textwrap.dedent("""

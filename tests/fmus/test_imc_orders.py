@@ -33,7 +33,7 @@ def test_lower_orders_follow_their_reference_model(values):
     assert params.order == (1 if values["a1"] == 0 else 2)
     rise = _in_process(params, 6000)[:, 0]
     t = np.arange(rise.size) * 0.001
-    from tcpa_fmi.design.imc import rise_time_factor
+    from tcpa_fmi.synthesis.imc import rise_time_factor
 
     t10, t90 = t[np.argmax(rise >= 0.2)], t[np.argmax(rise >= 1.8)]
     assert t90 - t10 == pytest.approx(rise_time_factor(params.order) * values["lam"], rel=0.01)

@@ -74,7 +74,7 @@ def _stepper(fmu_dir, name, instance):
 def _run(md, fmu, steps=300):
     """Initialise, then step with the reference-case inputs (time axis compressed 10x, so 0.3 s sees
     their changes) held; return the outputs at every step."""
-    from orchestration.validation import _held, input_spec
+    from tcpa_fmi.orchestration.validation import _held, input_spec
 
     signals = input_spec().get(md.modelName, {})
     inputs = {v.name: v.valueReference for v in md.modelVariables if v.causality == "input" and v.type == "Real"}

@@ -26,9 +26,9 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
-from orchestration.master import Master
-from orchestration.scenario import find_case, load_scenario
-from orchestration.validation import REFERENCE_RESULTS, decimate
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import find_case, load_scenario
+from tcpa_fmi.orchestration.validation import REFERENCE_RESULTS, decimate
 from tcpa_fmi.fmu.build import fmu_sources
 from tcpa_fmi.fmu.native_build import fmi2_headers_dir, run_zig, source_files
 from tests.conftest import REPO

@@ -1,4 +1,4 @@
-"""The Python API (orchestration.run, sweep, fmu_path, build, identify): the CLI's numbers, files and errors."""
+"""The Python API (tcpa_fmi.run, sweep, fmu_path, build, identify): the CLI's numbers, files and errors."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-import orchestration
-from orchestration import cli
-from orchestration.errors import MissingFmuError, OverrideError, ScenarioError
-from orchestration.scenario import load_scenario
+import tcpa_fmi
+from tcpa_fmi.orchestration import cli
+from tcpa_fmi.orchestration.errors import MissingFmuError, OverrideError, ScenarioError
+from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.locations import FMU_DIR_VARIABLE
 
 SCENARIO = "ch3_2_step"
@@ -28,7 +28,7 @@ def cli_results(fmu_build, tmp_path_factory):
 
 def test_run_returns_the_arrays_and_metrics_the_cli_writes(fmu_build, cli_results, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    result = orchestration.run(SCENARIO, cases=CASES, fmu_dir=fmu_build)
+    result = tcpa_fmi.run(SCENARIO, cases=CASES, fmu_dir=fmu_build)
     assert sorted(result.results) == sorted(CASES)
     written = {e["case"]: e["metrics"] for e in json.loads((cli_results / SCENARIO / "metrics.json").read_text())}
     for case in CASES:
@@ -44,7 +44,7 @@ def test_run_returns_the_arrays_and_metrics_the_cli_writes(fmu_build, cli_result
 
 
 def test_run_with_out_writes_the_files_the_cli_writes(fmu_build, cli_results, tmp_path):
-    result = orchestration.run(SCENARIO, fmu_dir=fmu_build, out=tmp_path)
+    result = tcpa_fmi.run(SCENARIO, fmu_dir=fmu_build, out=tmp_path)
     assert result.out_dir == tmp_path / SCENARIO
     assert sorted(p.name for p in result.out_dir.iterdir()) == sorted(p.name for p in (cli_results / SCENARIO).iterdir())
     for case in load_scenario(SCENARIO).cases():
@@ -59,8 +59,8 @@ def test_run_set_changes_the_gain_as_the_cli_set_does(fmu_build, tmp_path):
     assert cli.main(["run", SCENARIO, "--fmu-dir", str(fmu_build), "--out", str(tmp_path),
                      "--set", "controller.Kp=30"]) == 0
     expected = read_csv(str(tmp_path / SCENARIO / f"{case}.csv"))
-    changed = orchestration.run(SCENARIO, cases=[case], set={"controller.Kp": 30.0}, fmu_dir=fmu_build)
-    nominal = orchestration.run(SCENARIO, cases=[case], fmu_dir=fmu_build)
+    changed = tcpa_fmi.run(SCENARIO, cases=[case], set={"controller.Kp": 30.0}, fmu_dir=fmu_build)
+    nominal = tcpa_fmi.run(SCENARIO, cases=[case], fmu_dir=fmu_build)
     np.testing.assert_array_equal(changed.results[case]["plant.y"], expected["plant.y"])
     assert not np.array_equal(changed.results[case]["plant.y"], nominal.results[case]["plant.y"])
 
@@ -73,28 +73,28 @@ def test_run_set_changes_the_gain_as_the_cli_set_does(fmu_build, tmp_path):
 ], ids=["text_for_a_real", "unknown_component", "unknown_case", "unknown_flavor"])
 def test_run_raises_the_cli_errors(fmu_build, tmp_path, kwargs, error, words):
     with pytest.raises(error) as caught:
-        orchestration.run(SCENARIO, fmu_dir=fmu_build, out=tmp_path, **kwargs)
+        tcpa_fmi.run(SCENARIO, fmu_dir=fmu_build, out=tmp_path, **kwargs)
     assert words in str(caught.value)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_run_names_the_missing_fmu_of_an_explicit_folder(tmp_path):
     with pytest.raises(MissingFmuError, match="no such FMU in"):
-        orchestration.run(SCENARIO, fmu_dir=tmp_path)
+        tcpa_fmi.run(SCENARIO, fmu_dir=tmp_path)
 
 
 def test_fmu_path_builds_into_the_default_folder_on_first_use_only(tmp_path, monkeypatch):
     monkeypatch.setenv(FMU_DIR_VARIABLE, str(tmp_path))
-    path = orchestration.fmu_path("Reference")
+    path = tcpa_fmi.fmu_path("Reference")
     assert path == tmp_path / "Reference.fmu" and path.is_file()
     built = path.stat().st_mtime_ns
-    assert orchestration.fmu_path("Reference") == path and path.stat().st_mtime_ns == built
+    assert tcpa_fmi.fmu_path("Reference") == path and path.stat().st_mtime_ns == built
     with pytest.raises(MissingFmuError, match="no FMU source named NoSuchFmu"):
-        orchestration.fmu_path("NoSuchFmu")
+        tcpa_fmi.fmu_path("NoSuchFmu")
 
 
 def test_sweep_runs_serially_with_one_worker(fmu_build, tmp_path):
-    result = orchestration.sweep(SCENARIO, ["controller.Kp=pct:10"], 4, cases=[CASES[1]], workers=1,
+    result = tcpa_fmi.sweep(SCENARIO, ["controller.Kp=pct:10"], 4, cases=[CASES[1]], workers=1,
                                  out=tmp_path, fmu_dir=fmu_build)
     assert result.out_dir == tmp_path / f"{SCENARIO}-sweep"
     assert result.summary["samples"] == 4 and result.summary["failed_runs"] == 0
@@ -102,8 +102,8 @@ def test_sweep_runs_serially_with_one_worker(fmu_build, tmp_path):
 
 
 def test_api_functions_survive_the_import_of_the_packages_that_implement_them():
-    import orchestration.controller_design.api  # noqa: F401
-    import orchestration.sweeps.run  # noqa: F401
+    import tcpa_fmi.orchestration.controller_design.api  # noqa: F401
+    import tcpa_fmi.orchestration.sweeps.run  # noqa: F401
 
-    assert callable(orchestration.sweep) and orchestration.sweep.__module__ == "orchestration.api"
-    assert callable(orchestration.design) and orchestration.design.__module__ == "orchestration.api"
+    assert callable(tcpa_fmi.sweep) and tcpa_fmi.sweep.__module__ == "tcpa_fmi.orchestration.api"
+    assert callable(tcpa_fmi.design) and tcpa_fmi.design.__module__ == "tcpa_fmi.orchestration.api"

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-import orchestration.results
-from orchestration import cli
+import tcpa_fmi.orchestration.results
+from tcpa_fmi.orchestration import cli
 
 SMALL = textwrap.dedent("""
     id = "small"
@@ -165,7 +165,7 @@ def test_bad_set_exits_2_naming_the_option_and_the_value(small, fmu_dir, tmp_pat
 def _failing_writer(monkeypatch, fail_at: int, error: BaseException) -> list:
     """Make the CSV writer (the C writer of the loop library, 500 rows a call) raise ``error`` after its
     ``fail_at``-th call has formatted its rows; return the list of calls."""
-    real = orchestration.results._c_writer()
+    real = tcpa_fmi.orchestration.results._c_writer()
     assert real is not None, "the C CSV writer is what runs"
     calls = []
 
@@ -175,8 +175,8 @@ def _failing_writer(monkeypatch, fail_at: int, error: BaseException) -> list:
             raise error
         return real(*args)
 
-    monkeypatch.setattr(orchestration.results, "_c_writer", lambda: format_rows)
-    monkeypatch.setattr(orchestration.results, "ROWS_PER_CHUNK", 500)
+    monkeypatch.setattr(tcpa_fmi.orchestration.results, "_c_writer", lambda: format_rows)
+    monkeypatch.setattr(tcpa_fmi.orchestration.results, "ROWS_PER_CHUNK", 500)
     return calls
 
 

@@ -8,8 +8,8 @@ import control
 import numpy as np
 import pytest
 
-from orchestration.master import Master
-from orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.presets import load_preset
 
 H = 0.001

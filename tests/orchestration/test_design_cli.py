@@ -9,14 +9,14 @@ import control as ct
 import numpy as np
 import pytest
 
-from orchestration.cli import main
-from orchestration.controller_design import Targets, design
-from orchestration.controller_design.mismatch import mismatch_warnings
-from orchestration.controller_design.margins import loop_margins
-from orchestration.controller_design.methods import design_controller
-from orchestration.controller_design.plant import load_plant
-from orchestration.controller_design.simulation import StepEvaluator, itae_sum
-from orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.controller_design import Targets, design
+from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
+from tcpa_fmi.orchestration.controller_design.margins import loop_margins
+from tcpa_fmi.orchestration.controller_design.methods import design_controller
+from tcpa_fmi.orchestration.controller_design.plant import load_plant
+from tcpa_fmi.orchestration.controller_design.simulation import StepEvaluator, itae_sum
+from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.presets import load_preset
 
 THESIS_DOB_POLES = "-0.07786788363774036,-2.32753211636226"
@@ -167,7 +167,7 @@ def test_pi_kinds_with_the_poles_of_section_3_3_give_kp_25_ki_2(design_fmus, tmp
                                                 ("ch3_4", "imc", 2), ("ch3_2", "pi-aw", 0)],
                          ids=["4.2.3", "3.3.2", "3.4", "none"])
 def test_the_thesis_design_statements_agree(plant, kind, count):
-    from orchestration.controller_design.thesis import thesis_claims
+    from tcpa_fmi.orchestration.controller_design.thesis import thesis_claims
 
     claims = thesis_claims(design_controller(kind, load_plant(plant, kind), Targets()))
     assert len(claims) == count and all(c.agrees for c in claims)

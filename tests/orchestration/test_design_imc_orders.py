@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestration.controller_design import Targets, design
-from orchestration.controller_design.simulation import StepEvaluator
+from tcpa_fmi.orchestration.controller_design import Targets, design
+from tcpa_fmi.orchestration.controller_design.simulation import StepEvaluator
 from tcpa_fmi.controllers import imc
 from tests.fmus.test_imc_orders import _in_process
 

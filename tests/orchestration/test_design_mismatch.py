@@ -7,12 +7,12 @@ import tomllib
 
 import pytest
 
-from orchestration.cli import main
-from orchestration.controller_design.mismatch import mismatch_warnings
-from orchestration.errors import ScenarioError
-from orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
-from orchestration.scenario_settings import scenario_with
-from orchestration.sweeps import SweepSpec, parse_varies, run_serial, run_sweep
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
+from tcpa_fmi.orchestration.scenario_settings import scenario_with
+from tcpa_fmi.orchestration.sweeps import SweepSpec, parse_varies, run_serial, run_sweep
 from tcpa_fmi.presets import load_preset
 
 OWN = "[plant]\norder = 1\na0 = 0.6\na1 = 0.0\na2 = 0.0\nb0 = 0.35\nb1 = 0.0\nb2 = 0.0\n"
@@ -73,7 +73,7 @@ def test_the_pair_voltage_model_is_g_vf_times_g_fy_over_elements_as_python_contr
     cancel): the b0/(s^2 + a1 s + a0) the warning compares, and for ch4_2 the thesis's G_VY/2 of [pid2dof]."""
     import control
 
-    from tcpa_fmi.design.pair import element_model
+    from tcpa_fmi.synthesis.pair import element_model
 
     for preset in ("ch4_2", "ch4_2_bench"):
         force, mech = load_preset(preset, "force"), load_preset(preset, "mechanics")

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from orchestration.cli import main
-from orchestration.controller_design.mismatch import mismatch_warnings
-from orchestration.export_fmu.export import host_folder
-from orchestration.master import Master
-from orchestration.scenario import find_case, load_scenario
-from orchestration.scenario_settings import scenario_with
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
+from tcpa_fmi.orchestration.export_fmu.export import host_folder
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import find_case, load_scenario
+from tcpa_fmi.orchestration.scenario_settings import scenario_with
 from tcpa_fmi.presets import load_preset
 from tests.orchestration.test_export_fmu import _drive
 

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.cli import main
-from orchestration.controller_design import Targets, design
-from orchestration.controller_design.methods import design_controller
-from orchestration.controller_design.plant import load_plant
-from orchestration.controller_design.tuning import draw_plants, violation
-from orchestration.sweeps.sampling import draw_sample, parse_vary
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.controller_design import Targets, design
+from tcpa_fmi.orchestration.controller_design.methods import design_controller
+from tcpa_fmi.orchestration.controller_design.plant import load_plant
+from tcpa_fmi.orchestration.controller_design.tuning import draw_plants, violation
+from tcpa_fmi.orchestration.sweeps.sampling import draw_sample, parse_vary
 
 
 def test_tuning_lowers_itae_and_keeps_every_constraint(design_fmus):

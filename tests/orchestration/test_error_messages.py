@@ -12,11 +12,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from orchestration.errors import ScenarioError, SimulationError, plain
-from orchestration.libcosim_check import _override
-from orchestration.scenario import parse_scenario
-from tcpa_fmi.design.imc import design_imc
-from tcpa_fmi.design.pole_placement import OpenLoopModel, reference_model
+from tcpa_fmi.orchestration.errors import ScenarioError, SimulationError, plain
+from tcpa_fmi.orchestration.libcosim_check import _override
+from tcpa_fmi.orchestration.scenario import parse_scenario
+from tcpa_fmi.synthesis.imc import design_imc
+from tcpa_fmi.synthesis.pole_placement import OpenLoopModel, reference_model
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.signals import ReferenceParams
 

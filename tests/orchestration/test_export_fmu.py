@@ -22,14 +22,14 @@ from fmpy.fmi1 import FMICallException
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from orchestration.cli import main
-from orchestration.errors import ScenarioError
-from orchestration.export_fmu import export_fmu
-from orchestration.export_fmu.export import host_folder, select_platforms
-from orchestration.plan import ExportOptionError, dropped_components
-from orchestration.master import Master
-from orchestration.runner import run_scenario
-from orchestration.scenario import Event, load_scenario
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.export_fmu import export_fmu
+from tcpa_fmi.orchestration.export_fmu.export import host_folder, select_platforms
+from tcpa_fmi.orchestration.plan import ExportOptionError, dropped_components
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.runner import run_scenario
+from tcpa_fmi.orchestration.scenario import Event, load_scenario
 from tcpa_fmi.fmu.build import load_slave_class, resolve_parameters
 from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, PLATFORMS_OF, build_native_fmu
 from tests.conftest import REPO
@@ -69,7 +69,7 @@ def build_dir(native_fmu_dir, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def scenario_csvs(build_dir, tmp_path_factory) -> dict[str, Path]:
-    """scenario -> the case's CSV as `tcpa-fmi run` writes it (orchestration.runner, native loop)."""
+    """scenario -> the case's CSV as `tcpa-fmi run` writes it (tcpa_fmi.orchestration.runner, native loop)."""
     out = tmp_path_factory.mktemp("runs")
     for scenario, (case, _) in CASES.items():
         run_scenario(one_case(load_scenario(scenario), case), build_dir, out, figures=False)

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from orchestration.cli import main
-from orchestration.fra import run_fra_scenario
-from orchestration.runner import run_scenario
-from orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.fra import run_fra_scenario
+from tcpa_fmi.orchestration.runner import run_scenario
+from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.fmu.build import build_fmu
 from tcpa_fmi.identification.fit import simulate
 from tcpa_fmi.models.hammerstein import HammersteinParams

@@ -2,7 +2,7 @@
 
 The band, and why
 -----------------
-:class:`~orchestration.master.Master` couples the FMUs Gauss-Seidel along the
+:class:`~tcpa_fmi.orchestration.master.Master` couples the FMUs Gauss-Seidel along the
 signal flow; libcosim's fixed-step algorithm is Jacobi: all slaves step with
 the inputs transferred after the previous step, and outputs are read after
 the step.  A state-only output (plant ``y``, reference ``r``) reaches its
@@ -62,12 +62,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from orchestration.master import Master
-from orchestration.scenario import Scenario, load_scenario
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import Scenario, load_scenario
 from tcpa_fmi.fmu.build import flavor_dir
 
 pytest.importorskip("libcosimpy")
-from orchestration.libcosim_check import run_with_libcosim  # noqa: E402
+from tcpa_fmi.orchestration.libcosim_check import run_with_libcosim  # noqa: E402
 
 logger = logging.getLogger(__name__)
 

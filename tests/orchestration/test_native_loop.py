@@ -1,4 +1,4 @@
-"""The native master loop (orchestration/core/cosim.c through orchestration.native_loop) against the Python loop.
+"""The native master loop (orchestration/core/cosim.c through tcpa_fmi.orchestration.native_loop) against the Python loop.
 
 Every scenario, with either FMU flavor: the recorded arrays are bit-identical
 (np.array_equal on every column).  The runs are 2 s of simulated time of a
@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.errors import ScenarioError, SimulationError
-from orchestration.master import Master
-from orchestration.scenario import Event, Scenario, available_scenarios, load_scenario, parse_scenario
+from tcpa_fmi.orchestration.errors import ScenarioError, SimulationError
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import Event, Scenario, available_scenarios, load_scenario, parse_scenario
 
 STOP_TIME = 2.0
 EVENT_TIME = 1.0
@@ -141,7 +141,7 @@ def test_unknown_loop_is_rejected(flavor_dirs):
 
 
 def test_loop_library_is_built_once_per_source_into_the_cache(tmp_path, monkeypatch):
-    from orchestration.native_loop import build, load_library
+    from tcpa_fmi.orchestration.native_loop import build, load_library
 
     folders = [tmp_path / "next_to_package", tmp_path / "user_cache"]
     monkeypatch.setattr(build, "cache_dirs", lambda: folders)

@@ -7,7 +7,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from orchestration.plot_canvas import FAST_LEGEND, FAST_TEXT, CachingCanvas, TextCache, best_legend, find_best_position
+from tcpa_fmi.orchestration.plot_canvas import FAST_LEGEND, FAST_TEXT, CachingCanvas, TextCache, best_legend, find_best_position
 
 
 def _figure(seed: int) -> Figure:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestration.plots import DPI, MAX_POINTS, bucket_extremes, envelope, save_png
+from tcpa_fmi.orchestration.plots import DPI, MAX_POINTS, bucket_extremes, envelope, save_png
 
 
 def test_envelope_keeps_the_extremes_of_a_long_line_in_time_order():
@@ -79,8 +79,8 @@ def _step_results(scenario, cases):
 def test_facets_drawn_on_one_figure_are_the_pngs_of_figures_drawn_afresh(tmp_path):
     from PIL import Image
 
-    from orchestration.plots import plot_scenario
-    from orchestration.scenario import load_scenario
+    from tcpa_fmi.orchestration.plots import plot_scenario
+    from tcpa_fmi.orchestration.scenario import load_scenario
 
     scenario = load_scenario("ch3_2_step")
     cases = scenario.cases()
@@ -98,8 +98,8 @@ def test_facets_drawn_on_one_figure_are_the_pngs_of_figures_drawn_afresh(tmp_pat
 def test_a_facet_with_other_lines_gets_a_figure_of_its_own(tmp_path):
     from PIL import Image
 
-    from orchestration.plots import plot_scenario
-    from orchestration.scenario import load_scenario
+    from tcpa_fmi.orchestration.plots import plot_scenario
+    from tcpa_fmi.orchestration.scenario import load_scenario
 
     scenario = load_scenario("ch3_2_step")
     cases = scenario.cases()[:-1]  # the last facet lacks a case: fewer lines, other labels

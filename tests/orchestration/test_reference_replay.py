@@ -2,7 +2,7 @@
 
 Each case of each scenario is co-simulated with the native FMUs and the master's default (C) loop and
 compared with ``orchestration/reference_results/<id>/<case>.csv`` by
-:func:`orchestration.validation.check_scenario`: FMPy's band comparison at 1e-6 of each signal's range,
+:func:`tcpa_fmi.orchestration.validation.check_scenario`: FMPy's band comparison at 1e-6 of each signal's range,
 no outlier.  The frequency response sweep is not replayed (``tcpa-fmi validate`` says so too): its
 properties are tested in ``test_identify_fra.py``.
 """
@@ -14,9 +14,9 @@ import shutil
 import pytest
 from fmpy.util import read_csv
 
-from orchestration.results import write_case_csv
-from orchestration.scenario import available_scenarios, load_scenario
-from orchestration.validation import REFERENCE_RESULTS, check_scenario
+from tcpa_fmi.orchestration.results import write_case_csv
+from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
+from tcpa_fmi.orchestration.validation import REFERENCE_RESULTS, check_scenario
 
 SCENARIOS = available_scenarios()
 REPLAYED = [name for name in SCENARIOS if load_scenario(name).fra is None]

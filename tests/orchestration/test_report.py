@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from orchestration.claims import ClaimResult
-from orchestration.fra import FraPoint, fra_entries
-from orchestration.report import render_report
-from orchestration.runner import ScenarioRun
-from orchestration.scenario import Claim, load_scenario
+from tcpa_fmi.orchestration.claims import ClaimResult
+from tcpa_fmi.orchestration.fra import FraPoint, fra_entries
+from tcpa_fmi.orchestration.report import render_report
+from tcpa_fmi.orchestration.runner import ScenarioRun
+from tcpa_fmi.orchestration.scenario import Claim, load_scenario
 
 
 def fra_points() -> list[FraPoint]:

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-from orchestration import results
-from orchestration.results import write_case_csv, write_case_csv_savetxt
+from tcpa_fmi.orchestration import results
+from tcpa_fmi.orchestration.results import write_case_csv, write_case_csv_savetxt
 
 REPO = Path(__file__).resolve().parents[2]
 SPECIAL = [0.0, -0.0, np.inf, -np.inf, np.nan, -np.nan, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308,

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import re
 
-from orchestration.cli.run import run_with_identification
-from orchestration.fra import run_fra_scenario
-from orchestration.scenario import load_scenario
-from orchestration.scenario_pool import run_pooled
+from tcpa_fmi.orchestration.cli.run import run_with_identification
+from tcpa_fmi.orchestration.fra import run_fra_scenario
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.scenario_pool import run_pooled
 from tests.conftest import REPO
 from tests.orchestration.test_cli import SMALL
 

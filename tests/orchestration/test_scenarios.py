@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.claims import evaluate_claims
-from orchestration.runner import run_scenario
-from orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.claims import evaluate_claims
+from tcpa_fmi.orchestration.runner import run_scenario
+from tcpa_fmi.orchestration.scenario import load_scenario
 
 AMPLITUDES = [1, 2, 3, 4, 5, 6]
 

@@ -13,7 +13,7 @@ read from ``fmpy/ssp/simulation.py``:
   from t_k, i.e. those of t_(k+1); t accumulates ``t += h``, so the run may take
   one step more than stop_time / h;
 - the SSD's parameter bindings are read but not applied: only the
-  ``parameter_set`` argument is (see :func:`orchestration.ssp.fmpy_parameter_set`).
+  ``parameter_set`` argument is (see :func:`tcpa_fmi.orchestration.ssp.fmpy_parameter_set`).
 
 The orchestration runs Gauss-Seidel along the signal flow with direct
 feedthrough at each communication point.  For the state outputs ``reference.r``
@@ -32,11 +32,11 @@ import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd
 
-from orchestration.cli import main
-from orchestration.errors import ScenarioError
-from orchestration.master import Master
-from orchestration.scenario import load_scenario
-from orchestration.ssp import SSD_NAME, export_ssp, find_case, fmpy_parameter_set
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.ssp import SSD_NAME, export_ssp, find_case, fmpy_parameter_set
 
 CASE = "controller-PI-AW_amplitude-6"
 STOP = 4.0

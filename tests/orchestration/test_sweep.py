@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.scenario import Case, load_scenario
-from orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
-from orchestration.sweeps.execution import SampleRunner
-from orchestration.sweeps.run import batch_size, nominal_values, plan_batches, selected_cases
-from orchestration.sweeps.store import SweepStore
-from orchestration.sweeps.sampling import draw_sample
+from tcpa_fmi.orchestration.scenario import Case, load_scenario
+from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
+from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+from tcpa_fmi.orchestration.sweeps.run import batch_size, nominal_values, plan_batches, selected_cases
+from tcpa_fmi.orchestration.sweeps.store import SweepStore
+from tcpa_fmi.orchestration.sweeps.sampling import draw_sample
 
 
 # ch3_2_step cut to 3 s and the 6 % step of PI and PI-AW: two cases of 3000 steps
@@ -261,7 +261,7 @@ def test_local_cluster_of_two_processes_equals_the_serial_run(serial, fmu_root, 
 def test_pause_profiler_stops_the_workers_profiler_until_it_is_unregistered():
     from distributed import Client, LocalCluster
 
-    from orchestration.sweeps.execution import PauseProfiler
+    from tcpa_fmi.orchestration.sweeps.execution import PauseProfiler
 
     def running(dask_worker):
         return [dask_worker.periodic_callbacks[name].is_running() for name in PauseProfiler.CALLBACKS]

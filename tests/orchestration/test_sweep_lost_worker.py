@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.scenario import load_scenario
-from orchestration.sweeps import SweepSpec, on_dask, parse_varies, run_serial, run_sweep
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.sweeps import SweepSpec, on_dask, parse_varies, run_serial, run_sweep
 from tests.orchestration.test_sweep import STEP, free_port, stop
 
 SAMPLES = 100

@@ -7,9 +7,9 @@ import shutil
 import numpy as np
 import pytest
 
-from orchestration.cli import main
-from orchestration.scenario import load_scenario
-from orchestration.validation import REFERENCE_RESULTS, check_fmu, check_scenario, compare, read_opt
+from tcpa_fmi.orchestration.cli import main
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.validation import REFERENCE_RESULTS, check_fmu, check_scenario, compare, read_opt
 from tcpa_fmi.fmu.build import build_fmu, fmu_sources
 from tests.conftest import REPO
 

@@ -7,10 +7,10 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from orchestration.cli.run import run_with_identification
-from orchestration.scenario import load_scenario
-from orchestration.scenario_pool import run_pooled
-from orchestration.worker_threads import THREAD_VARIABLES, share_cores, threads_per_worker
+from tcpa_fmi.orchestration.cli.run import run_with_identification
+from tcpa_fmi.orchestration.scenario import load_scenario
+from tcpa_fmi.orchestration.scenario_pool import run_pooled
+from tcpa_fmi.orchestration.worker_threads import THREAD_VARIABLES, share_cores, threads_per_worker
 from tests.orchestration.test_cli import SMALL
 
 

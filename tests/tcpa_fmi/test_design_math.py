@@ -1,4 +1,4 @@
-"""The design mathematics of tcpa_fmi.design against the thesis's numbers and analytic results."""
+"""The design mathematics of tcpa_fmi.synthesis against the thesis's numbers and analytic results."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from tcpa_fmi.design import pole_placement
-from tcpa_fmi.design.observer import q_filter_time_constant
-from tcpa_fmi.design.pi_placement import (PiGains, gains_for_phase_margin, gains_from_poles,
+from tcpa_fmi.synthesis import pole_placement
+from tcpa_fmi.synthesis.observer import q_filter_time_constant
+from tcpa_fmi.synthesis.pi_placement import (PiGains, gains_for_phase_margin, gains_from_poles,
                                           poles_for_settling_time, poles_from_gains)
-from tcpa_fmi.design.reduction import first_order
-from tcpa_fmi.design.reference_models import imc_lambda, pid_poles
+from tcpa_fmi.synthesis.reduction import first_order
+from tcpa_fmi.synthesis.reference_models import imc_lambda, pid_poles
 from tcpa_fmi.errors import ParameterError
 
 STANDING = (0.1399, 0.09062)  # ch3_3_standing: b/(s + a)

@@ -8,7 +8,7 @@ import pytest
 from tcpa_fmi.identification.data import (DEFAULT_COLUMNS, IdentificationDataError, _plain_numbers,
                                           _read_row_by_row, from_arrays, read_pulse_response)
 from tcpa_fmi.identification.fit import fit_ratio, simulate
-from orchestration.cli import main
+from tcpa_fmi.orchestration.cli import main
 from tcpa_fmi.identification.n4sid import (METHOD_N4SID, METHOD_N4SID_REFINED, NoZohEquivalentError, d2c_zoh,
                                            identify)
 from tcpa_fmi.identification.preset_file import write_plant_preset

@@ -42,7 +42,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from orchestration.cli import main
+from tcpa_fmi.orchestration.cli import main
 from tcpa_fmi.identification.data import PulseResponse, from_arrays
 from tcpa_fmi.identification.fit import model_fit
 from tcpa_fmi.identification.n4sid import METHOD_SRIVC_REFINED, identify

@@ -9,7 +9,7 @@ import pytest
 
 from tcpa_fmi import metrics
 from tcpa_fmi.controllers import imc
-from tcpa_fmi.design import imc as design
+from tcpa_fmi.synthesis import imc as design
 from tcpa_fmi.errors import ParameterError
 from tcpa_fmi.models import hammerstein
 from tcpa_fmi.models.lti import zoh_discretize

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from tcpa_fmi.controllers import pid2dof
-from tcpa_fmi.design import pole_placement as pp
+from tcpa_fmi.synthesis import pole_placement as pp
 from tcpa_fmi.models import antagonistic as a
 from tcpa_fmi.models.noise import NoiseGenerator
 from tcpa_fmi.presets import load_preset

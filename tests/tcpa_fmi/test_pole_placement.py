@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-from tcpa_fmi.design import pole_placement as pp
+from tcpa_fmi.synthesis import pole_placement as pp
 
 MODEL = pp.OpenLoopModel()
 

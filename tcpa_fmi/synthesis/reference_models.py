@@ -3,7 +3,7 @@
 - IMC (thesis 3.4, SPEC 2.3): F = 1/(lambda s + 1)^n has the 10-90 % rise time
   c_n lambda, c_n the difference of the gamma-CDF quantiles (4.22 for n = 3,
   ln 9 = 2.197 for n = 1), so lambda = t_r / c_n.  The factor is computed by
-  :func:`tcpa_fmi.design.imc.rise_time_factor`.
+  :func:`tcpa_fmi.synthesis.imc.rise_time_factor`.
 - 2-DOF PID (thesis 4.2.3): three poles from a bandwidth wn [rad/s] and
   damping zeta: the pair wn (-zeta +/- j sqrt(1 - zeta^2)) and the real pole
   -wn.  The thesis's (-10.5 +/- 10.5i)/sqrt(2), -10.5 are wn = 10.5 rad/s,
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from tcpa_fmi.design.imc import rise_time_factor
+from tcpa_fmi.synthesis.imc import rise_time_factor
 from tcpa_fmi.errors import ParameterError
 
 

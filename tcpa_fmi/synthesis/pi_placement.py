@@ -18,7 +18,7 @@ loop T = b Kp/(s + b Kp): no overshoot in the linear loop, 2 % settling time
 ln(50)/(b Kp), i.e. poles -a and -ln(50)/ts.  An overshoot target is not a
 pole choice here (the PI zero would add overshoot to any damped pair): it is
 checked on the full model by the verification.  For a model of higher order
-the first-order model is its dominant pole (:mod:`tcpa_fmi.design.reduction`),
+the first-order model is its dominant pole (:mod:`tcpa_fmi.synthesis.reduction`),
 or :func:`gains_for_phase_margin` works on the full model.  Plain NumPy.
 """
 

@@ -1,0 +1,7 @@
+"""``python -m tcpa_fmi`` runs the tcpa-fmi command line."""
+
+import sys
+
+from tcpa_fmi.orchestration.cli import main
+
+sys.exit(main())
