@@ -21,7 +21,7 @@ them), best of ``--repeat``, after a warm-up run, on a Master created once
 results: native loop = Python loop bit for bit, each flavor against the
 inline loop, and prints the cost of one raw FMI call on each flavor.
 
-With ``--baseline DIR`` (a second checkout, e.g. of commit f8dd445, its FMUs
+With ``--baseline DIR`` (a second checkout, e.g. of an earlier commit, its FMUs
 built in ``DIR/fmus/build``) the native loop + native FMUs row is measured on
 that checkout too, in the same run: the same runner in a subprocess whose
 imports resolve to ``DIR`` (its loop, its Master, its FMUs), run before and
@@ -42,7 +42,6 @@ import json
 import os
 import platform
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -50,8 +49,10 @@ from typing import Callable
 
 import numpy as np
 
-from tcpa_fmi.orchestration.master import Master
-from tcpa_fmi.orchestration.scenario import Case, Scenario, load_scenario
+from checkouts import environment, orchestration
+
+Master = orchestration("master").Master  # either layout: the --baseline child imports another checkout's
+Case, Scenario, load_scenario = (getattr(orchestration("scenario"), n) for n in ("Case", "Scenario", "load_scenario"))
 from tcpa_fmi import signals
 from tcpa_fmi.controllers import pi
 from tcpa_fmi.models import hammerstein
@@ -176,13 +177,13 @@ def native_loop_worker(fmu_dir: Path, steps: int, repeat: int) -> None:
     finally:
         run.close()
     print(json.dumps({"steps": steps, "elapsed": elapsed, "y": hashlib.sha256(np.ascontiguousarray(y)).hexdigest(),
-                      "orchestration": str(Path(sys.modules["tcpa_fmi.orchestration.master"].__file__).parents[1])}))
+                      "orchestration": str(Path(orchestration().__file__).resolve().parent.parent)}))
 
 
 def baseline_row(checkout: Path, fmu_dir: Path, steps: int, repeat: int) -> dict:
     """:func:`native_loop_worker` run on another checkout: its Master, loop and FMUs (imports resolve there)."""
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
-    command = [sys.executable, str(Path(__file__).resolve()), "--worker", "--fmu-dir", str(fmu_dir),
+    python, env = environment(checkout)
+    command = [python, str(Path(__file__).resolve()), "--worker", "--fmu-dir", str(fmu_dir),
                "--steps", str(steps), "--repeat", str(repeat)]
     out = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True, check=True).stdout
     row = json.loads(out.strip().splitlines()[-1])
@@ -292,15 +293,15 @@ def print_baseline(checkout: Path, baseline: list[dict], new: tuple[int, float, 
     before = min(baseline, key=lambda row: row["elapsed"])
     ns_before, ns_new = before["elapsed"] / before["steps"] * 1e9, elapsed / steps * 1e9
     walls = ", ".join(f"{row['elapsed']:.3f}" for row in baseline)
-    print(f"native loop + native FMUs, {checkout} (today) beside this tree, same run "
-          f"(today: the best of its runs before and after this tree's, {walls} s):")
+    print(f"native loop + native FMUs, {checkout} (baseline) beside this tree, same run "
+          f"(baseline: the best of its runs before and after this tree's, {walls} s):")
     print(f"  {'':<12}{'steps':>9}{'wall [s]':>10}{'steps/s':>13}{'ns/step':>10}{'ns/FMI call':>13}")
-    for label, n, wall in (("today", before["steps"], before["elapsed"]), ("this tree", steps, elapsed)):
+    for label, n, wall in (("baseline", before["steps"], before["elapsed"]), ("this tree", steps, elapsed)):
         ns = wall / n * 1e9
         print(f"  {label:<12}{n:>9}{wall:>10.3f}{n / wall:>13,.0f}{ns:>10.1f}{ns / calls:>13.1f}")
     same = before["y"] == hashlib.sha256(np.ascontiguousarray(y)).hexdigest()
     print(f"  ratio {ns_before / ns_new:.2f}x ({calls} FMI calls per step); plant.y "
-          f"{'bit-identical' if same else 'DIFFERENT'} to today's")
+          f"{'bit-identical' if same else 'DIFFERENT'} to the baseline's")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ and runs the PI-AW case of ``ch3_2_step`` (Reference -> PiController ->
 TcpaPlant at 1 ms, as ``benchmarks/cosim_throughput.py`` does) for
 ``--steps`` and then ``2 --steps`` communication steps, collecting only
 inside libffi's ``ffi_call`` (see :data:`COLLECTED`): the C loop's entry point
-(``cosim_run``; ``tcpa_loop_run`` in f8dd445) with everything it calls (the
+(``cosim_run``; ``tcpa_loop_run`` in older trees) with everything it calls (the
 FMUs' fmi2GetReal/SetReal/DoStep, libm), and the few FMI calls Python makes
 per run.  The difference of the two runs divided by ``--steps`` is what one
 communication step costs, the per-run calls cancelled.
@@ -25,7 +25,6 @@ Run:  python benchmarks/loop_instructions.py [--steps N] [--fmu-dir DIR] [--base
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import shutil
 import subprocess
@@ -33,19 +32,22 @@ import sys
 import tempfile
 from pathlib import Path
 
+from checkouts import environment
+
 REPO = Path(__file__).resolve().parents[1]
 COLLECTED = "ffi_call"
 """The function of libffi through which ctypes calls C: the C loop's entry point (``cosim_run``, or
-``tcpa_loop_run`` in f8dd445) and the per-run FMI calls from Python.  Callgrind is told to collect inside it
+``tcpa_loop_run`` in older trees) and the per-run FMI calls from Python.  Callgrind is told to collect inside it
 rather than inside the loop's entry point because valgrind 3.19 reads no symbols of the loop library that zig cc
 links for the host (two writable segments), so it cannot find ``cosim_run`` by name."""
 
 CHILD = """
 import sys
 from pathlib import Path
-import tcpa_fmi
-from tcpa_fmi.orchestration.master import Master
-from tcpa_fmi.orchestration.scenario import load_scenario
+sys.path.insert(0, sys.argv[3])
+from checkouts import orchestration
+
+Master, load_scenario = orchestration("master").Master, orchestration("scenario").load_scenario
 
 fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
 scenario = load_scenario("ch3_2_step")
@@ -53,17 +55,18 @@ case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "
 master = Master(scenario, fmu_dir, loop="native")
 result = master.run_case(case, steps * 0.001)
 master.close()
-print(Path(tcpa_fmi.orchestration.__file__).resolve().parent.parent, len(result["plant.y"]))
+print(Path(orchestration().__file__).resolve().parent.parent, len(result["plant.y"]))
 """
 
 
-def child_command(fmu_dir: Path, steps: int) -> list[str]:
-    return [sys.executable, "-c", CHILD, str(fmu_dir), str(steps)]
+def child_command(checkout: Path, fmu_dir: Path, steps: int) -> list[str]:
+    python, _ = environment(checkout)
+    return [python, "-c", CHILD, str(fmu_dir), str(steps), str(Path(__file__).resolve().parent)]
 
 
 def run_child(checkout: Path, command: list[str]) -> str:
     """Run ``command`` with the imports resolving to ``checkout``; its last line of output (checked)."""
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    _, env = environment(checkout)
     result = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(command[:3])} ... failed in {checkout}:\n{result.stderr[-3000:]}")
@@ -84,7 +87,7 @@ def collected(checkout: Path, fmu_dir: Path, steps: int, keep: Path | None, labe
         out = Path(tmp) / "callgrind.out"
         valgrind = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
                     f"--toggle-collect={COLLECTED}"]
-        line = run_child(checkout, [*valgrind, *child_command(fmu_dir, steps)])
+        line = run_child(checkout, [*valgrind, *child_command(checkout, fmu_dir, steps)])
         if int(line.split()[1]) != steps + 1:
             raise RuntimeError(f"{checkout}: {line.split()[1]} rows, expected {steps + 1}")
         annotated = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--auto=no", "--threshold=100", str(out)],
@@ -103,7 +106,7 @@ def instructions_per_step(checkout: Path, fmu_dir: Path, steps: int, keep: Path 
                           label: str) -> tuple[int, int, float]:
     """The instructions inside ffi_call of a run of ``steps`` and of ``2 steps`` steps, and their difference
     per step: what one more step costs, the per-run calls (instantiation, initialisation, reset) cancelled."""
-    run_child(checkout, child_command(fmu_dir, 10))  # outside valgrind: builds the loop library if need be
+    run_child(checkout, child_command(checkout, fmu_dir, 10))  # outside valgrind: builds the loop library if need be
     one = collected(checkout, fmu_dir, steps, keep, label)
     two = collected(checkout, fmu_dir, 2 * steps, keep, label)
     return one, two, (two - one) / steps

@@ -1,6 +1,6 @@
 """Wall and CPU time of ``tcpa-fmi reproduce --no-build`` beside another checkout's, one after the other.
 
-The command runs as its users run it, ``python -m orchestration reproduce
+The command runs as its users run it, ``python -m tcpa_fmi reproduce
 --no-build`` in a subprocess, once for each tree in the order this tree,
 the baseline, the baseline, this tree (``--pairs`` times), so that a change
 of the machine's load between runs falls on both. Each run writes into its
@@ -47,9 +47,15 @@ def _children_cpu() -> float:
 
 
 def reproduce(python: str, code: Path, fmu_dir: Path, out: Path, tree: str) -> Run:
-    """One ``python -m orchestration reproduce --no-build`` with the code of checkout ``code``."""
-    args = [python, "-m", "orchestration", "reproduce", "--no-build", "--fmu-dir", str(fmu_dir), "--out", str(out)]
-    env = {**os.environ, "PYTHONPATH": str(code), "COLUMNS": "100"}
+    """One ``python -m tcpa_fmi reproduce --no-build`` with the code of checkout ``code`` (in its own
+    environment, :mod:`checkouts`; ``python`` is ignored for a checkout that is installed into one)."""
+    from checkouts import cli, one_package
+
+    command, env = cli(code)
+    if not one_package(code):
+        command[0] = python
+    args = [*command, "reproduce", "--no-build", "--fmu-dir", str(fmu_dir), "--out", str(out)]
+    env = {**env, "COLUMNS": "100"}
     cpu = _children_cpu()
     began = time.perf_counter()
     done = subprocess.run(args, cwd=code, env=env, check=True, capture_output=True, text=True)
@@ -80,22 +86,22 @@ def main() -> None:
     runs: list[Run] = []
     with tempfile.TemporaryDirectory(prefix="reproduce-throughput-") as tmp:
         for i in range(args.pairs):
-            for j, tree in enumerate(("this tree", "today", "today", "this tree")):
+            for j, tree in enumerate(("this tree", "baseline", "baseline", "this tree")):
                 out = Path(tmp) / f"{i}-{j}"
-                if tree == "today":
+                if tree == "baseline":
                     run = reproduce(args.baseline_python, args.baseline, baseline_fmus, out, tree)
                 else:
                     run = reproduce(sys.executable, REPO, args.fmu_dir, out, tree)
                 runs.append(run)
                 print(f"  {tree:<10} {run.wall:7.2f} s wall {run.cpu:7.2f} s CPU   {run.claims}")
     mine = [r for r in runs if r.tree == "this tree"]
-    today = [r for r in runs if r.tree == "today"]
-    for label, chosen in (("today", today), ("this tree", mine)):
+    baseline = [r for r in runs if r.tree == "baseline"]
+    for label, chosen in (("baseline", baseline), ("this tree", mine)):
         print(f"\n{label}, last run:\n{phase_table(chosen[-1].output)}")
-    wall = sum(r.wall for r in mine) / sum(r.wall for r in today)
-    cpu = sum(r.cpu for r in mine) / sum(r.cpu for r in today)
-    each = ", ".join(f"{m.wall / t.wall:.3f}" for m, t in zip(mine, today))
-    print(f"\nthis tree / today ({args.baseline}): wall {wall:.3f} (run by run {each}), CPU {cpu:.3f}; target 0.40")
+    wall = sum(r.wall for r in mine) / sum(r.wall for r in baseline)
+    cpu = sum(r.cpu for r in mine) / sum(r.cpu for r in baseline)
+    each = ", ".join(f"{m.wall / t.wall:.3f}" for m, t in zip(mine, baseline))
+    print(f"\nthis tree / baseline ({args.baseline}): wall {wall:.3f} (run by run {each}), CPU {cpu:.3f}")
 
 
 if __name__ == "__main__":

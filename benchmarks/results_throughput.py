@@ -11,7 +11,7 @@ trees write and draw the same arrays:
 - **figures**: :func:`tcpa_fmi.orchestration.plots.plot_scenario` of the scenario, best
   of ``--repeat`` after one warm-up (fonts, caches).
 
-With ``--baseline DIR`` (a checkout of e.g. commit f8dd445) the same
+With ``--baseline DIR`` (a checkout of an earlier commit) the same
 measurement runs in a subprocess whose imports resolve to ``DIR``, before and
 after this tree's (the best of each), and the script prints both, their
 ratios, and whether the CSV files of the two are byte-identical.
@@ -24,9 +24,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -38,7 +36,7 @@ def on_grid(result, scenario):
     """``result`` interpolated linearly onto the scenario's communication points (a structured array)."""
     import numpy as np
 
-    t0 = getattr(scenario, "start_time", 0.0)  # f8dd445's scenarios start at 0
+    t0 = getattr(scenario, "start_time", 0.0)  # older trees' scenarios start at 0
     n = int(round((scenario.stop_time - t0) / scenario.step_size))
     time_ = t0 + np.arange(n + 1) * scenario.step_size
     out = np.empty(n + 1, dtype=result.dtype)
@@ -52,10 +50,11 @@ def measure(scenario_id: str, repeat: int) -> dict:
     """CSV and figure timings of the tree the imports resolve to (this checkout, or PYTHONPATH's)."""
     from fmpy.util import read_csv
 
-    import tcpa_fmi
-    from tcpa_fmi.orchestration.plots import plot_scenario
-    from tcpa_fmi.orchestration.results import write_case_csv
-    from tcpa_fmi.orchestration.scenario import load_scenario
+    from checkouts import orchestration
+
+    plot_scenario = orchestration("plots").plot_scenario
+    write_case_csv = orchestration("results").write_case_csv
+    load_scenario = orchestration("scenario").load_scenario
 
     scenario = load_scenario(scenario_id)
     cases = scenario.cases()
@@ -79,13 +78,15 @@ def measure(scenario_id: str, repeat: int) -> dict:
             pngs = plot_scenario(scenario, results, cases, out / f"figures{i}")
             figure_walls.append(time.perf_counter() - start)
     return {"values": values, "csv": min(csv_walls), "figures": min(figure_walls), "pngs": len(pngs),
-            "csv_sha256": digest.hexdigest(), "tree": str(Path(tcpa_fmi.orchestration.__file__).resolve().parents[1])}
+            "csv_sha256": digest.hexdigest(), "tree": str(Path(orchestration().__file__).resolve().parents[1])}
 
 
 def baseline_run(checkout: Path, scenario_id: str, repeat: int) -> dict:
     """:func:`measure` on another checkout (a subprocess whose imports resolve there)."""
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
-    command = [sys.executable, str(Path(__file__).resolve()), "--worker", "--scenario", scenario_id,
+    from checkouts import environment
+
+    python, env = environment(checkout)
+    command = [python, str(Path(__file__).resolve()), "--worker", "--scenario", scenario_id,
                "--repeat", str(repeat)]
     out = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True, check=True).stdout
     row = json.loads(out.strip().splitlines()[-1])
@@ -112,9 +113,9 @@ def main() -> None:
     print(f"{'tree':<12}{'CSV [s]':>9}{'CSV values/s':>15}{'figures [s]':>13}")
     rows = []
     if runs:
-        today = {"csv": min(r["csv"] for r in runs), "figures": min(r["figures"] for r in runs),
+        baseline = {"csv": min(r["csv"] for r in runs), "figures": min(r["figures"] for r in runs),
                  "values": runs[0]["values"]}
-        rows.append(("today", today))
+        rows.append(("baseline", baseline))
     rows.append(("this tree", new))
     for label, row in rows:
         print(f"{label:<12}{row['csv']:>9.3f}{row['values'] / row['csv']:>15,.0f}{row['figures']:>13.2f}")
@@ -122,9 +123,9 @@ def main() -> None:
         same = all(r["csv_sha256"] == new["csv_sha256"] for r in runs)
         csv_walls = ", ".join(f"{r['csv']:.3f}" for r in runs)
         figure_walls = ", ".join(f"{r['figures']:.2f}" for r in runs)
-        print(f"ratio: CSV {today['csv'] / new['csv']:.2f}x, figures {today['figures'] / new['figures']:.2f}x; "
-              f"CSV files {'byte-identical' if same else 'DIFFERENT'} to today's "
-              f"(today = {args.baseline}, runs before and after: {csv_walls} s CSV, {figure_walls} s figures)")
+        print(f"ratio: CSV {baseline['csv'] / new['csv']:.2f}x, figures {baseline['figures'] / new['figures']:.2f}x; "
+              f"CSV files {'byte-identical' if same else 'DIFFERENT'} to the baseline's "
+              f"(baseline = {args.baseline}, runs before and after: {csv_walls} s CSV, {figure_walls} s figures)")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ Measured one after the other, on the native FMUs of ``--fmu-dir``:
    sample's runs (every case, as a worker runs them: :class:`SampleRunner`)
    and of the C loop inside them (``NativeSegments`` timed around each call):
    what a run costs besides the loop, free of the machine's load.
-5. with ``--baseline DIR``: ``python -m orchestration sweep`` of the same sweep
+5. with ``--baseline DIR``: ``python -m tcpa_fmi sweep`` of the same sweep
    with the code and FMUs of the checkout DIR (e.g. the commit the issue
    measures against), then this checkout's, on a LocalCluster of 2: wall time
    of the whole command (start-up, simulation, samples.csv, summary, figures).
@@ -207,10 +207,15 @@ def dask_cluster(folder: Path):
 
 
 def cli_wall(python: str, code: Path, fmu_dir: Path, out: Path, samples: int) -> float:
-    """Wall time [s] of ``python -m orchestration sweep`` with the code of checkout ``code``."""
-    args = [python, "-m", "orchestration", "sweep", SCENARIO, *(a for v in VARY for a in ("--vary", v)),
+    """Wall time [s] of ``python -m tcpa_fmi sweep`` with the code of checkout ``code`` (in its own
+    environment, :mod:`checkouts`; ``python`` is ignored for a checkout that is installed into one)."""
+    from checkouts import cli, one_package
+
+    command, env = cli(code)
+    if not one_package(code):
+        command[0] = python
+    args = [*command, "sweep", SCENARIO, *(a for v in VARY for a in ("--vary", v)),
             "--samples", str(samples), "--workers", str(WORKERS), "--fmu-dir", str(fmu_dir), "--out", str(out)]
-    env = {**os.environ, "PYTHONPATH": str(code)}
     began = time.perf_counter()
     subprocess.run(args, cwd=code, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - began
