@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from tcpa_fmi.orchestration.plot_canvas import TextCache, attach_canvas, best_legend, new_figure  # noqa: E402
+from tcpa_fmi.orchestration.names import inside  # noqa: E402
 from tcpa_fmi.orchestration.results import atomic_path  # noqa: E402
 from tcpa_fmi.orchestration.scenario import Case, Figure, Scenario  # noqa: E402
 
@@ -138,7 +139,7 @@ def plot_scenario(scenario: Scenario, results: dict[str, np.ndarray], cases: lis
             title = f"{scenario.id}: {figure.title or figure.name}"
             drawing.fig.suptitle(f"{title} — {figure.facet} {facet_value}" if figure.facet else title, fontsize=10)
             name = f"{figure.name}_{facet_value}.png" if figure.facet else f"{figure.name}.png"
-            written.append(write_png(drawing.fig, out_dir / name))
+            written.append(write_png(drawing.fig, inside(out_dir, out_dir / name)))
     return written
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from tcpa_fmi.orchestration.claims import ClaimResult, evaluate_claims
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.names import inside
 from tcpa_fmi.orchestration.plots import plot_scenario
 from tcpa_fmi.orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
@@ -90,7 +91,7 @@ def run_scenario(
     The returned run's ``timings`` split its wall time into loading the FMUs,
     simulating, metrics and claims, writing the CSVs and drawing the figures.
     """
-    target = None if out_dir is None else Path(out_dir) / scenario.id
+    target = None if out_dir is None else inside(out_dir, Path(out_dir) / scenario.id)
     cases = select_cases(scenario, cases)
     results = {}
     entries = []
@@ -103,7 +104,7 @@ def run_scenario(
                 result = master.run_case(case)
             if target is not None:
                 with timed(timings, "write CSV"):
-                    write_case_csv(target / f"{case.name}.csv", result)
+                    write_case_csv(inside(target, target / f"{case.name}.csv"), result)
             with timed(timings, "metrics"):
                 entries.append(metrics_entry(case, case_metrics(scenario, result)))
             results[case.name] = result

@@ -61,6 +61,7 @@ from pathlib import Path
 from typing import Any
 
 from tcpa_fmi.orchestration.errors import ScenarioError
+from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.metrics import METRICS
 
 CHECKS = ("increasing", "decreasing", "below", "above", "ratio_below", "ratio_above")
@@ -282,7 +283,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
     top = _Reader(path, data)
     top.only(("id", "title", "thesis", "notes", "start_time", "stop_time", "step_size", "components", "connections",
               "record", "events", "axes", "metrics", "claims", "figures", "fra", "identify"))
-    scenario_id = top.get("id", str)
+    scenario_id = check_name(top.get("id", str), path, "id")
     stop_time = top.get("stop_time", float)
     if not (math.isfinite(stop_time) and stop_time > 0):
         raise top.error("stop_time", stop_time, "must be a positive number of seconds")
@@ -300,10 +301,12 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
     for name, entry in table.items():
         if not isinstance(entry, dict):
             raise top.error(f"components.{name}", entry, "must be a table")
+        check_name(name, path, "components")
         r = top.sub(f"components.{name}", entry)
         r.only(("fmu", "preset", "parameters"))
         components[name] = Component(
-            name=name, fmu=r.get("fmu", str), preset=r.get("preset", str, None),
+            name=name, fmu=check_name(r.get("fmu", str), path, f"components.{name}.fmu"),
+            preset=r.get("preset", str, None),
             parameters=dict(r.get("parameters", dict, {})),
         )
 
@@ -337,15 +340,17 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         r = top.sub(f"axes.{name}", entry if isinstance(entry, dict) else {})
         if not isinstance(entry, dict) or not entry:
             raise top.error(f"axes.{name}", entry, "must be a non-empty table")
+        check_name(name, path, "axes")
         if "parameter" in entry:
             target = _signal(r, "parameter", r.get("parameter", str), components)
             values = r.get("values", list)
             if not values:
                 raise r.error("values", values, "must not be empty")
-            axes[name] = {_label(v): {target: v} for v in values}
+            axes[name] = {check_name(_label(v), path, f"axes.{name}.values"): {target: v} for v in values}
         else:
             variants = {}
             for label, settings in entry.items():
+                check_name(label, path, f"axes.{name}")
                 if not isinstance(settings, dict):
                     raise r.error(label, settings, "must be a table of 'component.variable' = value")
                 for key in settings:
@@ -363,6 +368,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         for kind in ("overshoot_pct", "rmse", "rise_time_s", "settling_time_s", "max_error"):
             metrics.append(MetricSpec(kind, kind, window, output, reference))
         for name, spec in r.get("extra", dict, {}).items():
+            check_name(name, path, "metrics.extra")
             e = r.sub(f"extra.{name}", spec if isinstance(spec, dict) else {})
             e.only(("kind", "window", "output", "reference"))
             kind = e.get("kind", str)
@@ -413,7 +419,8 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
             if len(styles) != len(signals):
                 raise pr.error("styles", list(styles), "needs one style per signal")
             panels.append(Panel(pr.get("ylabel", str, ""), signals, styles))
-        figures.append(Figure(r.get("name", str), tuple(panels), facet, r.get("title", str, "")))
+        name = check_name(r.get("name", str), path, f"figures[{i}].name")
+        figures.append(Figure(name, tuple(panels), facet, r.get("title", str, "")))
 
     fra = None
     if "fra" in data:

@@ -39,8 +39,10 @@ from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario, find_case
+from tcpa_fmi.errors import TcpaFmiError
 
 logger = logging.getLogger(__name__)
 
@@ -56,7 +58,7 @@ for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
 
 
-class FmpySspError(ValueError):
+class FmpySspError(TcpaFmiError, ValueError):
     """A parameter of an SSP package that FMPy's SSP simulator cannot set."""
 
 
@@ -183,6 +185,7 @@ def export_ssp(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
         start_values = master.start_values(chosen)
     variables = {}
     for name, component in scenario.components.items():
+        check_name(component.fmu, scenario.path, f"components.{name}.fmu")  # names the package's resources/
         md = read_model_description(str(fmu_dir / f"{component.fmu}.fmu"))
         variables[name] = {v.name: v for v in md.modelVariables}
     tree = system_structure(scenario, chosen, start_values, variables)

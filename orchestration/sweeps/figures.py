@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from tcpa_fmi.orchestration.names import inside  # noqa: E402
 from tcpa_fmi.orchestration.results import atomic_path  # noqa: E402
 from tcpa_fmi.orchestration.scenario import Case, Scenario  # noqa: E402
 from tcpa_fmi.orchestration.sweeps.sampling import Vary  # noqa: E402
@@ -25,7 +26,9 @@ def _finite(rows: list[dict[str, Any]], case: str, metric: str, target: str | No
     return [x for x, _ in pairs], [y for _, y in pairs]
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, folder: Path, name: str) -> Path:
+    """Write ``fig`` as ``folder/name`` (a PNG inside ``folder``) and close it."""
+    path = inside(folder, folder / name)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
@@ -52,7 +55,7 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
         ax.grid(True, axis="y", alpha=0.3)
         ax.set_xlabel(", ".join(scenario.axes) or "case")
         ax.set_title(f"{scenario.id}: {metric} over {max(len(d) for d in data)} samples", fontsize=10)
-        written.append(_save(fig, folder / f"distribution_{metric}.png"))
+        written.append(_save(fig, folder, f"distribution_{metric}.png"))
     columns = 2 if len(metrics) > 1 else 1
     grid_rows = math.ceil(len(metrics) / columns)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -71,5 +74,5 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
         if len(names) <= MAX_LEGEND:
             axes.flat[0].legend(fontsize=6, loc="best")
         fig.suptitle(f"{scenario.id}: metrics vs {vary.text}", fontsize=10)
-        written.append(_save(fig, folder / f"{vary.target}_vs_metrics.png"))
+        written.append(_save(fig, folder, f"{vary.target}_vs_metrics.png"))
     return written

@@ -25,6 +25,7 @@ from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import SimulationError
 from tcpa_fmi.orchestration.master import interfaces_of
+from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
@@ -137,6 +138,7 @@ def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
             params = [name for name, (causality, kind) in table.items() if (causality, kind) == ("parameter", "Real")]
             raise SweepOptionError("--vary", vary.text, f"{vary.parameter!r} is not a Real parameter of FMU {fmu} "
                                    f"(its Real parameters: {', '.join(params)})")
+        check_name(vary.parameter, f"FMU {fmu}", "parameter")  # it names the sweep's figure of it
         for event in scenario.events:
             if vary.target in event.scales:
                 logger.warning("--vary %s: the scenario scales %s by %g at t = %g s (a relative event): each "
@@ -244,7 +246,7 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
     cases = selected_cases(scenario, spec.cases)
     nominal, sample_seconds = nominal_values(spec, cases, fmu_dir)
     fmus = read_fmus(scenario, fmu_dir)
-    store = SweepStore(Path(out_dir) / f"{scenario.id}-sweep")
+    store = SweepStore(inside(out_dir, Path(out_dir) / f"{scenario.id}-sweep"))
     previous = store.previous_batch_size() if resume else None
     size = previous or batch_size(spec.samples, sample_seconds)  # a resumed sweep keeps its batches
     logger.info("one sample runs in %.3f s: batches of %d samples", sample_seconds, size)
