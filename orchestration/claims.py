@@ -9,13 +9,33 @@ from typing import Any
 from tcpa_fmi.orchestration.scenario import Claim, Scenario
 
 
+AGREES, DIFFERS, NOT_EVALUATED = "agrees", "differs", "not evaluated"
+"""The three outcomes of a claim (:attr:`ClaimResult.status`)."""
+
+
 @dataclass(frozen=True)
 class ClaimResult:
-    """A claim with what this run measured and whether it agrees."""
+    """A claim with what this run measured and whether it agrees.
+
+    Attributes
+    ----------
+    claim : Claim
+    measured : str
+        What the run measured, as shown in the report (or why the claim was not evaluated).
+    agrees : bool or None
+        True if the measured values satisfy the claim, False if they do not, None if the claim was not
+        evaluated: no case of the run (or no pair of cases, for a ratio) matches it, as when
+        ``tcpa-fmi run --case`` runs a subset.
+    """
 
     claim: Claim
     measured: str
-    agrees: bool
+    agrees: bool | None
+
+    @property
+    def status(self) -> str:
+        """``"agrees"``, ``"differs"`` or ``"not evaluated"``."""
+        return NOT_EVALUATED if self.agrees is None else AGREES if self.agrees else DIFFERS
 
 
 def _matches(entry: dict[str, Any], where: dict[str, Any]) -> bool:
@@ -36,8 +56,10 @@ def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
     selected = [e for e in entries if _matches(e, claim.where)]
     value = lambda e: e["metrics"].get(claim.metric, math.nan)  # noqa: E731
     if not selected:
-        return ClaimResult(claim, "no matching case", False)
+        return ClaimResult(claim, "no matching case", None)
     if claim.check in ("increasing", "decreasing"):
+        if len(selected) < 2:
+            return ClaimResult(claim, f"one matching case ({selected[0]['case']}): a trend needs two", None)
         values = [value(e) for e in selected]
         pairs = list(zip(values, values[1:]))
         # "grows with": never falls from one case to the next and ends higher than it starts
@@ -46,7 +68,7 @@ def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
             ok = all(b >= a for a, b in pairs) and values[-1] > values[0]
         else:
             ok = all(b <= a for a, b in pairs) and values[-1] < values[0]
-        ok = ok and len(values) > 1 and not any(math.isnan(v) for v in values)
+        ok = ok and not any(math.isnan(v) for v in values)
         measured = " -> ".join(_fmt(v) for v in values)
         return ClaimResult(claim, f"{measured} ({', '.join(_label(e, set(claim.where)) for e in selected)})", ok)
     if claim.check in ("below", "above"):
@@ -69,7 +91,7 @@ def evaluate_claim(claim: Claim, entries: list[dict[str, Any]]) -> ClaimResult:
         denominator = value(partner[0])
         ratios.append((value(e) / denominator if denominator else math.inf, e))
     if not ratios:
-        return ClaimResult(claim, "no matching pair of cases", False)
+        return ClaimResult(claim, "no matching pair of cases", None)
     if claim.check == "ratio_below":
         ok = all(r < claim.bound for r, _ in ratios)
     else:

@@ -57,6 +57,7 @@ from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
 from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
 from tcpa_fmi.orchestration.overrides import check_overrides
 from tcpa_fmi.orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
@@ -155,6 +156,8 @@ class Master:
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
         self._initialised: set[str] = set()
+        self._failed: set[str] = set()
+        """Instances that returned fmi2Error or fmi2Fatal: only fmi2Reset or fmi2FreeInstance may follow."""
         for name, component in scenario.components.items():
             self._instances[name] = self._instantiate(name, component.fmu)
         descriptions = self._descriptions()
@@ -182,6 +185,7 @@ class Master:
     def _instantiate(self, name: str, fmu_name: str) -> _Instance:
         path = self.fmu_dir / f"{fmu_name}.fmu"
         md = read_model_description(str(path))
+        check_name(md.coSimulation.modelIdentifier, path, "modelIdentifier")  # names the binary loaded
         unzipdir = extract(str(path))
         fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
@@ -201,6 +205,8 @@ class Master:
         try:
             return fn()
         except Exception as exc:
+            if getattr(exc, "status", 0) >= 3:  # FMPy's FMICallException: fmi2Error or fmi2Fatal
+                self._failed.add(instance.name)
             log = "; ".join(instance.messages[-5:]) or "no message logged"
             raise SimulationError(f"{instance.name} ({what}) failed: {exc} FMU log: {log}") from exc
 
@@ -284,6 +290,7 @@ class Master:
             fmu = instance.fmu
             if entry.name not in self._fresh:
                 self._call(instance, "reset", fmu.reset)
+            self._failed.discard(entry.name)
             self._fresh.discard(entry.name)
             self._initialised.discard(entry.name)
             self._call(instance, "setupExperiment", lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
@@ -302,6 +309,8 @@ class Master:
             if failure is not None:
                 name = plan.components[failure.component].name
                 instance = self._instances[name]
+                if failure.status >= 3:
+                    self._failed.add(name)
                 log = "; ".join(instance.messages[-5:]) or "no message logged"
                 raise SimulationError(
                     f"case {plan.case}: {name} {failure.call} failed at t = {t0 + failure.k * h:g} s with status "
@@ -339,6 +348,7 @@ class Master:
                 self._call(instance, "reset", instance.fmu.reset)
                 self._fresh.add(name)
             self._initialised.discard(name)
+            self._failed.discard(name)
 
     def _apply_events(self, plan: LoopPlan, events: list[PlanEvent]) -> None:
         """The values due at one point, a component's values together (:func:`_set`)."""
@@ -348,13 +358,17 @@ class Master:
             self._call(instance, "event", lambda: _set(instance.fmu, settings))
 
     def close(self) -> None:
-        """Terminate (if initialised) and free every FMU and remove the extracted folders."""
+        """Terminate (if initialised and not failed) and free every FMU and remove the extracted folders.
+
+        An FMU that returned fmi2Error or fmi2Fatal is only freed: the FMI 2.0 state machine allows no
+        fmi2Terminate in the error state (FMI 2.0 section 2.1.5), nor before initialisation.
+        """
         for name, instance in self._instances.items():
-            if name in self._initialised:  # fmi2Terminate is not allowed before initialisation
+            if name in self._initialised and name not in self._failed:
                 try:
                     instance.fmu.terminate()
-                except Exception:  # an FMU that failed may refuse to terminate
-                    pass
+                except Exception as exc:  # closing frees every instance, whatever one of them answers
+                    logger.warning("%s: fmi2Terminate failed: %s", name, exc)
             instance.fmu.freeInstance()
             shutil.rmtree(instance.unzipdir, ignore_errors=True)
         self._instances.clear()

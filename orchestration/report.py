@@ -5,8 +5,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from tcpa_fmi.orchestration.claims import AGREES, DIFFERS, NOT_EVALUATED
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.runner import ScenarioRun
+
+
+MARKS = {AGREES: "yes", DIFFERS: "**no**", NOT_EVALUATED: "not evaluated"}
+"""The report's "agrees?" column per :attr:`~tcpa_fmi.orchestration.claims.ClaimResult.status`."""
 
 
 def _fmt(value) -> str:
@@ -17,12 +22,13 @@ def _fmt(value) -> str:
 
 def render_report(runs: list[ScenarioRun], out_dir: Path) -> str:
     """Markdown text of the report for ``runs`` whose results lie under ``out_dir``."""
-    agreed = sum(c.agrees for run in runs for c in run.claims)
-    total = sum(len(run.claims) for run in runs)
+    statuses = [c.status for run in runs for c in run.claims]
+    skipped = statuses.count(NOT_EVALUATED)
     lines = [
         "# tcpa-fmi reproduction report",
         "",
-        f"{len(runs)} scenario(s), {agreed} of {total} thesis claims reproduced.",
+        f"{len(runs)} scenario(s), {statuses.count(AGREES)} of {len(statuses)} thesis claims reproduced"
+        + (f" ({skipped} not evaluated: no case of the run matches them)." if skipped else "."),
         "Every run co-simulates the FMUs of `fmus/build/` with FMPy at the scenario's step (1 ms).",
         "",
     ]
@@ -33,7 +39,7 @@ def render_report(runs: list[ScenarioRun], out_dir: Path) -> str:
             lines += [s.notes.strip(), ""]
         lines += ["| metric | thesis claim | this run | agrees? |", "|---|---|---|---|"]
         for c in run.claims:
-            lines.append(f"| {c.claim.metric} | {c.claim.thesis} | {c.measured} | {'yes' if c.agrees else '**no**'} |")
+            lines.append(f"| {c.claim.metric} | {c.claim.thesis} | {c.measured} | {MARKS[c.status]} |")
         lines.append("")
         names = _metric_names(run)
         if names:

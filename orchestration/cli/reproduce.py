@@ -85,7 +85,7 @@ def execute(args: argparse.Namespace) -> int:
     report_time = time.perf_counter() - report_start
     print_claims(runs, console)
     console.print(timing_table(runs, build, report_time, time.perf_counter() - start))
-    agreed = sum(c.agrees for r in runs for c in r.claims)
+    agreed = sum(c.agrees is True for r in runs for c in r.claims)
     console.print(f"{agreed} of {sum(len(r.claims) for r in runs)} thesis claims reproduced; report {report}")
     return 0
 

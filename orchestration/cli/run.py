@@ -138,7 +138,7 @@ def run_with_progress(scenarios: list[Scenario], fmu_dir: Path, out: Path, overr
 def print_claims(runs: list[ScenarioRun], console: Console) -> None:
     for run in runs:
         for c in run.claims:
-            mark = "[green]agrees[/green]" if c.agrees else "[red]differs[/red]"
+            mark = {"agrees": "[green]agrees[/green]", "differs": "[red]differs[/red]"}.get(c.status, c.status)
             console.print(f"{run.scenario.id}: {mark}: {c.claim.thesis} -> {c.measured}")
 
 

@@ -75,8 +75,10 @@ def claim_fractions(scenario: Scenario, cases: list[Case], rows: list[dict[str, 
             if any(sample_rows[n]["error"] for n in needed):
                 continue
             entries = [{"case": n, **sample_rows[n]["labels"], "metrics": sample_rows[n]["metrics"]} for n in needed]
-            entry["evaluated"] += 1
-            entry["holds"] += evaluate_claim(claim, entries).agrees
+            agrees = evaluate_claim(claim, entries).agrees
+            if agrees is not None:  # None: no pair of the sample's cases matches a ratio claim
+                entry["evaluated"] += 1
+                entry["holds"] += agrees
         if entry["evaluated"]:
             entry["fraction"] = entry["holds"] / entry["evaluated"]
         out.append(entry)
