@@ -18,6 +18,7 @@ from tcpa_fmi.orchestration.controller_design.plant import load_plant
 from tcpa_fmi.orchestration.controller_design.simulation import StepEvaluator, itae_sum
 from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.presets import load_preset
+from tests.conftest import REPO
 
 THESIS_DOB_POLES = "-0.07786788363774036,-2.32753211636226"
 
@@ -171,3 +172,22 @@ def test_the_thesis_design_statements_agree(plant, kind, count):
 
     claims = thesis_claims(design_controller(kind, load_plant(plant, kind), Targets()))
     assert len(claims) == count and all(c.agrees for c in claims)
+
+
+def test_claim_3_3_2_is_the_thesis_closed_loop_polynomial_of_the_carried_gains():
+    """s^2 + (a + b Kp) s + b Ki of the thesis's plant 0.09062/(s + 0.1399) (eq. 29, section 3.3.2) with the gains
+    the DobPiController FMU starts from (preset ch3_3, read as a file) is s^2 + 2.4054 s + 0.18124; the claim
+    says so, and says it differs for other gains."""
+    from tcpa_fmi.orchestration.controller_design.thesis import dob_polynomial_claim, thesis_claims
+
+    with open(REPO / "tcpa_fmi" / "presets" / "ch3_3.toml", "rb") as f:
+        gains = {k: v["value"] for k, v in tomllib.load(f)["dob"].items()}
+    a, b = 0.1399, 0.09062  # section 3.3.2, standing air
+    polynomial = np.polyadd(np.polymul([1.0, a], [1.0, 0.0]), b * np.array([gains["Kp"], gains["Ki"]]))
+    np.testing.assert_allclose(polynomial, [1.0, 2.4054, 0.18124], rtol=0, atol=5e-6)
+    (claim,) = thesis_claims(design_controller("dob", load_plant("ch3_3_standing", "dob"), Targets()))
+    assert claim.agrees and "s^2 + 2.4054 s + 0.18124" in claim.measured
+    assert "Kp = 25, Ki = 2 " in claim.measured
+    assert not dob_polynomial_claim(a, b, gains["Kp"] * 0.96, gains["Ki"]).agrees
+    assert not dob_polynomial_claim(a, b, gains["Kp"], gains["Ki"] * 1.01).agrees
+    assert not dob_polynomial_claim(a * 1.01, b, gains["Kp"], gains["Ki"]).agrees
