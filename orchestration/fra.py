@@ -139,11 +139,6 @@ def run_fra(scenario: Scenario, fmu_dir: Path, workers: int | None = None,
     return sorted(points, key=lambda p: (p.amplitude, p.offset, p.frequency))
 
 
-def fra_steps(scenario: Scenario) -> int:
-    """Number of co-simulation steps of the whole analysis."""
-    return sum(fra_task_steps(scenario, f) for _ in scenario.fra.conditions for f in scenario.fra.frequencies)
-
-
 def _series(points: list[FraPoint], amplitude: float | None = None, offset: float | None = None):
     chosen = [p for p in points if (amplitude is None or p.amplitude == amplitude)
               and (offset is None or p.offset == offset)]

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from tcpa_fmi.errors import PresetError
-from tcpa_fmi.presets import _read, available_presets
+from tcpa_fmi.presets import _read
 
 THESIS_BENCH = {"ch3_2": "lab_ch3_2", "ch3_3_standing": "lab_ch3_3", "ch3_4": "lab_ch3_4"}
 """Thesis plant preset -> the virtual bench preset near it (SPEC 1.2)."""
@@ -62,11 +62,6 @@ class DesignPlant:
     def order(self) -> int:
         """Order of the denominator."""
         return len(self.den) - 1
-
-    @property
-    def is_thesis_preset(self) -> bool:
-        """True for a preset shipped with the package."""
-        return self.source in available_presets()
 
     @property
     def bench(self) -> str | None:

@@ -225,11 +225,6 @@ def equilibrium(params: ArmParams, force_difference: float, tol: float = 1e-13) 
     return theta
 
 
-def linearized(params: ArmParams) -> tuple[tuple[float], tuple[float, float, float]]:
-    """Small-angle transfer function (f1 - f2) [N] -> theta [rad]: r_p / (J_eq s^2 + c_eq s + k_eq + m g l)."""
-    return (params.r_p,), (params.inertia, params.damping, params.stiffness + params.gravity_torque)
-
-
 @dataclass(frozen=True)
 class ActuatorParams(Checked):
     """Generated-force model of one arm actuator: tau_th f' + f = K_f v^2.

@@ -375,13 +375,6 @@ def linearize(
     return (b0,), (1.0, dm + lam, km + dm * lam, km * lam)
 
 
-def voltage_for(params: LabPlantParams, y: float, wind: float = 0.0, load: float = 0.0) -> float:
-    """Constant voltage [V] whose equilibrium displacement is ``y`` [%] (0 < y < y_max)."""
-    dT = (y * params.k / 1000.0 + load) / params.c
-    u = resistance(params, dT) * heat_transfer(params, dT, wind) * params.Sc * dT
-    return math.sqrt(u)
-
-
 def params_from_preset(name_or_path: str, table: str = "lab_plant") -> LabPlantParams:
     """:class:`LabPlantParams` from a preset table; keys that are not fields (``v_op`` ...) are ignored."""
     from dataclasses import fields

@@ -1,7 +1,7 @@
 """FMUs never abort the host process: repeated FMPy hosts in a venv with only fmpy, numpy and scipy.
 
-The pythonfmu flavor used to abort about one host in ten at exit ("corrupted double-linked list") when its
-model code imported SciPy from inside an FMU call (fmus/README.md); the FMU runtime no longer imports SciPy.
+A pythonfmu FMU whose model code imports SciPy from inside an FMU call aborts about one host in ten at exit
+("corrupted double-linked list", fmus/README.md); the FMU runtime imports no SciPy, and this test keeps it so.
 
 Each host process is FMPy's ``simulate_fmu(fmu, stop_time=1)`` (what ``fmpy simulate FMU --stop-time 1``
 runs) on every FMU of :data:`FMUS` in turn, then exits: every FMU still runs in ``RUNS[flavor]`` separate

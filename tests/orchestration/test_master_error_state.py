@@ -17,7 +17,7 @@ from tcpa_fmi.orchestration.runner import run_scenario
 from tcpa_fmi.orchestration.scenario import find_case, load_scenario
 
 UNSTABLE = {"plant.a0": -1e6}
-"""TcpaPlant with a fast real pole in the right half plane: y is no longer finite at t = 10.876 s of ch3_2_step."""
+"""TcpaPlant with a fast real pole in the right half plane: y overflows to a non-finite value at t = 10.876 s of ch3_2_step."""
 CASE = "controller-PI_amplitude-1"
 
 
