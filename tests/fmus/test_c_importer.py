@@ -3,9 +3,10 @@
 ``tests/fmus/c_importer/importer.c`` (compiled here with the zig cc of the
 native build) dlopens the FMU's linux64 binary, replays its Cross-Check case
 (``<Name>_in.csv`` held piecewise, 1 ms steps to the StopTime of
-``<Name>_ref.opt``) and prints the final outputs, which must equal the last row
+``<Name>_ref.opt``) and writes the outputs at every communication point, which must equal every row
 of ``<Name>_ref.csv`` to 1e-6 of each signal's range.  The binary must not
-refer to any Python symbol, nor bring an interpreter in with its dependencies.
+refer to any Python symbol (read with nm or llvm-nm: without either the test fails), nor bring an
+interpreter in with its dependencies.
 """
 
 from __future__ import annotations
@@ -55,20 +56,38 @@ def importer(tmp_path_factory) -> Path:
     return exe
 
 
-def _undefined_symbols(library: Path) -> list[str] | None:
-    """Undefined dynamic symbols of ``library`` (nm, else pyelftools), None if neither is available."""
-    nm = shutil.which("nm")
-    if nm:
-        result = subprocess.run([nm, "-D", "--undefined-only", str(library)], capture_output=True, text=True,
-                                check=True)
-        return [line.split()[-1] for line in result.stdout.splitlines() if line.strip()]
-    try:
-        from elftools.elf.elffile import ELFFile
-    except ImportError:
-        return None
-    with open(library, "rb") as f:
-        symbols = ELFFile(f).get_section_by_name(".dynsym")
-        return [s.name for s in symbols.iter_symbols() if s.name and s["st_shndx"] == "SHN_UNDEF"]
+SYMBOL_TOOLS = ("nm", "llvm-nm")
+"""Tools that list a shared library's undefined dynamic symbols (``-D --undefined-only``), the first found used."""
+
+
+def _undefined_symbols(library: Path) -> list[str]:
+    """Undefined dynamic symbols of ``library``, read by the first of :data:`SYMBOL_TOOLS` on PATH.
+
+    Raises
+    ------
+    AssertionError
+        None of the tools is installed: the check cannot be made, so the test fails rather than pass unchecked.
+    """
+    tool = next((found for found in map(shutil.which, SYMBOL_TOOLS) if found), None)
+    assert tool, f"none of {', '.join(SYMBOL_TOOLS)} is on PATH: install binutils or llvm to check the symbols"
+    result = subprocess.run([tool, "-D", "--undefined-only", str(library)], capture_output=True, text=True,
+                            check=True)
+    return [line.split()[-1] for line in result.stdout.splitlines() if line.strip()]
+
+
+def test_undefined_symbols_without_a_tool_fail(monkeypatch, tmp_path):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(AssertionError, match="none of nm, llvm-nm is on PATH"):
+        _undefined_symbols(tmp_path / "missing.so")
+
+
+def test_undefined_symbols_lists_libc_of_a_shared_library(importer, tmp_path):
+    library = tmp_path / "libprobe.so"
+    (tmp_path / "probe.c").write_text("#include <math.h>\ndouble probe(double x) { return sin(x); }\n")
+    result = run_zig(["cc", "-target", "x86_64-linux-gnu", "-shared", "-fPIC", "-o", str(library),
+                      str(tmp_path / "probe.c"), "-lm"])
+    assert result.returncode == 0, result.stderr
+    assert "sin" in [s.split("@")[0] for s in _undefined_symbols(library)]
 
 
 def _python_symbols(symbols: list[str]) -> list[str]:
@@ -81,7 +100,8 @@ def test_python_symbol_filter():
 
 
 def _replay(importer: Path, fmu: Path, name: str, tmp_path: Path, env: dict[str, str]) -> dict[str, float]:
-    """Replay ``name``'s reference case with the C importer; final output errors in units of each range."""
+    """Replay ``name``'s reference case with the C importer; each output's largest error over every row of
+    ``<Name>_ref.csv`` (the importer's trace at the row's communication point), in units of its range."""
     md = read_model_description(str(fmu))
     unzipdir = Path(extract(str(fmu), unzipdir=str(tmp_path / "fmu")))
     library = unzipdir / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
@@ -98,12 +118,21 @@ def _replay(importer: Path, fmu: Path, name: str, tmp_path: Path, env: dict[str,
                str(inputs_csv) if inputs else "-", str(folder / f"{name}_ref.opt")]
     command += [f"in:{n}={variables[n].valueReference}" for n in inputs]
     command += [f"out:{n}={variables[n].valueReference}" for n in outputs]
-    result = subprocess.run([*command, f"step:{TS!r}"], capture_output=True, text=True, env=env, cwd=tmp_path,
-                            timeout=120)
+    trace = tmp_path / f"{name}_trace.txt"
+    result = subprocess.run([*command, f"step:{TS!r}", f"trace:{trace}"], capture_output=True, text=True, env=env,
+                            cwd=tmp_path, timeout=120)
     assert result.returncode == 0, result.stderr
     final = {n: float(v) for n, v in (line.split() for line in result.stdout.splitlines())}
     assert sorted(final) == sorted(outputs)
-    return {n: abs(final[n] - float(ref[n][-1])) / max(float(np.ptp(ref[n])), 1e-12) for n in outputs}
+    points = np.array([[int(word, 16) for word in line.split()] for line in trace.read_text().splitlines()],
+                      dtype=np.uint64).view(np.float64)
+    start = float(dict(line.split(",") for line in (folder / f"{name}_ref.opt").read_text().splitlines())["StartTime"])
+    k = np.rint((ref["time"] - start) / TS).astype(int)
+    np.testing.assert_allclose(start + k * TS, ref["time"], rtol=0, atol=1e-9 * TS)  # every row is a point
+    assert k.max() == len(points) - 1 and np.all(k >= 0)
+    np.testing.assert_array_equal(points[-1], [final[n] for n in outputs])
+    return {n: float(np.max(np.abs(points[k, i] - ref[n]))) / max(float(np.ptp(ref[n])), 1e-12)
+            for i, n in enumerate(outputs)}
 
 
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
@@ -112,10 +141,11 @@ def test_native_fmu_reproduces_its_reference_in_a_c_importer_without_python(nati
     fmu = native_fmu_dir / f"{name}.fmu"
     unzipped = Path(extract(str(fmu), unzipdir=str(tmp_path / "nm")))
     symbols = _undefined_symbols(unzipped / "binaries" / "linux64" / f"{name}.so")
-    if symbols is not None:
-        assert _python_symbols(symbols) == []
+    assert symbols and _python_symbols(symbols) == []
     errors = _replay(importer, fmu, name, tmp_path, _environment_without_python())
-    assert max(errors.values()) <= 1e-6, f"{name}: final outputs differ from {name}_ref.csv (units of range): {errors}"
+    # measured over every row: <= 1.4e-11 of the range (Pid2Dof), 1.3e-12 (DobPiController), the rest <= 1e-13;
+    # 1e-9 is the agreement SPEC 6 asks of the two flavors that wrote the references
+    assert max(errors.values()) <= 1e-9, f"{name}: outputs differ from {name}_ref.csv (units of range): {errors}"
 
 
 def _libpython() -> Path | None:

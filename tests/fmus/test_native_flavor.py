@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
 import re
@@ -165,14 +166,16 @@ def test_native_and_python_flavors_agree_for_every_discrete_parameter_value(nati
 
 @pytest.mark.parametrize("name, parameter", list(DISCRETE_VALUES), ids=[f"{n}-{p}" for n, p in DISCRETE_VALUES])
 def test_each_discrete_parameter_value_changes_the_outputs(native_fmu_dir, name, parameter):
-    """The cases above compare different behaviours: each value's run differs from the first value's."""
+    """The cases above compare different behaviours: every pair of values gives different outputs."""
     fmu = native_fmu_dir / f"{name}.fmu"
     params, schedule = _random_case(fmu, name, seed=1)
     params.update(DISCRETE_EXTRA.get((name, parameter), {}))
-    runs = [run_outputs(fmu, {**params, parameter: value}, schedule) for value in DISCRETE_VALUES[name, parameter]]
-    for value, run in zip(DISCRETE_VALUES[name, parameter][1:], runs[1:]):
-        changed = np.max(np.abs(run - runs[0]), axis=0) > 1e-6 * np.ptp(runs[0], axis=0)
-        assert np.any(changed), f"{parameter} = {value!r} changes no output"
+    values = DISCRETE_VALUES[name, parameter]
+    runs = [run_outputs(fmu, {**params, parameter: value}, schedule) for value in values]
+    for (i, first), (j, second) in itertools.combinations(enumerate(runs), 2):
+        scale = np.maximum(np.ptp(first, axis=0), np.ptp(second, axis=0))
+        changed = np.max(np.abs(second - first), axis=0) > 1e-6 * scale
+        assert np.any(changed), f"{parameter} = {values[i]!r} and {values[j]!r} give the same outputs"
 
 
 @pytest.mark.parametrize("name", NATIVE, ids=NATIVE)
