@@ -54,3 +54,28 @@ def test_a_failed_instance_is_reset_for_the_next_run_and_only_the_others_are_ter
     messages = fmu_records(caplog)
     assert sum("is not finite at t = 10.876" in m for m in messages) == 2
     assert not [m for m in messages if "Terminate" in m or "error state" in m]
+
+
+def test_a_sweep_sample_that_fails_is_recovered_by_reset_and_never_terminated(design_fmus, caplog):
+    """The sweep's runner (one per worker thread): a failing sample, reset, a good sample, close."""
+    from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+
+    caplog.set_level(logging.DEBUG, logger="tcpa_fmi.orchestration.master")
+    scenario = load_scenario("ch3_2_step")
+    case = find_case(scenario, CASE)
+    runner = SampleRunner(scenario, design_fmus)
+    try:
+        with pytest.raises(SimulationError, match=r"at t = 10\.876 s with status error"):
+            runner.run(case, UNSTABLE)
+        runner.recover()
+        recovered = runner.run(case, {"plant.a0": 836.9})
+    finally:
+        runner.close()
+    fresh = SampleRunner(scenario, design_fmus)
+    try:
+        clean = fresh.run(case, {"plant.a0": 836.9})  # the preset's a0, in a runner that never failed
+    finally:
+        fresh.close()
+    assert recovered.tolist() == clean.tolist()
+    messages = fmu_records(caplog)
+    assert not [m for m in messages if "Terminate" in m or "error state" in m]
