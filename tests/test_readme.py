@@ -32,8 +32,19 @@ def test_quickstart_is_two_commands_install_and_main_job_then_tests():
 def test_ci_runs_the_readme_test_command():
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     commands = [line.strip() for line in ci if line.strip() and not line.strip().startswith("#")]
-    install = next(i for i, line in enumerate(commands) if 'pip install --quiet -e ".[test]"' in line)
+    install = next(i for i, line in enumerate(commands)
+                   if re.search(r'pip install --quiet -e "\.\[(\w+,)*test(,\w+)*\]"', line))
     assert quickstart_commands()[1] in commands[install + 1:]
+
+
+def test_ci_builds_the_docs_with_warnings_as_errors_after_the_tests():
+    """`.ci/run` installs the docs tools with the test extras and builds docs/ after the README's test command."""
+    ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    commands = [line.strip() for line in ci if line.strip() and not line.strip().startswith("#")]
+    assert any('pip install --quiet -e ".[test,docs]"' in line for line in commands)
+    build = next(i for i, line in enumerate(commands) if line.startswith("python -m sphinx "))
+    assert {"-W", "--keep-going", "docs"} <= set(commands[build].split())
+    assert commands.index(quickstart_commands()[1]) < build
 
 
 def main_job() -> list[str]:
