@@ -2,6 +2,8 @@
 
 from typing import Any
 
+from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
+
 
 def plain(value: Any) -> Any:
     """``value`` with NumPy scalars and arrays turned into Python numbers and lists, for messages.
@@ -20,7 +22,7 @@ def plain(value: Any) -> Any:
     return value
 
 
-class ScenarioError(ValueError):
+class ScenarioError(TcpaFmiError, ValueError):
     """A scenario file is malformed; the message names the file, the field and the value."""
 
     def __init__(self, path, field: str, value, reason: str):
@@ -28,11 +30,13 @@ class ScenarioError(ValueError):
         super().__init__(f"{path}: {field} = {plain(value)!r}: {reason}")
 
 
-class SimulationError(RuntimeError):
+class SimulationError(TcpaFmiError, RuntimeError):
     """An FMU call failed during a co-simulation; the message carries the FMU's log."""
 
+    exit_code = EXIT_FAILED
 
-class MissingFmuError(FileNotFoundError):
+
+class MissingFmuError(TcpaFmiError, FileNotFoundError):
     """A scenario names an FMU that has not been built."""
 
 

@@ -1,7 +1,7 @@
 """Result files: per-case CSV in FMPy's format, metrics JSON; every file written atomically.
 
-A file is written to a hidden ``.<name>.partial`` sibling and moved into place
-with :func:`os.replace`, so an interrupted run leaves either the previous
+A file is written to a hidden ``.<name>.<random>.partial`` sibling and moved into place
+(:func:`tcpa_fmi.files.atomic_path`), so an interrupted run leaves either the previous
 complete file or none, never a half-written file under the real name.
 """
 
@@ -12,31 +12,16 @@ import functools
 import json
 import logging
 import math
-import os
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 import numpy as np
 
+from tcpa_fmi.files import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.metrics import METRICS
 
 logger = logging.getLogger(__name__)
-
-
-@contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary sibling of ``path``; move it onto ``path`` only if the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.partial")
-    try:
-        yield partial
-        os.replace(partial, path)
-    finally:
-        if partial.exists():
-            partial.unlink()
 
 
 ROWS_PER_CHUNK = 16384

@@ -101,3 +101,15 @@ def loop_cache_dirs(name: str, checkout_folder: Path) -> list[Path]:
     """
     user = user_cache() / name
     return [checkout_folder, user] if checkout_root() is not None else [user]
+
+
+RESULTS = Path("results")
+"""The results root of ``run``, ``sweep`` and ``reproduce`` when none is named (relative to the working folder)."""
+
+FMI3_SUBDIR = "fmi3"
+"""Folder of the native FMI 3.0 FMUs under a build folder."""
+
+
+def fmi3_dir(dest: Path) -> Path:
+    """Folder of the native FMI 3.0 FMUs under the build folder ``dest``."""
+    return Path(dest) / FMI3_SUBDIR

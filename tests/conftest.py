@@ -8,7 +8,6 @@ so that the others have work while one worker builds the FMUs.
 
 from __future__ import annotations
 
-import io
 import os
 import shutil
 import subprocess
@@ -66,11 +65,9 @@ def pytest_collection_modifyitems(config, items) -> None:
 
 def _build_both_flavors(out: Path) -> None:
     """What the quickstart's main job, ``tcpa-fmi reproduce``, builds first (its build step itself)."""
-    from rich.console import Console
+    from tcpa_fmi.orchestration.builds import build_all
 
-    from tcpa_fmi.orchestration.cli.build import build_all
-
-    build_all(out, console=Console(file=io.StringIO()))
+    build_all(out)
 
 
 @pytest.fixture(scope="session")

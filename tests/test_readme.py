@@ -58,15 +58,14 @@ class BuildCalled(Exception):
 
 def test_main_job_builds_the_fmus_into_its_fmu_dir_before_running(monkeypatch, tmp_path):
     """The main job's first step is the build of every FMU (the one the ``fmu_build`` fixture runs)."""
+    from tcpa_fmi.orchestration import api, builds
     from tcpa_fmi.orchestration.cli import main
-    from tcpa_fmi.orchestration.cli import reproduce
 
     def build_all(dest, *args, **kwargs):
         raise BuildCalled(dest)
 
-    monkeypatch.setattr(reproduce, "build_all", build_all)
-    monkeypatch.setattr(reproduce, "run_with_progress", lambda *a, **k: pytest.fail("ran before building"))
-    monkeypatch.setattr(reproduce, "run_all", lambda *a, **k: pytest.fail("ran before building"))
+    monkeypatch.setattr(builds, "build_all", build_all)
+    monkeypatch.setattr(api, "run_scenarios", lambda *a, **k: pytest.fail("ran before building"))
     with pytest.raises(BuildCalled) as built:
         main([*main_job()[1:], "--out", str(tmp_path / "results"), "--fmu-dir", str(tmp_path / "fmus")])
     assert built.value.args == (tmp_path / "fmus",)

@@ -1,4 +1,10 @@
-"""``tcpa-fmi`` command line: each subcommand module registers its own parser."""
+"""``tcpa-fmi`` command line: each subcommand module registers its own parser.
+
+A subcommand parses its options, calls its function of :mod:`tcpa_fmi.orchestration.api` and prints what
+that returns; every check and all the work are the API's.  An error reaching :func:`main` is a
+:class:`tcpa_fmi.errors.TcpaFmiError`: its message is printed (no traceback) and its ``exit_code``
+returned.  The design-mismatch warnings the API logs are printed as ``warning: ...``.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +12,26 @@ import argparse
 import logging
 import sys
 
-from tcpa_fmi.orchestration.cli import build, design, export_fmu, export_ssp, identify, listing, reproduce, run, sweep, validate
-from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
-from tcpa_fmi.errors import ParameterError, PresetError
-from tcpa_fmi.identification.data import IdentificationDataError
-from tcpa_fmi.identification.errors import IdentificationError
+from tcpa_fmi.errors import EXIT_BAD_INPUT, EXIT_FAILED, TcpaFmiError
+from tcpa_fmi.orchestration.cli import (build, design, export_fmu, export_ssp, identify, listing, reproduce, run,
+                                        sweep, validate)
 
-SUBCOMMANDS = (build, listing, run, reproduce, identify, validate, export_ssp, export_fmu, sweep, design)
+SUBCOMMANDS = (
+    build,
+    listing,
+    run,
+    reproduce,
+    identify,
+    validate,
+    export_ssp,
+    export_fmu,
+    sweep,
+    design,
+)
+"""The subcommand modules, each with ``register(subparsers)``; their order is that of ``tcpa-fmi --help``."""
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK = 0
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_OK", "SUBCOMMANDS", "main", "make_parser"]
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -27,21 +44,36 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _WarningPrinter(logging.Handler):
+    """Prints the API's design-mismatch warnings on stderr as ``warning: TEXT``."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        from rich.console import Console
+
+        Console(stderr=True).print(f"[yellow]warning[/yellow]: {record.getMessage()}", highlight=False)
+
+
+def _print_mismatch_warnings() -> None:
+    from tcpa_fmi.orchestration.api import MISMATCH_LOGGER
+
+    mismatch = logging.getLogger(MISMATCH_LOGGER)
+    mismatch.handlers[:] = [_WarningPrinter()]
+    mismatch.propagate = False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``tcpa-fmi`` console script; returns the exit code."""
     parser = make_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    _print_mismatch_warnings()
     try:
         return args.execute(args)
-    except (ScenarioError, PresetError, ParameterError, MissingFmuError, IdentificationDataError,
-            IdentificationError) as exc:
-        print(f"tcpa-fmi: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except SimulationError as exc:
-        print(f"tcpa-fmi: simulation failed: {exc}", file=sys.stderr)
-        return EXIT_FAILED
+    except TcpaFmiError as exc:
+        kind = "error" if exc.exit_code == EXIT_BAD_INPUT else "failed"
+        print(f"tcpa-fmi: {kind}: {exc}", file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print("tcpa-fmi: interrupted; complete result files are kept, none is half-written", file=sys.stderr)
         return 130

@@ -11,7 +11,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from tcpa_fmi.orchestration.cli.paths import add_fmu_dir
+from tcpa_fmi.orchestration.cli.options import add_fmu_dir
 from tcpa_fmi.orchestration.errors import ScenarioError
 
 HELP = """Design a controller for PLANT (a preset name or a .toml written by `tcpa-fmi identify`) and write
@@ -160,43 +160,33 @@ def print_result(console: Console, result) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from tcpa_fmi.orchestration.controller_design import InfeasibleTargetError, design, write_design
     from tcpa_fmi.errors import ParameterError
+    from tcpa_fmi.orchestration import api
+    from tcpa_fmi.orchestration.controller_design import InfeasibleTargetError
 
     targets = targets_of(args)
     amplitudes = parse_amplitudes(args.amplitudes)
-    if args.robust and not args.tune:
-        raise ScenarioError("--robust", "--robust", args.robust, "needs --tune")
-    if args.max_evaluations is not None and not args.tune:
-        raise ScenarioError("--max-evaluations", "--max-evaluations", args.max_evaluations, "needs --tune")
-    if args.max_evaluations is not None and args.max_evaluations < 2:
-        raise ScenarioError("--max-evaluations", "--max-evaluations", args.max_evaluations, "must be >= 2")
-    if args.samples < 2:
-        raise ScenarioError("--samples", "--samples", args.samples, "must be >= 2")
     if args.out is None and args.report is None:
         raise ScenarioError("-o", "-o", None, "give -o FILE.toml and/or --report DIR")
-    if args.out is not None and args.out.suffix != ".toml":
-        raise ScenarioError("-o", "-o", str(args.out), "must be a .toml file")
     console = Console()
     started = time.perf_counter()
     command = "tcpa-fmi design " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
         f"tcpa-fmi design {args.plant} --controller {args.controller}"
     try:
-        result = design(args.plant, args.controller, targets, amplitudes, args.fmu_dir, tune=args.tune,
-                        robust=tuple(args.robust), samples=args.samples, percentile=args.percentile,
-                        scheduler=args.scheduler, workers=args.workers, seed=args.seed,
-                        best_effort=args.best_effort, bench=not args.no_bench,
-                        max_evaluations=args.max_evaluations)
+        result = api.design(args.plant, args.controller, out=args.out, report=args.report, command=command,
+                            targets=targets, amplitudes=amplitudes, fmu_dir=args.fmu_dir, tune=args.tune,
+                            robust=tuple(args.robust), samples=args.samples, percentile=args.percentile,
+                            scheduler=args.scheduler, workers=args.workers, seed=args.seed,
+                            best_effort=args.best_effort, bench=not args.no_bench,
+                            max_evaluations=args.max_evaluations)
     except ParameterError as exc:  # the plant or a target the method cannot use: name what was given
         given = f"design {args.plant} --controller {args.controller}"
         raise ParameterError([f"{given}: {problem}" for problem in exc.problems]) from exc
     except InfeasibleTargetError as exc:
-        print_result(console, exc.result)
-        print(f"tcpa-fmi: design failed: {exc}; nothing written (--best-effort writes the best design)",
-              file=sys.stderr)
-        return 1
+        print_result(console, exc.result)  # what was reached; main prints the error and exits 1
+        raise
     print_result(console, result)
-    for path in write_design(result, args.out, args.report, command, args.fmu_dir):
+    for path in result.files:
         console.print(f"wrote {path}")
     console.print(f"({time.perf_counter() - started:.1f} s)")
     return 0

@@ -1,4 +1,5 @@
-"""``tcpa-fmi export-fmu SCENARIO -o FILE.fmu``: one case of a scenario as a single co-simulation FMU."""
+"""``tcpa-fmi export-fmu SCENARIO -o FILE.fmu``: one case of a scenario as a single co-simulation FMU
+(:func:`tcpa_fmi.orchestration.api.export_fmu`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from tcpa_fmi.orchestration.cli.paths import add_fmu_dir
+from tcpa_fmi.orchestration.cli.options import add_fmu_dir, add_presets_and_sets, sets_and_presets
 
 
 def register(sub) -> None:
@@ -28,20 +29,17 @@ def register(sub) -> None:
                         "x86_64-linux, x86_64-windows, x86_64-darwin, aarch64-darwin) or 'host', this machine's "
                         "(default: all of the FMI version; each is compiled once and cached)")
     add_fmu_dir(p, "build folder: FMI 2.0 FMUs in it, FMI 3.0 in its fmi3/")
-    from tcpa_fmi.orchestration.cli.sweep import add_presets_and_sets
-
     add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
 
 def execute(args: argparse.Namespace) -> int:
-    from tcpa_fmi.orchestration.cli.sweep import scenario_of
-    from tcpa_fmi.orchestration.export_fmu import export_fmu
-    from tcpa_fmi.orchestration.export_fmu.export import select_platforms
+    from tcpa_fmi.orchestration import api
+    from tcpa_fmi.orchestration.scenario import load_scenario
 
-    scenario = scenario_of(args)
-    result = export_fmu(scenario, args.case, args.fmu_dir, args.output, fmi_version=int(args.fmi),
-                        inputs=args.inputs, platforms=select_platforms(scenario, args.platforms, int(args.fmi)))
+    scenario = load_scenario(args.scenario)
+    result = api.export_fmu(scenario, args.output, case=args.case, fmi=int(args.fmi), inputs=args.inputs,
+                            platforms=args.platforms, fmu_dir=args.fmu_dir, **sets_and_presets(args))
     plan = result.plan
     console = Console()
     console.print(f"{scenario.id}, case {plan.case}: {result.path} (FMI {result.fmi_version}.0, "

@@ -1,4 +1,5 @@
-"""``tcpa-fmi export-ssp SCENARIO -o FILE.ssp``: one case of a scenario as an SSP 1.0 package."""
+"""``tcpa-fmi export-ssp SCENARIO -o FILE.ssp``: one case of a scenario as an SSP 1.0 package
+(:func:`tcpa_fmi.orchestration.api.export_ssp`)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from tcpa_fmi.orchestration.cli.paths import add_flavor, add_fmu_dir, fmu_folder
-from tcpa_fmi.orchestration.scenario import load_scenario
-from tcpa_fmi.orchestration.ssp import export_ssp, find_case
+from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir
 
 
 def register(sub) -> None:
@@ -23,8 +22,8 @@ def register(sub) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
-    case = find_case(scenario, args.case)
-    path = export_ssp(scenario, case, fmu_folder(args), args.output)
-    Console().print(f"{scenario.id}, case {case.name}: {path}")
+    from tcpa_fmi.orchestration import api
+
+    done = api.export_ssp(args.scenario, args.output, case=args.case, flavor=args.flavor, fmu_dir=args.fmu_dir)
+    Console().print(f"{done.scenario.id}, case {done.case.name}: {done.path}")
     return 0

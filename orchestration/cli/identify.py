@@ -1,4 +1,5 @@
-"""``tcpa-fmi identify DATA.csv --order N``: a Hammerstein model and preset from pulse-response data."""
+"""``tcpa-fmi identify DATA.csv --order N``: a Hammerstein model and preset from pulse-response data
+(:func:`tcpa_fmi.orchestration.api.identify`)."""
 
 from __future__ import annotations
 
@@ -33,20 +34,17 @@ def register(sub) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from tcpa_fmi.orchestration.identification_run import identify_file
     from tcpa_fmi.identification.data import IdentificationDataError
-    from tcpa_fmi.identification.n4sid import DEFAULT_DECIMATION
+    from tcpa_fmi.orchestration import api
 
     columns = {}
     for item in args.column:
         name, sep, column = item.partition("=")
-        if not sep or name not in ("time", "v", "y"):
+        if not sep:
             raise IdentificationDataError(f"--column {item!r}: must be time=..., v=... or y=...")
         columns[name] = column
-    preset = args.out or args.data.with_suffix(".preset.toml")
-    plot = args.plot or args.data.with_suffix(".fit.png")
-    decimation = args.decimate or DEFAULT_DECIMATION
-    result = identify_file(args.data, args.order, preset, plot, columns or None, decimation)
+    result = api.identify(args.data, args.order, out=args.out, plot=args.plot, columns=columns or None,
+                          decimate=args.decimate)
     ident = result.identification
     p = ident.params
     coefficients = ", ".join(f"{k} = {getattr(p, k):.6g}" for k in ("a0", "a1", "a2", "b0", "b1", "b2"))

@@ -1,4 +1,4 @@
-"""``tcpa-fmi list``: the scenarios and FMUs."""
+"""``tcpa-fmi list``: the scenarios and FMUs (:func:`tcpa_fmi.orchestration.api.listing`)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-from tcpa_fmi.orchestration.cli.paths import add_fmu_dir, fmu_sources_dir
-from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
+from tcpa_fmi.orchestration.cli.options import add_fmu_dir
 
 
 def register(sub) -> None:
@@ -18,34 +17,24 @@ def register(sub) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    from tcpa_fmi.fmu.build import fmu_sources
+    from tcpa_fmi.orchestration import api
 
+    found = api.listing(args.fmu_dir)
     console = Console()
     table = Table(title="scenarios")
     for col in ("id", "thesis", "cases", "title"):
         table.add_column(col)
-    for name in available_scenarios():
-        s = load_scenario(name)
+    for s in found.scenarios:
         table.add_row(s.id, s.thesis, str(len(s.cases())), s.title)
     console.print(table)
-    build = args.fmu_dir
-    sources = fmu_sources_dir()
-    folders = {"native FMI 2.0": build, "native FMI 3.0": build / "fmi3", "pythonfmu": build / "python"}
-    fmus = Table(title=f"FMUs (built in {build})")
+    fmus = Table(title=f"FMUs (built in {found.build})")
     fmus.add_column("name")
-    for column in folders:
+    columns = next(iter(found.fmus.values()), {})
+    for column in columns:
         fmus.add_column(column)
-    for source in fmu_sources(sources) if sources.is_dir() else []:
-        fmus.add_row(source.name, *("yes" if (folder / f"{source.name}.fmu").is_file() else "no"
-                                    for folder in folders.values()))
+    for name, built in found.fmus.items():
+        fmus.add_row(name, *("yes" if built[column] else "no" for column in columns))
     console.print(fmus)
-    console.print(f"FMU sources: {sources}\nbuilt FMUs:  {build}\ncompiled C loops: {', '.join(map(str, loop_caches()))}")
+    console.print(f"FMU sources: {found.sources}\nbuilt FMUs:  {found.build}\n"
+                  f"compiled C loops: {', '.join(map(str, found.loop_caches))}")
     return 0
-
-
-def loop_caches() -> list[str]:
-    """Folders the native master loop's and the loop FMU's compiled libraries are cached in, first choice first."""
-    from tcpa_fmi.orchestration.export_fmu.build import cache_dirs as export_dirs
-    from tcpa_fmi.orchestration.native_loop.build import cache_dirs as loop_dirs
-
-    return [*loop_dirs(), *export_dirs()]

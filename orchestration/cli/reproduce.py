@@ -1,21 +1,17 @@
-"""``tcpa-fmi reproduce``: build the FMUs, run every thesis scenario, write the report, say where the time went."""
+"""``tcpa-fmi reproduce``: build the FMUs, run every thesis scenario, write the report, say where the time went
+(:func:`tcpa_fmi.orchestration.api.reproduce`)."""
 
 from __future__ import annotations
 
 import argparse
 import os
-import time
 from typing import TYPE_CHECKING
 
 from rich import box
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from tcpa_fmi.orchestration.cli.build import build_all
-from tcpa_fmi.orchestration.cli.paths import fmu_folder
-from tcpa_fmi.orchestration.cli.run import add_common, print_claims, run_with_identification, run_with_progress
-from tcpa_fmi.orchestration.scenario import Scenario, available_scenarios, load_scenario
+from tcpa_fmi.orchestration.cli.run import add_common, print_claims, progress_bar
 
 if TYPE_CHECKING:  # the runner imports matplotlib: only a command that runs imports it
     from tcpa_fmi.orchestration.runner import ScenarioRun
@@ -66,44 +62,23 @@ def timing_table(runs: list[ScenarioRun], build: float | None, report: float, to
 
 
 def execute(args: argparse.Namespace) -> int:
+    from tcpa_fmi.orchestration import api
+    from tcpa_fmi.orchestration.scenario import available_scenarios, load_scenario
+
     console = Console()
-    start = time.perf_counter()
-    build = None
-    if not args.no_build:
-        build_all(args.fmu_dir)
-        build = time.perf_counter() - start
-    if args.loop == "native":
-        from tcpa_fmi.orchestration.native_loop import build_library
-
-        build_library()  # once here, not in each FRA worker
-    scenarios = [load_scenario(name) for name in (args.only or available_scenarios())]
-    runs = run_all(scenarios, fmu_folder(args), args.out, args.loop, args.jobs)
-    report_start = time.perf_counter()
-    from tcpa_fmi.orchestration.report import write_report
-
-    report = write_report(runs, args.out)
-    report_time = time.perf_counter() - report_start
-    print_claims(runs, console)
-    console.print(timing_table(runs, build, report_time, time.perf_counter() - start))
-    agreed = sum(c.agrees is True for r in runs for c in r.claims)
-    console.print(f"{agreed} of {sum(len(r.claims) for r in runs)} thesis claims reproduced; report {report}")
-    return 0
-
-
-def run_all(scenarios: list[Scenario], fmu_dir, out, loop: str, jobs: int) -> list[ScenarioRun]:
-    """Run ``scenarios`` with a progress bar: in one pool of ``jobs`` workers (:func:`~tcpa_fmi.orchestration.scenario_pool.run_pooled`),
-    or with ``jobs`` 1 one after the other here (an FRA over the cores by itself)."""
-    # imported here, before the pool forks its workers: they inherit matplotlib loaded
-    from tcpa_fmi.orchestration.scenario_pool import run_pooled
-
-    if jobs <= 1:
-        return run_with_progress(scenarios, fmu_dir, out, loop=loop, jobs=jobs)
-    total = sum(len(s.fra.conditions) * len(s.fra.frequencies) if s.fra else len(s.cases()) for s in scenarios)
-    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                        console=Console(stderr=True))
-    task = progress.add_task(f"{len(scenarios)} scenarios in {jobs} processes", total=total)
+    total = api.progress_total([load_scenario(name) for name in (args.only or available_scenarios())])
+    progress = progress_bar()
+    task = progress.add_task("co-simulating" if args.jobs <= 1 else f"scenarios in {args.jobs} processes",
+                             total=total)
     try:
-        return run_pooled(scenarios, fmu_dir, out, loop, jobs, run_with_identification,
-                          on_progress=lambda n: progress.advance(task, n), before_wait=progress.start)
+        done = api.reproduce(args.out, fmu_dir=args.fmu_dir, flavor=args.flavor, loop=args.loop, only=args.only,
+                             jobs=args.jobs, build=not args.no_build,
+                             on_built=lambda path: console.print(f"built {path}"),
+                             on_progress=lambda n: progress.advance(task, n), before_wait=progress.start)
     finally:
         progress.stop()
+    print_claims(done.runs, console)
+    console.print(timing_table(done.runs, done.build_seconds, done.report_seconds, done.total_seconds))
+    agreed = sum(c.agrees for r in done.runs for c in r.claims)
+    console.print(f"{agreed} of {sum(len(r.claims) for r in done.runs)} thesis claims reproduced; report {done.report}")
+    return 0

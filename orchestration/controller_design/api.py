@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -12,12 +12,13 @@ from tcpa_fmi.orchestration.controller_design.methods import FMU_OF, TUNED, Cont
 from tcpa_fmi.orchestration.controller_design.outputs import plain_json, preset_text, write_atomic
 from tcpa_fmi.orchestration.controller_design.plant import load_plant
 from tcpa_fmi.orchestration.controller_design.verification import Verification, default_amplitudes, stop_time_for, verify
+from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.presets import preset_sources
 
 logger = logging.getLogger(__name__)
 
 
-class InfeasibleTargetError(RuntimeError):
+class InfeasibleTargetError(TcpaFmiError, RuntimeError):
     """A target the design (and the tuner, if asked) cannot meet; nothing is written.
 
     Attributes
@@ -26,11 +27,13 @@ class InfeasibleTargetError(RuntimeError):
         The targets not met, with the best value reached.
     """
 
+    exit_code = EXIT_FAILED
+
     def __init__(self, failed, result: "DesignResult"):
         self.failed, self.result = list(failed), result
         text = "; ".join(f"target {c.name} <= {c.target:g} not met: best reached {c.measured:.4g}"
                          + (f" ({c.note})" if c.note else "") for c in failed)
-        super().__init__(text)
+        super().__init__(f"{text}; nothing written (--best-effort, best_effort=True, writes the best design)")
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,8 @@ class DesignResult:
     initial: ControllerDesign
     initial_verification: Verification
     tuning: dict[str, Any] | None = None
+    files: list[Path] = field(default_factory=list)
+    """What was written (:func:`tcpa_fmi.orchestration.api.design` with ``out`` or ``report``)."""
 
     @property
     def gains(self) -> dict[str, Any]:
@@ -74,6 +79,28 @@ class DesignResult:
             out["before_tuning"] = {"parameters": self.initial.params,
                                     "verification": self.initial_verification.as_dict()}
         return plain_json(out)
+
+
+def check_design_options(tune: bool, robust: tuple[str, ...], samples: int, max_evaluations: int | None) -> None:
+    """Check the tuning options of :func:`design` fit together, before any work.
+
+    Raises
+    ------
+    ScenarioError
+        ``robust`` (``--robust``) or ``max_evaluations`` (``--max-evaluations``) without ``tune``
+        (``--tune``); ``samples`` (``--samples``) < 2; ``max_evaluations`` < 2.  The message names the
+        command-line option and the value.
+    """
+    from tcpa_fmi.orchestration.errors import ScenarioError
+
+    if robust and not tune:
+        raise ScenarioError("--robust", "--robust", list(robust), "needs --tune")
+    if max_evaluations is not None and not tune:
+        raise ScenarioError("--max-evaluations", "--max-evaluations", max_evaluations, "needs --tune")
+    if max_evaluations is not None and max_evaluations < 2:
+        raise ScenarioError("--max-evaluations", "--max-evaluations", max_evaluations, "must be >= 2")
+    if samples < 2:
+        raise ScenarioError("--samples", "--samples", samples, "must be >= 2")
 
 
 def design(plant: str | Path, controller: str, targets: Targets | None = None,
@@ -120,11 +147,15 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
     ------
     PresetError, ParameterError
         Unusable plant or malformed targets (the CLI exits 2).
+    ScenarioError
+        ``robust`` or ``max_evaluations`` without ``tune``, ``samples`` < 2, ``max_evaluations`` < 2
+        (:func:`check_design_options`).
     InfeasibleTargetError
         A target is not met and ``best_effort`` is false (the CLI exits 1).
     """
     from tcpa_fmi.locations import default_fmu_dir
 
+    check_design_options(tune, robust, samples, max_evaluations)
     targets = targets or Targets()
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     model = load_plant(plant, controller)

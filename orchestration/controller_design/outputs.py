@@ -1,7 +1,6 @@
 """What ``tcpa-fmi design`` writes: the controller preset, ``design.json``, ``design.md`` and figures.
 
-Every file is written atomically (a temporary file in the target folder, then
-:func:`os.replace`), so an interrupted or failed design never leaves a
+Every file is written atomically (:func:`tcpa_fmi.files.write_atomic`), so an interrupted or failed design never leaves a
 half-written file; nothing is written before the design has been verified.
 
 The preset holds the controller FMU's table (``[pi]``, ``[dob]``, ``[imc]`` or
@@ -14,67 +13,23 @@ and, with ``--best-effort``, ``failed`` (the targets not met).
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
-from pathlib import Path
 from typing import Any
 
+from tcpa_fmi.files import toml_table, write_atomic
 
-def toml_value(value: Any) -> str:
-    """A TOML literal for a bool, number, string or list of them."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    return json.dumps(str(value))
+__all__ = ["preset_text", "write_atomic", "plain_json"]
 
 
 def preset_text(table: str, params: dict[str, Any], sources: dict[str, str], design: dict[str, Any],
                 header: str) -> str:
     """TOML text of a controller preset with its ``[design]`` table (see the module docstring)."""
-    lines = [f"# {line}" for line in header.splitlines()] + ["", f"[{table}]"]
-    for key, value in params.items():
-        lines.append(f"{_key(key)} = {{ value = {toml_value(value)}, source = {json.dumps(sources.get(key, ''))} }}")
-    lines += ["", "[design]"]
-    nested = {k: v for k, v in design.items() if isinstance(v, dict)}
-    for key, value in design.items():
-        if not isinstance(value, dict):
-            lines.append(f"{_key(key)} = {toml_value(value)}")
-    for name, table_values in nested.items():
-        lines += ["", f"[design.{name}]"]
-        lines += [f"{_key(k)} = {toml_value(v)}" for k, v in table_values.items()]
-    return "\n".join(lines) + "\n"
-
-
-def _key(key: str) -> str:
-    return key if key.replace("_", "").isalnum() else json.dumps(key)
-
-
-def write_atomic(path: Path, data: str | bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and :func:`os.replace`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data.encode("utf-8") if isinstance(data, str) else data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    text = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" + toml_table(table, params, sources)
+    text += "\n" + toml_table("design", {k: v for k, v in design.items() if not isinstance(v, dict)})
+    for name, table_values in design.items():
+        if isinstance(table_values, dict):
+            text += "\n" + toml_table(f"design.{name}", table_values)
+    return text
 
 
 def plain_json(value: Any) -> Any:

@@ -22,6 +22,7 @@ from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.orchestration.scenario import find_case as scenario_case
 from tcpa_fmi.fmu.native_build import PLATFORMS_OF, Platform
+from tcpa_fmi.locations import fmi3_dir
 
 logger = logging.getLogger(__name__)
 
@@ -161,9 +162,6 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"FMI version {fmi_version!r} is not one of {', '.join(map(str, FMI_VERSIONS))}")
     chosen = find_case(scenario, case)
-    # the build folder's layout, in one place; imported here because tcpa_fmi.orchestration.cli imports this package
-    from tcpa_fmi.orchestration.cli.build import fmi3_dir
-
     fmu_dir = Path(fmu_dir)
     with Master(scenario, fmu_dir) as master:
         start_values = master.start_values(chosen)

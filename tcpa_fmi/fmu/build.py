@@ -43,13 +43,15 @@ from typing import Any
 import tcpa_fmi
 from tcpa_fmi.fmu import interfaces, model_description
 from tcpa_fmi.fmu.reproducible import settle_model_description, write_zip
+from tcpa_fmi.files import toml_table
 from tcpa_fmi.fmu.variables import PARAMETERS_FILE, FmuInterface
 from tcpa_fmi.presets import load_preset
+from tcpa_fmi.errors import TcpaFmiError
 
 logger = logging.getLogger(__name__)
 
 
-class FmuSourceError(ValueError):
+class FmuSourceError(TcpaFmiError, ValueError):
     """An FMU source folder is missing or does not hold a valid slave."""
 
 
@@ -168,19 +170,6 @@ def _copy_package(package_dir: Path, dest: Path, name: str) -> None:
     shutil.copytree(package_dir, dest, ignore=ignore)
     for path in dest.rglob("*.py"):
         path.write_text(_rename_imports(path.read_text(encoding="utf-8"), name), encoding="utf-8")
-
-
-def toml_table(table: str, values: dict[str, Any]) -> str:
-    lines = [f"[{table}]"]
-    for key, value in values.items():
-        if isinstance(value, bool):
-            literal = "true" if value else "false"
-        elif isinstance(value, str):
-            literal = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        else:
-            literal = repr(value)
-        lines.append(f"{key} = {literal}")
-    return "\n".join(lines) + "\n"
 
 
 def build_fmu(source: Path, dest: Path, preset: str | Path | None = None) -> Path:

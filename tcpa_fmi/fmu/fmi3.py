@@ -35,6 +35,7 @@ from tcpa_fmi.fmu.model_description import insert_unit_definitions
 from tcpa_fmi.fmu.reproducible import generation_date_attribute
 from tcpa_fmi.fmu.fmi2 import NativeInterface, xml_start
 from tcpa_fmi.fmu.variables import Variable
+from tcpa_fmi.errors import TcpaFmiError
 
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 """FMI 3.0 element of each variable-table type."""
@@ -42,7 +43,7 @@ FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Stri
 TIME_NAME = "time"
 
 
-class Fmi3NameClashError(ValueError):
+class Fmi3NameClashError(TcpaFmiError, ValueError):
     """A variable of the table has the name of a variable the FMI 3.0 description adds (time, z<i>)."""
 
 

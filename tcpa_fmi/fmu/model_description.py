@@ -16,6 +16,7 @@ import xml.etree.ElementTree as ET
 from typing import Iterable
 
 from tcpa_fmi.fmu.variables import Variable
+from tcpa_fmi.errors import TcpaFmiError
 
 BASE_UNITS: dict[str, dict[str, str]] = {
     "V": {"kg": "1", "m": "2", "s": "-3", "A": "-1"},
@@ -67,7 +68,7 @@ BASE_UNITS: dict[str, dict[str, str]] = {
 _ORDER_AFTER_UNITS = ("TypeDefinitions", "LogCategories", "DefaultExperiment", "VendorAnnotations", "ModelVariables")
 
 
-class UnknownUnitError(ValueError):
+class UnknownUnitError(TcpaFmiError, ValueError):
     """A variable uses a unit symbol that has no SI decomposition in :data:`BASE_UNITS`."""
 
 

@@ -38,6 +38,7 @@ from tcpa_fmi.fmu.build import toml_table
 from tcpa_fmi.fmu.reproducible import folder_entries, write_zip
 from tcpa_fmi.fmu.variables import PARAMETERS_FILE
 from tcpa_fmi.locations import fmu_sources_dir
+from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
 
 logger = logging.getLogger(__name__)
 
@@ -118,8 +119,10 @@ def zig_slot(target: str) -> threading.BoundedSemaphore:
     return _ZIG_SLOTS.setdefault(target, threading.BoundedSemaphore(os.cpu_count() or 1))  # atomic
 
 
-class CompilerError(RuntimeError):
+class CompilerError(TcpaFmiError, RuntimeError):
     """zig cc failed: the message carries the target and the compiler's output."""
+
+    exit_code = EXIT_FAILED
 
 
 def zig_dir() -> Path:
@@ -158,7 +161,7 @@ def fmi2_headers_dir() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-class FmiVersionError(ValueError):
+class FmiVersionError(TcpaFmiError, ValueError):
     """An FMI version the native flavor is not built for (it is built for 2 and 3)."""
 
 

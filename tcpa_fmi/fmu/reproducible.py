@@ -26,6 +26,7 @@ import time
 import uuid
 import zipfile
 from pathlib import Path
+from tcpa_fmi.errors import TcpaFmiError
 
 SOURCE_DATE_EPOCH = "SOURCE_DATE_EPOCH"
 """Environment variable: the build's date as seconds since 1970-01-01 UTC."""
@@ -35,7 +36,7 @@ FILE_MODE = 0o100644
 """Unix mode of every entry: a regular file, rw-r--r--."""
 
 
-class SourceDateEpochError(ValueError):
+class SourceDateEpochError(TcpaFmiError, ValueError):
     """``SOURCE_DATE_EPOCH`` is set but is not a non-negative integer number of seconds."""
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+from tcpa_fmi.errors import TcpaFmiError
 
 #: Columns a record must provide, by role: role -> default column name.
 DEFAULT_COLUMNS: Mapping[str, str] = {"time": "time", "v": "v", "y": "y"}
@@ -39,7 +40,7 @@ DEFAULT_COLUMNS: Mapping[str, str] = {"time": "time", "v": "v", "y": "y"}
 TIME_TOLERANCE = 0.01
 
 
-class IdentificationDataError(ValueError):
+class IdentificationDataError(TcpaFmiError, ValueError):
     """An identification record is unreadable or unfit; the message names the file and row or column."""
 
 

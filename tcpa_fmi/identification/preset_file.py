@@ -4,32 +4,21 @@ The ``[plant]`` table holds ``order``, ``a0..a2``, ``b0..b2``, ``y0``, ``fit_pct
 ``data`` (the source record) and ``method`` (the identification path taken, its
 source saying why when N4SID was not usable), each as ``{ value = ..., source = "..." }``, so the
 file loads with ``tcpa_fmi.presets.load_preset(path, "plant")``.  The file is
-written atomically: to a temporary file in the same folder, flushed to disk,
-then moved over the target with :func:`os.replace`, so an interrupted write
-never leaves a half-written preset.  Strings are TOML basic strings produced by
-:func:`json.dumps` (its escapes \\" \\\\ \\n \\t \\uXXXX are all valid TOML).
+written atomically and its literals are those of :mod:`tcpa_fmi.files`, so an
+interrupted write never leaves a half-written preset.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
+from tcpa_fmi.files import toml_value, write_atomic
 from tcpa_fmi.models.hammerstein import HammersteinParams
 
 
 def _entry(value, source: str) -> str:
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, int):
-        text = str(value)
-    elif isinstance(value, float):
-        text = repr(value)  # shortest round-trip repr; finite (validated params)
-    else:
-        text = json.dumps(str(value))
-    return f"{{ value = {text}, source = {json.dumps(source)} }}"
+    return f"{{ value = {toml_value(value)}, source = {json.dumps(source)} }}"
 
 
 def preset_text(params: HammersteinParams, fit_pct: float, data: str, method: str = "N4SID + ZOH d2c",
@@ -86,16 +75,4 @@ def write_plant_preset(path: str | Path, params: HammersteinParams, fit_pct: flo
         The written file.
     """
     path = Path(path)
-    text = preset_text(params, fit_pct, str(data), method, method_note)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_atomic(path, preset_text(params, fit_pct, str(data), method, method_note))

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.models.hammerstein import HammersteinParams
 
 logger = logging.getLogger(__name__)
@@ -62,8 +63,10 @@ MAX_ITERATIONS = 60
 POLE_SEPARATION = 1e-4
 
 
-class SrivcError(ArithmeticError):
+class SrivcError(TcpaFmiError, ArithmeticError):
     """SRIVC broke down numerically (singular normal equations or non-finite coefficients)."""
+
+    exit_code = EXIT_FAILED
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Error
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-from tcpa_fmi.orchestration.cli.build import BuildOptionError, targets
+from tcpa_fmi.orchestration.builds import BuildOptionError, targets
 from tcpa_fmi.fmu.build import build_native, fmu_sources, load_slave_class
 from tcpa_fmi.fmu.native_build import FMI3_PLATFORMS, run_zig
 from tests.conftest import REPO, shared_folder

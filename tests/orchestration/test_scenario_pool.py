@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from tcpa_fmi.orchestration.cli.run import run_with_identification
+from tcpa_fmi.orchestration.api import run_and_identify as run_with_identification
 from tcpa_fmi.orchestration.fra import run_fra_scenario
 from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.orchestration.scenario_pool import run_pooled

@@ -7,7 +7,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from tcpa_fmi.orchestration.cli.run import run_with_identification
+from tcpa_fmi.orchestration.api import run_and_identify as run_with_identification
 from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.orchestration.scenario_pool import run_pooled
 from tcpa_fmi.orchestration.worker_threads import THREAD_VARIABLES, share_cores, threads_per_worker

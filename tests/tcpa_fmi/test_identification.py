@@ -279,7 +279,7 @@ def test_preset_write_is_atomic_on_failure(tmp_path, monkeypatch):
     def fail(*args):
         raise OSError("disk full")
 
-    monkeypatch.setattr("tcpa_fmi.identification.preset_file.os.replace", fail)
+    monkeypatch.setattr("tcpa_fmi.files.os.replace", fail)
     with pytest.raises(OSError):
         write_plant_preset(target, preset_params("ch3_3_standing"), 90.0, "x.csv")
     assert target.read_text(encoding="utf-8") == "old = 1\n"

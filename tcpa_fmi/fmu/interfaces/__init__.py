@@ -25,6 +25,7 @@ from typing import Any
 
 from tcpa_fmi.fmu.variables import (PARAMETER_DEFAULTS, SAMPLE_PERIOD_DESCRIPTION, SENSOR_PERIOD_DESCRIPTION,
                                     FmuInterface, Variable, sample_period)
+from tcpa_fmi.errors import TcpaFmiError
 
 TABLES = Path(__file__).resolve().parent
 """Folder of the ``<Name>.toml`` tables."""
@@ -33,7 +34,7 @@ _SAMPLE_PERIODS = {"block": SAMPLE_PERIOD_DESCRIPTION, "sensor": SENSOR_PERIOD_D
 _FIELDS = {"name", "causality", "type", "unit", "description", "start", "tunable", "depends_on"}
 
 
-class InterfaceError(KeyError):
+class InterfaceError(TcpaFmiError, KeyError):
     """No variable table for an FMU name, or a table that does not describe an interface."""
 
 
