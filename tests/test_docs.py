@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 from pathlib import Path
@@ -93,3 +94,25 @@ def test_docs_index_lists_every_page_by_glob():
         assert (DOCS / f"{name}.md").is_file(), name
     globbed = {p.stem for p in DOCS.glob("*.md")} - {"index", *named}
     assert globbed, "the glob matches no page"
+
+
+def plain_docstrings():
+    """The docs build's extension that reads the docstrings' plain-text notation as text."""
+    spec = importlib.util.spec_from_file_location("plain_docstrings", DOCS / "_ext" / "plain_docstrings.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_docstring_bars_are_escaped_outside_literals_tables_and_doctests():
+    lines = ["Maximum absolute tracking error max |r - y|.", "", "``|x|`` stays literal, `|y|` too.", "",
+             "+---+---+", "| a | b |", "+---+---+", "", ">>> abs(-1) | 0", "1"]
+    assert plain_docstrings().plain_text(lines) == [
+        r"Maximum absolute tracking error max \|r - y\|.", "", "``|x|`` stays literal, `|y|` too.", "",
+        "+---+---+", "| a | b |", "+---+---+", "", ">>> abs(-1) | 0", "1"]
+
+
+def test_docstring_equation_block_after_a_colon_becomes_a_literal_block_shown_as_written():
+    lines = ["At each sample:", "", "    u = |e|", "          sat(u)", "", "Then |v|.", "", "Parameters:", "x"]
+    assert plain_docstrings().plain_text(lines) == [
+        "At each sample::", "", "    u = |e|", "          sat(u)", "", r"Then \|v\|.", "", "Parameters:", "x"]
