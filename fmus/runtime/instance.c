@@ -64,16 +64,6 @@ void tcpa_invalid_parameter(Instance *inst, const char *format, ...) {
     tcpa_log_error(inst, "%s: invalid parameter: %s", inst->name, text);
 }
 
-int tcpa_not_finite_problems(Instance *inst, const char *const names[], const double values[], int n) {
-    int i, found = 0;
-    for (i = 0; i < n; i++) {
-        if (isfinite(values[i])) continue;
-        tcpa_invalid_parameter(inst, "%s = %s must be finite", names[i], TCPA_NUMBER(values[i]));
-        found++;
-    }
-    return found;
-}
-
 int tcpa_refuse(Instance *inst, const char *function) {
     if (!inst) return 0;
     if (inst->mode == MODE_ERROR)
@@ -82,13 +72,6 @@ int tcpa_refuse(Instance *inst, const char *function) {
     else
         tcpa_log_error(inst, "%s: %s must not be called in %s", inst->name, function, MODE_NAMES[inst->mode]);
     return 0;
-}
-
-double tcpa_sample_event(Instance *inst) {
-    const double ts = model_sample_period(inst);
-    model_outputs(inst);
-    model_advance(inst, inst->core.time, ts);
-    return tcpa_clock_advance(&inst->core.samples, ts, inst->core.time);
 }
 
 /* An argument the importer passed as NULL: an error. */

@@ -1,15 +1,17 @@
-/* The FMI plumbing shared by every native tcpa-fmi FMU, in the shape of the
- * Modelica Reference-FMUs: instance.c implements the instance once (state machine,
- * variable access by value reference, CS stepping, ME states/derivatives/events,
- * FMU state, logging), fmi2_runtime.c and fmi3_runtime.c are its FMI 2.0 and
- * FMI 3.0 faces; each FMU's model.c implements only its equations through the
- * hooks below.
+/* The runtime's core: what every native tcpa-fmi model.c includes, the hooks it implements and the services it
+ * calls, in the shape of the Modelica Reference-FMUs.  Two layers implement the services:
+ *   - the FMI layer (the FMUs): instance.c implements the instance once (state machine, allocation, variable
+ *     access by value reference, CS stepping, ME states/derivatives/events, FMU state, formatted log messages),
+ *     fmi2_runtime.c and fmi3_runtime.c are its FMI 2.0 and FMI 3.0 faces;
+ *   - a deployed package (tcpa_fmi.orchestration.deploy, its generated model_interface.h defines
+ *     TCPA_FREESTANDING): no C library, no allocation; the caller owns the instance, a problem is counted and
+ *     its message kept as the static text of its format (the values are not formatted).
+ * core.c, clock.h, tcpa_math.c and lti_block.c are shared by both, byte for byte; each FMU's model.c implements
+ * only its equations through the hooks below.
  *
- * The generated model_interface.h (from the Python variable table,
- * tcpa_fmi/fmu/fmi2.py) defines MODEL_IDENTIFIER, the Variables struct with
- * one field per FMU variable, the value references VR_<name>, N_STATES and
- * N_EVENT_INDICATORS; model_interface.c holds the variable table and the
- * start values.
+ * The generated model_interface.h (from the Python variable table, tcpa_fmi/fmu/fmi2.py) defines
+ * MODEL_IDENTIFIER, the Variables struct with one field per FMU variable, the value references VR_<name>,
+ * N_STATES and N_EVENT_INDICATORS; model_interface.c holds the variable table and the start values (the FMUs).
  */
 #ifndef TCPA_RUNTIME_H
 #define TCPA_RUNTIME_H
@@ -53,10 +55,10 @@ typedef struct {
 } TcpaCore;
 
 struct Instance {
+#ifndef TCPA_FREESTANDING
+    /* the FMI layer (instance.c) */
     char *name;
-    int is_me;
     int logging_on;
-    TcpaMode mode;
     void *logger;           /* the importer's fmi2CallbackLogger or fmi3LogMessageCallback */
     void *env;              /* fmi2ComponentEnvironment or fmi3InstanceEnvironment */
     void *external;         /* MODEL_HAS_INSTANCE_HOOKS: the model's data outside the FMU state (not plain
@@ -64,13 +66,21 @@ struct Instance {
     /* the FMI face's call of logger with a formatted message (status: fmi2Status = fmi3Status) */
     void (*emit)(Instance *inst, int status, const char *category, const char *message);
     void (*free_memory)(void *);
-    TcpaCore core;
-    void *model;            /* model.c's private data (ModelData), MODEL_STATE_SIZE bytes, plain data */
     int quiet;              /* logs nothing and keeps the mode (initialisation outputs from unchecked values) */
     char first_error[512];  /* MODE_ERROR: the message of the error that entered it */
     /* a discrete block's last accepted communication step h [s] at sample period ts [s] and its samples h/ts
      * (found once, not by a division and a rounding every step) */
     double step_h, step_ts, step_samples;
+#else
+    /* a deployed package: the problems of the last configure or step, the format of the first as its message */
+    int problems;
+    const char *problem;
+#endif
+    /* the core: what model.c reads */
+    int is_me;
+    TcpaMode mode;
+    TcpaCore core;
+    void *model;            /* model.c's private data (ModelData), MODEL_STATE_SIZE bytes, plain data */
 };
 
 /* ---- hooks each model.c implements ------------------------------------------------ */
@@ -167,13 +177,26 @@ void model_free(Instance *inst);
 
 /* ---- services of the runtime ------------------------------------------------------ */
 
+#ifndef TCPA_FREESTANDING
+/* the FMI layer: formatted as printf, logged through the importer's callback; an error enters the error state */
 void tcpa_log_error(Instance *inst, const char *format, ...);
 void tcpa_log_info(Instance *inst, const char *format, ...);
 /* Logs "invalid parameter: <text>" with status error (text formatted as printf). */
 void tcpa_invalid_parameter(Instance *inst, const char *format, ...);
-/* "<name> = <value> must be finite" for each of the n values that is not; returns their number. */
+#else
+/* a deployed package: a problem counted, the format of the first kept as the static message; the other
+ * arguments are dropped unevaluated (nothing is formatted, so no C library is needed) */
+static inline void tcpa_problem(Instance *inst, const char *message) {
+    if (inst->problems++ == 0) inst->problem = message;
+}
+#define TCPA_FORMAT_OF(format, ...) format
+#define tcpa_log_error(inst, ...) tcpa_problem((inst), TCPA_FORMAT_OF(__VA_ARGS__, 0))
+#define tcpa_invalid_parameter(inst, ...) tcpa_problem((inst), TCPA_FORMAT_OF(__VA_ARGS__, 0))
+#define tcpa_log_info(inst, ...) ((void)(inst))
+#endif
+/* "<name> = <value> must be finite" for each of the n values that is not; returns their number (core.c). */
 int tcpa_not_finite_problems(Instance *inst, const char *const names[], const double values[], int n);
-/* A discrete block's sample at inst->core.time (TCPA_DISCRETE_BLOCK); returns the next sample time [s]. */
+/* A discrete block's sample at inst->core.time (TCPA_DISCRETE_BLOCK); returns the next sample time [s] (core.c). */
 double tcpa_sample_event(Instance *inst);
 
 /* The model's variables, and its private data (ModelData, declared in model.c). */

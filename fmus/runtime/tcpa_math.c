@@ -2,8 +2,6 @@
 #include "tcpa_math.h"
 
 #include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #define TAYLOR_TERMS 18
@@ -196,14 +194,4 @@ double tcpa_noise_gauss(TcpaNoise *g, double sigma) {
     double u1 = (double)((splitmix64(g) >> 11) + 1) * two_pow_m53;
     double u2 = (double)(splitmix64(g) >> 11) * two_pow_m53;
     return sigma * (sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2));
-}
-
-const char *tcpa_format_number(char *buf, size_t size, double value) {
-    int precision;
-    for (precision = 15; precision < 17; precision++) {
-        snprintf(buf, size, "%.*g", precision, value);
-        if (strtod(buf, NULL) == value) return buf;
-    }
-    snprintf(buf, size, "%.17g", value);
-    return buf;
 }

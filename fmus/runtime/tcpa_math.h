@@ -2,8 +2,9 @@
  *   tcpa_zoh_discretize  exact zero-order-hold discretisation of num(s)/den(s) (observable canonical form,
  *                        scaling-and-squaring Taylor expm), the model's numerics (tcpa_fmi.models.lti)
  *   tcpa_noise_*         the documented sensor-noise generator (tcpa_fmi.models.noise)
- *   tcpa_format_number   a double in a message
- */
+ *   tcpa_format_number   a double in a message (message.c: the FMI layer's, it formats with the C library)
+ * tcpa_math.c needs no C library beyond <math.h> and <string.h> (memcpy, memset): a deployed package
+ * (tcpa_fmi.orchestration.deploy) compiles it freestanding. */
 #ifndef TCPA_MATH_H
 #define TCPA_MATH_H
 

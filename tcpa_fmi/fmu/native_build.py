@@ -49,10 +49,16 @@ COMMON_DIR = RUNTIME_DIR.parent / "common"
 COMMON_HEADERS = ("controllers.h",)
 
 FMI_VERSIONS = (2, 3)
-RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c"),
-                   3: ("fmi3_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c")}
-"""The runtime's C files per FMI version: the version's face, the shared instance, the numerics, the LTI block."""
-RUNTIME_HEADERS = ("runtime.h", "instance.h", "tcpa_math.h", "clock.h", "lti_block.h", "prefix.h")
+CORE_SOURCES = ("core.c", "tcpa_math.c", "lti_block.c")
+"""The runtime's core, which a deployed package compiles too (no C library): the models' shared services, the
+numerics, the LTI block."""
+CORE_HEADERS = ("runtime.h", "tcpa_math.h", "clock.h", "lti_block.h", "prefix.h")
+"""The core's headers (``runtime.h`` holds the FMI layer's instance fields and formatted messages, and a
+deployed package's, apart by ``TCPA_FREESTANDING``)."""
+RUNTIME_SOURCES = {2: ("fmi2_runtime.c", "instance.c", "message.c", *CORE_SOURCES),
+                   3: ("fmi3_runtime.c", "instance.c", "message.c", *CORE_SOURCES)}
+"""The runtime's C files per FMI version: the version's face, the FMI layer's instance and number format, the core."""
+RUNTIME_HEADERS = ("instance.h", *CORE_HEADERS)
 """The runtime's headers; prefix.h renames every external name after FMI2_FUNCTION_PREFIX / FMI3_FUNCTION_PREFIX."""
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}

@@ -103,7 +103,8 @@ def test_fmi3_fmu_holds_a_binary_per_platform_and_its_sources(fmi3_fmu_dir, name
                 assert int.from_bytes(head[4:8], "little") == cpu, p.folder
         build = zf.read("sources/buildDescription.xml")
         listed = [f.get("name") for f in ET.fromstring(build).iter("SourceFile")]
-        assert set(listed) == {"model_interface.c", "model.c", "fmi3_runtime.c", "instance.c", "tcpa_math.c", "lti_block.c"}
+        assert set(listed) == {"model_interface.c", "model.c", "fmi3_runtime.c", "instance.c", "message.c", "core.c",
+                                "tcpa_math.c", "lti_block.c"}
         assert all(f"sources/{f}" in zf.namelist() for f in listed)
     import fmpy
 

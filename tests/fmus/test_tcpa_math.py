@@ -41,11 +41,11 @@ class Noise(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def tcpa_math(tmp_path_factory):
-    """tcpa_math.c as a shared library for this platform, loaded with ctypes."""
+    """tcpa_math.c and the messages' number format (message.c) as a shared library for this platform, loaded with ctypes."""
     out = tmp_path_factory.mktemp("tcpa_math") / "tcpa_math.so"
     flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
     done = run_zig(["cc", "-target", "x86_64-linux-gnu", *flags, "-o", str(out), str(RUNTIME_DIR / "tcpa_math.c"),
-                    "-lm"])
+                    str(RUNTIME_DIR / "message.c"), "-lm"])
     assert done.returncode == 0, done.stderr
     lib = ctypes.CDLL(str(out))
     lib.tcpa_format_number.restype = ctypes.c_char_p
