@@ -8,14 +8,11 @@ from __future__ import annotations
 
 import datetime
 import sys
-import types
 from pathlib import Path
 
 import tcpa_fmi
 
 sys.path.insert(0, str(Path(__file__).parent / "_ext"))
-# autosummary imports every module to list it; tcpa_fmi.__main__ would run the command line on sys.argv.
-sys.modules.setdefault("tcpa_fmi.__main__", types.ModuleType("tcpa_fmi.__main__"))
 
 project = "tcpa-fmi"
 author = "tcpa-fmi authors"
