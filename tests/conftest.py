@@ -110,3 +110,17 @@ def bare_python(tmp_path_factory) -> Path:
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     return shared_folder(tmp_path_factory, "bare_venv", make) / "bin" / "python"
+
+
+@pytest.fixture(scope="session")
+def foreign_fmus(tmp_path_factory) -> dict[int, Path]:
+    """ForeignPlant (``tests/fmus/foreign``, an FMU not made by tcpa-fmi) for this machine, by FMI version:
+    ``{2: .../fmi2/ForeignPlant.fmu, 3: .../fmi3/ForeignPlant.fmu}``.  Shared: read them, never write into them."""
+    from tests.fmus.foreign.build import build_foreign_fmu
+
+    def make(out: Path) -> None:
+        for version in (2, 3):
+            build_foreign_fmu(out / f"fmi{version}", version)
+
+    folder = shared_folder(tmp_path_factory, "foreign_fmus", make)
+    return {version: folder / f"fmi{version}" / "ForeignPlant.fmu" for version in (2, 3)}
