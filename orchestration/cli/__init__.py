@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from contextlib import contextmanager
+from typing import Iterator
 
 from tcpa_fmi.errors import EXIT_BAD_INPUT, EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.orchestration.cli import (build, design, export_fmu, export_ssp, identify, listing, reproduce, run,
@@ -53,12 +55,20 @@ class _WarningPrinter(logging.Handler):
         Console(stderr=True).print(f"[yellow]warning[/yellow]: {record.getMessage()}", highlight=False)
 
 
-def _print_mismatch_warnings() -> None:
+@contextmanager
+def _printing_mismatch_warnings() -> Iterator[None]:
+    """While the block runs, the API's design-mismatch warnings are printed (and not logged again)."""
     from tcpa_fmi.orchestration.api import MISMATCH_LOGGER
 
     mismatch = logging.getLogger(MISMATCH_LOGGER)
-    mismatch.handlers[:] = [_WarningPrinter()]
-    mismatch.propagate = False
+    printer = _WarningPrinter()
+    mismatch.addHandler(printer)
+    propagate, mismatch.propagate = mismatch.propagate, False
+    try:
+        yield
+    finally:
+        mismatch.removeHandler(printer)
+        mismatch.propagate = propagate
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,9 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
-    _print_mismatch_warnings()
     try:
-        return args.execute(args)
+        with _printing_mismatch_warnings():
+            return args.execute(args)
     except TcpaFmiError as exc:
         kind = "error" if exc.exit_code == EXIT_BAD_INPUT else "failed"
         print(f"tcpa-fmi: {kind}: {exc}", file=sys.stderr)

@@ -16,6 +16,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.fmu.native_build import zig_cc
 
 HERE = Path(__file__).resolve().parent
@@ -49,8 +50,10 @@ TARGETS: dict[str, Target] = {
 """The targets of ``tcpa-fmi deploy --target``."""
 
 
-class ImageBuildError(RuntimeError):
+class ImageBuildError(TcpaFmiError, RuntimeError):
     """zig failed to compile or link an image (its output in the message)."""
+
+    exit_code = EXIT_FAILED
 
 
 def _compile(target: Target, args: list[str], what: str) -> None:
