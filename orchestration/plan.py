@@ -3,7 +3,7 @@
 :func:`make_plan` is built once per case and serves both the master
 (:class:`tcpa_fmi.orchestration.master.Master`, whose C loop ``orchestration/core/cosim.c``
 and Python reference loop both run it) and the loop FMU (``tcpa-fmi export-fmu``,
-which writes it into ``resources/loop.cfg`` for the same C):
+which compiles it into its library as the C data of ``loop_plan.c`` for the same C):
 
 - the components in signal-flow order (:func:`signal_flow_order`), each with
   the start values the master sets (preset, scenario, case, overrides, in that
@@ -55,7 +55,8 @@ logger = logging.getLogger(__name__)
 
 TYPE_CODES = {"Real": "R", "Float64": "R", "Integer": "I", "Int32": "I", "Enumeration": "I", "Boolean": "B",
               "String": "S"}
-"""Code (in :class:`Setting` and loop.cfg) of each FMI 2.0 / FMI 3.0 variable type the components use."""
+"""Code (in :class:`Setting` and the loop FMU's ``loop_plan.c``) of each FMI 2.0 / FMI 3.0 variable type the
+components use."""
 
 
 class ExportOptionError(ScenarioError):

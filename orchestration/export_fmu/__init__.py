@@ -1,9 +1,10 @@
 """One case of a scenario as a single co-simulation FMU: the *loop FMU* (``tcpa-fmi export-fmu``).
 
 The loop FMU contains the case's component FMUs (extracted under
-``resources/<Fmu>/``), its plan (:mod:`tcpa_fmi.orchestration.plan`: connections,
-parameter values, events, in ``resources/loop.cfg``) and a small C
-co-simulation master as its binary: ``loop.c``, a model on the hooks of
+``resources/<Fmu>/``) and, as its binary, a small C co-simulation master with
+its plan compiled in (:mod:`tcpa_fmi.orchestration.plan`: connections,
+parameter values, events, as the C data of ``loop_plan.c``, generated for the
+export): ``loop.c``, a model on the hooks of
 ``fmus/runtime`` (which gives it the FMI 2.0 and FMI 3.0 faces of the native
 FMUs), loads the component FMUs with dlopen / LoadLibrary and runs the
 communication step of :class:`tcpa_fmi.orchestration.master.Master` with the same C,
@@ -32,9 +33,10 @@ reference: one step of delay on the feedthrough path).  So the loop is our
 own, one more model of ``fmus/runtime``.
 
 Modules: :mod:`tcpa_fmi.orchestration.plan` (the master's calls as data, ``--input``
-and the components it leaves out), :mod:`~.config` (loop.cfg),
-:mod:`~.model_description`, :mod:`~.build` (the variable table, zig cc, cached
-per source), :mod:`~.export` (the zip).
+and the components it leaves out), :mod:`~.plan_source` (the plan as C data),
+:mod:`~.build` (the variable table, from which :mod:`tcpa_fmi.fmu.fmi2` and
+:mod:`tcpa_fmi.fmu.fmi3` write the model descriptions as for the native FMUs;
+zig cc, cached per source), :mod:`~.export` (the zip).
 """
 
 from tcpa_fmi.orchestration.export_fmu.export import ExportedFmu, export_fmu, find_case, model_identifier

@@ -2,10 +2,13 @@
 
 The loop FMU is one more model on the runtime's hooks (``fmus/runtime/runtime.h``):
 its sources are the runtime of its FMI version, the co-simulation core
-(``orchestration/core/cosim.c``), ``loop.c`` and the variable table generated
+(``orchestration/core/cosim.c``), ``loop.c``, the plan as C data
+(``loop_plan.c``, :mod:`~.plan_source`) and the variable table generated
 for the plan's outputs and inputs by the generator of the native FMUs
 (:func:`tcpa_fmi.fmu.fmi2.interface_header` / ``interface_source``), with
-``MODEL_CS_ONLY`` and ``MODEL_HAS_INSTANCE_HOOKS``.  :func:`stage_sources`
+``MODEL_CS_ONLY`` and ``MODEL_HAS_INSTANCE_HOOKS``; the same generator writes
+its model descriptions (:func:`tcpa_fmi.fmu.fmi2.model_description`,
+:func:`tcpa_fmi.fmu.fmi3.model_description`).  :func:`stage_sources`
 writes them into a folder (the FMU's ``sources/``); :func:`loop_libraries`
 compiles them with the native FMUs' toolchain and flags (``zig cc`` from the ``ziglang``
 PyPI package, :mod:`tcpa_fmi.fmu.native_build`) for the platforms of that FMI
@@ -17,7 +20,7 @@ version, into the first writable of
    e.g. ``~/.cache/tcpa-fmi/export_fmu``); an installed package never writes next to itself,
 
 as ``loop<version>-<target>-<hash><suffix>``, the hash covering the staged
-sources (the variable table and instantiation token included) and the flags,
+sources (the plan, the variable table and instantiation token included) and the flags,
 so exporting the same case again reuses the libraries.  The compiler writes
 into a temporary folder and the library is renamed into place, so exports
 running at the same time never read a half-written library.
@@ -35,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
+from tcpa_fmi.orchestration.export_fmu.plan_source import PLAN_HEADER, PLAN_SOURCE
 from tcpa_fmi.orchestration.native_loop.build import writable
 from tcpa_fmi.orchestration.plan import LoopPlan
 from tcpa_fmi.fmu import fmi2
@@ -49,16 +53,17 @@ logger = logging.getLogger(__name__)
 HERE = Path(__file__).resolve().parent
 CORE_DIR = HERE.parent / "core"
 LOOP_SOURCES = ("loop.c",)
+LOOP_HEADERS = (PLAN_HEADER,)
 CORE_SOURCES = ("cosim.c",)
 CORE_HEADERS = ("cosim.h",)
-INTERFACE_FILES = ("model_interface.c", "model_interface.h")
 SWITCHES = ("MODEL_CS_ONLY", "MODEL_HAS_INSTANCE_HOOKS")
 """The runtime's optional switches the loop FMU turns on (defined in its model_interface.h)."""
 
 
 @dataclass(frozen=True)
 class LoopInterface(fmi2.NativeInterface):
-    """The loop FMU's variable table: its GUID is the instantiation token of its loop.cfg."""
+    """The loop FMU's variable table: its GUID is the instantiation token of its plan; the descriptions of its
+    variables are those of the component variables, which carry their units already."""
 
     token: str = ""
 
@@ -66,44 +71,51 @@ class LoopInterface(fmi2.NativeInterface):
     def guid(self) -> str:
         return self.token
 
+    def description_of(self, var: Variable) -> str:
+        return var.description
+
+
+def _description(plan: LoopPlan) -> str:
+    text = f"tcpa-fmi scenario {plan.scenario}, case {plan.case}: {len(plan.components)} component FMUs " \
+           f"({', '.join(c.name for c in plan.components)}) co-simulated Gauss-Seidel at {plan.step_size!r} s"
+    return text + (f"; left out: {', '.join(plan.dropped)}" if plan.dropped else "")
+
 
 def interface(plan: LoopPlan, identifier: str, token: str) -> LoopInterface:
-    """The loop FMU's outputs (value reference i) and inputs (after them) as a variable table."""
+    """The loop FMU's outputs (value reference i, continuous Reals named ``component.variable``) and inputs (after
+    them) as a variable table: co-simulation only, no FMU state, each step a whole multiple of the scenario's
+    communication step (``DefaultExperiment/stepSize``)."""
     variables = [Variable(o.name, "output", "Real", o.unit or "", o.description, 0.0, depends_on=o.depends_on)
                  for o in plan.outputs]
     variables += [Variable(i.name, "input", "Real", i.unit or "", i.description, float(i.start or 0.0))
                   for i in plan.inputs]
-    return LoopInterface(name=identifier, description=f"loop FMU of {plan.scenario}, case {plan.case}",
-                         variables=tuple(variables), starts={}, stop_time=plan.stop_time, step_size=plan.step_size,
-                         token=token)
-
-
-def interface_header(table: LoopInterface) -> str:
-    """``model_interface.h``: the generator's text with the runtime switches of the loop FMU."""
-    text = fmi2.interface_header(table)
-    end = text.rindex("#endif")
-    return text[:end] + "".join(f"#define {switch}\n" for switch in SWITCHES) + "\n" + text[end:]
+    return LoopInterface(name=identifier, description=_description(plan), variables=tuple(variables), starts={},
+                         stop_time=plan.stop_time, step_size=plan.step_size, start_time=plan.start_time,
+                         model_name=f"{plan.scenario}_{plan.case}", tool="export-fmu", switches=SWITCHES,
+                         fixed_step=True, token=token)
 
 
 def source_files(fmi_version: int) -> list[str]:
     """The C files of the loop FMU of ``fmi_version``, compiled together (headers beside them)."""
-    return ["model_interface.c", *LOOP_SOURCES, *CORE_SOURCES, *RUNTIME_SOURCES[fmi_version]]
+    return ["model_interface.c", PLAN_SOURCE, *LOOP_SOURCES, *CORE_SOURCES, *RUNTIME_SOURCES[fmi_version]]
 
 
-def stage_sources(table: LoopInterface, fmi_version: int, dest: Path) -> list[Path]:
-    """Write every file of the loop FMU's ``sources/`` into ``dest``; the paths, sorted.
+def stage_sources(table: LoopInterface, plan: str, fmi_version: int, dest: Path) -> list[Path]:
+    """Write every file of the loop FMU's ``sources/`` into ``dest``, ``plan`` as ``loop_plan.c``; the paths, sorted.
 
     loop.c reaches the components through the function types of both versions, so both sets of
     FMI headers are there whatever the loop's own version.
     """
     dest.mkdir(parents=True, exist_ok=True)
-    copies = [HERE / name for name in LOOP_SOURCES] + [CORE_DIR / name for name in CORE_SOURCES + CORE_HEADERS]
+    copies = [HERE / name for name in LOOP_SOURCES + LOOP_HEADERS]
+    copies += [CORE_DIR / name for name in CORE_SOURCES + CORE_HEADERS]
     copies += [RUNTIME_DIR / name for name in RUNTIME_SOURCES[fmi_version] + RUNTIME_HEADERS]
     copies += [fmi2_headers_dir() / name for version in (2, 3) for name in FMI_HEADERS[version]]
     for path in copies:
         shutil.copy2(path, dest / path.name)
-    (dest / "model_interface.h").write_text(interface_header(table), encoding="utf-8")
+    (dest / "model_interface.h").write_text(fmi2.interface_header(table), encoding="utf-8")
     (dest / "model_interface.c").write_text(fmi2.interface_source(table), encoding="utf-8")
+    (dest / PLAN_SOURCE).write_text(plan, encoding="utf-8")
     return sorted(dest.iterdir())
 
 

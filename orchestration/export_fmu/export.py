@@ -14,14 +14,16 @@ from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError
 from tcpa_fmi.orchestration.export_fmu.build import interface, loop_libraries, source_files, stage_sources
-from tcpa_fmi.orchestration.export_fmu.config import CONFIG_FILE, EmbeddedFmu, write_config
-from tcpa_fmi.orchestration.export_fmu.model_description import build_description, model_description
+from tcpa_fmi.orchestration.export_fmu.plan_source import EmbeddedFmu, instantiation_token, plan_source
 from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.plan import ExportOptionError, LoopPlan, make_plan
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.orchestration.scenario import find_case as scenario_case
+from tcpa_fmi.fmu import fmi2, fmi3
 from tcpa_fmi.fmu.native_build import PLATFORMS_OF, Platform
+from tcpa_fmi.fmu.reproducible import write_zip
 from tcpa_fmi.locations import fmi3_dir
 
 logger = logging.getLogger(__name__)
@@ -172,43 +174,42 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
             raise ScenarioError(scenario.path, "fmu", str(files[fmu]),
                                 f"is FMI {md.fmiVersion}{'' if md.coSimulation else ' without co-simulation'}; "
                                 f"the FMI {fmi_version}.0 loop FMU needs FMI {fmi_version}.0 co-simulation FMUs")
+        check_name(md.coSimulation.modelIdentifier, files[fmu], "modelIdentifier")  # names its embedded binaries
     plan = make_plan(scenario, chosen, start_values, {name: by_fmu[c.fmu] for name, c in scenario.components.items()},
                      inputs)
     used = list(dict.fromkeys(c.fmu for c in plan.components))
     embedded = {fmu: EmbeddedFmu(fmi_version, by_fmu[fmu].coSimulation.modelIdentifier,
                                  by_fmu[fmu].instantiationToken if fmi_version == 3 else by_fmu[fmu].guid, fmu)
                 for fmu in used}
-    config, token = write_config(plan, embedded, fmi_version)
+    plan_text = plan_source(plan, embedded, scenario.path)
+    token = instantiation_token(plan_text, fmi_version)
     identifier = model_identifier(scenario)
-    description = model_description(plan, fmi_version, token, identifier, source_files(fmi_version))
+    table = interface(plan, identifier, token)
+    entries = {"modelDescription.xml": fmi2.model_description(table, source_files(2)) if fmi_version == 2
+               else fmi3.model_description(table),
+               "documentation/readme.md": _readme(plan, scenario, fmi_version).encode()}
+    if fmi_version == 3:
+        entries["sources/buildDescription.xml"] = fmi3.build_description(table, source_files(3), ("m", "dl"))
     path = Path(path)
     with tempfile.TemporaryDirectory(prefix="tcpa_fmi_loop_") as staged, atomic_path(path) as tmp:
-        sources = stage_sources(interface(plan, identifier, token), fmi_version, Path(staged))
+        sources = stage_sources(table, plan_text, fmi_version, Path(staged))
         libraries = loop_libraries(Path(staged), fmi_version, identifier, platforms)
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("modelDescription.xml", description)
-            for platform, library in libraries.items():
-                zf.write(library, f"binaries/{platform.folder}/{identifier}{platform.suffix}")
-            zf.writestr(f"resources/{CONFIG_FILE}", config)
-            for fmu in used:
-                _embed(zf, files[fmu], fmu, embedded[fmu], [p.folder for p in libraries])
-            for source in sources:
-                zf.write(source, f"sources/{source.name}")
-            if fmi_version == 3:
-                zf.writestr("sources/buildDescription.xml", build_description(identifier, source_files(3)))
-            zf.writestr("documentation/readme.md", _readme(plan, scenario, fmi_version))
+        entries.update({f"binaries/{platform.folder}/{identifier}{platform.suffix}": library.read_bytes()
+                        for platform, library in libraries.items()})
+        entries.update({f"sources/{source.name}": source.read_bytes() for source in sources})
+        for fmu in used:
+            entries.update(_embedded(files[fmu], fmu, embedded[fmu], [p.folder for p in libraries]))
+        write_zip(entries, tmp)
     logger.info("wrote %s (%s, case %s, FMI %d.0)", path, scenario.id, chosen.name, fmi_version)
     return ExportedFmu(path, fmi_version, token, identifier, plan, tuple(p.folder for p in libraries))
 
 
-def _embed(zf: zipfile.ZipFile, fmu_file: Path, folder: str, fmu: EmbeddedFmu, platforms: list[str]) -> None:
-    """Copy the FMU's files into ``resources/<folder>/`` (the loop extracts nothing itself)."""
+def _embedded(fmu_file: Path, folder: str, fmu: EmbeddedFmu, platforms: list[str]) -> dict[str, bytes]:
+    """The FMU's files as the loop FMU's ``resources/<folder>/...`` (the loop extracts nothing itself)."""
     with zipfile.ZipFile(fmu_file) as source:
         names = source.namelist()
         lacking = [p for p in platforms if not any(n.startswith(f"binaries/{p}/{fmu.identifier}.") for n in names)]
         if lacking:
             logger.warning("%s has no binary for %s: the loop FMU cannot run there", fmu_file, ", ".join(lacking))
-        for info in source.infolist():
-            if info.is_dir():
-                continue
-            zf.writestr(f"resources/{folder}/{info.filename}", source.read(info.filename))
+        return {f"resources/{folder}/{info.filename}": source.read(info.filename)
+                for info in source.infolist() if not info.is_dir()}

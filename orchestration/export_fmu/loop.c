@@ -1,13 +1,13 @@
 /* The loop FMU: one case of a tcpa-fmi scenario as a single co-simulation FMU, a model on the hooks
  * of fmus/runtime (runtime.h), which gives it its FMI 2.0 and FMI 3.0 faces, state machine and
  * logging.  The generated model_interface.h declares its variables (the scenario's recorded signals
- * as outputs, value reference i, then the loop inputs) and MODEL_HAS_INSTANCE_HOOKS / MODEL_CS_ONLY.
+ * as outputs, value reference i, then the loop inputs) and MODEL_HAS_INSTANCE_HOOKS / MODEL_CS_ONLY;
+ * the generated loop_plan.c holds its plan as the constant LOOP_PLAN (loop_plan.h), compiled in.
  *
- * At instantiation (model_instantiate) it reads resources/loop.cfg (the plan, written by
- * orchestration/export_fmu/config.py from orchestration/plan.py), loads the component FMUs
- * extracted under resources/ with dlopen / LoadLibrary and instantiates them (FMI 2.0 or FMI 3.0
- * co-simulation, the loop's own version).  The communication step is the co-simulation core
- * (orchestration/core/cosim.c, the one the master's C loop runs):
+ * At instantiation (model_instantiate) it loads the plan's component FMUs, extracted under
+ * resources/, with dlopen / LoadLibrary and instantiates them (FMI 2.0 or FMI 3.0 co-simulation, the
+ * loop's own version).  The communication step is the co-simulation core (orchestration/core/cosim.c,
+ * the one the master's C loop runs):
  *
  *   ExitInitializationMode (model_configure): the components' start values and initialisation at
  *     t0 = the start time, then point 0;
@@ -17,25 +17,6 @@
  *
  * A failing component call logs the component, the call, the time and the status and puts the
  * instance in the error state.
- *
- * resources/loop.cfg, one item a line, words separated by one space, strings percent-encoded:
- *
- *   tcpa-loop-fmu 2
- *   token <instantiation token of the loop FMU, = MODEL_GUID>
- *   step <h [s]>
- *   sizes <fmus> <components> <slots> <outputs> <inputs> <events>
- *   fmu <FMI major version> <modelIdentifier> <GUID or instantiationToken> <folder under resources/>
- *   component <name> <fmu index> <start values> <state outputs> <inputs> <feedthrough outputs>
- *     start <R|I|B|S> <vr> <value>        start values of the component above, in the order they are set
- *                                         (a String value is "=" and the percent-encoded text)
- *     state <vr> <slot>                   state-only outputs, into consecutive slots
- *     input <vr> <slot>                   inputs, from a slot
- *     feedthrough <vr> <slot>             feedthrough outputs, into consecutive slots
- *   output <slot>                         loop output i (value reference i)
- *   loop-input <slot>                     loop input j (value reference <outputs> + j)
- *   event <k> <component index> <R|I|B|S> <vr> <value>
- *
- * Components come in signal-flow order, events sorted by k.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -53,7 +34,9 @@
 #include "cosim.h"
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
+#include "loop_plan.h"
 #include "runtime.h"
+
 
 #if defined(_WIN32)
 #define FMI2_PLATFORM "win64"
@@ -77,33 +60,12 @@
 #define LIBRARY_SUFFIX ".so"
 #endif
 
-#define CONFIG_FILE "loop.cfg"
-#define CONFIG_FORMAT "2"
-#define MAX_WORDS 8
-
 const size_t MODEL_STATE_SIZE = 0; /* everything is in inst->external: the Loop below */
 
-/* A value set on a component: start value or event.  type is 'R', 'I', 'B' or 'S'. */
+/* A component FMU of the plan: its library and functions. */
 typedef struct {
-    char type;
-    unsigned int vr;
-    double real;
-    int integer;            /* Integer and Boolean */
-    char *string;
-} Setting;
-
-typedef struct {
-    long long k;            /* communication point, counted from the start time */
-    size_t component;
-    Setting value;
-} Event;
-
-/* A component FMU: its library and functions. */
-typedef struct {
-    int fmi_version;
-    char *identifier;
-    char *token;
-    char *folder;
+    const LoopFmu *plan;
+    int fmi_version;        /* the plan's */
     void *library;
     struct {
         fmi2InstantiateTYPE *instantiate;
@@ -136,32 +98,27 @@ typedef struct {
 
 typedef struct Loop Loop;
 
-/* A component: its FMU, instance and start values; its part of the plan is the CosimComponent
- * of the same index, whose instance is this Component (the adapters below call the FMU). */
+/* A component of the plan: its FMU and instance; its ports are the CosimComponent of the same
+ * index, whose instance is this Component (the adapters below call the FMU). */
 typedef struct {
     Loop *loop;
-    char *name;
+    const LoopComponent *plan;
+    const char *name;       /* the plan's */
     Fmu *fmu;
     void *instance;
     void *callbacks;        /* FMI 2.0: its fmi2CallbackFunctions (componentEnvironment = this component) */
-    size_t n_start;
-    Setting *start;
 } Component;
 
 struct Loop {
     Instance *inst;
     char *resources;        /* native path of resources/, with a trailing separator */
-    char *token;
     long long k;            /* current communication point */
-    size_t n_fmus, n_components, n_slots, n_outputs, n_inputs, n_events, next_event;
+    size_t next_event;      /* index into LOOP_PLAN.events */
     Fmu *fmus;
     Component *components;  /* in signal-flow order */
-    CosimComponent *cosim;  /* the plan's entries of the components */
+    CosimComponent *cosim;  /* their ports, with this instance's calls */
     CosimPlan plan;
     double *slots;
-    size_t *output_slot;    /* output i (value reference i) */
-    size_t *input_slot;     /* input j (value reference n_outputs + j) */
-    Event *events;          /* sorted by k */
 };
 
 static const char *STATUS_NAMES[] = {"OK", "Warning", "Discard", "Error", "Fatal", "Pending"};
@@ -213,30 +170,6 @@ static char *join(const char *a, const char *b, const char *c, const char *d, co
     return out;
 }
 
-static int hex(char ch) {
-    if (ch >= '0' && ch <= '9') return ch - '0';
-    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
-    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
-    return -1;
-}
-
-/* Percent-decode text in place; 0, or -1 for a malformed escape. */
-static int decode(char *text) {
-    char *in = text, *out = text;
-    while (*in) {
-        if (*in == '%') {
-            int hi = in[1] ? hex(in[1]) : -1, lo = (hi >= 0 && in[2]) ? hex(in[2]) : -1;
-            if (hi < 0 || lo < 0) return -1;
-            *out++ = (char)(hi * 16 + lo);
-            in += 3;
-        } else {
-            *out++ = *in++;
-        }
-    }
-    *out = '\0';
-    return 0;
-}
-
 /* A file: URI of a native path (FMI 2.0 fmuResourceLocation of a component). */
 static char *file_uri(const char *path) {
     static const char *keep = "-._~/:";
@@ -256,270 +189,6 @@ static char *file_uri(const char *path) {
     return out;
 }
 
-static char *read_text(const char *path) {
-    FILE *file = fopen(path, "rb");
-    long size;
-    char *text;
-    if (!file) return NULL;
-    if (fseek(file, 0, SEEK_END) != 0 || (size = ftell(file)) < 0 || fseek(file, 0, SEEK_SET) != 0) {
-        fclose(file);
-        return NULL;
-    }
-    text = malloc((size_t)size + 1);
-    if (text && fread(text, 1, (size_t)size, file) != (size_t)size) {
-        free(text);
-        text = NULL;
-    }
-    if (text) text[size] = '\0';
-    fclose(file);
-    return text;
-}
-
-/* ---- the configuration -------------------------------------------------------------- */
-
-typedef struct {
-    Loop *loop;
-    const char *path;
-    int line;
-    size_t fmus, components, outputs, inputs, events;   /* filled so far */
-    size_t start, state, in, ft;                        /* of the current component */
-} Parser;
-
-static int bad(Parser *p, const char *what) {
-    tcpa_log_error(p->loop->inst, "%s: %s line %d: %s", p->loop->inst->name, p->path, p->line, what);
-    return -1;
-}
-
-static int parse_size(Parser *p, const char *word, size_t *out) {
-    char *end;
-    unsigned long long value = strtoull(word, &end, 10);
-    if (*word == '\0' || *end != '\0' || word[0] == '-') return bad(p, "expected a count");
-    *out = (size_t)value;
-    return 0;
-}
-
-static int parse_real(Parser *p, const char *word, double *out) {
-    char *end;
-    *out = strtod(word, &end);
-    if (*word == '\0' || *end != '\0') return bad(p, "expected a number");
-    return 0;
-}
-
-static int parse_slot(Parser *p, const char *word, size_t *out) {
-    if (parse_size(p, word, out) != 0) return -1;
-    if (*out >= p->loop->n_slots) return bad(p, "slot out of range");
-    return 0;
-}
-
-static int parse_setting(Parser *p, char **w, Setting *s) {
-    size_t vr;
-    char *end;
-    if (strlen(w[0]) != 1 || !strchr("RIBS", w[0][0])) return bad(p, "type must be R, I, B or S");
-    s->type = w[0][0];
-    if (parse_size(p, w[1], &vr) != 0) return -1;
-    s->vr = (unsigned int)vr;
-    switch (s->type) {
-    case 'R':
-        return parse_real(p, w[2], &s->real);
-    case 'I':
-    case 'B':
-        s->integer = (int)strtol(w[2], &end, 10);
-        if (*w[2] == '\0' || *end != '\0') return bad(p, "expected an integer");
-        return 0;
-    default:
-        if (w[2][0] != '=') return bad(p, "a String value starts with '='");
-        if (decode(w[2] + 1) != 0) return bad(p, "malformed percent escape");
-        s->string = copy(w[2] + 1);
-        return s->string ? 0 : bad(p, "out of memory");
-    }
-}
-
-static int component_complete(Parser *p) {
-    const Component *c;
-    const CosimComponent *e;
-    if (p->components == 0) return 0;
-    c = &p->loop->components[p->components - 1];
-    e = &p->loop->cosim[p->components - 1];
-    if (p->start != c->n_start || p->state != e->n_state || p->in != e->n_inputs || p->ft != e->n_feedthrough)
-        return bad(p, "fewer start/state/input/feedthrough lines than the component declares");
-    return 0;
-}
-
-#define ALLOC(ptr, n) (((ptr) = calloc((n) ? (n) : 1, sizeof(*(ptr)))) == NULL)
-
-/* A state or feedthrough output: vr into vrs[*count], its slot the one after the previous one. */
-static int parse_output_port(Parser *p, char **w, unsigned int *vrs, size_t *first_slot, size_t *count,
-                             size_t declared) {
-    size_t vr, slot;
-    if (*count >= declared) return bad(p, "more outputs of this kind than the component declares");
-    if (parse_size(p, w[1], &vr) != 0 || parse_slot(p, w[2], &slot) != 0) return -1;
-    if (*count == 0) *first_slot = slot;
-    else if (slot != *first_slot + *count) return bad(p, "a component's outputs of one kind need consecutive slots");
-    vrs[(*count)++] = (unsigned int)vr;
-    return 0;
-}
-
-static int parse_line(Parser *p, char **w, int n) {
-    Loop *loop = p->loop;
-    const char *key = w[0];
-    Component *c = p->components ? &loop->components[p->components - 1] : NULL;
-    CosimComponent *e = p->components ? &loop->cosim[p->components - 1] : NULL;
-    size_t a, b;
-#define WORDS(count) if (n != (count)) return bad(p, "wrong number of words")
-    if (p->line == 1) {
-        if (n != 2 || strcmp(key, "tcpa-loop-fmu") != 0 || strcmp(w[1], CONFIG_FORMAT) != 0)
-            return bad(p, "not a loop configuration of format " CONFIG_FORMAT);
-        return 0;
-    }
-    if (strcmp(key, "token") == 0) {
-        WORDS(2);
-        if (decode(w[1]) != 0) return bad(p, "malformed percent escape");
-        return (loop->token = copy(w[1])) ? 0 : bad(p, "out of memory");
-    }
-    if (strcmp(key, "step") == 0) {
-        WORDS(2);
-        if (parse_real(p, w[1], &loop->plan.step) != 0) return -1;
-        return loop->plan.step > 0 && isfinite(loop->plan.step) ? 0 : bad(p, "the step must be positive");
-    }
-    if (strcmp(key, "sizes") == 0) {
-        WORDS(7);
-        if (loop->fmus) return bad(p, "sizes given twice");
-        if (parse_size(p, w[1], &loop->n_fmus) || parse_size(p, w[2], &loop->n_components) ||
-            parse_size(p, w[3], &loop->n_slots) || parse_size(p, w[4], &loop->n_outputs) ||
-            parse_size(p, w[5], &loop->n_inputs) || parse_size(p, w[6], &loop->n_events))
-            return -1;
-        if (ALLOC(loop->fmus, loop->n_fmus) || ALLOC(loop->components, loop->n_components) ||
-            ALLOC(loop->cosim, loop->n_components) || ALLOC(loop->slots, loop->n_slots) ||
-            ALLOC(loop->output_slot, loop->n_outputs) || ALLOC(loop->input_slot, loop->n_inputs) ||
-            ALLOC(loop->events, loop->n_events))
-            return bad(p, "out of memory");
-        return 0;
-    }
-    if (!loop->fmus) return bad(p, "item before the sizes line");
-    if (strcmp(key, "fmu") == 0) {
-        Fmu *f;
-        WORDS(5);
-        if (p->fmus >= loop->n_fmus) return bad(p, "more FMUs than declared");
-        f = &loop->fmus[p->fmus++];
-        f->fmi_version = atoi(w[1]);
-        if (f->fmi_version != 2 && f->fmi_version != 3) return bad(p, "FMI version must be 2 or 3");
-        if (decode(w[2]) || decode(w[3]) || decode(w[4])) return bad(p, "malformed percent escape");
-        f->identifier = copy(w[2]);
-        f->token = copy(w[3]);
-        f->folder = copy(w[4]);
-        return f->identifier && f->token && f->folder ? 0 : bad(p, "out of memory");
-    }
-    if (strcmp(key, "component") == 0) {
-        unsigned int *state_vr, *feedthrough_vr, *input_vr;
-        size_t *input_slot;
-        WORDS(7);
-        if (component_complete(p) != 0) return -1;
-        if (p->components >= loop->n_components) return bad(p, "more components than declared");
-        c = &loop->components[p->components];
-        e = &loop->cosim[p->components++];
-        p->start = p->state = p->in = p->ft = 0;
-        c->loop = loop;
-        if (decode(w[1]) != 0) return bad(p, "malformed percent escape");
-        if (!(c->name = copy(w[1]))) return bad(p, "out of memory");
-        if (parse_size(p, w[2], &a) != 0) return -1;
-        if (a >= p->fmus) return bad(p, "FMU index out of range");
-        c->fmu = &loop->fmus[a];
-        if (parse_size(p, w[3], &c->n_start) || parse_size(p, w[4], &e->n_state) ||
-            parse_size(p, w[5], &e->n_inputs) || parse_size(p, w[6], &e->n_feedthrough))
-            return -1;
-        if (ALLOC(c->start, c->n_start) || ALLOC(state_vr, e->n_state) || ALLOC(feedthrough_vr, e->n_feedthrough) ||
-            ALLOC(input_vr, e->n_inputs) || ALLOC(input_slot, e->n_inputs) || ALLOC(e->input, e->n_inputs))
-            return bad(p, "out of memory");
-        e->state_vr = state_vr;
-        e->feedthrough_vr = feedthrough_vr;
-        e->input_vr = input_vr;
-        e->input_slot = input_slot;
-        e->instance = c;
-        return 0;
-    }
-    if (strcmp(key, "start") == 0) {
-        WORDS(4);
-        if (!c || p->start >= c->n_start) return bad(p, "start value outside a component's declared count");
-        return parse_setting(p, &w[1], &c->start[p->start++]);
-    }
-    if (strcmp(key, "state") == 0 || strcmp(key, "feedthrough") == 0) {
-        WORDS(3);
-        if (!e) return bad(p, "port outside a component");
-        if (key[0] == 's')
-            return parse_output_port(p, w, (unsigned int *)e->state_vr, &e->state_slot, &p->state, e->n_state);
-        return parse_output_port(p, w, (unsigned int *)e->feedthrough_vr, &e->feedthrough_slot, &p->ft,
-                                 e->n_feedthrough);
-    }
-    if (strcmp(key, "input") == 0) {
-        WORDS(3);
-        if (!e) return bad(p, "port outside a component");
-        if (p->in >= e->n_inputs) return bad(p, "more inputs than declared");
-        if (parse_size(p, w[1], &a) != 0 || parse_slot(p, w[2], (size_t *)&e->input_slot[p->in]) != 0) return -1;
-        ((unsigned int *)e->input_vr)[p->in++] = (unsigned int)a;
-        return 0;
-    }
-    if (strcmp(key, "output") == 0) {
-        WORDS(2);
-        if (p->outputs >= loop->n_outputs) return bad(p, "more outputs than declared");
-        return parse_slot(p, w[1], &loop->output_slot[p->outputs++]);
-    }
-    if (strcmp(key, "loop-input") == 0) {
-        WORDS(2);
-        if (p->inputs >= loop->n_inputs) return bad(p, "more inputs than declared");
-        return parse_slot(p, w[1], &loop->input_slot[p->inputs++]);
-    }
-    if (strcmp(key, "event") == 0) {
-        Event *ev;
-        long long k;
-        char *end;
-        WORDS(6);
-        if (p->events >= loop->n_events) return bad(p, "more events than declared");
-        ev = &loop->events[p->events];
-        k = strtoll(w[1], &end, 10);
-        if (*w[1] == '\0' || *end != '\0' || k < 0) return bad(p, "expected a communication point k >= 0");
-        if (p->events > 0 && k < loop->events[p->events - 1].k) return bad(p, "events out of order");
-        ev->k = k;
-        if (parse_size(p, w[2], &b) != 0) return -1;
-        if (b >= loop->n_components) return bad(p, "component index out of range");
-        ev->component = b;
-        p->events++;
-        return parse_setting(p, &w[3], &ev->value);
-    }
-    return bad(p, "unknown item");
-#undef WORDS
-}
-
-static int parse_config(Loop *loop, char *text, const char *path) {
-    Parser p;
-    char *line = text;
-    memset(&p, 0, sizeof(p));
-    p.loop = loop;
-    p.path = path;
-    while (line && *line) {
-        char *next = strchr(line, '\n'), *w[MAX_WORDS], *s;
-        int n = 0;
-        if (next) *next++ = '\0';
-        p.line++;
-        if (*line && line[strlen(line) - 1] == '\r') line[strlen(line) - 1] = '\0';
-        for (s = line; *s;) { /* split at spaces (not strtok: its state is shared by every thread) */
-            if (*s == ' ') {
-                *s++ = '\0';
-                continue;
-            }
-            if (n == MAX_WORDS) return bad(&p, "too many words");
-            w[n++] = s;
-            while (*s && *s != ' ') s++;
-        }
-        if (n > 0 && parse_line(&p, w, n) != 0) return -1;
-        line = next;
-    }
-    if (component_complete(&p) != 0) return -1;
-    if (!loop->token || loop->plan.step <= 0 || !loop->fmus) return bad(&p, "token, step or sizes missing");
-    if (p.fmus != loop->n_fmus || p.components != loop->n_components || p.outputs != loop->n_outputs ||
-        p.inputs != loop->n_inputs || p.events != loop->n_events)
-        return bad(&p, "fewer items than the sizes line declares");
-    return 0;
-}
 
 /* ---- component FMUs ----------------------------------------------------------------- */
 
@@ -555,7 +224,7 @@ static void library_close(void *library) {
 static int load_function(Loop *loop, Fmu *f, const char *name, void *target) {
     void *p = library_symbol(f->library, name);
     if (!p) {
-        tcpa_log_error(loop->inst, "%s: the FMU %s has no function %s", loop->inst->name, f->identifier, name);
+        tcpa_log_error(loop->inst, "%s: the FMU %s has no function %s", loop->inst->name, f->plan->identifier, name);
         return -1;
     }
     memcpy(target, &p, sizeof(p));
@@ -566,8 +235,8 @@ static int load_function(Loop *loop, Fmu *f, const char *name, void *target) {
 
 static int load_fmu(Loop *loop, Fmu *f) {
     const char *platform = f->fmi_version == 2 ? FMI2_PLATFORM : FMI3_PLATFORM;
-    char *path = join(loop->resources, f->folder, "/binaries/", platform, "/");
-    char *file = path ? join(path, f->identifier, LIBRARY_SUFFIX, "", "") : NULL;
+    char *path = join(loop->resources, f->plan->folder, "/binaries/", platform, "/");
+    char *file = path ? join(path, f->plan->identifier, LIBRARY_SUFFIX, "", "") : NULL;
     free(path);
     if (!file) return -1;
     f->library = library_open(file);
@@ -614,7 +283,7 @@ static int load_fmu(Loop *loop, Fmu *f) {
 static int instantiate_component(Loop *loop, Component *c) {
     Fmu *f = c->fmu;
     const int logging_on = loop->inst->logging_on;
-    char *resources = join(loop->resources, f->folder, "/resources/", "", "");
+    char *resources = join(loop->resources, f->plan->folder, "/resources/", "", "");
     if (!resources) return -1;
     if (f->fmi_version == 2) {
         fmi2CallbackFunctions *callbacks = calloc(1, sizeof(fmi2CallbackFunctions));
@@ -625,7 +294,7 @@ static int instantiate_component(Loop *loop, Component *c) {
             callbacks->freeMemory = free;
             callbacks->componentEnvironment = c;
             c->callbacks = callbacks;
-            c->instance = f->v2.instantiate(c->name, fmi2CoSimulation, f->token, uri, callbacks, fmi2False,
+            c->instance = f->v2.instantiate(c->name, fmi2CoSimulation, f->plan->token, uri, callbacks, fmi2False,
                                             logging_on ? fmi2True : fmi2False);
         } else {
             free(callbacks);
@@ -641,14 +310,15 @@ static int instantiate_component(Loop *loop, Component *c) {
         char *native = copy(resources);
 #endif
         if (native)
-            c->instance = f->v3.instantiate(c->name, f->token, native, fmi3False, logging_on ? fmi3True : fmi3False,
-                                            fmi3False, fmi3False, NULL, 0, c, component_logger3, NULL);
+            c->instance = f->v3.instantiate(c->name, f->plan->token, native, fmi3False,
+                                            logging_on ? fmi3True : fmi3False, fmi3False, fmi3False, NULL, 0, c,
+                                            component_logger3, NULL);
         free(native);
     }
     free(resources);
     if (!c->instance) {
         tcpa_log_error(loop->inst, "%s: component %s: instantiating the FMU %s (FMI %d.0) failed", loop->inst->name,
-                       c->name, f->identifier, f->fmi_version);
+                       c->name, f->plan->identifier, f->fmi_version);
         return -1;
     }
     return 0;
@@ -708,7 +378,7 @@ static int core_failed(Loop *loop, int status, const CosimFailure *failure) {
 }
 
 /* One value set on a component (one call per value, as the master sets them). */
-static int set_setting(Component *c, const Setting *s) {
+static int set_setting(Component *c, const LoopSetting *s) {
     Fmu *f = c->fmu;
     const fmi3ValueReference vr3 = s->vr;
     switch (s->type) {
@@ -746,9 +416,9 @@ static double *variable(Instance *inst, size_t vr) {
 static int take_inputs(Loop *loop) {
     int changed = 0;
     size_t j;
-    for (j = 0; j < loop->n_inputs; j++) {
-        const double *value = variable(loop->inst, loop->n_outputs + j);
-        double *slot = &loop->slots[loop->input_slot[j]];
+    for (j = 0; j < LOOP_PLAN.n_inputs; j++) {
+        const double *value = variable(loop->inst, LOOP_PLAN.n_outputs + j);
+        double *slot = &loop->slots[LOOP_PLAN.input_slot[j]];
         if (memcmp(slot, value, sizeof(double)) != 0) {
             *slot = *value;
             changed = 1;
@@ -760,8 +430,8 @@ static int take_inputs(Loop *loop) {
 /* The events due at the current point k, then the core's point. */
 static int point(Loop *loop) {
     CosimFailure failure;
-    while (loop->next_event < loop->n_events && loop->events[loop->next_event].k <= loop->k) {
-        const Event *e = &loop->events[loop->next_event++];
+    while (loop->next_event < LOOP_PLAN.n_events && LOOP_PLAN.events[loop->next_event].k <= loop->k) {
+        const LoopEvent *e = &LOOP_PLAN.events[loop->next_event++];
         Component *c = &loop->components[e->component];
         if (e->k < loop->k) continue; /* not reached: points are visited one by one from 0 */
         tcpa_log_info(loop->inst, "%s: event at t = %.17g s: %s value reference %u", loop->inst->name,
@@ -773,54 +443,37 @@ static int point(Loop *loop) {
 
 /* ---- the model's hooks (runtime.h) ---------------------------------------------------------- */
 
-static void free_setting(Setting *s) { free(s->string); }
+#define ALLOC(ptr, n) (((ptr) = calloc((n) ? (n) : 1, sizeof(*(ptr)))) == NULL)
 
 void model_free(Instance *inst) {
     Loop *loop = (Loop *)inst->external;
-    size_t i, j;
+    size_t i;
     if (!loop) return;
-    for (i = 0; loop->components && i < loop->n_components; i++) {
+    for (i = 0; loop->components && i < LOOP_PLAN.n_components; i++) {
         Component *c = &loop->components[i];
-        CosimComponent *e = &loop->cosim[i];
         if (c->instance) {
             if (c->fmu->fmi_version == 2) c->fmu->v2.free_instance(c->instance);
             else c->fmu->v3.free_instance(c->instance);
         }
-        for (j = 0; c->start && j < c->n_start; j++) free_setting(&c->start[j]);
         free(c->callbacks);
-        free(c->name);
-        free(c->start);
-        free((void *)e->state_vr);
-        free((void *)e->feedthrough_vr);
-        free((void *)e->input_vr);
-        free((void *)e->input_slot);
-        free(e->input);
+        if (loop->cosim) free(loop->cosim[i].input);
     }
-    for (i = 0; loop->fmus && i < loop->n_fmus; i++) {
-        Fmu *f = &loop->fmus[i];
-        if (f->library) library_close(f->library);
-        free(f->identifier);
-        free(f->token);
-        free(f->folder);
-    }
-    for (i = 0; loop->events && i < loop->n_events; i++) free_setting(&loop->events[i].value);
+    for (i = 0; loop->fmus && i < LOOP_PLAN.n_fmus; i++)
+        if (loop->fmus[i].library) library_close(loop->fmus[i].library);
     free(loop->fmus);
     free(loop->components);
     free(loop->cosim);
     free(loop->slots);
-    free(loop->output_slot);
-    free(loop->input_slot);
-    free(loop->events);
-    free(loop->token);
     free(loop->resources);
     free(loop);
     inst->external = NULL;
 }
 
+/* The plan's component FMUs loaded and instantiated; the export made them of the loop's FMI version. */
 int model_instantiate(Instance *inst, const char *resources, int fmi_version) {
     Loop *loop = calloc(1, sizeof(Loop));
-    char *path = NULL, *text = NULL;
     size_t i, n;
+    (void)fmi_version;
     if (!loop) return -1;
     inst->external = loop;
     loop->inst = inst;
@@ -830,57 +483,53 @@ int model_instantiate(Instance *inst, const char *resources, int fmi_version) {
     }
     n = strlen(resources);
     loop->resources = join(resources, n && resources[n - 1] != '/' && resources[n - 1] != '\\' ? "/" : "", "", "", "");
-    path = loop->resources ? join(loop->resources, CONFIG_FILE, "", "", "") : NULL;
-    text = path ? read_text(path) : NULL;
-    if (!text) {
-        tcpa_log_error(inst, "%s: cannot read the loop configuration %s", inst->name, path ? path : CONFIG_FILE);
-        goto fail;
+    if (!loop->resources || ALLOC(loop->fmus, LOOP_PLAN.n_fmus) || ALLOC(loop->components, LOOP_PLAN.n_components) ||
+        ALLOC(loop->cosim, LOOP_PLAN.n_components) || ALLOC(loop->slots, LOOP_PLAN.n_slots)) {
+        tcpa_log_error(inst, "%s: out of memory", inst->name);
+        return -1;
     }
-    if (parse_config(loop, text, path) != 0) goto fail;
-    if (strcmp(loop->token, MODEL_GUID) != 0 || loop->n_outputs + loop->n_inputs != (size_t)TCPA_N_VARIABLES) {
-        tcpa_log_error(inst, "%s: %s belongs to another loop FMU (token %s, this binary's %s)", inst->name, path,
-                       loop->token, MODEL_GUID);
-        goto fail;
+    for (i = 0; i < LOOP_PLAN.n_fmus; i++) {
+        loop->fmus[i].plan = &LOOP_PLAN.fmus[i];
+        loop->fmus[i].fmi_version = LOOP_PLAN.fmus[i].fmi_version;
+        if (load_fmu(loop, &loop->fmus[i]) != 0) return -1;
     }
-    for (i = 0; i < loop->n_fmus; i++)
-        if (loop->fmus[i].fmi_version != fmi_version) {
-            tcpa_log_error(inst, "%s: the component FMU %s is FMI %d.0, the loop FMU FMI %d.0", inst->name,
-                           loop->fmus[i].identifier, loop->fmus[i].fmi_version, fmi_version);
-            goto fail;
-        }
-    for (i = 0; i < loop->n_fmus; i++)
-        if (load_fmu(loop, &loop->fmus[i]) != 0) goto fail;
-    for (i = 0; i < loop->n_components; i++) {
+    for (i = 0; i < LOOP_PLAN.n_components; i++) {
+        Component *c = &loop->components[i];
         CosimComponent *e = &loop->cosim[i];
-        if (instantiate_component(loop, &loop->components[i]) != 0) goto fail;
+        c->loop = loop;
+        c->plan = &LOOP_PLAN.components[i];
+        c->name = c->plan->name;
+        c->fmu = &loop->fmus[c->plan->fmu];
+        *e = c->plan->ports;
+        e->instance = c;
         e->get_real = get_real;
         e->set_real = set_real;
         e->do_step = do_step;
+        if (ALLOC(e->input, e->n_inputs)) {
+            tcpa_log_error(inst, "%s: out of memory", inst->name);
+            return -1;
+        }
+        if (instantiate_component(loop, c) != 0) return -1;
     }
     loop->plan.components = loop->cosim;
-    loop->plan.n_components = loop->n_components;
+    loop->plan.n_components = LOOP_PLAN.n_components;
     loop->plan.slots = loop->slots;
-    free(path);
-    free(text);
+    loop->plan.step = LOOP_PLAN.step;
     tcpa_log_info(inst, "%s: %u components, step %.17g s, %u outputs, %u inputs, %u events", inst->name,
-                  (unsigned)loop->n_components, loop->plan.step, (unsigned)loop->n_outputs, (unsigned)loop->n_inputs,
-                  (unsigned)loop->n_events);
+                  (unsigned)LOOP_PLAN.n_components, LOOP_PLAN.step, (unsigned)LOOP_PLAN.n_outputs,
+                  (unsigned)LOOP_PLAN.n_inputs, (unsigned)LOOP_PLAN.n_events);
     return 0;
-fail:
-    free(path);
-    free(text);
-    return -1;
 }
 
 int model_reset(Instance *inst) {
     Loop *loop = (Loop *)inst->external;
     size_t i;
-    for (i = 0; i < loop->n_components; i++) {
+    for (i = 0; i < LOOP_PLAN.n_components; i++) {
         Component *c = &loop->components[i];
         if (CALL(c, "fmi2Reset", "fmi3Reset", c->fmu->v2.reset(c->instance), c->fmu->v3.reset(c->instance)) != 0)
             return -1;
     }
-    memset(loop->slots, 0, loop->n_slots * sizeof(double));
+    memset(loop->slots, 0, LOOP_PLAN.n_slots * sizeof(double));
     loop->k = 0;
     loop->next_event = 0;
     return 0;
@@ -894,19 +543,19 @@ int model_configure(Instance *inst) {
     loop->plan.start_time = t0;
     loop->k = 0;
     loop->next_event = 0;
-    for (i = 0; i < loop->n_components; i++) {
+    for (i = 0; i < LOOP_PLAN.n_components; i++) {
         Component *c = &loop->components[i];
         Fmu *f = c->fmu;
         if (f->fmi_version == 2 &&
             check(c, "fmi2SetupExperiment", (int)f->v2.setup_experiment(c->instance, fmi2False, 0.0, t0, fmi2False, 0.0)))
             return 1;
-        for (j = 0; j < c->n_start; j++)
-            if (set_setting(c, &c->start[j]) != 0) return 1;
+        for (j = 0; j < c->plan->n_start; j++)
+            if (set_setting(c, &c->plan->start[j]) != 0) return 1;
         if (CALL(c, "fmi2EnterInitializationMode", "fmi3EnterInitializationMode", f->v2.enter_initialization(c->instance),
                  f->v3.enter_initialization(c->instance, fmi3False, 0.0, t0, fmi3False, 0.0)) != 0)
             return 1;
     }
-    for (i = 0; i < loop->n_components; i++) {
+    for (i = 0; i < LOOP_PLAN.n_components; i++) {
         Component *c = &loop->components[i];
         if (CALL(c, "fmi2ExitInitializationMode", "fmi3ExitInitializationMode",
                  c->fmu->v2.exit_initialization(c->instance), c->fmu->v3.exit_initialization(c->instance)) != 0)
@@ -926,7 +575,7 @@ void model_outputs(Instance *inst) {
     if (inst->mode == MODE_STEP && take_inputs(loop) &&
         core_failed(loop, cosim_flow(&loop->plan, loop->k, &failure), &failure) != 0)
         return;
-    for (i = 0; i < loop->n_outputs; i++) *variable(inst, i) = loop->slots[loop->output_slot[i]];
+    for (i = 0; i < LOOP_PLAN.n_outputs; i++) *variable(inst, i) = loop->slots[LOOP_PLAN.output_slot[i]];
 }
 
 /* From t by h, a whole number m of scenario steps: m times the components' steps and the next point. */

@@ -63,6 +63,19 @@ class NativeInterface:
         DefaultExperiment stop time [s].
     step_size : float
         DefaultExperiment step [s].
+    start_time : float
+        DefaultExperiment start time [s].
+    model_name : str
+        ``modelName`` of the description; ``""``: the model identifier ``name``.
+    tool : str
+        What ``generationTool`` names after the package and its version (``native``).
+    switches : tuple of str
+        Optional switches of the runtime the model turns on, defined in ``model_interface.h``
+        (``fmus/runtime/runtime.h``): with ``MODEL_CS_ONLY`` the description has no ``ModelExchange``,
+        with ``MODEL_HAS_INSTANCE_HOOKS`` it declares no FMU state.
+    fixed_step : bool
+        Every communication step is a whole multiple of ``step_size``: the description says
+        ``canHandleVariableCommunicationStepSize="false"`` (FMI 3.0: and ``fixedInternalStepSize``).
     """
 
     name: str
@@ -73,6 +86,26 @@ class NativeInterface:
     event_indicators: int = 0
     stop_time: float = 20.0
     step_size: float = 0.001
+    start_time: float = 0.0
+    model_name: str = ""
+    tool: str = "native"
+    switches: tuple[str, ...] = ()
+    fixed_step: bool = False
+
+    @property
+    def model_exchange(self) -> bool:
+        """Whether the FMU has the model-exchange interface (``MODEL_CS_ONLY`` not among the switches)."""
+        return "MODEL_CS_ONLY" not in self.switches
+
+    @property
+    def has_fmu_state(self) -> bool:
+        """Whether the FMU can get, set and serialize its state (``MODEL_HAS_INSTANCE_HOOKS`` not among the switches:
+        the runtime then copies the state as bytes)."""
+        return "MODEL_HAS_INSTANCE_HOOKS" not in self.switches
+
+    def description_of(self, var: Variable) -> str:
+        """The description of ``var`` in the model description and the C comments: with its unit in brackets."""
+        return var.full_description
 
     @property
     def all_variables(self) -> tuple[Variable, ...]:
@@ -100,13 +133,39 @@ def c_name(name: str) -> str:
     return re.sub(r"\W", "_", name).rstrip("_")
 
 
+_C_PLAIN = frozenset(map(ord, " !#$%&'()*+,-./0123456789:;<=>@ABCDEFGHIJKLMNOPQRSTUVWXYZ[]^_`"
+                              "abcdefghijklmnopqrstuvwxyz{|}~"))
+
+
+def c_string(text: str) -> str:
+    """``text`` as a C string literal of its UTF-8 bytes, whatever it holds.
+
+    Printable ASCII stands for itself but for ``\\``, ``"`` and ``?`` (escaped, so that no trigraph forms);
+    every other byte (control characters, the bytes of non-ASCII characters) is a three-digit octal escape,
+    which no following character can extend.
+    """
+    out = []
+    for byte in text.encode("utf-8", "surrogatepass"):
+        if chr(byte) in '\\"?':
+            out.append("\\" + chr(byte))
+        else:
+            out.append(chr(byte) if byte in _C_PLAIN else f"\\{byte:03o}")
+    return '"' + "".join(out) + '"'
+
+
+def c_comment(text: str) -> str:
+    """``text`` made safe inside a C block comment: ``*/`` and ``/*`` broken up by a space, control characters (a
+    newline among them) as spaces."""
+    text = re.sub(r"[\x00-\x1f\x7f]", " ", text)
+    return re.sub(r"/(?=\*)", "/ ", re.sub(r"\*(?=/)", "* ", text))
+
+
 def _c_literal(value: Any, type_: str) -> str:
     if type_ == "Real":
         return repr(float(value))
     if type_ in ("Integer", "Boolean"):
         return str(int(value))
-    text = str(value).replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{text}"'
+    return c_string(str(value))
 
 
 def interface_header(fmu: NativeInterface, feedthrough_outputs: bool = False) -> str:
@@ -134,12 +193,13 @@ def interface_header(fmu: NativeInterface, feedthrough_outputs: bool = False) ->
         f"#define TCPA_STRING_SIZE {STRING_SIZE}",
         *(["#define MODEL_FEEDTHROUGH_OUTPUTS /* model.c defines model_feedthrough_outputs */"]
           if feedthrough_outputs else []),
+        *(f"#define {switch}" for switch in fmu.switches),
         "",
         "typedef struct {",
     ]
     for var in fmu.all_variables:
         array = "[TCPA_STRING_SIZE]" if var.type == "String" else ""
-        lines.append(f"    {_C_TYPES[var.type]} {c_name(var.name)}{array}; /* {var.full_description} */")
+        lines.append(f"    {_C_TYPES[var.type]} {c_name(var.name)}{array}; /* {c_comment(fmu.description_of(var))} */")
     lines += ["} Variables;", "", "enum {"]
     lines += [f"    VR_{c_name(var.name)} = {vr}," for vr, var in enumerate(fmu.all_variables)]
     lines += ["};", "", "#endif", ""]
@@ -158,8 +218,8 @@ def interface_source(fmu: NativeInterface) -> str:
     ]
     for var in fmu.all_variables:
         tunable = int(var.causality != "parameter" or var.tunable)
-        lines.append(f'    {{"{var.name}", {_TCPA_TYPES[var.type]}, {_TCPA_CAUSALITY[var.causality]}, {tunable}, '
-                     f"offsetof(Variables, {c_name(var.name)})}},")
+        lines.append(f"    {{{c_string(var.name)}, {_TCPA_TYPES[var.type]}, {_TCPA_CAUSALITY[var.causality]}, "
+                     f"{tunable}, offsetof(Variables, {c_name(var.name)})}},")
     lines += ["};", f"const int TCPA_N_VARIABLES = {len(fmu.all_variables)};", "",
               "void tcpa_set_start_values(Variables *var) {"]
     for var in fmu.all_variables:
@@ -186,37 +246,49 @@ def xml_start(value: Any, type_: str) -> str:
 
 
 def model_description(fmu: NativeInterface, source_files: Sequence[str]) -> bytes:
-    """modelDescription.xml of the native flavor (FMI 2.0, ModelExchange and CoSimulation)."""
+    """modelDescription.xml of the native flavor (FMI 2.0, ModelExchange unless ``MODEL_CS_ONLY``, and CoSimulation).
+
+    Parameters
+    ----------
+    fmu : NativeInterface
+        A variable table: an FMU of ``fmus/`` or another model of the runtime (the loop FMU).
+    source_files : sequence of str
+        C files of ``sources/`` (``SourceFiles``).
+    """
     variables = fmu.all_variables
     index = {var.name: i + 1 for i, var in enumerate(variables)}
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0",
-        "modelName": fmu.name,
+        "modelName": fmu.model_name or fmu.name,
         "guid": fmu.guid,
         "description": fmu.description,
-        "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} (native)",
+        "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} ({fmu.tool})",
         **generation_date_attribute(),
         "variableNamingConvention": "structured",
         "numberOfEventIndicators": str(fmu.event_indicators),
     })
-    common = {"modelIdentifier": fmu.name, "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+    state = str(fmu.has_fmu_state).lower()
+    common = {"modelIdentifier": fmu.name, "canGetAndSetFMUstate": state, "canSerializeFMUstate": state,
               "canNotUseMemoryManagementFunctions": "true"}
-    me = ET.SubElement(root, "ModelExchange", {**common, "completedIntegratorStepNotNeeded": "true"})
-    cs = ET.SubElement(root, "CoSimulation", {**common, "canHandleVariableCommunicationStepSize": "true"})
-    for node in (me, cs):
+    nodes = [ET.SubElement(root, "ModelExchange", {**common, "completedIntegratorStepNotNeeded": "true"})
+             ] if fmu.model_exchange else []
+    nodes.append(ET.SubElement(root, "CoSimulation", {
+        **common, "canHandleVariableCommunicationStepSize": str(not fmu.fixed_step).lower()}))
+    for node in nodes:
         files = ET.SubElement(node, "SourceFiles")
         for name in source_files:
             ET.SubElement(files, "File", {"name": name})
     categories = ET.SubElement(root, "LogCategories")
     ET.SubElement(categories, "Category", {"name": "logStatusError", "description": "Log messages with fmi2Error status."})
     ET.SubElement(categories, "Category", {"name": "logAll", "description": "Log all messages."})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": repr(float(fmu.stop_time)),
+    ET.SubElement(root, "DefaultExperiment", {"startTime": repr(float(fmu.start_time)),
+                                              "stopTime": repr(float(fmu.stop_time)),
                                               "stepSize": repr(float(fmu.step_size))})
     model_variables = ET.SubElement(root, "ModelVariables")
     units = []
     n_shared = len(fmu.variables) + len(fmu.continuous_states)
     for vr, var in enumerate(variables):
-        attrib = {"name": var.name, "valueReference": str(vr), "description": var.full_description,
+        attrib = {"name": var.name, "valueReference": str(vr), "description": fmu.description_of(var),
                   "causality": var.causality}
         if var.causality == "parameter":
             attrib["variability"] = "tunable" if var.tunable else "fixed"

@@ -59,7 +59,7 @@ def event_indicator_names(fmu: NativeInterface) -> list[str]:
 
 def _variable_element(parent: ET.Element, fmu: NativeInterface, vr: int, var: Variable,
                       derivative_of: int | None) -> ET.Element:
-    attrib = {"name": var.name, "valueReference": str(vr), "description": var.full_description,
+    attrib = {"name": var.name, "valueReference": str(vr), "description": fmu.description_of(var),
               "causality": var.causality}
     if var.causality == "parameter":
         attrib["variability"] = "tunable" if var.tunable else "fixed"
@@ -80,7 +80,8 @@ def _variable_element(parent: ET.Element, fmu: NativeInterface, vr: int, var: Va
 
 
 def model_description(fmu: NativeInterface) -> bytes:
-    """modelDescription.xml of the native flavor's FMI 3.0 build (ModelExchange and CoSimulation)."""
+    """modelDescription.xml of the native flavor's FMI 3.0 build (ModelExchange unless ``MODEL_CS_ONLY``, and
+    CoSimulation) of a variable table: an FMU of ``fmus/`` or another model of the runtime (the loop FMU)."""
     variables = fmu.all_variables
     names = {var.name for var in variables}
     extra = [TIME_NAME, *event_indicator_names(fmu)]
@@ -91,22 +92,26 @@ def model_description(fmu: NativeInterface) -> bytes:
     vr_of = {var.name: vr for vr, var in enumerate(variables)}
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "3.0",
-        "modelName": fmu.name,
+        "modelName": fmu.model_name or fmu.name,
         "instantiationToken": fmu.guid,
         "description": fmu.description,
-        "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} (native, FMI 3.0)",
+        "generationTool": f"tcpa-fmi {tcpa_fmi.__version__} ({fmu.tool}, FMI 3.0)",
         **generation_date_attribute(),
         "variableNamingConvention": "structured",
     })
-    common = {"modelIdentifier": fmu.name, "needsExecutionTool": "false", "canGetAndSetFMUState": "true",
-              "canSerializeFMUState": "true"}
-    ET.SubElement(root, "ModelExchange", {**common, "needsCompletedIntegratorStep": "false"})
-    ET.SubElement(root, "CoSimulation", {**common, "canHandleVariableCommunicationStepSize": "true",
-                                         "hasEventMode": "false"})
+    state = str(fmu.has_fmu_state).lower()
+    common = {"modelIdentifier": fmu.name, "needsExecutionTool": "false", "canGetAndSetFMUState": state,
+              "canSerializeFMUState": state}
+    if fmu.model_exchange:
+        ET.SubElement(root, "ModelExchange", {**common, "needsCompletedIntegratorStep": "false"})
+    step = {"canHandleVariableCommunicationStepSize": str(not fmu.fixed_step).lower(),
+            **({"fixedInternalStepSize": repr(float(fmu.step_size))} if fmu.fixed_step else {})}
+    ET.SubElement(root, "CoSimulation", {**common, **step, "hasEventMode": "false"})
     categories = ET.SubElement(root, "LogCategories")
     ET.SubElement(categories, "Category", {"name": "logStatusError", "description": "Log messages with fmi3Error status."})
     ET.SubElement(categories, "Category", {"name": "logAll", "description": "Log all messages."})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": repr(float(fmu.stop_time)),
+    ET.SubElement(root, "DefaultExperiment", {"startTime": repr(float(fmu.start_time)),
+                                              "stopTime": repr(float(fmu.stop_time)),
                                               "stepSize": repr(float(fmu.step_size))})
 
     model_variables = ET.SubElement(root, "ModelVariables")
@@ -151,6 +156,11 @@ def model_description(fmu: NativeInterface) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
+LIBRARIES = {"m": "C math library (where it is separate from libc)",
+             "dl": "dynamic loading (POSIX: dlopen; LoadLibrary on Windows)"}
+"""The external libraries a build description may name, with their descriptions."""
+
+
 def build_description(fmu: NativeInterface, source_files: Sequence[str], libraries: Sequence[str] = ()) -> bytes:
     """``sources/buildDescription.xml``: the C files an importer compiles to rebuild the FMU.
 
@@ -160,7 +170,7 @@ def build_description(fmu: NativeInterface, source_files: Sequence[str], librari
     source_files : sequence of str
         C files, relative to ``sources/`` (headers are found there too).
     libraries : sequence of str
-        External libraries to link (``m``).
+        External libraries to link, names of :data:`LIBRARIES` (``m``, ``dl``).
     """
     root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
     config = ET.SubElement(root, "BuildConfiguration", {
@@ -171,7 +181,6 @@ def build_description(fmu: NativeInterface, source_files: Sequence[str], librari
         ET.SubElement(files, "SourceFile", {"name": name})
     ET.SubElement(files, "IncludeDirectory", {"name": "."})
     for name in libraries:
-        ET.SubElement(config, "Library", {"name": name, "external": "true",
-                                          "description": "C math library (where it is separate from libc)"})
+        ET.SubElement(config, "Library", {"name": name, "external": "true", "description": LIBRARIES[name]})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

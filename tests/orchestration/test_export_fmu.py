@@ -166,10 +166,38 @@ def test_loop_fmu_validates_and_carries_binaries_sources_and_components(scenario
     names = zipfile.ZipFile(path).namelist()
     [host] = [p for p in PLATFORMS_OF[fmi] if p.folder == host_folder(fmi)]
     assert [n for n in names if n.startswith("binaries/")] == [f"binaries/{host.folder}/{scenario}_loop{host.suffix}"]
-    assert {"resources/loop.cfg", "sources/loop.c", "sources/cosim.c", "sources/cosim.h", "sources/model_interface.h",
-            f"sources/fmi{fmi}_runtime.c", "sources/instance.c"} <= set(names)
+    assert {"sources/loop.c", "sources/loop_plan.c", "sources/loop_plan.h", "sources/cosim.c", "sources/cosim.h",
+            "sources/model_interface.h", f"sources/fmi{fmi}_runtime.c", "sources/instance.c"} <= set(names)
+    assert not [n for n in names if n.startswith("resources/") and n.count("/") == 1]  # the plan is compiled in
     for component in load_scenario(scenario).components.values():
         assert f"resources/{component.fmu}/modelDescription.xml" in names
+
+
+@pytest.mark.parametrize("fmi", [2, 3], ids=["fmi2", "fmi3"])
+def test_loop_model_description_declares_a_fixed_step_co_simulation_without_state(fmi, loop_fmus, build_dir):
+    """The loop FMU's description (written by the native FMUs' generator): co-simulation only, no FMU state, steps
+    that are whole multiples of the scenario's, and each output described as its component variable is, unit once."""
+    path = loop_fmus["ch3_2_step", fmi]
+    md = read_model_description(str(path))
+    cs = md.coSimulation
+    assert md.modelExchange is None and not cs.canHandleVariableCommunicationStepSize
+    assert not cs.canGetAndSetFMUstate and not cs.canSerializeFMUstate
+    assert md.defaultExperiment.stepSize == "0.001" and md.modelName == f"ch3_2_step_{CASES['ch3_2_step'][0]}"
+    if fmi == 3:
+        assert float(cs.fixedInternalStepSize) == 0.001
+    component = read_model_description(str((build_dir if fmi == 2 else build_dir / "fmi3") / "TcpaPlant.fmu"))
+    [y] = [v for v in component.modelVariables if v.name == "y"]
+    [loop_y] = [v for v in md.modelVariables if v.name == "plant.y"]
+    assert loop_y.description == f"plant (TcpaPlant): {y.description}" and loop_y.unit == y.unit == "%"
+
+
+@pytest.mark.parametrize("fmi", [2, 3], ids=["fmi2", "fmi3"])
+def test_exporting_the_same_case_twice_gives_the_same_bytes(fmi, build_dir, tmp_path):
+    paths = [tmp_path / f"{i}.fmu" for i in range(2)]
+    for path in paths:
+        export_fmu(load_scenario("ch3_3_dob"), CASES["ch3_3_dob"][0], build_dir, path, fmi,
+                   platforms=select_platforms(load_scenario("ch3_3_dob"), ["host"], fmi))
+    assert paths[0].read_bytes() == paths[1].read_bytes()
 
 
 @pytest.mark.parametrize("fmi", [2, 3], ids=["fmi2", "fmi3"])
