@@ -58,16 +58,15 @@ import logging
 from functools import lru_cache
 from pathlib import Path
 
+import libcosimpy  # noqa: F401  (a test dependency: a missing libcosim is an error, not a skip)
 import numpy as np
 import pytest
 from fmpy import read_model_description
 
+from tcpa_fmi.fmu.build import flavor_dir
+from tcpa_fmi.orchestration.libcosim_check import run_with_libcosim
 from tcpa_fmi.orchestration.master import Master
 from tcpa_fmi.orchestration.scenario import Scenario, load_scenario
-from tcpa_fmi.fmu.build import flavor_dir
-
-pytest.importorskip("libcosimpy")
-from tcpa_fmi.orchestration.libcosim_check import run_with_libcosim  # noqa: E402
 
 logger = logging.getLogger(__name__)
 
@@ -79,6 +78,8 @@ HIGH_FEEDTHROUGH = pytest.mark.xfail(strict=True, raises=AssertionError, reason=
     "v1 off by ~3 V (see the module docstring)"))
 CASES = [pytest.param(s, 0, id=s, marks=HIGH_FEEDTHROUGH if s == "ch4_2_2dof" else ()) for s in CLOSED_LOOP]
 CASES.append(pytest.param("ch4_2_2dof", 1, id="ch4_2_2dof-2DOF-PID", marks=HIGH_FEEDTHROUGH))
+RUNS = [pytest.param(*case.values, id=case.id) for case in CASES]
+"""The same runs without the xfail: what holds for every one of them, the band aside."""
 
 DY = 0.005
 """Vertical margin of the band: fraction of the range of the signals of the same unit."""
@@ -174,11 +175,21 @@ def test_closed_loop_scenarios_found():
     assert len(CLOSED_LOOP) >= 13 and "ch3_2_step" in CLOSED_LOOP and "ch4_3_arm" in CLOSED_LOOP
 
 
+@pytest.mark.parametrize("scenario_id, case_index", RUNS)
+def test_libcosim_records_the_fmpy_columns_on_the_same_time_grid(runs, scenario_id, case_index):
+    scenario, case, lc, fm = runs(scenario_id, case_index)
+    assert lc.dtype.names == fm.dtype.names
+    assert all(lc.dtype[name] == np.float64 for name in lc.dtype.names)
+    stop = STOP_TIME.get(scenario_id, DEFAULT_STOP)
+    n = round(stop / scenario.step_size)
+    np.testing.assert_array_equal(fm["time"], scenario.start_time + np.arange(n + 1) * scenario.step_size)
+    np.testing.assert_array_equal(lc["time"], fm["time"])
+    assert np.all(np.isfinite(lc.view((np.float64, len(lc.dtype.names)))))
+
+
 @pytest.mark.parametrize("scenario_id, case_index", CASES)
 def test_libcosim_agrees_with_fmpy(runs, engine_fmu_dir, scenario_id, case_index):
     scenario, case, lc, fm = runs(scenario_id, case_index)
-    assert lc.dtype.names == fm.dtype.names
-    np.testing.assert_array_equal(lc["time"], fm["time"])
     report = band_report(scenario, engine_fmu_dir, lc, fm)
     for column, (_, distance, w) in report.items():
         logger.info("%s %s %s: outside the lag window by %.3g (w = %.3g)", scenario_id, case.name, column, distance, w)
