@@ -8,6 +8,7 @@ import argparse
 from rich.console import Console
 
 from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir
+from tcpa_fmi.orchestration.cli.fmu_file import add_fmu_file_arguments, execute_fmu_file
 
 
 def register(sub) -> None:
@@ -17,6 +18,7 @@ def register(sub) -> None:
     p.add_argument("--no-scenarios", action="store_true", help="check the FMUs only")
     p.add_argument("--fmu", dest="fmus", nargs="+", metavar="NAME", help="FMUs to check (default: all)")
     add_flavor(p, allow_all=True)
+    add_fmu_file_arguments(p)
     p.set_defaults(execute=execute_validate)
     r = sub.add_parser("references", help="regenerate the committed reference results (after a deliberate change)")
     add_fmu_dir(r)
@@ -27,6 +29,8 @@ def register(sub) -> None:
 
 
 def execute_validate(args: argparse.Namespace) -> int:
+    if args.fmu_file:
+        return execute_fmu_file(args)
     from tcpa_fmi.orchestration import api
 
     console = Console()
