@@ -171,3 +171,18 @@ def test_bad_reference_files_exit_2_naming_the_file_and_line(foreign_fmus, tmp_p
     (tmp_path / "ForeignPlant_in.csv").write_text('"time","volts"\n0,0\n5,0\n')
     with pytest.raises(FmuFileError, match="column 'volts' is not an input of ForeignPlant.fmu \\(closest: voltage\\)"):
         validate_fmu_file(fmu)
+
+
+def test_an_fmu_that_crashes_fails_without_taking_the_users_files_with_it(tmp_path, capsys):
+    fmu = build_foreign_fmu(tmp_path / "build", 2, crash_after=1.0)
+    fmu = write_case(tmp_path / "case", fmu)
+    junit = tmp_path / "case" / "validate.xml"
+    junit.write_text("the report of an earlier run")
+    kept = {p: p.read_bytes() for p in (tmp_path / "case").iterdir() if p != junit}
+    assert main(["validate", "--fmu-file", str(fmu), "--junit", str(junit)]) == 1  # this process survived
+    out = capsys.readouterr().out
+    assert "problem ForeignPlant.fmu: simulation failed: the FMU crashed the simulation process" in out
+    assert {p: p.read_bytes() for p in kept} == kept
+    xml = JUnitXml.fromfile(str(junit))  # replaced whole by the new report
+    cases = {case.name: case for suite in xml for case in suite}
+    assert cases["simulation"].is_failure and cases["position"].is_failure and cases["modelDescription"].is_passed

@@ -211,14 +211,17 @@ def model_description(fmi_version: int, stop_time: float = 5.0, step_size: float
 
 
 def compile_binary(fmi_version: int, folder: str, out: Path, contact_limit: float = CONTACT_LIMIT,
-                   halt_on_contact: bool = False) -> Path:
+                   halt_on_contact: bool = False, crash_after: float | None = None) -> Path:
     """Compile ForeignPlant for the platform ``folder`` (e.g. ``linux64``) into ``out/<folder>/``, with these
-    start values of ``contact_limit`` [%] and ``halt_on_contact``."""
+    start values of ``contact_limit`` [%] and ``halt_on_contact``; with ``crash_after`` [s] (FMI 2.0 only) its
+    ``fmi2DoStep`` writes through a null pointer from that time on (an FMU that crashes its importer)."""
     target, suffix = TARGETS[fmi_version][folder]
     binary = out / folder / f"{MODEL}{suffix}"
     binary.parent.mkdir(parents=True, exist_ok=True)
     extra = ["-lm"] if suffix == ".so" else (["-s"] if suffix == ".dll" else [])
     starts = [f"-DFOREIGN_CONTACT_LIMIT={float(contact_limit)!r}", f"-DFOREIGN_HALT_ON_CONTACT={int(halt_on_contact)}"]
+    if crash_after is not None:
+        starts.append(f"-DFOREIGN_CRASH_AFTER={float(crash_after)!r}")
     result = zig_cc(target, [*FLAGS, *starts, "-I", str(fmi2_headers_dir()), "-I", str(HERE), "-o", str(binary.resolve()),
                              *(str(HERE / name) for name in SOURCES[fmi_version]), *extra])
     if result.returncode != 0:
@@ -231,7 +234,8 @@ def compile_binary(fmi_version: int, folder: str, out: Path, contact_limit: floa
 
 def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] | None = None,
                       name: str = MODEL, stop_time: float = 5.0, step_size: float = 0.001,
-                      contact_limit: float = CONTACT_LIMIT, halt_on_contact: bool = False) -> Path:
+                      contact_limit: float = CONTACT_LIMIT, halt_on_contact: bool = False,
+                      crash_after: float | None = None) -> Path:
     """Build ``dest/<name>.fmu``: ForeignPlant for FMI ``fmi_version`` (2 or 3), ME and CS in one binary.
 
     Parameters
@@ -250,6 +254,8 @@ def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] |
         Start value of ``contact_limit`` [%] (compiled in and declared).
     halt_on_contact : bool
         Start value of ``halt_on_contact`` (compiled in and declared).
+    crash_after : float, optional
+        A test build that crashes in ``fmi2DoStep`` from this time [s] on (see :func:`compile_binary`).
 
     Returns
     -------
@@ -264,7 +270,7 @@ def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] |
         description = model_description(fmi_version, stop_time, step_size, contact_limit, halt_on_contact)
         entries = {"modelDescription.xml": description.encode("utf-8")}
         for folder in platforms:
-            binary = compile_binary(fmi_version, folder, binaries, contact_limit, halt_on_contact)
+            binary = compile_binary(fmi_version, folder, binaries, contact_limit, halt_on_contact, crash_after)
             entries[f"binaries/{folder}/{binary.name}"] = binary.read_bytes()
         for source in SOURCES[fmi_version] + ("plant.h",):
             entries[f"sources/{source}"] = (HERE / source).read_bytes()

@@ -302,6 +302,12 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c->plant.halted) return fmi2Discard; /* the contact ended the simulation in the previous step */
     c->plant.time = currentCommunicationPoint;
+#ifdef FOREIGN_CRASH_AFTER
+    if (currentCommunicationPoint >= FOREIGN_CRASH_AFTER) { /* a test build: an FMU that crashes its importer */
+        volatile int *nowhere = NULL;
+        *nowhere = 1;
+    }
+#endif
     if (plant_advance(&c->plant, communicationStepSize))
         return fail(c, "fmi2DoStep", "e^(A h) is not finite for this step and these coefficients");
     was = c->plant.contact;
