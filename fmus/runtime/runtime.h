@@ -190,6 +190,9 @@ static inline void tcpa_problem(Instance *inst, const char *message) {
     if (inst->problems++ == 0) inst->problem = message;
 }
 #define TCPA_FORMAT_OF(format, ...) format
+#undef tcpa_log_error /* prefix.h's renames: these are macros here */
+#undef tcpa_invalid_parameter
+#undef tcpa_log_info
 #define tcpa_log_error(inst, ...) tcpa_problem((inst), TCPA_FORMAT_OF(__VA_ARGS__, 0))
 #define tcpa_invalid_parameter(inst, ...) tcpa_problem((inst), TCPA_FORMAT_OF(__VA_ARGS__, 0))
 #define tcpa_log_info(inst, ...) ((void)(inst))

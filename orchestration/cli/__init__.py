@@ -17,6 +17,7 @@ from typing import Iterator
 from tcpa_fmi.errors import EXIT_BAD_INPUT, EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.orchestration.cli import (build, design, export_fmu, export_ssp, identify, listing, reproduce, run,
                                         sweep, validate)
+from tcpa_fmi.orchestration.cli import deploy
 
 SUBCOMMANDS = (
     build,
@@ -28,6 +29,7 @@ SUBCOMMANDS = (
     export_ssp,
     export_fmu,
     sweep,
+    deploy,
     design,
 )
 """The subcommand modules, each with ``register(subparsers)``; their order is that of ``tcpa-fmi --help``."""

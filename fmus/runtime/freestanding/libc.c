@@ -1,6 +1,6 @@
 /* The C library functions a deployed package calls that the compiler's runtime lacks, for a freestanding target
  * (see math.h).  Each result is exactly specified and exactly what a C99 library returns, except hypot (below):
- *   fabs, ldexp, nearbyint (round to nearest, ties to even: the default rounding mode), nextafter  exact;
+ *   fabs, fmax, fmin (a NaN argument gives the other), ldexp, nearbyint (round to nearest, ties to even: the default rounding mode), nextafter  exact;
  *   hypot   within 1 ulp of the exact value (C99 asks no more; glibc's is correctly rounded), so a check that
  *           compares it with a bound may decide differently from the host build only when the bound is within
  *           1 ulp of the magnitude;
@@ -84,6 +84,20 @@ double hypot(double x, double y) {
     if (a == 0.0) return 0.0;
     r = b / a;
     return a * sqrt(1.0 + r * r);
+}
+
+double fmax(double x, double y) {
+    if (isnan(x)) return y;
+    if (isnan(y)) return x;
+    if (x == y) return (bits_of(x) >> 63) ? y : x; /* fmax(-0, +0) = +0 */
+    return x > y ? x : y;
+}
+
+double fmin(double x, double y) {
+    if (isnan(x)) return y;
+    if (isnan(y)) return x;
+    if (x == y) return (bits_of(x) >> 63) ? x : y; /* fmin(-0, +0) = -0 */
+    return x < y ? x : y;
 }
 
 int strcmp(const char *a, const char *b) {

@@ -24,5 +24,7 @@ double ldexp(double x, int e);
 double nearbyint(double x);
 double nextafter(double x, double y);
 double hypot(double x, double y);
+double fmax(double x, double y);
+double fmin(double x, double y);
 
 #endif
