@@ -9,8 +9,12 @@ communication point as its 64 bits.  The two traces must be identical, except wh
 transcendental function of the C library on the replayed path (:data:`LIBM_DEPENDENT`): glibc's sin, cos
 and log (the Linux binaries) and zig's compiler-rt ones linked into the DLLs are not correctly rounded and
 differ in the last bit now and then, so those FMUs agree to 1e-9 of each signal's range (the native vs
-Python tolerance) instead.  The macOS binaries are only inspected (test_native_fmi3.py,
-test_reproducible_build.py): nothing here can run them.
+Python tolerance) instead.  The loop FMU of ``tcpa-fmi export-fmu`` (its C master and the component models
+compiled into one library) runs the same way: its win64 DLL under wine against its linux64 library.  The macOS
+binaries are only inspected (test_native_fmi3.py, test_reproducible_build.py): nothing here can run them.
+
+Where ``.ci/run`` can install wine64 it sets ``TCPA_FMI_REQUIRE_WINE=1``: a missing wine then fails these tests
+instead of skipping them.
 """
 
 from __future__ import annotations
@@ -66,6 +70,9 @@ def wine(tmp_path_factory):
     """(command, environment) of a wine64 with its own prefix in this run's temporary folder; the wineserver
     is stopped afterwards."""
     executable = _wine_executable()
+    if executable is None and os.environ.get("TCPA_FMI_REQUIRE_WINE") == "1":
+        pytest.fail("wine64 is not installed, and TCPA_FMI_REQUIRE_WINE=1 (set by .ci/run where apt-get can install "
+                    "it) says it must be: apt-get install wine64")
     if executable is None:
         pytest.skip("wine64 is not installed (Debian: apt-get install wine64; .ci/run installs it where it runs "
                     "as root with apt-get)")
@@ -169,3 +176,40 @@ def _values(trace: Path) -> np.ndarray:
     """The trace's values (one row per communication point), from their 64 bits."""
     rows = [[int(word, 16) for word in line.split()] for line in trace.read_text(encoding="utf-8").splitlines()]
     return np.array(rows, dtype=np.uint64).view(np.float64)
+
+
+LOOP_CASE = ("ch3_2_step", "controller-PI-AW_amplitude-4", 20.0)
+"""The exported case (scenario, case, stop time [s]): a saturating PI-AW loop whose models call only sqrt."""
+
+
+def test_loop_fmu_win64_dll_under_wine_equals_its_linux64_library_bit_for_bit(wine, importers, fmu_build, tmp_path):
+    from tcpa_fmi.orchestration.cli import main
+
+    scenario, case, stop = LOOP_CASE
+    fmu = tmp_path / "loop.fmu"
+    assert main(["export-fmu", scenario, "--case", case, "-o", str(fmu), "--fmi", "2", "--fmu-dir", str(fmu_build),
+                 "--platform", "linux64", "win64"]) == 0
+    unzipdir = tmp_path / "loop"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(unzipdir)
+    md = read_model_description(str(unzipdir / "modelDescription.xml"))
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    assert len(outputs) >= 2
+    opt = tmp_path / "loop.opt"
+    opt.write_text(f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {TS!r}\n", encoding="utf-8")
+    traces = {}
+    for system, command in (("linux", [str(importers["linux"])]), ("windows", [wine[0], str(importers["windows"])])):
+        folder, suffix = BINARY[2][system]
+        path = _windows_path if system == "windows" else str
+        trace = tmp_path / f"loop.{system}.trace"
+        args = [path(unzipdir / "binaries" / folder / f"{md.coSimulation.modelIdentifier}{suffix}"), md.guid,
+                "file:///" + path(unzipdir / "resources").replace("\\", "/").lstrip("/"), "-", path(opt)]
+        args += [f"out:{v.name}={v.valueReference}" for v in outputs]
+        args += [f"step:{TS!r}", f"trace:{path(trace)}"]
+        result = subprocess.run(command + args, capture_output=True, text=True, timeout=300,
+                                env=wine[1] if system == "windows" else None)
+        assert result.returncode == 0, (system, result.stdout[-2000:], result.stderr[-3000:])
+        traces[system] = _values(trace)
+    assert traces["linux"].shape == (round(stop / TS) + 1, len(outputs))
+    assert np.ptp(traces["linux"], axis=0).max() > 1.0  # the loop moved (a 4 % step)
+    assert np.array_equal(traces["windows"].view(np.uint64), traces["linux"].view(np.uint64))

@@ -90,9 +90,13 @@ def test_third_order_round_trip_ch3_2():
     t, v = multilevel_pulses(200.0, 0.1, 1.0, [0, 2, 4, 6, 8, 10], seed=0)
     result = identify(noisy_record(true, t, v, 0.01, seed=10), 3, numerator_degree=0)
     errors = matched_pole_errors(result.params, true)
-    assert max(errors) <= 0.02, (np.roots(result.params.denominator), errors)
-    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=0.01)
-    assert result.fit_pct >= 95.0
+    # measured relative errors: mechanical pair -46.06 +/- 10.62j 6.4e-3, thermal pole -0.3745 3.6e-6, DC gain
+    # 4.2e-6, fit 99.28 %; bounds at <= 3x
+    assert np.abs(np.roots(true.denominator)[-1]) < 1.0  # np.roots order: the pair, then the thermal pole
+    assert errors[0] <= 0.019 and errors[1] <= 0.019 and errors[2] <= 1e-5, (np.roots(result.params.denominator),
+                                                                              errors)
+    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=1.2e-5)
+    assert result.fit_pct >= 99.0
     assert result.params.b1 == 0.0 and result.params.b2 == 0.0
     assert result.method == METHOD_N4SID_REFINED and result.n4sid_problem is None
 
@@ -110,11 +114,12 @@ def test_first_order_round_trip_ch3_3_standing():
     true = preset_params("ch3_3_standing")
     t, v = multilevel_pulses(300.0, 5.0, 40.0, [0, 2, 4, 6, 8], seed=2)
     result = identify(noisy_record(true, t, v, 0.01, seed=11), 1)
-    assert result.params.a0 == pytest.approx(true.a0, rel=0.02)
-    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=0.01)
-    assert result.fit_pct >= 95.0
+    # measured relative errors: a0 3.4e-7, DC gain 3.8e-7, the N4SID estimate's a0 4.3e-5; fit 99.93 %; bounds <= 3x
+    assert result.params.a0 == pytest.approx(true.a0, rel=1e-6)
+    assert result.params.dc_gain == pytest.approx(true.dc_gain, rel=1.1e-6)
+    assert result.fit_pct >= 99.9
     # the subspace estimate alone is already close for the dominant thermal pole
-    assert result.n4sid_params.a0 == pytest.approx(true.a0, rel=0.02)
+    assert result.n4sid_params.a0 == pytest.approx(true.a0, rel=1.3e-4)
 
 
 def test_decimation_keyword_sets_the_n4sid_sample_time():

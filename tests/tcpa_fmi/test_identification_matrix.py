@@ -9,22 +9,14 @@ times fast real poles or a complex mechanical pair at 10-100 1/s, DC gain
 :mod:`tcpa_fmi.identification.fit`.  Each case is identified at its true order
 as ``tcpa-fmi identify`` does it (numerator b0 only unless stated).
 
-Tolerances scale with the record's noise, sigma = its standard deviation as a
-fraction of the output range (0 for the clean records), from the errors
-measured on this matrix (2026-12-17; a 1 % error of the gain or of the
-slow pole fails in every case, one of a fast pole where the noise allows it):
-
-- DC gain: relative error <= 1e-10 + 0.1 sigma.  Measured: 2.6e-13 at most
-  clean (400x below the floor), 6.2e-3 sigma at most noisy (16x).
-- every pole, each true pole matched to the nearest identified one:
-  relative error <= 1e-7 + 10 sigma |p| / p_slow.  A pole k times faster than
-  the thermal one has a mode k times smaller in the response, so the noise
-  moves it k times more.  Measured: 1.7e-9 clean (60x); noisy, 0.82 sigma
-  |p| / p_slow at most (the 80 +/- 20j pair, 12x) and 0.043 sigma for the slow
-  pole (230x), i.e. the slow pole within 0.5 % at the largest noise.
-- fit ratio: at least the true model's on the same record minus 1e-6
-  percentage points.  Measured: the identified model fits every record at
-  least as well as the true one (by up to 8e-6 points, it fits the noise).
+Bounds per case (:data:`BOUNDS`): each relative error at most 3x the error measured on this matrix
+(rounded down), capped at 5 %, for the DC gain and for every pole, each true pole matched to the nearest
+identified one.  A pole k times faster than the thermal one has a mode k times smaller in the response, so
+the noise moves it k times more: in ``o3-p0.1-c80+20j-200s-n0.02`` the 80 +/- 20j pair, 800 times faster than
+the 0.1 1/s thermal pole, comes out 14 % off (measured), so no 5 % bound holds for it; what that record
+identifies is its DC gain and its dominant (thermal) pole, and the fit, which are asserted (its pair is not).
+Fit ratio: at least the true model's on the same record minus 1e-6 percentage points (measured: the
+identified model fits every record at least as well as the true one, by up to 8e-6 points: it fits the noise).
 
 The last case is the record that made N4SID give up before SRIVC existed:
 thermal pole 0.25 1/s, mechanical pair -25 +/- 10j 1/s, 0.01 % sensor noise
@@ -151,18 +143,35 @@ def synthetic_record(case: Case) -> tuple[PulseResponse, float]:
     return from_arrays(t, v, y_noisy, source=f"synthetic seed {case.seed}"), float(sigma / np.ptp(y))
 
 
-GAIN_FLOOR, GAIN_PER_SIGMA = 1e-10, 0.1
-POLE_FLOOR, POLE_PER_SIGMA = 1e-7, 10.0
+BOUNDS = {  # case -> (DC gain, poles in np.roots order of the true denominator); None: not identifiable to 5 %
+    "o1-p0.1-60s-clean": (6.4e-13, (6.4e-13,)),  # measured 2.1e-13; 2.1e-13
+    "o1-p0.5-100s-n0.05": (9.3e-06, (5.6e-05,)),  # measured 3.1e-06; 1.9e-05
+    "o1-p0.3-200s-n0.02": (4.1e-07, (1e-05,)),  # measured 1.4e-07; 3.5e-06
+    "o2-p0.2-r20-120s-n0.01": (1.1e-06, (0.00076, 9e-06)),  # measured 3.7e-07; 0.00025, 3e-06
+    "o2-p0.4-r90-80s-n0.05": (6.4e-06, (0.001, 6.3e-05)),  # measured 2.2e-06; 0.00037, 2.1e-05
+    "o2-p0.1-r50-200s-clean-all-zeros": (1.8e-12, (4.4e-09, 1.4e-12)),  # measured 6e-13; 1.5e-09, 4.7e-13
+    "o3-p0.15-r12-r60-150s-n0.03": (1.1e-07, (0.013, 0.0031, 5.4e-06)),  # measured 3.8e-08; 0.0044, 0.0011, 1.8e-06
+    "o3-p0.5-c30+30j-60s-n0.05": (6.2e-06, (0.0068, 0.0068, 1.8e-05)),  # measured 2.1e-06; 0.0023 (pair), 6.1e-06
+    # the pair 800x faster than the thermal pole: 14 % off (measured), not identifiable to 5 % from this record
+    "o3-p0.1-c80+20j-200s-n0.02": (2.1e-06, (None, None, 7.3e-06)),  # measured 7.3e-07; 0.14 (pair), 2.4e-06
+    "o3-p0.35-c15+10j-100s-clean": (6.1e-13, (8.4e-12, 8.4e-12, 7.3e-13)),  # measured 2e-13; 2.8e-12 (pair), 2.5e-13
+    "o3-p0.25-r40-r100-90s-n0.05": (9.1e-06, (0.05, 0.05, 1.8e-05)),  # measured 3.1e-06; 0.038, 0.017, 6.1e-06
+    "o3-p0.2-c50+45j-120s-n0.01-all-zeros": (7.7e-08, (0.032, 0.032, 3.6e-07)),  # measured 2.6e-08; 0.011, 1.2e-07
+    # measured 2.9e-06; 0.0056 (pair), 8.2e-07
+    "o3-p0.25-c25+10j-160s-sensor0.01-no-zoh-equivalent": (8.7e-06, (0.016, 0.016, 2.4e-06)),
+}
+"""Relative error bounds per case: <= 3x the measured error, at most 5 % (module docstring)."""
 FIT_MARGIN = 1e-6
-"""Tolerances (module docstring): relative DC gain and pole errors, fit ratio [percentage points]."""
+"""The identified model's fit ratio may fall below the true model's by this much [percentage points]."""
 
 
-def pole_bounds(true: HammersteinParams, sigma: float) -> list[float]:
-    """Relative error bound of each pole p of ``true`` (in :func:`numpy.roots` order, as
-    :func:`matched_pole_errors` gives the errors): 1e-7 + 10 sigma |p| / p_slow."""
-    poles = np.roots(true.denominator)
-    slow = float(np.min(np.abs(poles)))
-    return [POLE_FLOOR + POLE_PER_SIGMA * sigma * abs(p) / slow for p in poles]
+def test_bounds_cover_every_case_within_five_percent():
+    assert set(BOUNDS) == set(CASES)
+    for name, (gain, poles) in BOUNDS.items():
+        assert len(poles) == CASES[name].plant.order and gain <= 0.05
+        assert all(b is None or b <= 0.05 for b in poles)
+        slow = int(np.argmin(np.abs(np.roots(CASES[name].plant.denominator))))
+        assert poles[slow] is not None, name  # the dominant pole is always asserted
 
 
 @pytest.mark.parametrize("name", list(CASES), ids=list(CASES))
@@ -175,13 +184,13 @@ def test_identification_at_the_true_order_recovers_gain_every_pole_and_fit(name)
     true_poles = np.roots(true.denominator)
     gain_error = abs(result.params.dc_gain / true.dc_gain - 1.0)
     pole_errors = matched_pole_errors(result.params, true)
-    bounds = pole_bounds(true, sigma)
-    summary = (f"{result.method}; noise {sigma:.1e} of the range; DC gain error {gain_error:.2e}; pole errors "
-               + ", ".join(f"{p:.4g}: {e:.2e} (bound {b:.1e})" for p, e, b in zip(true_poles, pole_errors, bounds))
-               + f"; fit {result.fit_pct:.6f} % vs true {true_fit:.6f} %")
+    gain_bound, bounds = BOUNDS[name]
+    poles = ", ".join(f"{p:.4g}: {e:.2e} (bound {b})" for p, e, b in zip(true_poles, pole_errors, bounds))
+    summary = (f"{result.method}; noise {sigma:.1e} of the range; DC gain error {gain_error:.2e} "
+               f"(bound {gain_bound:.1e}); pole errors {poles}; fit {result.fit_pct:.6f} % vs true {true_fit:.6f} %")
     assert result.params.order == true.order
-    assert gain_error <= GAIN_FLOOR + GAIN_PER_SIGMA * sigma, summary
-    assert all(e <= b for e, b in zip(pole_errors, bounds)), summary
+    assert gain_error <= gain_bound, summary
+    assert all(b is None or e <= b for e, b in zip(pole_errors, bounds)), summary
     assert result.fit_pct >= true_fit - FIT_MARGIN, summary
     if case.no_zoh_equivalent:
         discrete = np.linalg.eigvals(result.discrete.a)
@@ -207,4 +216,4 @@ def test_identify_command_reports_the_srivc_path_and_writes_it_to_the_preset(tmp
     assert values["order"] == 3
     identified = HammersteinParams(**{k: values[k] for k in ("order", "a0", "a1", "a2", "b0", "b1", "b2")})
     # through the CSV's 9 digits the same as in process: slow pole measured 8.2e-7 off, pair 5.6e-3
-    assert all(e <= b for e, b in zip(matched_pole_errors(identified, case.plant), pole_bounds(case.plant, sigma)))
+    assert all(e <= b for e, b in zip(matched_pole_errors(identified, case.plant), BOUNDS[NO_ZOH_CASE][1]))
