@@ -89,7 +89,9 @@ def test_wheel_carries_the_fmu_sources_the_c_loops_and_the_data_but_no_builds(wh
     expected = {f"{sources}/README.md", f"{sources}/common/controllers.h", f"{orchestration}/core/cosim.c",
                 f"{orchestration}/core/cosim.h", f"{orchestration}/export_fmu/loop.c",
                 f"{orchestration}/reference_inputs.toml"}
-    expected |= {f"{sources}/runtime/{p.name}" for p in (REPO / "fmus" / "runtime").iterdir()}
+    expected |= {f"{sources}/runtime/{p.relative_to(REPO / 'fmus' / 'runtime').as_posix()}"
+                 for p in (REPO / "fmus" / "runtime").rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+    expected |= {f"{orchestration}/deploy/{n}" for n in ("startup.c", "semihost.h", "mps2.ld")}
     expected |= {f"{sources}/{n}/{f}" for n in fmus for f in (f"{n}.py", "model.c", "readme.md", f"{n}_ref.csv")}
     expected |= {f"{orchestration}/scenarios/{p.name}" for p in (REPO / "orchestration" / "scenarios").glob("*.toml")}
     expected |= {f"{orchestration}/{p.relative_to(REPO / 'orchestration').as_posix()}"
