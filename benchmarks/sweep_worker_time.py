@@ -19,7 +19,8 @@ What :mod:`sweep_throughput` measures in one process (its item 4) is the run
 without the worker: a worker's own costs (allocator settings, the profiler,
 the event loop) show here only.
 
-Run:  python benchmarks/sweep_worker_time.py [--fmu-dir DIR] [--samples N] [--scheduler tcp://HOST:PORT]
+Run:  python benchmarks/sweep_worker_time.py [--fmu-dir DIR] [--samples N] [--scenario ID|PATH]
+      [--scheduler tcp://HOST:PORT]
 """
 
 from __future__ import annotations
@@ -91,6 +92,7 @@ def main() -> None:
     parser.add_argument("--fmu-dir", type=Path, default=REPO / "fmus" / "build",
                         help="native FMUs (default: %(default)s)")
     parser.add_argument("--samples", type=int, default=200, help="samples (default: %(default)s)")
+    parser.add_argument("--scenario", default=SCENARIO, help="scenario id or .toml path (default: %(default)s)")
     parser.add_argument("--scheduler", help="tcp://HOST:PORT of a running dask scheduler (default: a LocalCluster)")
     args = parser.parse_args()
     seen: dict = {}
@@ -107,7 +109,7 @@ def main() -> None:
                         scheduler_cpu=process_cpu(scheduler) - scheduler_cpu,
                         client_cpu=process_cpu(os.getpid()) - client_cpu, same=scheduler == os.getpid())
 
-    scenario = load_scenario(SCENARIO)
+    scenario = load_scenario(args.scenario)
     spec = SweepSpec(scenario, parse_varies(list(VARY)), args.samples, seed=0)
     print(f"{os.cpu_count()} cores, load average {', '.join(f'{x:.2f}' for x in os.getloadavg())}; "
           f"{'scheduler ' + args.scheduler if args.scheduler else f'LocalCluster of {WORKERS}'}")

@@ -220,7 +220,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
           presets: Mapping[str, str | Path] | None = None, flavor: str = "native", out: str | Path = "results",
           workers: int | None = None, scheduler: str | None = None, resume: bool = False,
           fmu_dir: str | Path | None = None, progress: Callable[[int, int], None] | None = None,
-          worker_log_level: int | None = None) -> SweepResult:
+          worker_log_level: int | None = None, csv: bool | None = None) -> SweepResult:
     """A Monte Carlo robustness sweep: ``tcpa-fmi sweep``; writes ``out/<id>-sweep/``.
 
     Parameters
@@ -250,11 +250,13 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
         Called with (samples done, samples) once the sweep is planned and after each batch.
     worker_log_level : int, optional
         Level of the dask workers' loggers (``logging.CRITICAL`` keeps their FMU messages quiet).
+    csv : bool, optional
+        Write ``samples.csv`` beside ``samples.parquet`` (default: up to 10,000 runs).
 
     Returns
     -------
     SweepResult
-        Its folder, the rows of ``samples.csv``, the summary and the figures.
+        Its folder, the summary and the figures; its rows (``samples.parquet``) on demand.
 
     Raises
     ------
@@ -278,7 +280,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
     spec = SweepSpec(loaded, parse_varies(list(vary)), samples, seed, tuple(cases))
     executor = run_serial if workers == 1 and scheduler is None else on_dask(scheduler, workers, worker_log_level)
-    return run_sweep(spec, folder, Path(out), executor, resume, progress=progress)
+    return run_sweep(spec, folder, Path(out), executor, resume, progress=progress, csv=csv)
 
 
 def design(plant: str | Path, controller: str, *, out: str | Path | None = None, report: str | Path | None = None,

@@ -9,7 +9,9 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
+from rich.text import Text
 
 from tcpa_fmi.locations import RESULTS
 from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir, add_presets_and_sets, sets_and_presets
@@ -34,10 +36,19 @@ def register(sub) -> None:
                    "the sweep writes OUT/<scenario>-sweep/")
     p.add_argument("--resume", action="store_true", help="keep the batches an interrupted run of the same sweep "
                    "completed and run the rest")
+    p.add_argument("--csv", action=argparse.BooleanOptionalAction, default=None,
+                   help="write samples.csv beside samples.parquet (default: for sweeps of up to 10,000 runs)")
     add_fmu_dir(p)
     add_flavor(p)
     add_presets_and_sets(p)
     p.set_defaults(execute=execute)
+
+
+class RateColumn(ProgressColumn):
+    """Samples per second over the bar's recent updates (rich's speed estimate)."""
+
+    def render(self, task) -> Text:
+        return Text("" if task.speed is None else f"{task.speed:,.0f} samples/s", style="progress.data.speed")
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -59,7 +70,7 @@ def execute(args: argparse.Namespace) -> int:
     # a LocalCluster's workers share this terminal: the FMU messages of failed samples go to samples.csv only
     quiet = None if args.verbose or args.scheduler else logging.CRITICAL
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("samples"),
-               TimeElapsedColumn(), TimeRemainingColumn())
+               RateColumn(), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
     started = time.perf_counter()
     progress = Progress(*columns, console=Console(stderr=True))
     task = progress.add_task(f"{Path(args.scenario).stem} sweep", total=args.samples)
@@ -72,7 +83,7 @@ def execute(args: argparse.Namespace) -> int:
         result = api.sweep(args.scenario, args.vary, args.samples, seed=args.seed, cases=args.cases,
                            flavor=args.flavor, out=args.out, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, fmu_dir=args.fmu_dir, progress=show, worker_log_level=quiet,
-                           **sets_and_presets(args))
+                           csv=args.csv, **sets_and_presets(args))
     finally:
         progress.stop()
     elapsed = time.perf_counter() - started
@@ -86,7 +97,9 @@ def execute(args: argparse.Namespace) -> int:
             out.print(f"claim {c.get('note', 'not evaluated')}: {c['thesis']}")
         else:
             note = f" ({c['note']})" if "note" in c else ""
-            out.print(f"claim holds in {c['holds']} of {c['evaluated']} samples ({100 * c['fraction']:.1f} %){note}: "
-                      f"{c['thesis']}")
-    out.print(f"results in {result.out_dir}: samples.csv, summary.json, summary.md, {len(result.figures)} figures")
+            low, high = c["ci95"]
+            out.print(f"claim holds in {c['holds']} of {c['evaluated']} samples ({100 * c['fraction']:.1f} %, "
+                      f"95 % Clopper-Pearson {100 * low:.1f}-{100 * high:.1f} %){note}: {c['thesis']}")
+    tables = "samples.parquet, samples.csv" if result.csv else "samples.parquet"
+    out.print(f"results in {result.out_dir}: {tables}, summary.json, summary.md, {len(result.figures)} figures")
     return 0

@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 from distributed import WorkerPlugin
@@ -314,7 +314,7 @@ class BatchResult:
 
 
 def batch_rows(job: SweepJob, batch: Batch, result: BatchResult) -> list[dict[str, Any]]:
-    """The rows of ``samples.csv`` of a batch's result (:func:`result_row`; a failed run has no metrics)."""
+    """The rows of a batch's result (:func:`result_row`; a failed run has no metrics)."""
     names = [spec.name for spec in job.scenario.metrics]
     rows = []
     for n, (run, case) in enumerate((run, case) for run in batch.runs for case in job.cases):
@@ -421,16 +421,16 @@ def run_batch(job: SweepJob, batch: Batch, plugin: str) -> BatchResult:
     return run_batch_with(cache, job, batch)
 
 
-OnBatch = Callable[[int, list[dict[str, Any]]], None]
-"""Called with (batch index, rows) as each batch completes."""
+OnBatch = Callable[[Batch, BatchResult], None]
+"""Called with (batch, its result) as each batch completes, in the client."""
 
 
-def run_serial(job: SweepJob, batches: list[Batch], on_batch: OnBatch) -> None:
+def run_serial(job: SweepJob, batches: Sequence[Batch], on_batch: OnBatch) -> None:
     """Run ``batches`` one after the other in this process (the reference for the distributed runs)."""
     cache = MasterCache()
     try:
         for batch in batches:
-            on_batch(batch.index, batch_rows(job, batch, run_batch_with(cache, job, batch)))
+            on_batch(batch, run_batch_with(cache, job, batch))
     finally:
         cache.close()
 
@@ -456,7 +456,12 @@ class DistributedTimes:
     """From submitting the batches to the last one handled."""
 
 
-def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBatch,
+IN_FLIGHT_PER_WORKER = 3
+"""Batches submitted ahead per worker: enough to keep a worker busy while the client handles a result, few
+enough that the client holds a handful of batches whatever the sweep's size (they are planned as submitted)."""
+
+
+def run_distributed(client, job: SweepJob, batches: Sequence[Batch], on_batch: OnBatch,
                     worker_log_level: int | None = None) -> DistributedTimes:
     """Run ``batches`` as tasks on the workers of a ``distributed.Client``, handling each as it completes.
 
@@ -464,40 +469,56 @@ def run_distributed(client, job: SweepJob, batches: list[Batch], on_batch: OnBat
     and loaded there first (one task per worker, on the thread its
     batches run on: workers of one thread, as :func:`dask_client` makes them); a worker that joins later,
     or a batch that lands on another thread, loads it on first use.  ``worker_log_level`` is passed to
-    :class:`MasterCachePlugin`.
+    :class:`MasterCachePlugin`.  At most :data:`IN_FLIGHT_PER_WORKER` batches per worker (at least 4) are
+    submitted at a time, the next one as one completes: ``batches`` may plan each batch when it is read, and
+    the client's memory does not grow with the sweep.
     """
     from distributed import as_completed, wait
 
     began = time.perf_counter()
-    if not batches:
+    if not len(batches):
         return DistributedTimes(0.0, 0.0)
     plugin = f"tcpa-fmi-sweep-{uuid.uuid4().hex[:8]}"
     client.register_plugin(MasterCachePlugin(worker_log_level), name=plugin)
-    futures = []
+    running: dict[Any, Batch] = {}
     try:
         client.register_plugin(PauseProfiler(), name=f"{plugin}-pause-profiler")
         shared = client.scatter(job, broadcast=True, hash=False)
+        workers = list(client.scheduler_info()["workers"])
         loads = [client.submit(load_on_worker, shared, plugin, key=f"{plugin}-load-{i}", workers=[address],
                                allow_other_workers=True, pure=False)  # a worker lost meanwhile: another loads it
-                 for i, address in enumerate(client.scheduler_info()["workers"])]
+                 for i, address in enumerate(workers)]
         wait(loads)
         for load in loads:
             if load.status == "error":
                 load.result()  # raises the worker's exception (a job it cannot load)
         loaded = time.perf_counter()
-        futures = [client.submit(run_batch, shared, batch, plugin, key=f"{plugin}-batch-{batch.index}", pure=False)
-                   for batch in batches]
-        by_index = {batch.index: batch for batch in batches}
-        for future in as_completed(futures):
+        ahead = max(4, IN_FLIGHT_PER_WORKER * len(workers))
+        queue = iter(batches)
+
+        def submit_next() -> Any:
+            batch = next(queue, None)
+            if batch is None:
+                return None
+            future = client.submit(run_batch, shared, batch, plugin, key=f"{plugin}-batch-{batch.index}",
+                                   pure=False)
+            running[future] = batch
+            return future
+
+        completed = as_completed([f for f in (submit_next() for _ in range(ahead)) if f is not None])
+        for future in completed:
             result = future.result()
-            on_batch(result.index, batch_rows(job, by_index[result.index], result))
+            on_batch(running.pop(future), result)
+            following = submit_next()
+            if following is not None:
+                completed.add(following)
         times = DistributedTimes(loaded - began, time.perf_counter() - loaded)
         logger.info("start-up %.2f s (job shipped and loaded on %d workers), batches %.2f s", times.start_up,
                     len(loads), times.simulate)
         return times
     finally:  # best effort: after Ctrl-C or a lost cluster the scheduler may be gone already
         try:
-            client.cancel(futures)
+            client.cancel(list(running))
             client.unregister_worker_plugin(plugin)
             client.unregister_worker_plugin(f"{plugin}-pause-profiler")
         except Exception as exc:

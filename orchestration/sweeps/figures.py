@@ -1,12 +1,17 @@
-"""Figures of a sweep (matplotlib, Agg backend): metric distributions per case, metric vs sampled value."""
+"""Figures of a sweep (matplotlib, Agg backend): metric distributions per case, metric vs sampled value.
+
+They read the columns of ``samples.parquet``; a scatter shows at most :data:`MAX_POINTS` runs of a case
+(every k-th), a box every run."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import matplotlib
+import numpy as np
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -17,13 +22,18 @@ from tcpa_fmi.orchestration.scenario import Case, Scenario  # noqa: E402
 from tcpa_fmi.orchestration.sweeps.sampling import Vary  # noqa: E402
 
 MAX_LEGEND = 12
+MAX_POINTS = 20000
+"""Runs of a case a scatter shows at most (every k-th of them)."""
 
 
-def _finite(rows: list[dict[str, Any]], case: str, metric: str, target: str | None = None):
-    pairs = [(r["values"].get(target, math.nan) if target else 0.0, r["metrics"][metric]) for r in rows
-             if r["case"] == case and not r["error"]]
-    pairs = [(x, y) for x, y in pairs if math.isfinite(x) and math.isfinite(y)]
-    return [x for x, _ in pairs], [y for _, y in pairs]
+def _finite(table, case: str, metric: str, target: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(sampled value, metric) of the successful runs of ``case`` with both finite."""
+    mask = pc.and_(pc.equal(table.column("case"), case), pc.equal(table.column("error"), ""))
+    y = pc.filter(table.column(metric), mask).to_numpy(zero_copy_only=False).astype(float)
+    x = (pc.filter(table.column(target), mask).to_numpy(zero_copy_only=False).astype(float) if target
+         else np.zeros_like(y))
+    keep = np.isfinite(x) & np.isfinite(y)
+    return x[keep], y[keep]
 
 
 def _save(fig, folder: Path, name: str) -> Path:
@@ -36,16 +46,18 @@ def _save(fig, folder: Path, name: str) -> Path:
     return path
 
 
-def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], rows: list[dict[str, Any]],
+def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], samples: Path,
                folder: Path) -> list[Path]:
-    """Write ``distribution_<metric>.png`` (one box per case) and ``<target>_vs_metrics.png``; return the paths."""
+    """Write ``distribution_<metric>.png`` (one box per case) and ``<target>_vs_metrics.png`` of the runs in
+    ``samples`` (``samples.parquet``); return the paths."""
     metrics = [m.name for m in scenario.metrics]
+    rows = pq.read_table(samples, columns=["case", "error", *metrics, *(v.target for v in varies)])
     names = [c.name for c in cases]
     shown = [" ".join(str(v) for v in c.labels.values()) or c.name for c in cases]  # "PI-AW 6"
     written = []
     for metric in metrics:
         data = [_finite(rows, name, metric)[1] for name in names]
-        if not any(data):
+        if not any(len(d) for d in data):
             continue
         fig, ax = plt.subplots(figsize=(max(5.0, 1.0 + 0.6 * len(names)), 4.2))
         ax.boxplot(data, flierprops={"markersize": 2})
@@ -64,6 +76,8 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
         for ax, metric in zip(axes.flat, metrics):
             for i, (name, label) in enumerate(zip(names, shown)):
                 x, y = _finite(rows, name, metric, vary.target)
+                every = max(1, math.ceil(len(x) / MAX_POINTS))
+                x, y = x[::every], y[::every]
                 ax.scatter(x, y, s=6, color=colours[i % len(colours)],
                            label=label if len(names) <= MAX_LEGEND else None)
             ax.set_xlabel(vary.target)

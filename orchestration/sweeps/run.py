@@ -4,10 +4,13 @@
 every sample (:mod:`tcpa_fmi.orchestration.sweeps.sampling`), cuts them into batches,
 hands the batches not yet on disk to an executor (by default a dask
 LocalCluster, :func:`on_dask`; :func:`~tcpa_fmi.orchestration.sweeps.execution.run_serial`
-runs them in this process), stores each batch as it completes
-(:mod:`tcpa_fmi.orchestration.sweeps.store`) and finally writes ``samples.csv``,
-``summary.json``, the figures and ``summary.md`` into
-``<out_dir>/<scenario>-sweep/``.
+runs them in this process), stores each batch as it completes as a Parquet
+part (:mod:`tcpa_fmi.orchestration.sweeps.store`) and finally compacts the parts
+into ``samples.parquet`` and writes ``samples.csv`` (up to :data:`CSV_MAX_RUNS`
+runs, or as asked), ``summary.json``, the figures and ``summary.md`` into
+``<out_dir>/<scenario>-sweep/``.  The batches are planned (their samples drawn)
+as the executor reads them, and the client keeps no row of the sweep in memory:
+its memory does not grow with the number of samples.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ import hashlib
 import logging
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable
 
@@ -28,16 +33,19 @@ from tcpa_fmi.orchestration.master import interfaces_of
 from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
-from tcpa_fmi.orchestration.sweeps.execution import (Batch, OnBatch, SampleRun, SampleRunner, SweepJob, dask_client, fmu_hashes,
-                                           read_fmus, run_distributed)
+from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SampleRun, SampleRunner, SweepJob,
+                                                     dask_client, fmu_hashes, read_fmus, run_distributed)
 from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
-from tcpa_fmi.orchestration.sweeps.store import SweepStore
-from tcpa_fmi.orchestration.sweeps.summary import summarize, summary_markdown, write_samples_csv
+from tcpa_fmi.orchestration.sweeps.store import SAMPLES, Layout, SweepStore, table_rows
+from tcpa_fmi.orchestration.sweeps.summary import summarize_parts, summary_markdown, write_samples_csv_from_parquet
 
 logger = logging.getLogger(__name__)
 
-Executor = Callable[[SweepJob, list[Batch], OnBatch], None]
-"""Runs batches and calls ``on_batch(index, rows)`` as each completes."""
+Executor = Callable[[SweepJob, Sequence[Batch], OnBatch], None]
+"""Runs batches and calls ``on_batch(batch, result)`` as each completes."""
+
+CSV_MAX_RUNS = 10_000
+"""Runs (samples x cases) up to which a sweep writes ``samples.csv`` beside ``samples.parquet`` unless told."""
 
 
 @dataclass(frozen=True)
@@ -66,14 +74,29 @@ class SweepSpec:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """What a sweep wrote: its folder, the rows of ``samples.csv``, ``summary.json`` and the figures."""
+    """What a sweep wrote: its folder, ``summary.json`` and the figures; its rows on demand."""
 
     out_dir: Path
-    rows: list[dict[str, Any]]
     summary: dict[str, Any]
     figures: list[Path]
     ran_batches: int
     """Batches run by this call (fewer than all when resuming)."""
+    layout: Layout
+    csv: bool
+    """Whether ``samples.csv`` was written."""
+
+    @property
+    def samples(self) -> Path:
+        """``samples.parquet``: every run, in sample and case order."""
+        return self.out_dir / SAMPLES
+
+    @cached_property
+    def rows(self) -> list[dict[str, Any]]:
+        """Every row of ``samples.parquet`` as a dict (sample, seed, case, labels, values, metrics, error), read
+        when first asked for: a large sweep is better read column by column (``pyarrow.parquet.read_table``)."""
+        import pyarrow.parquet as pq
+
+        return list(table_rows(pq.read_table(self.samples), self.layout))
 
 
 BATCH_SECONDS = 0.5
@@ -195,14 +218,38 @@ def nominal_values(spec: SweepSpec, cases: list[Case], fmu_dir: Path) -> tuple[d
     return nominal, seconds
 
 
+class PlannedBatches(Sequence):
+    """Batches ``indices`` of a sweep (``size`` consecutive samples each), each planned (its samples drawn)
+    when read: a sequence of :class:`~tcpa_fmi.orchestration.sweeps.execution.Batch` holding none of them."""
+
+    def __init__(self, spec: SweepSpec, cases: list[Case], nominal: dict[str, dict[str, float | None]], size: int,
+                 indices: list[int] | None = None):
+        self.spec, self.cases, self.nominal, self.size = spec, cases, nominal, size
+        self.indices = list(range(math.ceil(spec.samples / size))) if indices is None else indices
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        index = self.indices[i]
+        runs = []
+        for n in range(index * self.size, min((index + 1) * self.size, self.spec.samples)):
+            sample = draw_sample(self.spec.varies, self.spec.seed, n)
+            runs.append(SampleRun(sample, {c.name: case_values(self.spec.varies, sample, self.nominal[c.name])
+                                           for c in self.cases}))
+        return Batch(index, tuple(runs))
+
+    def samples_in(self, index: int) -> int:
+        """Samples in batch ``index``."""
+        return min((index + 1) * self.size, self.spec.samples) - index * self.size
+
+
 def plan_batches(spec: SweepSpec, cases: list[Case], nominal: dict[str, dict[str, float | None]],
                  size: int) -> list[Batch]:
     """Every sample with its per-case values, cut into batches of ``size`` consecutive samples."""
-    runs = []
-    for index in range(spec.samples):
-        sample = draw_sample(spec.varies, spec.seed, index)
-        runs.append(SampleRun(sample, {c.name: case_values(spec.varies, sample, nominal[c.name]) for c in cases}))
-    return [Batch(b, tuple(runs[start:start + size])) for b, start in enumerate(range(0, len(runs), size))]
+    return list(PlannedBatches(spec, cases, nominal, size))
 
 
 def sweep_config(spec: SweepSpec, cases: list[Case], fmus: dict[str, bytes], size: int) -> dict[str, Any]:
@@ -214,7 +261,8 @@ def sweep_config(spec: SweepSpec, cases: list[Case], fmus: dict[str, bytes], siz
 
 
 def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor | None = None,
-              resume: bool = False, progress: Callable[[int, int], None] | None = None) -> SweepResult:
+              resume: bool = False, progress: Callable[[int, int], None] | None = None,
+              csv: bool | None = None) -> SweepResult:
     """Run a Monte Carlo sweep and write ``<out_dir>/<scenario>-sweep/``.
 
     Parameters
@@ -230,6 +278,9 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
         Keep the batches a previous, interrupted run of the same sweep completed and run the rest.
     progress : callable, optional
         Called with (samples done, samples in total) at the start and after each batch.
+    csv : bool, optional
+        Write ``samples.csv`` beside ``samples.parquet`` (default: when the sweep has at most
+        :data:`CSV_MAX_RUNS` runs).
 
     Raises
     ------
@@ -251,37 +302,44 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
     size = previous or batch_size(spec.samples, sample_seconds)  # a resumed sweep keeps its batches
     logger.info("one sample runs in %.3f s: batches of %d samples", sample_seconds, size)
     config = sweep_config(spec, cases, fmus, size)
-    batches = plan_batches(spec, cases, nominal, size)
+    every = PlannedBatches(spec, cases, nominal, size)
     done = store.start(config, resume)
-    pending = [b for b in batches if b.index not in done]
-    finished = sum(len(b.runs) for b in batches if b.index in done)
+    pending = PlannedBatches(spec, cases, nominal, size, [b for b in every.indices if b not in done])
+    finished = sum(every.samples_in(b) for b in every.indices if b in done)
+    layout = Layout.of(scenario, cases, spec.varies)
 
-    def on_batch(index: int, rows: list[dict[str, Any]]) -> None:
+    def on_batch(batch: Batch, result: BatchResult) -> None:
         nonlocal finished
-        store.write_batch(index, rows)
-        done[index] = rows
-        finished += len(batches[index].runs)
+        store.write_batch(batch.index, layout.table(list(batch.runs), result.metrics, result.errors))
+        finished += len(batch.runs)
         if progress is not None:
             progress(finished, spec.samples)
 
     if progress is not None:
         progress(finished, spec.samples)
-    logger.info("%s: %d of %d batches to run", store.folder, len(pending), len(batches))
+    logger.info("%s: %d of %d batches to run", store.folder, len(pending), len(every))
     (executor or on_dask())(SweepJob(scenario, tuple(cases), fmus), pending, on_batch)
-    rows = [row for b in batches for row in done[b.index]]
-    return write_outputs(store.folder, spec, cases, config, rows, len(pending))
+    write_csv = spec.samples * len(cases) <= CSV_MAX_RUNS if csv is None else csv
+    return write_outputs(store, spec, cases, config, len(every), len(pending), layout, write_csv)
 
 
-def write_outputs(folder: Path, spec: SweepSpec, cases: list[Case], config: dict[str, Any],
-                  rows: list[dict[str, Any]], ran_batches: int) -> SweepResult:
-    """Write samples.csv, summary.json, the figures and summary.md of a completed sweep."""
-    write_samples_csv(folder / "samples.csv", spec.scenario, spec.varies, rows)
-    summary = summarize(spec.scenario, cases, spec.varies, config, rows)
+def write_outputs(store: SweepStore, spec: SweepSpec, cases: list[Case], config: dict[str, Any], batches: int,
+                  ran_batches: int, layout: Layout, csv: bool) -> SweepResult:
+    """Compact the parts into samples.parquet; write samples.csv (if ``csv``), summary.json, the figures and
+    summary.md of a completed sweep."""
+    folder = store.folder
+    samples = store.compact(batches, layout.schema)
+    if csv:
+        write_samples_csv_from_parquet(folder / "samples.csv", samples, layout)
+    else:  # not one of an earlier, smaller sweep in the folder
+        (folder / "samples.csv").unlink(missing_ok=True)
+    summary = summarize_parts(spec.scenario, cases, spec.varies, config,
+                              (store.read_batch(b) for b in range(batches)), samples)
     write_json(folder / "summary.json", summary)
     # imported here: matplotlib is not needed by the workers, which import this package to run batches
     from tcpa_fmi.orchestration.sweeps.figures import plot_sweep
 
-    figures = plot_sweep(spec.scenario, cases, spec.varies, rows, folder)
+    figures = plot_sweep(spec.scenario, cases, spec.varies, samples, folder)
     with atomic_path(folder / "summary.md") as tmp:
         tmp.write_text(summary_markdown(summary, spec.scenario, figures), encoding="utf-8")
-    return SweepResult(folder, rows, summary, figures, ran_batches)
+    return SweepResult(folder, summary, figures, ran_batches, layout, csv)

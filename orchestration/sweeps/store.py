@@ -1,11 +1,27 @@
-"""The sweep folder while a sweep runs: its configuration and one file per completed batch.
+"""The sweep folder while a sweep runs: its configuration and one Parquet file per completed batch.
 
 ``DIR/<scenario>-sweep/sweep.json`` records what the sweep is (scenario,
 ``--vary``, samples, seed, cases, batch size, FMU hashes);
-``parts/batch-NNNNN.json`` holds the rows of one completed batch, written
-atomically as the batch arrives.  An interrupted sweep therefore keeps every
-batch it completed, and ``--resume`` runs only the missing ones, after checking
-that it is the same sweep.
+``parts/batch-NNNNN.parquet`` holds the rows of one completed batch, written
+atomically (a temporary file renamed) as the batch arrives.  An interrupted
+sweep therefore keeps every batch it completed, and ``--resume`` runs only the
+missing ones, after checking that it is the same sweep.  A Parquet file is
+readable only once its footer is written, so a part is either whole or absent;
+at the end :meth:`SweepStore.compact` copies the parts, in batch order, into
+``samples.parquet``.
+
+A row is one run (sample, case); the columns, in ``samples.csv``'s order
+(:class:`Layout`):
+
+- ``sample`` (int64), ``seed`` (uint64), ``case`` (string);
+- one column per axis of the scenario: the case's label (its type, or the
+  label's text when the cases' labels of an axis differ in type; null for a
+  case without that axis);
+- one float64 column per ``--vary`` target: the sampled value;
+- one float64 column per metric: null for a run that failed, NaN for a
+  metric the run could not compute;
+- ``error`` (string): the failure's message as the FMU gave it, empty for a
+  run that succeeded (``samples.csv`` writes it on one line).
 """
 
 from __future__ import annotations
@@ -14,16 +30,99 @@ import json
 import logging
 import math
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
-from tcpa_fmi.orchestration.results import write_json
-from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from tcpa_fmi.orchestration.results import atomic_path, write_json
+from tcpa_fmi.orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary
 
 logger = logging.getLogger(__name__)
 
 CONFIG = "sweep.json"
 PARTS = "parts"
+SAMPLES = "samples.parquet"
+ROW_GROUP = 65536
+"""Rows per row group of ``samples.parquet`` (the parts' rows gathered up to this many)."""
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return str(value)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The columns of a sweep's Parquet files, for its scenario, cases and ``--vary`` targets."""
+
+    axes: tuple[str, ...]
+    targets: tuple[str, ...]
+    metrics: tuple[str, ...]
+    cases: tuple[Case, ...]
+    labels: dict[str, pa.Array]
+    """Axis -> the label of each case, in case order (typed, or as text when the types differ)."""
+
+    @classmethod
+    def of(cls, scenario: Scenario, cases: list[Case] | tuple[Case, ...], varies: tuple[Vary, ...]) -> "Layout":
+        labels = {}
+        for axis in scenario.axes:
+            raw = [c.labels.get(axis) for c in cases]
+            try:
+                labels[axis] = pa.array(raw)
+            except (pa.ArrowInvalid, pa.ArrowTypeError):  # mixed types: the labels as samples.csv writes them
+                labels[axis] = pa.array([None if v is None else _cell(v) for v in raw], pa.string())
+            if labels[axis].type == pa.null():
+                labels[axis] = labels[axis].cast(pa.string())
+        return cls(tuple(scenario.axes), tuple(v.target for v in varies), tuple(m.name for m in scenario.metrics),
+                   tuple(cases), labels)
+
+    @property
+    def schema(self) -> pa.Schema:
+        return pa.schema([("sample", pa.int64()), ("seed", pa.uint64()), ("case", pa.string()),
+                          *((a, self.labels[a].type) for a in self.axes), *((t, pa.float64()) for t in self.targets),
+                          *((m, pa.float64()) for m in self.metrics), ("error", pa.string())])
+
+    def table(self, runs: list, metrics: np.ndarray, errors: dict[int, str]) -> pa.Table:
+        """The rows of a batch: ``runs`` (its :class:`~tcpa_fmi.orchestration.sweeps.execution.SampleRun`), each
+        running every case, with the batch's metrics (one row per run) and errors (run number -> message)."""
+        n_cases = len(self.cases)
+        n = len(runs) * n_cases
+        failed = np.zeros(n, dtype=bool)
+        failed[list(errors)] = True
+        message = [""] * n
+        for i, text in errors.items():
+            message[i] = text
+        columns = [pa.array(np.repeat([r.sample.index for r in runs], n_cases).astype(np.int64)),
+                   pa.array(np.repeat(np.array([r.sample.seed for r in runs], dtype=np.uint64), n_cases)),
+                   pa.array([c.name for c in self.cases] * len(runs), pa.string())]
+        take = pa.array(np.tile(np.arange(n_cases), len(runs)))
+        columns += [self.labels[a].take(take) for a in self.axes]
+        columns += [pa.array(np.array([r.values[c.name][t] for r in runs for c in self.cases], dtype=np.float64))
+                    for t in self.targets]
+        columns += [pa.array(np.ascontiguousarray(metrics[:, j]), mask=failed) for j in range(len(self.metrics))]
+        columns.append(pa.array(message, pa.string()))
+        return pa.Table.from_arrays(columns, schema=self.schema)
+
+
+def table_rows(table: pa.Table, layout: Layout) -> Iterator[dict[str, Any]]:
+    """The rows of a table of :class:`Layout` as dicts: sample, seed, case, its labels (those of the case),
+    values, metrics (none for a failed run), error."""
+    data = {name: table.column(name).to_pylist() for name in table.column_names}
+    labels = {c.name: c.labels for c in layout.cases}
+    for i in range(table.num_rows):
+        error = data["error"][i]
+        yield {"sample": data["sample"][i], "seed": data["seed"][i], "case": data["case"][i],
+               "labels": dict(labels[data["case"][i]]),
+               "values": {t: math.nan if data[t][i] is None else data[t][i] for t in layout.targets},
+               "metrics": {} if error else {m: math.nan if data[m][i] is None else data[m][i]
+                                            for m in layout.metrics},
+               "error": error}
 
 
 class SweepStore:
@@ -33,8 +132,8 @@ class SweepStore:
         self.folder = Path(folder)
         self.parts = self.folder / PARTS
 
-    def start(self, config: dict[str, Any], resume: bool) -> dict[int, list[dict[str, Any]]]:
-        """Begin or resume the sweep described by ``config``; return the completed batches by index.
+    def start(self, config: dict[str, Any], resume: bool) -> set[int]:
+        """Begin or resume the sweep described by ``config``; return the indices of the completed batches.
 
         Without ``resume`` any previous batches in the folder are removed.  With
         ``resume`` the folder's ``sweep.json`` must describe the same sweep.
@@ -59,7 +158,7 @@ class SweepStore:
             logger.info("%s: no sweep to resume, starting one", self.folder)
         shutil.rmtree(self.parts, ignore_errors=True)
         write_json(path, config)
-        return {}
+        return set()
 
     def previous_batch_size(self) -> int | None:
         """The batch size recorded in the folder's ``sweep.json``, if it holds one (what ``--resume`` keeps)."""
@@ -69,21 +168,49 @@ class SweepStore:
             return None
         return size if isinstance(size, int) and not isinstance(size, bool) and size >= 1 else None
 
-    def completed(self) -> dict[int, list[dict[str, Any]]]:
-        """Rows of every completed batch, by batch index (NaN metrics restored from JSON null)."""
-        done = {}
-        for path in sorted(self.parts.glob("batch-*.json")):
+    def part(self, index: int) -> Path:
+        return self.parts / f"batch-{index:05d}.parquet"
+
+    def completed(self) -> set[int]:
+        """Indices of the batches whose part is on disk and readable (its footer written)."""
+        done = set()
+        for path in sorted(self.parts.glob("batch-*.parquet")):
             try:
-                part = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError) as exc:  # not written by this module: run it again
+                pq.read_metadata(path)
+                done.add(int(path.stem.split("-")[1]))
+            except (OSError, ValueError, pa.ArrowException) as exc:  # not written by this module: run it again
                 logger.warning("%s: unreadable (%s), its batch runs again", path, exc)
-                continue
-            for row in part["rows"]:
-                row["metrics"] = {k: math.nan if v is None else v for k, v in row["metrics"].items()}
-                row["values"] = {k: math.nan if v is None else v for k, v in row["values"].items()}
-            done[int(part["batch"])] = part["rows"]
         return done
 
-    def write_batch(self, index: int, rows: list[dict[str, Any]]) -> None:
+    def write_batch(self, index: int, table: pa.Table) -> None:
         """Write one completed batch atomically."""
-        write_json(self.parts / f"batch-{index:05d}.json", {"batch": index, "rows": rows})
+        self.parts.mkdir(parents=True, exist_ok=True)
+        with atomic_path(self.part(index)) as tmp:
+            pq.write_table(table, tmp)
+
+    def read_batch(self, index: int) -> pa.Table:
+        return pq.read_table(self.part(index))
+
+    def compact(self, batches: int, schema: pa.Schema) -> Path:
+        """Copy parts ``0 .. batches - 1``, in order, into ``samples.parquet`` (written atomically); its path.
+
+        Raises
+        ------
+        FileNotFoundError
+            If a part is missing.
+        """
+        path = self.folder / SAMPLES
+        with atomic_path(path) as tmp:
+            with pq.ParquetWriter(tmp, schema) as writer:
+                pending: list[pa.Table] = []
+                rows = 0
+                for index in range(batches):
+                    table = self.read_batch(index)
+                    pending.append(table)
+                    rows += table.num_rows
+                    if rows >= ROW_GROUP:
+                        writer.write_table(pa.concat_tables(pending), row_group_size=ROW_GROUP)
+                        pending, rows = [], 0
+                if pending:
+                    writer.write_table(pa.concat_tables(pending), row_group_size=ROW_GROUP)
+        return path

@@ -1,12 +1,17 @@
 """A completed sweep's tables: ``samples.csv``, ``summary.json`` and ``summary.md``.
 
 Rows are those of :func:`tcpa_fmi.orchestration.sweeps.execution.result_row`, one per
-sample and case.  Statistics of a metric use the successful runs with a finite
-value (``n`` says how many); a thesis claim is evaluated per sample on that
+sample and case, read part by part from the sweep's Parquet files
+(:mod:`tcpa_fmi.orchestration.sweeps.store`): the summary holds counts and the
+columns it takes quantiles of, never every row.  Statistics of a metric use the
+successful runs with a finite value (``n`` says how many), exactly (NumPy's
+linear percentiles over every value); a thesis claim is evaluated per sample on that
 sample's cases, exactly as ``tcpa-fmi run`` evaluates it on a run, and its
 fraction is over the samples whose cases it needs all ran.  A claim bounding
 every case it names (``below``, ``above``) is evaluated on those of its cases
 the sweep runs (``note`` says so); a trend or ratio claim needs all of them.
+Its pass rate carries the two-sided 95 % Clopper-Pearson interval of a binomial
+proportion (``ci95``: SciPy's ``binomtest(holds, evaluated).proportion_ci(method="exact")``).
 """
 
 from __future__ import annotations
@@ -14,21 +19,27 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+from scipy.stats import binomtest
 
 from tcpa_fmi.orchestration.claims import evaluate_claim
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Claim, Scenario
 from tcpa_fmi.orchestration.sweeps.sampling import Vary
+from tcpa_fmi.orchestration.sweeps.store import Layout, _cell, table_rows
 
 STATISTICS = ("mean", "std", "min", "p5", "p50", "p95", "max")
 
 
-def statistics(values: list[float]) -> dict[str, Any]:
+def statistics(values) -> dict[str, Any]:
     """n and mean, std (sample, ddof = 1), min, p5, p50, p95, max of the finite ``values`` (None if none)."""
-    x = np.array([v for v in values if math.isfinite(v)], dtype=float)
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
     if not x.size:
         return {"n": 0, **{k: None for k in STATISTICS}}
     p5, p50, p95 = np.percentile(x, [5, 50, 95])
@@ -85,14 +96,89 @@ def claim_fractions(scenario: Scenario, cases: list[Case], rows: list[dict[str, 
     return out
 
 
+def clopper_pearson(holds: int, evaluated: int) -> list[float]:
+    """Two-sided 95 % Clopper-Pearson interval [low, high] of the pass rate ``holds / evaluated``."""
+    ci = binomtest(holds, evaluated).proportion_ci(confidence_level=0.95, method="exact")
+    return [float(ci.low), float(ci.high)]
+
+
+class ClaimCounts:
+    """Per thesis claim, holds and evaluated summed over parts of the sweep (each holds whole samples)."""
+
+    def __init__(self, scenario: Scenario, cases: list[Case]):
+        self.scenario, self.cases = scenario, cases
+        self.entries: list[dict[str, Any]] | None = None
+
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        part = claim_fractions(self.scenario, self.cases, rows)
+        if self.entries is None:
+            self.entries = part
+            return
+        for total, entry in zip(self.entries, part):
+            total["holds"] += entry["holds"]
+            total["evaluated"] += entry["evaluated"]
+
+    def result(self) -> list[dict[str, Any]]:
+        entries = self.entries if self.entries is not None else claim_fractions(self.scenario, self.cases, [])
+        for entry in entries:
+            entry["fraction"] = entry["holds"] / entry["evaluated"] if entry["evaluated"] else None
+            entry["ci95"] = clopper_pearson(entry["holds"], entry["evaluated"]) if entry["evaluated"] else None
+        return entries
+
+
+def summarize_parts(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], config: dict[str, Any],
+                    tables: Iterator[pa.Table], samples: Path) -> dict[str, Any]:
+    """The contents of ``summary.json`` of a completed sweep: its counts and claims from ``tables`` (the
+    sweep's parts in order, read one at a time), its statistics from the columns of ``samples.parquet``."""
+    layout = Layout.of(scenario, cases, varies)
+    claims = ClaimCounts(scenario, cases)
+    runs = failed_runs = failed_samples = 0
+    failures: list[dict[str, Any]] = []
+    for table in tables:
+        runs += table.num_rows
+        errors = pc.not_equal(table.column("error"), "")
+        bad = int(pc.sum(errors).as_py() or 0)
+        if bad:
+            failed_runs += bad
+            failed_samples += len(pc.unique(pc.filter(table.column("sample"), errors)))
+        if bad and len(failures) < 20 or scenario.claims:
+            rows = list(table_rows(table, layout))
+            failures += [{"sample": r["sample"], "case": r["case"], "values": r["values"], "error": r["error"]}
+                         for r in rows if r["error"]][:20 - len(failures)]
+            if scenario.claims:
+                claims.add(rows)
+    columns = pq.read_table(samples, columns=["case", "error", *layout.metrics])
+    ok = pc.equal(columns.column("error"), "")
+    metrics = {}
+    for case in cases:
+        mask = pc.and_(ok, pc.equal(columns.column("case"), case.name))
+        metrics[case.name] = {name: statistics(pc.filter(columns.column(name), mask).to_numpy(zero_copy_only=False))
+                              for name in layout.metrics}
+    return {
+        "scenario": scenario.id,
+        "samples": config["samples"],
+        "seed": config["seed"],
+        "vary": [v.text for v in varies],
+        "cases": [c.name for c in cases],
+        "runs": runs,
+        "failed_runs": failed_runs,
+        "failed_samples": failed_samples,
+        "metrics": metrics,
+        "claims": claims.result(),
+        "failures": failures,
+    }
+
+
 def summarize(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], config: dict[str, Any],
               rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The contents of ``summary.json``."""
+    """The contents of ``summary.json`` from rows in memory (what :func:`summarize_parts` gives from files)."""
     failed = [r for r in rows if r["error"]]
     metrics = {}
     for case in cases:
         ok = [r for r in rows if r["case"] == case.name and not r["error"]]
         metrics[case.name] = {m.name: statistics([r["metrics"][m.name] for r in ok]) for m in scenario.metrics}
+    counts = ClaimCounts(scenario, cases)
+    counts.add(rows)
     return {
         "scenario": scenario.id,
         "samples": config["samples"],
@@ -103,16 +189,10 @@ def summarize(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], c
         "failed_runs": len(failed),
         "failed_samples": len({r["sample"] for r in failed}),
         "metrics": metrics,
-        "claims": claim_fractions(scenario, cases, rows),
+        "claims": counts.result(),
         "failures": [{"sample": r["sample"], "case": r["case"], "values": r["values"], "error": r["error"]}
                      for r in failed[:20]],
     }
-
-
-def _cell(value: Any) -> str:
-    if isinstance(value, float):
-        return "" if not math.isfinite(value) else repr(value)
-    return str(value)
 
 
 def write_samples_csv(path: Path, scenario: Scenario, varies: tuple[Vary, ...], rows: list[dict[str, Any]]) -> None:
@@ -131,6 +211,25 @@ def write_samples_csv(path: Path, scenario: Scenario, varies: tuple[Vary, ...], 
             writer.writerow([r["sample"], r["seed"], r["case"], *(_cell(r["labels"].get(a, "")) for a in axes),
                              *(_cell(r["values"][t]) for t in targets),
                              *(_cell(r["metrics"].get(n, math.nan)) for n in names), " ".join(r["error"].split())])
+
+
+def write_samples_csv_from_parquet(path: Path, samples: Path, layout: Layout) -> None:
+    """``samples.csv`` of ``samples.parquet``, the same bytes :func:`write_samples_csv` writes of its rows
+    (read a row group at a time)."""
+    names = [*layout.axes, *layout.targets, *layout.metrics]
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow(["sample", "seed", "case", *names, "error"])
+        for batch in pq.ParquetFile(samples).iter_batches(batch_size=ROWS_AT_ONCE):
+            data = batch.to_pydict()
+            for i in range(batch.num_rows):
+                writer.writerow([data["sample"][i], data["seed"][i], data["case"][i],
+                                 *("" if data[n][i] is None else _cell(data[n][i]) for n in names),
+                                 " ".join(data["error"][i].split())])
+
+
+ROWS_AT_ONCE = 8192
+"""Rows of ``samples.parquet`` read at a time to write ``samples.csv``."""
 
 
 def _number(value: float | None) -> str:
@@ -155,7 +254,9 @@ def summary_markdown(summary: dict[str, Any], scenario: Scenario, figures: list[
         if c["fraction"] is None:
             held = c.get("note", "not evaluated: every sample failed in a case it needs")
         else:
-            held = f"{c['holds']} of {c['evaluated']} ({100 * c['fraction']:.1f} %)"
+            low, high = c["ci95"]
+            held = (f"{c['holds']} of {c['evaluated']} ({100 * c['fraction']:.1f} %; 95 % Clopper-Pearson "
+                    f"{100 * low:.1f}-{100 * high:.1f} %)")
             held += f", {c['note']}" if "note" in c else ""
         thesis = c["thesis"].replace("|", "\\|")  # "|r - y|" would end the table cell
         lines.append(f"| {thesis} | {held} |")

@@ -287,8 +287,8 @@ def test_interrupted_sweep_keeps_its_batches_and_resume_finishes_it(serial, fmu_
     with pytest.raises(KeyboardInterrupt):
         run_sweep(spec, fmu_root / "python", tmp_path, executor=run_serial, progress=interrupt_after_two_batches)
     folder = tmp_path / "sweep_step-sweep"
-    kept = sorted(folder.glob("parts/batch-*.json"))
-    assert [p.name for p in kept] == ["batch-00000.json", "batch-00001.json"] and not (folder / "samples.csv").exists()
+    kept = sorted(folder.glob("parts/batch-*.parquet"))
+    assert [p.name for p in kept] == ["batch-00000.parquet", "batch-00001.parquet"] and not (folder / "samples.csv").exists()
     stamps = [p.stat().st_mtime_ns for p in kept]
 
     with pytest.raises(SweepOptionError, match=r"--resume .*holds a different sweep: seed was 11, now 12"):

@@ -1,14 +1,18 @@
-"""A sweep loses nothing when it loses a worker or its command: every sample, and a ``samples.csv`` byte-identical
-to an uninterrupted LocalCluster run of the same seed.
+"""A sweep loses nothing when it loses a worker or its command: every sample, a ``samples.parquet`` with every run
+exactly once and equal to an uninterrupted run's, and a ``samples.csv`` byte-identical to an uninterrupted
+LocalCluster run of the same seed.
 
 - On ``dask scheduler`` + 2 ``dask worker --no-nanny`` processes, one worker SIGKILLed mid-sweep: Dask
   reschedules the batches it held; each batch is a pure function of the sweep and is handled (stored,
   counted) once.
 - ``tcpa-fmi sweep`` stopped by SIGINT keeps the batches it completed; ``--resume`` runs the others.
+- A LocalCluster sweep of hundreds of short runs interrupted by SIGINT at half and resumed: the same Parquet rows
+  as the uninterrupted run, and its ``samples.csv`` the same values.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -18,6 +22,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 from tcpa_fmi.orchestration.scenario import load_scenario
@@ -116,10 +121,19 @@ def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, r
     counts = [p for p in progress if p != "killed"]
     # every batch handled exactly once: one progress call per batch, each adding its samples, ending at all of them
     assert counts == sorted(counts) and len(set(counts)) == len(counts) and counts[-1] == SAMPLES
-    assert len(counts) == 1 + len(list((result.out_dir / "parts").glob("batch-*.json")))
-    assert sorted(r["sample"] for r in result.rows) == sorted(i for i in range(SAMPLES) for _ in range(2))
+    assert len(counts) == 1 + len(list((result.out_dir / "parts").glob("batch-*.parquet")))
+    assert_every_run_once(result.out_dir / "samples.parquet", SAMPLES, 2)
     assert not any(r["error"] for r in result.rows)
+    assert pq.read_table(result.out_dir / "samples.parquet").equals(pq.read_table(reference.out_dir / "samples.parquet"))
     assert (result.out_dir / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
+
+
+def assert_every_run_once(samples: Path, n_samples: int, n_cases: int) -> None:
+    """``samples.parquet`` holds each (sample, case) of the sweep exactly once, in sample order."""
+    table = pq.read_table(samples, columns=["sample", "case"])
+    pairs = list(zip(table.column("sample").to_pylist(), table.column("case").to_pylist()))
+    assert len(pairs) == len(set(pairs)) == n_samples * n_cases
+    assert [s for s, _ in pairs] == [i for i in range(n_samples) for _ in range(n_cases)]
 
 
 def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus, slow_scenario_file, slow_reference,
@@ -134,7 +148,7 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
-        while not list(folder.glob("parts/batch-*.json")) and running.poll() is None and time.monotonic() < deadline:
+        while not list(folder.glob("parts/batch-*.parquet")) and running.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
         running.send_signal(signal.SIGINT)
         _, err = running.communicate(timeout=60)
@@ -143,7 +157,7 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
             running.kill()
             running.wait()
     assert running.returncode == 130 and "interrupted" in err, err[-2000:]
-    kept = len(list(folder.glob("parts/batch-*.json")))
+    kept = len(list(folder.glob("parts/batch-*.parquet")))
     batches = math.ceil(SLOW_SAMPLES / json.loads((folder / "sweep.json").read_text())["batch_size"])
     assert 0 < kept < batches and not (folder / "samples.csv").exists()
 
@@ -151,3 +165,65 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     assert f"({batches - kept} batches run now)" in " ".join(resumed.stdout.split())
     assert (folder / "samples.csv").read_bytes() == (slow_reference.out_dir / "samples.csv").read_bytes()
+    assert_every_run_once(folder / "samples.parquet", SLOW_SAMPLES, 2)
+    assert pq.read_table(folder / "samples.parquet").equals(pq.read_table(slow_reference.out_dir / "samples.parquet"))
+
+
+SHORT_SAMPLES = 300
+"""Samples of the half-way SIGINT test: 600 runs of the 3 s scenario (about 3,000 steps each)."""
+
+
+@pytest.fixture(scope="module")
+def short_scenario_file(tmp_path_factory) -> Path:
+    return write_step_scenario(tmp_path_factory.mktemp("short_scenario"), 3.0)
+
+
+def short_spec(path: Path) -> SweepSpec:
+    # Kp < 0 in about a tenth of the samples: failed runs, whose rows must survive the interruption too
+    return SweepSpec(load_scenario(path), parse_varies(["plant.b0=pct:20", "controller.Kp=uniform:-10,100"]),
+                     SHORT_SAMPLES, SEED)
+
+
+def test_sweep_stopped_by_sigint_at_half_resumes_to_every_run_once(design_fmus, short_scenario_file, tmp_path):
+    reference = run_sweep(short_spec(short_scenario_file), design_fmus, tmp_path / "reference", executor=run_serial)
+    seen = []
+
+    def sigint_at_half(done: int, total: int) -> None:
+        seen.append(done)
+        if done >= total // 2 and "sent" not in seen:
+            seen.append("sent")
+            os.kill(os.getpid(), signal.SIGINT)  # the signal Ctrl-C sends; Python raises KeyboardInterrupt here
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(short_spec(short_scenario_file), design_fmus, tmp_path, executor=on_dask(workers=2),
+                  progress=sigint_at_half)
+    folder = tmp_path / "sweep_step-sweep"
+    batches = math.ceil(SHORT_SAMPLES / json.loads((folder / "sweep.json").read_text())["batch_size"])
+    kept = len(list(folder.glob("parts/batch-*.parquet")))
+    assert batches // 2 <= kept < batches and not (folder / "samples.parquet").exists()
+
+    resumed = run_sweep(short_spec(short_scenario_file), design_fmus, tmp_path, executor=on_dask(workers=2),
+                        resume=True)
+    assert resumed.ran_batches == batches - kept
+    assert_every_run_once(resumed.samples, SHORT_SAMPLES, 2)
+    table = pq.read_table(resumed.samples)
+    assert table.equals(pq.read_table(reference.samples))
+    failed = [e for e in table.column("error").to_pylist() if e]
+    assert 0 < len(failed) < table.num_rows  # the sweep has failed runs, and they are kept
+    assert (folder / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
+    # CSV and Parquet agree value for value: numbers exactly (17 digits), empty cell for a missing metric
+    with (folder / "samples.csv").open(newline="", encoding="utf-8") as f:
+        lines = list(csv.reader(f))
+    assert lines[0] == table.column_names and len(lines) == 1 + table.num_rows
+    data = table.to_pydict()
+    for i, line in enumerate(lines[1:]):
+        for name, cell in zip(lines[0], line):
+            value = data[name][i]
+            if name == "error":
+                assert cell == " ".join(value.split())
+            elif value is None or (isinstance(value, float) and math.isnan(value)):
+                assert cell == ""
+            elif isinstance(value, float):
+                assert float(cell) == value
+            else:
+                assert cell == str(value)
