@@ -124,8 +124,13 @@ def test_a_worker_killed_mid_sweep_loses_no_sample(design_fmus, scenario_file, r
     assert len(counts) == 1 + len(list((result.out_dir / "parts").glob("batch-*.parquet")))
     assert_every_run_once(result.out_dir / "samples.parquet", SAMPLES, 2)
     assert not any(r["error"] for r in result.rows)
-    assert pq.read_table(result.out_dir / "samples.parquet").equals(pq.read_table(reference.out_dir / "samples.parquet"))
+    assert same_table(pq.read_table(result.samples), pq.read_table(reference.samples))
     assert (result.out_dir / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
+
+
+def same_table(a, b) -> bool:
+    """Equal schemas and values, NaN equal to NaN (pyarrow's ``equals`` holds NaN unequal to itself)."""
+    return a.schema == b.schema and json.dumps(a.to_pydict()) == json.dumps(b.to_pydict())
 
 
 def assert_every_run_once(samples: Path, n_samples: int, n_cases: int) -> None:
@@ -166,7 +171,7 @@ def test_sweep_command_stopped_by_sigint_resumes_to_the_same_samples(design_fmus
     assert f"({batches - kept} batches run now)" in " ".join(resumed.stdout.split())
     assert (folder / "samples.csv").read_bytes() == (slow_reference.out_dir / "samples.csv").read_bytes()
     assert_every_run_once(folder / "samples.parquet", SLOW_SAMPLES, 2)
-    assert pq.read_table(folder / "samples.parquet").equals(pq.read_table(slow_reference.out_dir / "samples.parquet"))
+    assert same_table(pq.read_table(folder / "samples.parquet"), pq.read_table(slow_reference.samples))
 
 
 SHORT_SAMPLES = 300
@@ -207,7 +212,7 @@ def test_sweep_stopped_by_sigint_at_half_resumes_to_every_run_once(design_fmus, 
     assert resumed.ran_batches == batches - kept
     assert_every_run_once(resumed.samples, SHORT_SAMPLES, 2)
     table = pq.read_table(resumed.samples)
-    assert table.equals(pq.read_table(reference.samples))
+    assert same_table(table, pq.read_table(reference.samples))
     failed = [e for e in table.column("error").to_pylist() if e]
     assert 0 < len(failed) < table.num_rows  # the sweep has failed runs, and they are kept
     assert (folder / "samples.csv").read_bytes() == (reference.out_dir / "samples.csv").read_bytes()
