@@ -6,8 +6,11 @@ import math
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
+import control
+import numpy as np
 import pytest
 
 from tcpa_fmi.orchestration.cli import main
@@ -16,6 +19,7 @@ from tcpa_fmi.orchestration.controller_design.methods import design_controller
 from tcpa_fmi.orchestration.controller_design.plant import load_plant
 from tcpa_fmi.orchestration.controller_design.tuning import draw_plants, violation
 from tcpa_fmi.orchestration.sweeps.sampling import draw_sample, parse_vary
+from tests.conftest import REPO
 
 
 def test_tuning_lowers_itae_and_keeps_every_constraint(design_fmus):
@@ -101,18 +105,56 @@ def dask_cluster(tmp_path):
                 p.kill()
 
 
+def sampled_pi_loop_margins(plant: dict[str, float], kp: float, ki: float) -> dict[str, float]:
+    """Margins of the PI loop on ``plant`` (ch3_2's coefficients, some replaced) computed here with python-control.
+
+    G(s) = b0/(s^3 + a2 s^2 + a1 s + a0) sampled with a ZOH at Ts = 1 ms, C(z) = Kp + Ki Ts/(z - 1) (the
+    forward-Euler PI of eqs. 14-16), L = C G broken at the plant input; Ms = max |1/(1 + L)| and
+    max |C/(1 + L)| over a dense grid of (0, pi/Ts].
+    """
+    with open(REPO / "tcpa_fmi" / "presets" / "ch3_2.toml", "rb") as f:
+        values = {k: v["value"] for k, v in tomllib.load(f)["plant"].items()} | plant
+    ts = 0.001
+    g = control.sample_system(control.tf([values["b0"]], [1.0, values["a2"], values["a1"], values["a0"]]), ts, "zoh")
+    c = control.tf([kp, ki * ts - kp], [1.0, -1.0], ts)
+    loop = c * g
+    gm, pm, *_ = control.stability_margins(loop)
+    w = np.logspace(-3, math.log10(math.pi / ts), 20000)
+    response = loop(np.exp(1j * w * ts))
+    sensitivity = np.abs(1.0 / (1.0 + response))
+    closed_poles = control.poles(control.feedback(loop, 1))
+    return {"gain_margin_db": 20 * math.log10(gm) if np.isfinite(gm) else math.inf, "phase_margin_deg": pm,
+            "ms": float(sensitivity.max()), "max_ks": float((np.abs(c(np.exp(1j * w * ts))) * sensitivity).max()),
+            "stable": bool(np.all(np.abs(closed_poles) < 1.0))}
+
+
 def test_robust_tuning_on_a_dask_scheduler_with_two_workers(design_fmus, dask_cluster):
+    robust = ("plant.a0=pct:20", "plant.b0=pct:20")
     result = design("ch3_2", "pi-aw", Targets(overshoot_pct=0.5), fmu_dir=design_fmus, tune=True, bench=False,
-                    robust=("plant.a0=pct:20", "plant.b0=pct:20"), samples=4, scheduler=dask_cluster,
-                    max_evaluations=6)
+                    robust=robust, samples=4, scheduler=dask_cluster, max_evaluations=6, seed=1)
     t = result.tuning
     assert t["plants"] == 4 and t["robust"]["statistic"] == "worst case"
-    if t["feasible"]:  # the worst of the 4 plants meets the constraints at the returned point
-        after = t["figures_after"]
-        assert after["overshoot_pct"] <= 0.5 and after["ms"] <= 2.0 and after["max_ks"] <= t["constraints"]["max_ks"]
-    if t["figures_before"]["overshoot_pct"] <= 0.5:
-        assert t["objective_after"] <= t["objective_before"]
+    # at seed 1 the worst of the 4 plants meets every constraint at the returned point
+    assert t["feasible"]
+    after, bounds = t["figures_after"], t["constraints"]
+    assert after["overshoot_pct"] <= 0.5 and after["ms"] <= 2.0 and after["max_ks"] <= bounds["max_ks"]
+    # the untuned gains overshoot on the worst of these plants: the tuner trades ITAE for feasibility
+    assert t["figures_before"]["overshoot_pct"] > 0.5, t["figures_before"]
     rates = t["robust"]["pass_rates"]
     assert set(rates) == {"stable", "overshoot_pct", "ms", "max_ks"}
     assert rates["stable"] == 1.0 and all(0.0 <= v <= 1.0 for v in rates.values())
     assert t["robust"]["validation_seed"] == 2  # a fresh draw, not the tuning plants
+    # the margins, again, by python-control from the plant's transfer function and the tuned gains
+    kp, ki = result.design.params["Kp"], result.design.params["Ki"]
+    nominal = sampled_pi_loop_margins({}, kp, ki)
+    reported = result.verification.margins
+    assert nominal["stable"] and reported.stable
+    assert nominal["gain_margin_db"] == pytest.approx(reported.gain_margin_db, rel=1e-6)
+    assert nominal["phase_margin_deg"] == pytest.approx(reported.phase_margin_deg, rel=1e-6)
+    assert nominal["ms"] == pytest.approx(reported.ms, rel=1e-3)  # grids differ: 20000 log points here
+    assert nominal["max_ks"] == pytest.approx(reported.max_ks, rel=1e-3)
+    drawn = [sampled_pi_loop_margins(plant, kp, ki) for plant in draw_plants(result.design, robust, 4, seed=1)]
+    assert all(m["stable"] for m in drawn)
+    assert max(m["ms"] for m in drawn) == pytest.approx(after["ms"], rel=1e-3)
+    assert max(m["ms"] for m in drawn) <= 2.0 * 1.001
+    assert max(m["max_ks"] for m in drawn) <= bounds["max_ks"] * 1.001
