@@ -1,0 +1,63 @@
+/* Model exchange in the C loop: an FMI 2.0 ME instance stepped like a co-simulation slave.
+ *
+ * An MeState wraps an instantiated ME component and the FMI 2.0 functions it is reached through;
+ * me_get_real, me_set_real and me_do_step have the shapes of CosimGetReal, CosimSetReal and CosimDoStep
+ * (cosim.h), so the co-simulation core calls an ME component as it calls a CS one, with the MeState as
+ * its instance.  me_do_step(t, h) integrates from t to t + h with the inputs held, by fixed steps of the
+ * method (MeMethod) of at most `step`, equal within each event-free stretch, landing exactly on t + h
+ * and on each time event (nextEventTime); an event indicator that changes sign over a step is located by
+ * bisection on the method's step from the step's start to ME_BISECTION_TOLERANCE and handled there;
+ * fmi2CompletedIntegratorStep follows each accepted step.  The event iteration runs at the start of a
+ * step when `pending` (set after initialization and by the master when it set a value in event mode) or
+ * a time event is due.  The Python loop's stepper (orchestration/model_exchange.py) is the same
+ * algorithm in the same floating-point order.
+ */
+#ifndef TCPA_ME_STEP_H
+#define TCPA_ME_STEP_H
+
+#include <stddef.h>
+
+#include "cosim.h"
+
+#define ME_MAX_LOGGED_EVENTS 64
+#define ME_BISECTION_TOLERANCE 1e-10
+
+enum { ME_EULER = 0, ME_RK4 = 1 };
+
+typedef struct {
+    int newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
+        valuesOfContinuousStatesChanged, nextEventTimeDefined;
+    double nextEventTime;
+} MeEventInfo;                      /* fmi2EventInfo */
+
+typedef struct {
+    void *component;                /* the fmi2Component */
+    CosimGetReal get_real;
+    CosimSetReal set_real;
+    int (*set_time)(void *, double);
+    int (*set_states)(void *, const double[], size_t);
+    int (*get_states)(void *, double[], size_t);
+    int (*get_derivatives)(void *, double[], size_t);
+    int (*get_indicators)(void *, double[], size_t);
+    int (*completed_step)(void *, int, int *, int *);
+    int (*enter_event_mode)(void *);
+    int (*new_discrete_states)(void *, MeEventInfo *);
+    int (*enter_continuous_mode)(void *);
+    int method;                     /* ME_EULER, ME_RK4 */
+    double step;                    /* [s] the largest integration step */
+    size_t nx, nz;
+    double *x;                      /* nx: the state */
+    double *work;                   /* 8 nx + nz */
+    double *z, *z_new;              /* nz each */
+    int in_event_mode, pending, terminated;
+    int next_defined;
+    double next_time;               /* [s] the next time event, if next_defined */
+    size_t n_events;                /* state events since the master last read event_times */
+    double event_times[ME_MAX_LOGGED_EVENTS];
+} MeState;
+
+COSIM_API int me_get_real(void *me, const unsigned int vr[], size_t n, double values[]);
+COSIM_API int me_set_real(void *me, const unsigned int vr[], size_t n, const double values[]);
+COSIM_API int me_do_step(void *me, double t, double h, int no_set_state_prior);
+
+#endif

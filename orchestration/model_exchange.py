@@ -1,0 +1,596 @@
+"""Model exchange: an FMI 2.0 ME instance integrated between communication points, driven like a CS slave.
+
+A scenario component with ``interface = "me"`` (default: CS where the FMU has it, else ME) is integrated
+from t_k to t_k + h with the inputs the loop set at t_k held, by ``solver = { method, step, rtol }``:
+
+- ``"rk4"`` (the default) and ``"euler"``: fixed steps of at most ``step`` [s] (default: the communication
+  step / 10), equal within each event-free stretch so that they land exactly on t_k + h and on every time
+  event; a state event (an event indicator changing sign over a step) is located by bisection on the
+  method's own step from the step's start, to 1e-10 s, and handled just after the crossing.  In the C loop
+  these run in ``orchestration/core/me_step.c``; in the Python loop in :class:`PythonStepper`, the same
+  algorithm in the same floating-point order (the oracle for the C code).
+- ``"cvode"``: SUNDIALS CVODE (BDF, dense Newton, root finding on the event indicators) through FMPy's
+  :class:`fmpy.sundials.CVodeSolver`, relative tolerance ``rtol`` (default 1e-8), maximum step ``step``
+  (default: the communication step); it runs in the Python loop (a scenario with a CVODE component is run
+  there, with one warning, by the master).
+
+Events: the event iteration (``fmi2NewDiscreteStates`` until no new one is needed) runs at the start of a
+step when the instance is still in event mode (after ``fmi2ExitInitializationMode``, so that the initial
+event samples the inputs the loop set at t0, as a CS step samples them), when a scenario event set a value
+(it enters event mode first), when a time event (``nextEventTime``) is due at t_k; within the step at each
+time event, at each state event, and when ``fmi2CompletedIntegratorStep`` asks for it.  A discrete block
+thus samples at its own Ts through time events, as it does inside a CS step.  ``terminateSimulation``
+ends the run: the step returns fmi2Discard, which the loop reports as a failed step.  Each state event
+is logged (INFO) with its time.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from tcpa_fmi.orchestration.errors import ScenarioError
+
+logger = logging.getLogger(__name__)
+
+INTERFACES = ("cs", "me")
+METHODS = ("rk4", "euler", "cvode")
+FIXED_STEP_METHODS = ("rk4", "euler")
+DEFAULT_METHOD = "rk4"
+DEFAULT_STEP_DIVISOR = 10
+"""Default solver step: the communication step divided by this."""
+DEFAULT_RTOL = 1e-8
+"""Default relative tolerance of CVODE (FMPy's ``simulate_fmu`` default is 1e-4)."""
+BISECTION_TOLERANCE = 1e-10
+"""[s] Width of the bracket a state event is located to by the fixed-step methods."""
+MAX_LOGGED_EVENTS = 64
+"""State events a C step keeps for the log between two drains (``me_step.h``)."""
+
+_METHOD_CODES = {"euler": 0, "rk4": 1}
+
+
+@dataclass(frozen=True)
+class Solver:
+    """The ``solver`` table of a model-exchange component."""
+
+    method: str = DEFAULT_METHOD
+    step: float | None = None
+    """[s] Fixed step (rk4, euler) or maximum step (cvode); None: the default of the scenario's step."""
+    rtol: float | None = None
+    """CVODE's relative tolerance; None: :data:`DEFAULT_RTOL`."""
+
+    def fixed_step(self, communication_step: float) -> float:
+        """[s] The integration step used with a communication step ``communication_step`` [s]."""
+        return self.step if self.step is not None else communication_step / DEFAULT_STEP_DIVISOR
+
+    @property
+    def relative_tolerance(self) -> float:
+        return self.rtol if self.rtol is not None else DEFAULT_RTOL
+
+
+def parse_interface(path: Path, name: str, entry: dict) -> tuple[str | None, Solver | None]:
+    """``interface`` and ``solver`` of the scenario component ``name`` (its TOML table ``entry``).
+
+    Returns
+    -------
+    interface : {"cs", "me"} or None
+        None: the default (CS where the FMU has it, else ME), resolved when the FMU is loaded.
+    solver : Solver or None
+        None when the table gives none (the defaults apply to an ME component).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the field and the value.
+    """
+    prefix = f"components.{name}"
+    interface = entry.get("interface")
+    if interface is not None and interface not in INTERFACES:
+        raise ScenarioError(path, f"{prefix}.interface", interface, f"must be one of {', '.join(INTERFACES)}")
+    table = entry.get("solver")
+    if table is None:
+        return interface, None
+    if interface == "cs":
+        raise ScenarioError(path, f"{prefix}.solver", table, 'a solver is for interface = "me" only')
+    if not isinstance(table, dict):
+        raise ScenarioError(path, f"{prefix}.solver", table, "must be a table { method = ..., step = ..., rtol = ... }")
+    for key in table:
+        if key not in ("method", "step", "rtol"):
+            raise ScenarioError(path, f"{prefix}.solver.{key}", table[key],
+                                "unknown field (allowed here: method, step, rtol)")
+    method = table.get("method", DEFAULT_METHOD)
+    if method not in METHODS:
+        raise ScenarioError(path, f"{prefix}.solver.method", method, f"must be one of {', '.join(METHODS)}")
+    numbers = {}
+    for key in ("step", "rtol"):
+        value = table.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                  or not math.isfinite(value) or value <= 0):
+            raise ScenarioError(path, f"{prefix}.solver.{key}", value, "must be a positive number")
+        numbers[key] = None if value is None else float(value)
+    if numbers["rtol"] is not None and method != "cvode":
+        raise ScenarioError(path, f"{prefix}.solver.rtol", numbers["rtol"],
+                            f"rtol is CVODE's; method {method!r} is fixed-step (give step)")
+    return interface, Solver(method, numbers["step"], numbers["rtol"])
+
+
+def resolve_interface(interface: str | None, description: Any, path: Path, name: str) -> str:
+    """The interface a component runs: the one asked for, if the FMU has it; by default CS, else ME.
+
+    Raises
+    ------
+    ScenarioError
+        If the FMU lacks the interface asked for.
+    """
+    has = {"cs": description.coSimulation is not None, "me": description.modelExchange is not None}
+    if interface is None:
+        return "cs" if has["cs"] else "me"
+    if not has[interface]:
+        other = [i for i in INTERFACES if has[i]]
+        raise ScenarioError(path, f"components.{name}.interface", interface,
+                            f"the FMU has no {'co-simulation' if interface == 'cs' else 'model-exchange'} "
+                            f"interface (it has: {', '.join(other) or 'none'})")
+    return interface
+
+
+# ---- the C side: me_step.h mirrored ------------------------------------------------------------------------
+
+class MeState(ctypes.Structure):
+    """``MeState`` of ``orchestration/core/me_step.h``."""
+
+    _fields_ = [
+        ("component", ctypes.c_void_p),
+        ("get_real", ctypes.c_void_p), ("set_real", ctypes.c_void_p), ("set_time", ctypes.c_void_p),
+        ("set_states", ctypes.c_void_p), ("get_states", ctypes.c_void_p), ("get_derivatives", ctypes.c_void_p),
+        ("get_indicators", ctypes.c_void_p), ("completed_step", ctypes.c_void_p),
+        ("enter_event_mode", ctypes.c_void_p), ("new_discrete_states", ctypes.c_void_p),
+        ("enter_continuous_mode", ctypes.c_void_p),
+        ("method", ctypes.c_int), ("step", ctypes.c_double),
+        ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t),
+        ("x", ctypes.c_void_p), ("work", ctypes.c_void_p), ("z", ctypes.c_void_p), ("z_new", ctypes.c_void_p),
+        ("in_event_mode", ctypes.c_int), ("pending", ctypes.c_int), ("terminated", ctypes.c_int),
+        ("next_defined", ctypes.c_int), ("next_time", ctypes.c_double),
+        ("n_events", ctypes.c_size_t), ("event_times", ctypes.c_double * MAX_LOGGED_EVENTS),
+    ]
+
+
+def _declare(library: ctypes.CDLL) -> None:
+    """The prototypes of me_step.h's entry points (the loop calls them through pointers; a caller in Python
+    needs them declared)."""
+    vrs, values = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
+    for name in ("me_get_real", "me_set_real"):
+        function = getattr(library, name)
+        function.argtypes = [ctypes.c_void_p, vrs, ctypes.c_size_t, values]
+        function.restype = ctypes.c_int
+    library.me_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    library.me_do_step.restype = ctypes.c_int
+
+
+def _address(function) -> int:
+    return ctypes.cast(function, ctypes.c_void_p).value
+
+
+# ---- the slave -------------------------------------------------------------------------------------------
+
+class MeSlave:
+    """An FMPy ``FMU2Model`` presented to the master as a co-simulation slave.
+
+    The master's lifecycle calls (reset, setupExperiment, initialization, setters, terminate, free) go to
+    the model; ``dll.fmi2GetReal/fmi2SetReal/fmi2DoStep`` and ``component`` are what the loop calls: the
+    C functions of ``me_step.c`` on an :class:`MeState` (``library`` given, the C loop), else Python
+    functions of a :class:`PythonStepper` (the Python loop).
+
+    Parameters
+    ----------
+    model : fmpy.fmi2.FMU2Model
+        Instantiated.
+    description : fmpy.model_description.ModelDescription
+    solver : Solver
+    step_size : float
+        [s] The scenario's communication step.
+    name : str
+        The scenario's component name (for the log).
+    library : ctypes.CDLL, optional
+        The loop library (``orchestration/native_loop``), for the C loop.
+    """
+
+    def __init__(self, model: Any, description: Any, solver: Solver, step_size: float, name: str,
+                 library: ctypes.CDLL | None = None):
+        self.model, self.description, self.solver, self.name = model, description, solver, name
+        self.nx = description.numberOfContinuousStates
+        self.nz = description.numberOfEventIndicators
+        self.step_size = step_size
+        raw = model.dll
+        if library is not None:
+            if solver.method not in FIXED_STEP_METHODS:
+                raise ValueError(f"{name}: method {solver.method!r} runs in the Python loop only")
+            self.state = MeState()
+            s = self.state
+            s.component = model.component
+            for field, function in (("get_real", "fmi2GetReal"), ("set_real", "fmi2SetReal"),
+                                    ("set_time", "fmi2SetTime"), ("set_states", "fmi2SetContinuousStates"),
+                                    ("get_states", "fmi2GetContinuousStates"),
+                                    ("get_derivatives", "fmi2GetDerivatives"),
+                                    ("get_indicators", "fmi2GetEventIndicators"),
+                                    ("completed_step", "fmi2CompletedIntegratorStep"),
+                                    ("enter_event_mode", "fmi2EnterEventMode"),
+                                    ("new_discrete_states", "fmi2NewDiscreteStates"),
+                                    ("enter_continuous_mode", "fmi2EnterContinuousTimeMode")):
+                setattr(s, field, _address(getattr(raw, function)))
+            s.method, s.step = _METHOD_CODES[solver.method], solver.fixed_step(step_size)
+            s.nx, s.nz = self.nx, self.nz
+            self._buffers = [(ctypes.c_double * max(n, 1))() for n in (self.nx, 8 * self.nx + self.nz, self.nz, self.nz)]
+            s.x, s.work, s.z, s.z_new = (ctypes.addressof(b) for b in self._buffers)
+            self.stepper = None
+            _declare(library)
+            self.dll = SimpleNamespace(fmi2GetReal=library.me_get_real, fmi2SetReal=library.me_set_real,
+                                       fmi2DoStep=library.me_do_step)
+            self.component = ctypes.addressof(s)
+        else:
+            self.state = None
+            self.stepper = PythonStepper(self)
+            self.dll = SimpleNamespace(fmi2GetReal=raw.fmi2GetReal, fmi2SetReal=raw.fmi2SetReal,
+                                       fmi2DoStep=self.stepper.do_step)
+            self.component = model.component
+
+    # the flags both steppers read
+    def _flags(self, **values: Any) -> None:
+        target = self.state if self.state is not None else self.stepper
+        for key, value in values.items():
+            setattr(target, key, value)
+
+    def _flag(self, key: str) -> Any:
+        return getattr(self.state if self.state is not None else self.stepper, key)
+
+    # -- the master's lifecycle calls ---------------------------------------------------------------------
+
+    def reset(self):
+        self._flags(in_event_mode=0, pending=0, terminated=0, next_defined=0, next_time=0.0)
+        if self.stepper is not None:
+            self.stepper.restart()
+        return self.model.reset()
+
+    def exitInitializationMode(self):
+        status = self.model.exitInitializationMode()
+        # ME: event mode now; the first step runs the initial event iteration with the inputs set at t0
+        self._flags(in_event_mode=1, pending=1, terminated=0, next_defined=0)
+        if self.stepper is not None:
+            self.stepper.restart()
+        return status
+
+    def _event_set(self, setter: str, vr, values):
+        if not self._flag("in_event_mode"):
+            self.model.enterEventMode()
+            self._flags(in_event_mode=1)
+        self._flags(pending=1)
+        return getattr(self.model, setter)(vr, values)
+
+    def setReal(self, vr, values):
+        return self._event_set("setReal", vr, values)
+
+    def setInteger(self, vr, values):
+        return self._event_set("setInteger", vr, values)
+
+    def setBoolean(self, vr, values):
+        return self._event_set("setBoolean", vr, values)
+
+    def setString(self, vr, values):
+        return self._event_set("setString", vr, values)
+
+    def __getattr__(self, attribute: str) -> Any:
+        # setupExperiment, enterInitializationMode, getReal, terminate, freeInstance, ...: the model's own
+        return getattr(self.model, attribute)
+
+    def log_state_events(self) -> None:
+        """Log (INFO) the state events the C stepper recorded since the last call, with their times."""
+        if self.state is None or not self.state.n_events:
+            return
+        n = self.state.n_events
+        for i in range(min(n, MAX_LOGGED_EVENTS)):
+            logger.info("%s: state event at t = %.12g s", self.name, self.state.event_times[i])
+        if n > MAX_LOGGED_EVENTS:
+            logger.info("%s: %d more state events in the same segment", self.name, n - MAX_LOGGED_EVENTS)
+        self.state.n_events = 0
+
+
+class _NoInput:
+    """The ``input`` FMPy's CVodeSolver applies in its root function: the loop holds the inputs itself."""
+
+    @staticmethod
+    def apply(time, continuous=True, discrete=True, after_event=False):
+        return None
+
+
+class PythonStepper:
+    """The step of an ME component in the Python loop: ``me_step.c``'s algorithm for rk4 and euler, and CVODE.
+
+    ``do_step(component, t, h, no_set_state_prior)`` has the signature of ``fmi2DoStep`` and returns an
+    fmi2Status.
+    """
+
+    def __init__(self, slave: MeSlave):
+        self.slave = slave
+        self.model, self.raw, self.c = slave.model, slave.model.dll, slave.model.component
+        self.nx, self.nz = slave.nx, slave.nz
+        self.method = slave.solver.method
+        self.h_fixed = slave.solver.fixed_step(slave.step_size)
+        self.x = np.zeros(max(self.nx, 1))
+        self.z = np.zeros(max(self.nz, 1))
+        self.z_new = np.zeros(max(self.nz, 1))
+        self._dx = np.zeros(max(self.nx, 1))
+        self._px = self._dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self.in_event_mode = self.pending = self.terminated = self.next_defined = 0
+        self.next_time = 0.0
+        self.cvode = None
+        self._last_inputs: bytes | None = None
+        self._info = None
+
+    def restart(self) -> None:
+        self.cvode = None
+        self._last_inputs = None
+
+    # -- the FMU's calls, statuses returned ----------------------------------------------------------------
+
+    def _pointer(self, array: np.ndarray):
+        return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def _derivatives(self, t: float, x: np.ndarray) -> tuple[int, np.ndarray]:
+        worst = self.raw.fmi2SetTime(self.c, t)
+        if worst > 1:
+            return worst, x
+        status = self.raw.fmi2SetContinuousStates(self.c, self._pointer(x), self.nx)
+        worst = max(worst, status)
+        if status > 1:
+            return worst, x
+        dx = np.empty(self.nx)
+        status = self.raw.fmi2GetDerivatives(self.c, self._pointer(dx), self.nx)
+        return max(worst, status), dx
+
+    def _method_step(self, t: float, x: np.ndarray, dt: float) -> tuple[int, np.ndarray]:
+        """One step of the method from (t, x) over dt: the arithmetic of me_step.c's method_step."""
+        if self.method == "euler":
+            status, k1 = self._derivatives(t, x)
+            return status, x + dt * k1
+        half = 0.5 * dt
+        s1, k1 = self._derivatives(t, x)
+        if s1 > 1:
+            return s1, x
+        s2, k2 = self._derivatives(t + half, x + half * k1)
+        if s2 > 1:
+            return s2, x
+        s3, k3 = self._derivatives(t + half, x + half * k2)
+        if s3 > 1:
+            return s3, x
+        s4, k4 = self._derivatives(t + dt, x + dt * k3)
+        if s4 > 1:
+            return s4, x
+        return max(s1, s2, s3, s4), x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def _set_point(self, t: float, x: np.ndarray) -> int:
+        worst = self.raw.fmi2SetTime(self.c, t)
+        if worst <= 1 and self.nx:
+            worst = max(worst, self.raw.fmi2SetContinuousStates(self.c, self._pointer(x), self.nx))
+        return worst
+
+    def _indicators(self, z: np.ndarray) -> int:
+        return self.raw.fmi2GetEventIndicators(self.c, self._pointer(z), self.nz) if self.nz else 0
+
+    def _event_iteration(self, t: float) -> int:
+        from fmpy.fmi2 import fmi2EventInfo
+
+        worst = self.raw.fmi2SetTime(self.c, t)
+        if worst > 1:
+            return worst
+        if not self.in_event_mode:
+            worst = max(worst, self.raw.fmi2EnterEventMode(self.c))
+            if worst > 1:
+                return worst
+            self.in_event_mode = 1
+        info = fmi2EventInfo()
+        info.newDiscreteStatesNeeded = 1
+        while info.newDiscreteStatesNeeded:
+            status = self.raw.fmi2NewDiscreteStates(self.c, ctypes.byref(info))
+            worst = max(worst, status)
+            if status > 1:
+                return worst
+            if info.terminateSimulation:
+                self.terminated = 1
+                return 2
+        worst = max(worst, self.raw.fmi2EnterContinuousTimeMode(self.c))
+        self.in_event_mode = 0
+        self.pending = 0
+        self.next_defined = int(bool(info.nextEventTimeDefined))
+        self.next_time = float(info.nextEventTime)
+        if self.nx:
+            worst = max(worst, self.raw.fmi2GetContinuousStates(self.c, self._pointer(self.x), self.nx))
+        if self.cvode is not None:
+            self.cvode.reset(t)
+        return worst
+
+    def _completed(self) -> tuple[int, bool]:
+        enter, terminate = ctypes.c_int(0), ctypes.c_int(0)
+        status = self.raw.fmi2CompletedIntegratorStep(self.c, 1, ctypes.byref(enter), ctypes.byref(terminate))
+        if terminate.value:
+            self.terminated = 1
+            return 2, False
+        return status, bool(enter.value)
+
+    # -- the step ------------------------------------------------------------------------------------------
+
+    def do_step(self, component, t: float, h: float, no_set_state_prior) -> int:
+        if self.terminated:
+            return 2
+        t_end = t + h
+        eps = 1e-9 * h
+        worst = 0
+        if self.pending or self.in_event_mode or (self.next_defined and self.next_time <= t + eps):
+            worst = self._event_iteration(t)
+            if worst > 1:
+                return worst
+        if self.nx:
+            status = self.raw.fmi2GetContinuousStates(self.c, self._pointer(self.x), self.nx)
+            if status > 1:
+                return status
+        if self.method == "cvode":
+            status = self._cvode_step(t, t_end, eps)
+        else:
+            status = self._fixed_steps(t, t_end, eps)
+        return max(worst, status)
+
+    def _target(self, tc: float, t_end: float, eps: float) -> tuple[float, bool]:
+        if self.next_defined and tc < self.next_time < t_end - eps:
+            return self.next_time, True
+        return t_end, False
+
+    def _fixed_steps(self, t: float, t_end: float, eps: float) -> int:
+        worst = self._indicators(self.z)
+        if worst > 1:
+            return worst
+        tc, x = t, self.x.copy()
+        while tc < t_end:
+            target, time_event = self._target(tc, t_end, eps)
+            if self.nx == 0 and self.nz == 0:
+                status = self.raw.fmi2SetTime(self.c, target)
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                status, enter = self._completed()
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                tc = target
+                if time_event or enter:
+                    status = self._event_iteration(tc)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+                continue
+            n = max(1, math.ceil((target - tc) / self.h_fixed - 1e-9))
+            start, span = tc, target - tc
+            state_event = False
+            for i in range(1, n + 1):
+                t1 = target if i == n else start + (i / n) * span
+                status, x1 = self._method_step(tc, x, t1 - tc)
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                status = self._set_point(t1, x1)
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                status = self._indicators(self.z_new)
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                if self.nz and np.any((self.z[:self.nz] > 0) != (self.z_new[:self.nz] > 0)):
+                    status, t1, x1 = self._bisect(tc, x, t1, x1)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+                    state_event = True
+                status, enter = self._completed()
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                tc, x = t1, x1
+                if state_event or enter:
+                    if state_event:
+                        logger.info("%s: state event at t = %.12g s", self.slave.name, tc)
+                    status = self._event_iteration(tc)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+                    x = self.x.copy()
+                    status = self._indicators(self.z)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+                    break
+                self.z, self.z_new = self.z_new, self.z
+            else:
+                if time_event:
+                    status = self._event_iteration(tc)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+                    x = self.x.copy()
+                    status = self._indicators(self.z)
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+        self.x[:] = x
+        return worst
+
+    def _bisect(self, t0: float, x0: np.ndarray, t1: float, x1: np.ndarray) -> tuple[int, float, np.ndarray]:
+        """The first time within BISECTION_TOLERANCE after the sign change of an indicator on (t0, t1], and the
+        state there (one step of the method from (t0, x0)); the FMU left at that point."""
+        a, b, xb, worst = t0, t1, x1, 0
+        z_probe = np.zeros_like(self.z)
+        while b - a > BISECTION_TOLERANCE:
+            m = 0.5 * (a + b)
+            status, xm = self._method_step(t0, x0, m - t0)
+            worst = max(worst, status)
+            if status > 1:
+                return worst, b, xb
+            status = max(self._set_point(m, xm), self._indicators(z_probe))
+            worst = max(worst, status)
+            if status > 1:
+                return worst, b, xb
+            if np.any((self.z[:self.nz] > 0) != (z_probe[:self.nz] > 0)):
+                b, xb = m, xm
+            else:
+                a = m
+        status = self._set_point(b, xb)
+        return max(worst, status), b, xb
+
+    def _cvode_step(self, t: float, t_end: float, eps: float) -> int:
+        from fmpy.sundials import CVodeSolver
+
+        model = self.model
+        inputs = self._inputs_snapshot()
+        if self.cvode is None:
+            self.cvode = CVodeSolver(nx=self.nx, nz=self.nz, get_x=model.getContinuousStates,
+                                     set_x=model.setContinuousStates, get_dx=model.getDerivatives,
+                                     get_z=model.getEventIndicators, get_nominals=model.getNominalsOfContinuousStates,
+                                     set_time=model.setTime, input=_NoInput(), startTime=t,
+                                     maxStep=self.slave.solver.step or self.slave.step_size,
+                                     relativeTolerance=self.slave.solver.relative_tolerance, maxNumSteps=100000)
+        elif inputs != self._last_inputs:
+            self.cvode.reset(t)  # the held inputs jumped: the derivatives are discontinuous at t
+        self._last_inputs = inputs
+        worst, tc = 0, t
+        try:
+            while tc < t_end:
+                target, time_event = self._target(tc, t_end, eps)
+                state_event, _, tret = self.cvode.step(tc, target)
+                model.setTime(tret)
+                tc = target if not state_event else tret
+                status, enter = self._completed()
+                worst = max(worst, status)
+                if status > 1:
+                    return worst
+                if state_event:
+                    logger.info("%s: state event at t = %.12g s", self.slave.name, tc)
+                if state_event or enter or (time_event and tc == target):
+                    status = self._event_iteration(tc)  # resets CVODE at tc
+                    worst = max(worst, status)
+                    if status > 1:
+                        return worst
+        except Exception as exc:  # FMPy raises FMICallException / RuntimeError from CVODE's callbacks
+            logger.error("%s: CVODE step from t = %g s failed: %s", self.slave.name, t, exc)
+            return getattr(exc, "status", 3)
+        return worst
+
+    def _inputs_snapshot(self) -> bytes:
+        """The values of the FMU's inputs now (a change means a jump of the held inputs at this point)."""
+        inputs = [v for v in self.slave.description.modelVariables if v.causality == "input" and v.type == "Real"]
+        if not inputs:
+            return b""
+        return bytes(np.array(self.model.getReal([v.valueReference for v in inputs])).tobytes())
