@@ -56,6 +56,14 @@ def register(sub) -> None:
                    help="with --tune: optimise the worst case over plants drawn as `sweep --vary` draws them, "
                         "e.g. plant.a0=pct:20 (repeatable)")
     p.add_argument("--samples", type=int, default=16, help="plants drawn for --robust (default: %(default)s)")
+    p.add_argument("--no-corners", action="store_true",
+                   help="--robust: train on the drawn plants only, not also on the corners of the parameter box")
+    p.add_argument("--validate", type=int, default=1000, metavar="M",
+                   help="--robust: plants of the fresh validation draw, seed + 1 (default: %(default)s)")
+    p.add_argument("--confidence", type=float, default=0.95, metavar="C",
+                   help="--robust: level of the pass rates' Clopper-Pearson lower bounds (default: %(default)s)")
+    p.add_argument("--pass-rate", type=float, default=0.95, metavar="P",
+                   help="--robust: every target's lower bound must reach P, else exit 1 (default: %(default)s)")
     p.add_argument("--percentile", type=float, help="--robust: optimise this percentile instead of the worst case")
     p.add_argument("--seed", type=int, default=1, help="seed of the --robust draws (default: %(default)s)")
     p.add_argument("--scheduler", help="--robust: tcp://host:port of a running dask scheduler (default: LocalCluster)")
@@ -140,11 +148,11 @@ def print_result(console: Console, result) -> None:
         print_rows(console, "before tuning", result.initial_verification.rows)
         t = result.tuning
         console.print(f"tuning: {t['evaluations']} evaluations in {t['seconds']:.1f} s "
-                      f"({t['evaluations_per_s']:.2f} evaluations/s); {t['message']}")
+                      f"({t['evaluations_per_s']:.2f} evaluations/s, {t['steps_per_s'] / 1e6:.1f} M steps/s; start-up "
+                      f"{t['start_up_s']:.1f} s apart); {t['message']}")
         console.print(f"ITAE sum before {result.initial_verification.itae:.4g} % s^2, after {v.itae:.4g} % s^2")
         if "robust" in t:
-            console.print("robust validation pass rates: " +
-                          ", ".join(f"{k} {100 * x:.0f} %" for k, x in t["robust"]["pass_rates"].items()))
+            print_validation(console, t["robust"])
     print_rows(console, "FMU co-simulation" + (" (after tuning)" if result.tuning else ""), v.rows)
     console.print(f"ITAE sum {v.itae:.4g} % s^2")
     if v.bench_rows is not None:
@@ -157,6 +165,26 @@ def print_result(console: Console, result) -> None:
     for c in v.checks:
         mark = "[green]pass[/green]" if c.passed else "[red]FAIL[/red]"
         console.print(f"target {c.name} <= {c.target:g}: measured {c.measured:.4g} {mark}")
+
+
+def print_validation(console: Console, robust) -> None:
+    tr = robust["training"]
+    console.print(f"robust: trained on {tr['drawn'] + tr['corners']} plants ({tr['drawn']} drawn, seed {tr['seed']}, "
+                  f"+ {tr['corners']} corners); the scenario approach asks for N >= {robust['scenario_samples']} "
+                  f"(eps = {1 - robust['pass_rate']:g}, beta = {1 - robust['confidence']:g}, "
+                  f"d = {robust['design_variables']}; an indication: the tuning is not convex)")
+    table = Table(title=f"robust validation: {robust['validation_samples']} fresh plants "
+                        f"(seed {robust['validation_seed']}), {robust['steps_per_s'] / 1e6:.1f} M steps/s")
+    for c in ("target", "bound", "passed", "pass rate", f"lower bound ({robust['confidence']:g})", "worst",
+              "worst plant", ""):
+        table.add_column(c, justify="right")
+    for name, t in robust["targets"].items():
+        ok = t["lower_bound"] >= robust["pass_rate"]
+        table.add_row(name, f"{t['bound']:g}", f"{t['passed']}/{t['count']}", f"{100 * t['pass_rate']:.1f} %",
+                      f"{t['lower_bound']:.4f}", f"{t['worst']:.4g}",
+                      ", ".join(f"{k} = {v:.5g}" for k, v in t["worst_plant"].items()),
+                      "[green]pass[/green]" if ok else "[red]FAIL[/red]")
+    console.print(table)
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -178,7 +206,8 @@ def execute(args: argparse.Namespace) -> int:
                             robust=tuple(args.robust), samples=args.samples, percentile=args.percentile,
                             scheduler=args.scheduler, workers=args.workers, seed=args.seed,
                             best_effort=args.best_effort, bench=not args.no_bench,
-                            max_evaluations=args.max_evaluations)
+                            max_evaluations=args.max_evaluations, corners=not args.no_corners,
+                            validate=args.validate, confidence=args.confidence, pass_rate=args.pass_rate)
     except ParameterError as exc:  # the plant or a target the method cannot use: name what was given
         given = f"design {args.plant} --controller {args.controller}"
         raise ParameterError([f"{given}: {problem}" for problem in exc.problems]) from exc

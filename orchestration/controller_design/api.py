@@ -31,8 +31,8 @@ class InfeasibleTargetError(TcpaFmiError, RuntimeError):
 
     def __init__(self, failed, result: "DesignResult"):
         self.failed, self.result = list(failed), result
-        text = "; ".join(f"target {c.name} <= {c.target:g} not met: best reached {c.measured:.4g}"
-                         + (f" ({c.note})" if c.note else "") for c in failed)
+        text = "; ".join(getattr(c, "text", None) or f"target {c.name} <= {c.target:g} not met: best reached "
+                         f"{c.measured:.4g}" + (f" ({c.note})" if c.note else "") for c in failed)
         super().__init__(f"{text}; nothing written (--best-effort, best_effort=True, writes the best design)")
 
 
@@ -65,6 +65,13 @@ class DesignResult:
     """What was written (:func:`tcpa_fmi.orchestration.api.design` with ``out`` or ``report``)."""
 
     @property
+    def failed(self) -> list:
+        """The targets not met: the verification's, then those of the robust validation
+        (:class:`RobustCheck`)."""
+        robust = (self.tuning or {}).get("robust")
+        return list(self.verification.failed) + (robust_checks(robust) if robust else [])
+
+    @property
     def gains(self) -> dict[str, Any]:
         """The designed parameters of the controller table."""
         return dict(self.design.params)
@@ -81,14 +88,56 @@ class DesignResult:
         return plain_json(out)
 
 
-def check_design_options(tune: bool, robust: tuple[str, ...], samples: int, max_evaluations: int | None) -> None:
+@dataclass(frozen=True)
+class RobustCheck:
+    """A target whose validated pass rate is too low to trust: its Clopper-Pearson lower bound over the
+    validation draw below the pass rate asked for.
+
+    Attributes
+    ----------
+    name : str
+        Target (``overshoot_pct``, ``ms``, ``max_ks``, ``stable``, ``settling_time_2pct_s``).
+    target : float
+        The pass rate asked for (``--pass-rate``).
+    measured : float
+        The lower bound reached.
+    text : str
+        The message: target, bound, counts and the worst plant with its metric.
+    """
+
+    name: str
+    target: float
+    measured: float
+    text: str
+    note: str = ""
+    passed: bool = False
+
+
+def robust_checks(robust: dict[str, Any]) -> list[RobustCheck]:
+    """The targets of a robust validation (:func:`~tcpa_fmi.orchestration.controller_design.tuning.validate_robust`)
+    that fail its pass rate."""
+    out = []
+    for name in robust["failed"]:
+        t = robust["targets"][name]
+        plant = ", ".join(f"{k} = {v:.6g}" for k, v in t["worst_plant"].items())
+        what = "largest |closed-loop pole|" if name == "stable" else name
+        out.append(RobustCheck(name, robust["pass_rate"], t["lower_bound"],
+                               f"target {name} (<= {t['bound']:g}) robust pass rate {t['passed']}/{t['count']}: lower "
+                               f"bound {t['lower_bound']:.4f} < {robust['pass_rate']:g} (Clopper-Pearson at "
+                               f"{robust['confidence']:g}); worst plant {plant}: {what} {t['worst']:.4g}"))
+    return out
+
+
+def check_design_options(tune: bool, robust: tuple[str, ...], samples: int, max_evaluations: int | None,
+                         validate: int = 1000, confidence: float = 0.95, pass_rate: float = 0.95) -> None:
     """Check the tuning options of :func:`design` fit together, before any work.
 
     Raises
     ------
     ScenarioError
         ``robust`` (``--robust``) or ``max_evaluations`` (``--max-evaluations``) without ``tune``
-        (``--tune``); ``samples`` (``--samples``) < 2; ``max_evaluations`` < 2.  The message names the
+        (``--tune``); ``samples`` (``--samples``) < 2; ``max_evaluations`` < 2; ``validate``
+        (``--validate``) < 1; ``confidence`` or ``pass_rate`` outside (0, 1).  The message names the
         command-line option and the value.
     """
     from tcpa_fmi.orchestration.errors import ScenarioError
@@ -101,6 +150,12 @@ def check_design_options(tune: bool, robust: tuple[str, ...], samples: int, max_
         raise ScenarioError("--max-evaluations", "--max-evaluations", max_evaluations, "must be >= 2")
     if samples < 2:
         raise ScenarioError("--samples", "--samples", samples, "must be >= 2")
+    if validate < 1:
+        raise ScenarioError("--validate", "--validate", validate, "must be >= 1")
+    if not 0.0 < confidence < 1.0:
+        raise ScenarioError("--confidence", "--confidence", confidence, "must lie in (0, 1)")
+    if not 0.0 < pass_rate < 1.0:
+        raise ScenarioError("--pass-rate", "--pass-rate", pass_rate, "must lie in (0, 1)")
 
 
 def design(plant: str | Path, controller: str, targets: Targets | None = None,
@@ -108,7 +163,8 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
            robust: tuple[str, ...] = (), samples: int = 16, percentile: float | None = None,
            scheduler: str | None = None, workers: int | None = None, seed: int = 1,
            best_effort: bool = False, bench: bool = True, on_progress=None,
-           max_evaluations: int | None = None) -> DesignResult:
+           max_evaluations: int | None = None, corners: bool = True, validate: int = 1000,
+           confidence: float = 0.95, pass_rate: float = 0.95) -> DesignResult:
     """Design, optionally tune, and verify a controller for ``plant``.
 
     Parameters
@@ -127,8 +183,10 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
         (:mod:`~tcpa_fmi.orchestration.controller_design.tuning`).
     robust : tuple of str
         ``plant.a0=pct:20``-style distributions (as ``tcpa-fmi sweep --vary``): tune the worst case
-        (or ``percentile``) over ``samples`` plants, evaluated on Dask (``scheduler`` or a LocalCluster
-        of ``workers``), and report the pass rates over a fresh draw.
+        (or ``percentile``) over ``samples`` plants (and, with ``corners``, the corners of the parameter
+        box), evaluated on Dask (``scheduler`` or a LocalCluster of ``workers``), then validate on a fresh
+        draw of ``validate`` plants (seed + 1): every target's pass rate, its one-sided Clopper-Pearson
+        lower bound at ``confidence`` and the worst plant; a bound below ``pass_rate`` fails the design.
     best_effort : bool
         Return a design that misses targets (marked failed) instead of raising.
     bench : bool
@@ -151,11 +209,12 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
         ``robust`` or ``max_evaluations`` without ``tune``, ``samples`` < 2, ``max_evaluations`` < 2
         (:func:`check_design_options`).
     InfeasibleTargetError
-        A target is not met and ``best_effort`` is false (the CLI exits 1).
+        A target is not met, or (robust) a target's validated lower bound is below ``pass_rate``, and
+        ``best_effort`` is false (the CLI exits 1).
     """
     from tcpa_fmi.locations import default_fmu_dir
 
-    check_design_options(tune, robust, samples, max_evaluations)
+    check_design_options(tune, robust, samples, max_evaluations, validate, confidence, pass_rate)
     targets = targets or Targets()
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     model = load_plant(plant, controller)
@@ -178,12 +237,14 @@ def design(plant: str | Path, controller: str, targets: Targets | None = None,
         final, tuning = tune_design(first, amplitudes, fmu_dir, stop_time_for(targets), robust=robust,
                                     samples=samples, percentile=percentile, scheduler=scheduler, workers=workers,
                                     seed=seed, on_progress=on_progress,
-                                    max_evaluations=max_evaluations)
+                                    max_evaluations=max_evaluations, corners=corners, validate=validate,
+                                    confidence=confidence, pass_rate=pass_rate)
         final = refresh_details(final)
         verification = verify(final, amplitudes, fmu_dir, bench=bench)
     result = DesignResult(final, verification, amplitudes, first, initial_verification, tuning)
-    if verification.failed and not best_effort:
-        raise InfeasibleTargetError(verification.failed, result)
+    failed = result.failed
+    if failed and not best_effort:
+        raise InfeasibleTargetError(failed, result)
     return result
 
 
@@ -239,7 +300,7 @@ def design_table(result: DesignResult, command: str) -> dict[str, Any]:
                              "plant_source": d.plant.source, "plant_table": d.plant.table,
                              "tuned": result.tuning is not None,
                              "itae_sum": result.verification.itae}
-    failed = [c.name for c in result.verification.failed]
+    failed = [c.name if not isinstance(c, RobustCheck) else f"robust {c.name}" for c in result.failed]
     if failed:
         table["failed"] = failed
     targets = d.targets.given()
@@ -254,6 +315,20 @@ def design_table(result: DesignResult, command: str) -> dict[str, Any]:
     if d.kind == "pid2dof" and d.plant.source in PAIR_BENCH:  # meant to be tried there: no mismatch warning
         table["benches"] = [PAIR_BENCH[d.plant.source]]
     table["plant"] = dict(d.plant.values)
+    robust = (result.tuning or {}).get("robust")
+    if robust:
+        training = robust["training"]
+        validation: dict[str, Any] = {
+            "draws": robust["draws"], "statistic": robust["statistic"], "training_seed": training["seed"],
+            "training_drawn": training["drawn"], "training_corners": training["corners"],
+            "scenario_samples": robust["scenario_samples"], "seed": robust["validation_seed"],
+            "samples": robust["validation_samples"], "confidence": robust["confidence"],
+            "pass_rate_required": robust["pass_rate"]}
+        for name, t in robust["targets"].items():
+            validation[name] = {"bound": t["bound"], "passed": t["passed"], "count": t["count"],
+                                "pass_rate": t["pass_rate"], "lower_bound": t["lower_bound"], "worst": t["worst"],
+                                "worst_plant": t["worst_plant"]}
+        table["validation"] = validation
     return table
 
 
@@ -286,10 +361,26 @@ def markdown(result: DesignResult, command: str) -> str:
                   "| | ITAE sum [% s^2] | max overshoot [%] | Ms | max KS |", "|---|---|---|---|---|",
                   _summary("before", result.initial_verification), _summary("after", v)]
         if "robust" in t:
-            lines += ["", "Robust validation pass rates: " +
-                      ", ".join(f"{k} {100 * val:.0f} %" for k, val in t["robust"]["pass_rates"].items())]
+            lines += ["", "## Robust validation", ""] + validation_lines(t["robust"])
     lines += ["", "Figures: bode.png, sensitivity.png, steps.png."]
     return "\n".join(lines) + "\n"
+
+
+def validation_lines(robust: dict[str, Any]) -> list[str]:
+    """Markdown of a robust validation: the training and validation draws, then one row per target."""
+    tr = robust["training"]
+    lines = [f"Trained on {tr['drawn']} drawn plants (seed {tr['seed']}) + {tr['corners']} corners of the box "
+             f"({', '.join(robust['draws'])}); the scenario approach asks for N >= {robust['scenario_samples']} "
+             f"(pass rate {robust['pass_rate']:g}, confidence {robust['confidence']:g}, "
+             f"{robust['design_variables']} design variables; an indication, the tuning is not convex).  "
+             f"Validated on {robust['validation_samples']} fresh plants (seed {robust['validation_seed']}).", "",
+             f"| target | bound | passed | pass rate | lower bound ({robust['confidence']:g}) | worst | worst plant |",
+             "|---|---|---|---|---|---|---|"]
+    for name, t in robust["targets"].items():
+        plant = ", ".join(f"{k} = {v:.5g}" for k, v in t["worst_plant"].items())
+        lines.append(f"| {name} | {t['bound']:g} | {t['passed']}/{t['count']} | {100 * t['pass_rate']:.1f} % | "
+                     f"{t['lower_bound']:.4f} | {t['worst']:.4g} | {plant} |")
+    return lines
 
 
 def _summary(label: str, v: Verification) -> str:

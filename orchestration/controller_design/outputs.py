@@ -25,10 +25,15 @@ def preset_text(table: str, params: dict[str, Any], sources: dict[str, str], des
                 header: str) -> str:
     """TOML text of a controller preset with its ``[design]`` table (see the module docstring)."""
     text = "".join(f"# {line}\n" for line in header.splitlines()) + "\n" + toml_table(table, params, sources)
-    text += "\n" + toml_table("design", {k: v for k, v in design.items() if not isinstance(v, dict)})
-    for name, table_values in design.items():
-        if isinstance(table_values, dict):
-            text += "\n" + toml_table(f"design.{name}", table_values)
+    return text + _tables("design", design)
+
+
+def _tables(name: str, values: dict[str, Any]) -> str:
+    """``[name]`` with the plain values, then a sub-table ``[name.key]`` per dict value, recursively."""
+    text = "\n" + toml_table(name, {k: v for k, v in values.items() if not isinstance(v, dict)})
+    for key, sub in values.items():
+        if isinstance(sub, dict):
+            text += _tables(f"{name}.{key}", sub)
     return text
 
 

@@ -22,16 +22,22 @@ Figures of merit per amplitude A (step at t_s, run to T):
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from tcpa_fmi import metrics
+from tcpa_fmi.metrics import Scratch
 from tcpa_fmi.orchestration.controller_design.methods import TS, ControllerDesign
+from tcpa_fmi.orchestration.errors import SimulationError
 from tcpa_fmi.orchestration.master import Master
 from tcpa_fmi.orchestration.scenario import Case, Scenario, parse_scenario
-from tcpa_fmi import metrics
+
+logger = logging.getLogger(__name__)
 
 STEP_TIME = 1.0
 """Step time t_s [s] (SPEC 7)."""
@@ -55,10 +61,10 @@ def pair_preset(design: ControllerDesign) -> str:
     """The preset of the antagonistic pair's FMUs: the plant's own when it has ``[force]`` and ``[mechanics]``,
     else ``ch4_2`` (the verification then runs the design on the thesis's pair)."""
     from tcpa_fmi.errors import PresetError
-    from tcpa_fmi.presets import _read
+    from tcpa_fmi.presets import read_preset
 
     try:
-        _, data = _read(design.plant.source)
+        _, data = read_preset(design.plant.source)
     except PresetError:
         return "ch4_2"
     return design.plant.source if isinstance(data.get("force"), dict) and isinstance(data.get("mechanics"), dict) \
@@ -113,30 +119,149 @@ def step_scenario(design: ControllerDesign, amplitudes: tuple[float, ...], stop_
 
 
 def step_metrics(result: np.ndarray, amplitude: float, output: str, u_limits: tuple[float, float]) -> dict[str, float]:
-    """Figures of merit of one step response (see the module docstring)."""
-    t = result["time"]
-    y = result[output]
-    r = result["reference.r"]
-    after = t >= STEP_TIME - 1e-12
-    ta, ya, ra = t[after], y[after], r[after]
-    err = np.abs(ra - ya)
-    if "controller.u_c" in result.dtype.names:
-        u_c = result["controller.u_c"][after]
-        saturated = (u_c > u_limits[1] + 1e-9) | (u_c < u_limits[0] - 1e-9)
-    else:
-        u = result["controller.u"][after]
-        saturated = (u >= u_limits[1] - 1e-9) | (u <= u_limits[0] + 1e-9)
-    h = float(t[1] - t[0])
-    weighted = (ta - STEP_TIME) * err
-    return {
-        "overshoot_pct": metrics.overshoot_pct(ta, ya, ra),
-        "rise_time_s": metrics.rise_time_s(ta, ya, ra),
-        "settling_time_2pct_s": metrics.settling_time_s(ta, ya, ra, band=0.02),
-        "steady_state_error": float(abs(amplitude - y[-1])),
-        "saturation_time_s": float(np.count_nonzero(saturated[:-1]) * h),
-        "itae": float(np.sum(0.5 * (weighted[1:] + weighted[:-1])) * h),
-    }
+    """Figures of merit of one step response (see the module docstring), from a run's structured array."""
+    uc = "controller.u_c" in result.dtype.names
+    figures = step_figures(result["time"], result[output], result["reference.r"],
+                           result["controller.u_c" if uc else "controller.u"], uc, u_limits, amplitude)
+    return dict(zip(METRIC_KEYS, figures))
 
+
+def step_figures(t: np.ndarray, y: np.ndarray, r: np.ndarray, u: np.ndarray, u_is_demand: bool,
+                 u_limits: tuple[float, float], amplitude: float, scratch: Scratch | None = None) -> list[float]:
+    """The figures of merit of :data:`METRIC_KEYS` of one step response, on arrays.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Time [s], increasing.
+    y, r : numpy.ndarray
+        Output and reference [%].
+    u : numpy.ndarray
+        The controller's demand u_c (``u_is_demand``: saturated where outside ``u_limits``) or its applied u
+        (saturated where at a limit).
+    u_limits : tuple of float
+        (u_min, u_max) of the controller.
+    amplitude : float
+        Step height [%].
+    scratch : Scratch, optional
+        Buffers for the error arrays (:class:`tcpa_fmi.metrics.Scratch`), reused run after run.
+    """
+    k = int(np.searchsorted(t, STEP_TIME - 1e-12, "left"))  # the samples with t >= t_s
+    ta, ya = t[k:], y[k:]
+    window = metrics.Window(ta, ya, r[k:], scratch)
+    err = window.abs_error
+    n = len(ta)
+    weighted = np.subtract(ta, STEP_TIME, out=None if scratch is None else scratch.array("itae_time", n))
+    np.multiply(weighted, err, out=weighted)
+    pairs = np.add(weighted[1:], weighted[:-1], out=None if scratch is None else scratch.array("itae_pairs", n - 1))
+    np.multiply(pairs, 0.5, out=pairs)
+    h = float(t[1] - t[0])
+    ua = u[k:-1]  # every interval [t_i, t_i+1) after t_s
+    if u_is_demand:
+        saturated = np.count_nonzero(ua > u_limits[1] + 1e-9) + np.count_nonzero(ua < u_limits[0] - 1e-9)
+    else:
+        saturated = np.count_nonzero(ua >= u_limits[1] - 1e-9) + np.count_nonzero(ua <= u_limits[0] + 1e-9)
+    return [metrics.ON_WINDOW["overshoot_pct"](window), metrics.ON_WINDOW["rise_time_s"](window),
+            metrics._settling_time_s(window, band=0.02), float(abs(amplitude - y[-1])), float(saturated * h),
+            float(np.sum(pairs) * h)]
+
+
+class StepRunner:
+    """The step cases of one scenario run for any controller and plant values, to their figures of merit.
+
+    Each case's plan is made once (:meth:`Master.plan`); a run replaces the given start values in it (the
+    plan :meth:`Master.plan` would make with them), records only the signals the figures read, into one
+    buffer, and computes the figures there (:func:`step_figures`, its error arrays in one
+    :class:`~tcpa_fmi.metrics.Scratch`).  The Master's FMUs are reset between runs, never instantiated again.
+
+    Parameters
+    ----------
+    master : Master
+        Of a :func:`step_scenario` (its ``record`` holds u and, for the PI kinds, u_c).
+    u_limits : tuple of float
+        (u_min, u_max) of the controller (:meth:`StepEvaluator.limits`).
+    """
+
+    def __init__(self, master: Master, u_limits: tuple[float, float]):
+        self.master = master
+        scenario = master.scenario
+        self.cases = tuple(scenario.cases())
+        self.amplitudes = tuple(float(c.labels["amplitude"]) for c in self.cases)
+        self.output = scenario.metrics[0].output
+        self.u_is_demand = "controller.u_c" in scenario.record
+        self.signals = (self.output, "reference.r", "controller.u_c" if self.u_is_demand else "controller.u")
+        self.u_limits = u_limits
+        self._templates: dict[str, tuple[Any, dict[str, tuple[int, int]]]] = {}
+        self._rows: np.ndarray | None = None
+        self._scratch = Scratch()
+        n_steps = int(round((scenario.stop_time - scenario.start_time) / scenario.step_size))
+        self.steps_per_run = n_steps
+        """Communication steps of one run."""
+
+    def _plan(self, case: Case, values: dict[str, float]):
+        template = self._templates.get(case.name)
+        if template is None or set(template[1]) != set(values):
+            plan = self.master.plan(Case(case.name, case.labels, {**case.settings, **values}))
+            outputs = {o.name: o for o in plan.outputs}
+            plan = dataclasses.replace(plan, outputs=tuple(outputs[name] for name in self.signals))
+            places = {}
+            for target in values:
+                component, parameter = target.split(".")
+                c = next(c for c, entry in enumerate(plan.components) if entry.name == component)
+                places[target] = (c, next(i for i, s in enumerate(plan.components[c].starts)
+                                          if s.variable == parameter))
+            self._templates[case.name] = template = (plan, places)
+            return plan
+        plan, places = template
+        components = list(plan.components)
+        changed: dict[int, list] = {}
+        for target, value in values.items():
+            c, i = places[target]
+            starts = changed.setdefault(c, list(components[c].starts))
+            starts[i] = dataclasses.replace(starts[i], value=value)
+        for c, starts in changed.items():
+            components[c] = dataclasses.replace(components[c], starts=tuple(starts))
+        return dataclasses.replace(plan, components=tuple(components))
+
+    def run(self, case_index: int, values: dict[str, float]) -> list[float]:
+        """The figures (:data:`METRIC_KEYS` order) of case ``case_index`` with the start values ``values``
+        (``component.parameter -> value``).
+
+        Raises
+        ------
+        SimulationError
+            If the run fails (the Master resets the FMUs at the next run).
+        """
+        case = self.cases[case_index]
+        if self._rows is None:
+            self._rows = np.empty((self.steps_per_run + 1, len(self.signals)), dtype=np.float64)
+        time, rows = self.master.run_plan(self._plan(case, values), rows=self._rows)
+        return step_figures(time, rows[:, 0], rows[:, 1], rows[:, 2], self.u_is_demand, self.u_limits,
+                            self.amplitudes[case_index], self._scratch)
+
+    def run_many(self, params: dict[str, Any],
+                 runs: list[tuple[dict[str, float], int]]) -> tuple[np.ndarray, np.ndarray]:
+        """Figures of every (plant values, case index) of ``runs`` with the controller ``params``.
+
+        Returns
+        -------
+        figures : numpy.ndarray
+            float64, one row per run, one column per :data:`METRIC_KEYS` (NaN for a failed run).
+        failed : numpy.ndarray
+            bool, per run: the co-simulation raised :class:`SimulationError`.
+        """
+        # the Real parameters (the tuned ones among them); the others are the scenario's, in every plan
+        controller = {f"controller.{k}": v for k, v in params.items() if isinstance(v, float)}
+        out = np.full((len(runs), len(METRIC_KEYS)), np.nan)
+        failed = np.zeros(len(runs), dtype=bool)
+        for n, (plant, case_index) in enumerate(runs):
+            values = {**controller, **{f"plant.{k}": float(v) for k, v in plant.items()}}
+            try:
+                out[n] = self.run(case_index, values)
+            except SimulationError as exc:
+                logger.info("plant %s, case %s failed: %s", plant, self.cases[case_index].name, exc)
+                failed[n] = True
+        return out, failed
 
 class StepEvaluator:
     """Co-simulate step responses of one design's structure for any of its parameter values.
@@ -182,11 +307,12 @@ class StepEvaluator:
     def evaluate(self, params: dict[str, Any] | None = None,
                  plant: dict[str, Any] | None = None) -> list[dict[str, float]]:
         """Figures of merit per amplitude (``amplitude`` key included)."""
-        limits = self._limits({**self.design.params, **(params or {})})
+        limits = self.limits({**self.design.params, **(params or {})})
         return [{"amplitude": a, **step_metrics(res, a, self.output, limits)}
                 for a, res in self.responses(params, plant)]
 
-    def _limits(self, params: dict[str, Any]) -> tuple[float, float]:
+    def limits(self, params: dict[str, Any]) -> tuple[float, float]:
+        """(u_min, u_max) of the controller with ``params`` (-v_max, v_max for pid2dof)."""
         if "v_max" in params:
             return -float(params["v_max"]), float(params["v_max"])
         return float(params.get("u_min", 0.0)), float(params.get("u_max", 100.0))
