@@ -32,7 +32,7 @@ from typing import Any
 from tcpa_fmi.orchestration.scenario import Scenario
 from tcpa_fmi.synthesis.pair import ElementModel, element_model
 from tcpa_fmi.errors import PresetError
-from tcpa_fmi.presets import _read, load_preset
+from tcpa_fmi.presets import load_preset, read_preset
 
 KEPT = {"PiController": ("pi", ("Kp", "Ki")), "DobPiController": ("dob", ("a", "b", "Tc", "Kp", "Ki")),
         "ImcController": ("imc", ("a0", "a1", "a2", "b0", "lambda")), "Pid2Dof": ("pid2dof", ("b0", "a1", "a0"))}
@@ -185,7 +185,7 @@ def mismatch_warnings(scenario: Scenario, presets: dict[str, str] | None = None,
         if component.fmu not in KEPT or chosen.get(name) is None:
             continue
         try:
-            _, data = _read(chosen[name])
+            _, data = read_preset(chosen[name])
         except PresetError:
             continue
         design = data.get("design")

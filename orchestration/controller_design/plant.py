@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from tcpa_fmi.errors import PresetError
-from tcpa_fmi.presets import _read
+from tcpa_fmi.presets import read_preset
 
 THESIS_BENCH = {"ch3_2": "lab_ch3_2", "ch3_3_standing": "lab_ch3_3", "ch3_4": "lab_ch3_4"}
 """Thesis plant preset -> the virtual bench preset near it (SPEC 1.2)."""
@@ -97,7 +97,7 @@ def load_plant(name_or_path: str | Path, kind: str) -> DesignPlant:
     PresetError
         If the file, the table or a parameter is missing or malformed.
     """
-    label, data = _read(name_or_path)
+    label, data = read_preset(name_or_path)
     source = str(name_or_path)
     if kind == "pid2dof" and isinstance(data.get("pid2dof"), dict):
         values = _values(data, label, "pid2dof")

@@ -3,7 +3,8 @@
 Each file ``<name>.toml`` holds one table per component kind (``[plant]``,
 ``[pi]`` ...).  A value is either a plain number / Boolean / string or an inline
 table ``{ value = ..., source = "eq. 12" }`` that records where it comes from.
-:func:`load_preset` returns the plain values; :func:`preset_sources` the sources.
+:func:`load_preset` returns the plain values of a table; :func:`preset_sources` the sources;
+:func:`read_preset` the whole file.
 """
 
 from __future__ import annotations
@@ -22,7 +23,26 @@ def available_presets() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def _read(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
+def read_preset(name_or_path: str | Path) -> tuple[str, dict[str, Any]]:
+    """A preset's whole content, every table with its values as written (plain or ``{ value, source }``).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped preset name (``"ch3_2"``) or the path of a preset ``.toml`` file.
+
+    Returns
+    -------
+    label : str
+        The file as messages name it (the path, or ``<name>.toml`` for a shipped preset).
+    data : dict
+        Table name -> {parameter -> value or inline table}; the top level as parsed.
+
+    Raises
+    ------
+    PresetError
+        If the preset does not exist or is not valid TOML.
+    """
     path = Path(name_or_path)
     if path.suffix == ".toml" and path.exists():
         label, text = str(path), path.read_text(encoding="utf-8")
@@ -61,7 +81,7 @@ def load_preset(name_or_path: str | Path, table: str) -> dict[str, Any]:
     PresetError
         If the preset or the table does not exist, or a value is malformed.
     """
-    label, data = _read(name_or_path)
+    label, data = read_preset(name_or_path)
     if table not in data or not isinstance(data[table], dict):
         raise PresetError(f"{label}: no table [{table}] (has: {', '.join(sorted(data)) or 'none'})")
     values = {}
@@ -77,10 +97,13 @@ def load_preset(name_or_path: str | Path, table: str) -> dict[str, Any]:
 
 def preset_sources(name_or_path: str | Path, table: str) -> dict[str, str]:
     """Where each value of a preset table comes from (empty string if unstated)."""
-    label, data = _read(name_or_path)
+    label, data = read_preset(name_or_path)
     if table not in data:
         raise PresetError(f"{label}: no table [{table}]")
     return {
         key: entry.get("source", "") if isinstance(entry, dict) else ""
         for key, entry in data[table].items()
     }
+
+
+_read = read_preset  # until the scenario module reads presets through the resolver
