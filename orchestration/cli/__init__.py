@@ -18,6 +18,7 @@ from tcpa_fmi.errors import EXIT_BAD_INPUT, EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.orchestration.cli import (build, design, export_fmu, export_ssp, identify, listing, reproduce, run,
                                         sweep, validate)
 from tcpa_fmi.orchestration.cli import deploy
+from tcpa_fmi.orchestration.cli import pil
 
 SUBCOMMANDS = (
     build,
@@ -30,6 +31,7 @@ SUBCOMMANDS = (
     export_fmu,
     sweep,
     deploy,
+    pil,
     design,
 )
 """The subcommand modules, each with ``register(subparsers)``; their order is that of ``tcpa-fmi --help``."""
