@@ -22,6 +22,13 @@ def register(sub) -> None:
     p.add_argument("scenario", help="scenario id (see `tcpa-fmi list`) or path of a scenario .toml")
     add_common(p)
     add_presets_and_sets(p)
+    paced = p.add_argument_group("real-time pacing")
+    paced.add_argument("--realtime", action="store_true",
+                       help="pace the C loop to the wall clock (absolute deadlines) and print each case's lateness")
+    paced.add_argument("--rtf", type=float, default=None, metavar="F",
+                       help="with --realtime: simulated seconds per wall second (default: 1)")
+    paced.add_argument("--realtime-priority", action="store_true",
+                       help="with --realtime: ask for SCHED_FIFO and locked memory (a message where refused)")
     p.set_defaults(execute=execute)
 
 
@@ -54,6 +61,8 @@ def execute(args: argparse.Namespace) -> int:
     from tcpa_fmi.orchestration.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.realtime or args.rtf is not None or args.realtime_priority:
+        return execute_realtime(args, scenario)
     with progress_bar() as progress:
         task = progress.add_task(scenario.id, total=api.progress_total([scenario]))
         result = api.run(scenario, flavor=args.flavor, out=args.out, fmu_dir=args.fmu_dir, loop=args.loop,
@@ -61,4 +70,22 @@ def execute(args: argparse.Namespace) -> int:
     console = Console()
     print_claims([result], console)
     console.print(f"results in {result.out_dir}, report {result.files[-1]}")
+    return 0
+
+
+def execute_realtime(args: argparse.Namespace, scenario) -> int:
+    """``run --realtime``: :func:`tcpa_fmi.orchestration.native_loop.realtime.run_realtime`, its lateness table."""
+    from tcpa_fmi.orchestration.native_loop.realtime import RealtimeOptionError, lateness_table, run_realtime
+
+    if not args.realtime:
+        raise RealtimeOptionError("--rtf and --realtime-priority pace a run: give --realtime too")
+    if args.flavor != "native" or args.loop != "native":
+        raise RealtimeOptionError(f"--realtime paces the C loop over native FMUs, not --flavor {args.flavor} "
+                                  f"--loop {args.loop}")
+    done = run_realtime(scenario, out=args.out, fmu_dir=args.fmu_dir, rtf=1.0 if args.rtf is None else args.rtf,
+                        priority=args.realtime_priority, **sets_and_presets(args))
+    for message in done.scheduling.messages:
+        print(f"tcpa-fmi: {message}")
+    print(lateness_table(done))
+    print(f"results in {done.out_dir}")
     return 0
