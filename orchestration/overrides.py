@@ -58,7 +58,11 @@ def check_overrides(scenario: Scenario, interfaces: dict[str, dict[str, tuple[st
         if fmu not in interfaces:
             continue  # not built: the master reports the missing FMU
         if variable not in interfaces[fmu]:
-            raise OverrideError(key, value, f"FMU {fmu} has no variable {variable!r}")
+            import difflib
+
+            close = difflib.get_close_matches(variable, list(interfaces[fmu]), n=3, cutoff=0.5)
+            raise OverrideError(key, value, f"FMU {fmu} has no variable {variable!r}"
+                                + (f" (closest: {', '.join(close)})" if close else ""))
         fmi_type = interfaces[fmu][variable][1]
         if not _takes(fmi_type, value):
             shown = repr(value) if isinstance(value, str) else override_text(value)

@@ -3,7 +3,9 @@
 :class:`BoundPlan` allocates, once per case, the buffers of a
 :class:`~tcpa_fmi.orchestration.plan.LoopPlan` (value references, slots, input buffers)
 next to the FMUs' ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep``
-(taken from FMPy's loaded libraries).  A segment (communication points
+(taken from FMPy's loaded libraries; for an FMI 3.0 FMU ``fmi3GetFloat64``, ``fmi3SetFloat64`` and
+``fmi3DoStep`` behind the FMI 2.0-shaped adapters of ``orchestration/core/fmi3_calls.c``, the same in
+Python for the Python loop: a ``fmi3DoStep`` that returns early or asks to terminate is an error).  A segment (communication points
 ``k_begin .. k_end - 1``, no event inside) then runs either
 
 - in C: :class:`NativeSegments` hands the plan to ``cosim_run`` of
@@ -63,6 +65,13 @@ class _Plan(ctypes.Structure):
                 ("start_time", ctypes.c_double), ("step", ctypes.c_double)]
 
 
+class _Fmi3Calls(ctypes.Structure):
+    """``CosimFmi3`` of fmi3_calls.c: an FMI 3.0 instance and its calls, behind the core's FMI 2.0-shaped ones."""
+
+    _fields_ = [("instance", ctypes.c_void_p), ("get_float64", ctypes.c_void_p), ("set_float64", ctypes.c_void_p),
+                ("do_step", ctypes.c_void_p)]
+
+
 class _Failure(ctypes.Structure):
     """``CosimFailure`` of cosim.h."""
 
@@ -100,6 +109,26 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
     return library
 
 
+def _fmi3_calls(dll: Any):
+    """The core's FMI 2.0-shaped calls on an FMI 3.0 instance, in Python (``fmi3_calls.c``, call for call)."""
+    get_float64, set_float64, do_step3 = dll.fmi3GetFloat64, dll.fmi3SetFloat64, dll.fmi3DoStep
+    event, terminate, early, last = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double()
+    refs = ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last)
+
+    def get_real(instance, vr, n, values):
+        return get_float64(instance, vr, n, values, n)
+
+    def set_real(instance, vr, n, values):
+        return set_float64(instance, vr, n, values, n)
+
+    def do_step(instance, t, h, no_set_state_prior):
+        event.value = terminate.value = early.value = False
+        status = do_step3(instance, t, h, bool(no_set_state_prior), *refs)
+        return 3 if status <= 1 and (early.value or terminate.value) else status
+
+    return get_real, set_real, do_step
+
+
 def _uints(values: Sequence[int]):
     return (ctypes.c_uint * len(values))(*values)
 
@@ -117,10 +146,15 @@ def _first_slot(ports, name: str) -> int:
 class _BoundComponent:
     """One component's functions, handle and buffers."""
 
-    def __init__(self, entry, slave: Any, slots):
+    def __init__(self, entry, slave: Any, slots, fmi_version: int = 2):
         dll = slave.dll
         self.name = entry.name
-        self.get_real, self.set_real, self.do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
+        self.fmi_version = fmi_version
+        if fmi_version == 3:
+            self.fmi3 = (dll.fmi3GetFloat64, dll.fmi3SetFloat64, dll.fmi3DoStep)
+            self.get_real, self.set_real, self.do_step = _fmi3_calls(dll)
+        else:
+            self.get_real, self.set_real, self.do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
         self.instance = slave.component
         self.n_state, self.state_vr = len(entry.state), _uints([p.vr for p in entry.state])
         self.state_slot = _first_slot(entry.state, entry.name)
@@ -135,19 +169,23 @@ class _BoundComponent:
 
 
 class BoundPlan:
-    """A plan bound to its instantiated FMI 2.0 FMUs, with every buffer of the loop, for one case.
+    """A plan bound to its instantiated FMI 2.0 or 3.0 FMUs, with every buffer of the loop, for one case.
 
     Parameters
     ----------
     plan : LoopPlan
     slaves : sequence
-        FMPy ``FMU2Slave`` of each of the plan's components, in the plan's order.
+        FMPy ``FMU2Slave`` or ``FMU3Slave`` of each of the plan's components, in the plan's order.
+    fmi_versions : sequence of int, optional
+        The FMI version (2 or 3) of each; default: all 2.
     """
 
-    def __init__(self, plan: LoopPlan, slaves: Sequence[Any]):
+    def __init__(self, plan: LoopPlan, slaves: Sequence[Any], fmi_versions: Sequence[int] | None = None):
         self.plan = plan
         self.slots = (ctypes.c_double * max(plan.n_slots, 1))()
-        self.components = [_BoundComponent(entry, slave, self.slots) for entry, slave in zip(plan.components, slaves)]
+        versions = list(fmi_versions) if fmi_versions is not None else [2] * len(plan.components)
+        self.components = [_BoundComponent(entry, slave, self.slots, version)
+                           for entry, slave, version in zip(plan.components, slaves, versions)]
         self.record = (ctypes.c_size_t * len(plan.outputs))(*[o.slot for o in plan.outputs])
 
     @property
@@ -222,10 +260,19 @@ class NativeSegments:
         self._run = library.cosim_run
         self._bound = bound
         self._components = (_Component * len(bound.components))()
+        self._fmi3 = []
         for entry, c in zip(self._components, bound.components):
-            entry.get_real, entry.set_real, entry.do_step = (_address(c.get_real), _address(c.set_real),
-                                                             _address(c.do_step))
-            entry.instance = c.instance
+            if c.fmi_version == 3:  # the core calls fmi3_calls.c's adapters, which call the FMU
+                adapter = _Fmi3Calls(c.instance, *(_address(f) for f in c.fmi3))
+                self._fmi3.append(adapter)
+                entry.get_real, entry.set_real, entry.do_step = (
+                    _address(library.cosim_fmi3_get_real), _address(library.cosim_fmi3_set_real),
+                    _address(library.cosim_fmi3_do_step))
+                entry.instance = ctypes.addressof(adapter)
+            else:
+                entry.get_real, entry.set_real, entry.do_step = (_address(c.get_real), _address(c.set_real),
+                                                                 _address(c.do_step))
+                entry.instance = c.instance
             entry.n_state, entry.state_vr, entry.state_slot = c.n_state, ctypes.addressof(c.state_vr), c.state_slot
             entry.n_feedthrough, entry.feedthrough_vr = c.n_feedthrough, ctypes.addressof(c.feedthrough_vr)
             entry.feedthrough_slot = c.feedthrough_slot
