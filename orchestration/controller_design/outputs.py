@@ -8,7 +8,9 @@ The preset holds the controller FMU's table (``[pi]``, ``[dob]``, ``[imc]`` or
 method, the command, the kind and FMU, ``[design.targets]`` (the targets as
 given), ``[design.plant]`` (the plant coefficients the design was made for,
 which ``run``, ``sweep`` and ``export-fmu`` compare with the plant of a run)
-and, with ``--best-effort``, ``failed`` (the targets not met).
+with ``--robust``, ``[design.validation]`` (the training set, the validation draw, and per target
+``[design.validation.TARGET]``: passed, count, pass rate, Clopper-Pearson lower bound, worst metric and
+``worst_plant``) and, with ``--best-effort``, ``failed`` (the targets not met).
 """
 
 from __future__ import annotations

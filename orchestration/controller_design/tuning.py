@@ -16,11 +16,17 @@ Method: Nelder-Mead (SciPy) on the objective with a penalty per violated constra
 evaluated).  Nelder-Mead needs no gradients, which the saturated, sampled responses do not have.
 
 Robust (``robust`` distributions as ``tcpa-fmi sweep --vary`` on ``plant.*``): ``samples`` plants are
-drawn with the sweep's per-sample seeds; the objective is the worst (or the ``percentile``) summed
-ITAE over them, the constraints hold for the worst plant (or the percentile).  The plants are co-simulated
-on Dask workers (a LocalCluster, or ``scheduler``) holding the FMUs once per worker
-(:class:`~tcpa_fmi.orchestration.sweeps.execution.MasterCachePlugin`).  Finally a fresh draw of as many plants
-(seed + 1) gives the pass rate of every target.
+drawn with the sweep's per-sample seeds, plus the corners of the parameter box (:func:`box_corners`,
+unless ``corners`` is false); the objective is the worst (or the ``percentile``) summed ITAE over them, the
+constraints hold for the worst plant (or the percentile).  An evaluation (every plant x amplitude of one
+candidate) runs as one batch per Dask worker (a LocalCluster, or ``scheduler``) on the worker's
+:class:`~tcpa_fmi.orchestration.controller_design.simulation.StepRunner` (:class:`DesignWorkerPlugin`:
+FMUs loaded once, reset between runs, figures of merit computed there, the worker profiler paused); Ms,
+|K S| and stability of all plants are computed on the client at once (:class:`PlantSet`).  Finally a
+fresh draw of ``validate`` plants (seed + 1) gives every target's pass rate, its one-sided
+Clopper-Pearson lower bound (:func:`pass_rate_lower_bound`) and the worst plant
+(:func:`validate_robust`); the report names the plants the scenario approach asks for
+(:func:`scenario_samples`).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ from tcpa_fmi.orchestration.cli import main
 from tcpa_fmi.orchestration.controller_design import Targets, design
 from tcpa_fmi.orchestration.controller_design.methods import design_controller
 from tcpa_fmi.orchestration.controller_design.plant import load_plant
-from tcpa_fmi.orchestration.controller_design.tuning import draw_plants, violation
+from tcpa_fmi.orchestration.controller_design.tuning import box_corners, draw_plants, violation
 from tcpa_fmi.orchestration.sweeps.sampling import draw_sample, parse_vary
 from tests.conftest import REPO
 
@@ -131,9 +131,11 @@ def sampled_pi_loop_margins(plant: dict[str, float], kp: float, ki: float) -> di
 def test_robust_tuning_on_a_dask_scheduler_with_two_workers(design_fmus, dask_cluster):
     robust = ("plant.a0=pct:20", "plant.b0=pct:20")
     result = design("ch3_2", "pi-aw", Targets(overshoot_pct=0.5), fmu_dir=design_fmus, tune=True, bench=False,
-                    robust=robust, samples=4, scheduler=dask_cluster, max_evaluations=6, seed=1)
+                    robust=robust, samples=4, scheduler=dask_cluster, max_evaluations=6, seed=1, validate=200,
+                    best_effort=True)  # 6 evaluations: the validation's pass-rate bounds are reported, not required
     t = result.tuning
-    assert t["plants"] == 4 and t["robust"]["statistic"] == "worst case"
+    # the 4 drawn plants and the 4 corners of the box
+    assert t["plants"] == 8 and t["robust"]["statistic"] == "worst case"
     # at seed 1 the worst of the 4 plants meets every constraint at the returned point
     assert t["feasible"]
     after, bounds = t["figures_after"], t["constraints"]
@@ -153,7 +155,8 @@ def test_robust_tuning_on_a_dask_scheduler_with_two_workers(design_fmus, dask_cl
     assert nominal["phase_margin_deg"] == pytest.approx(reported.phase_margin_deg, rel=1e-6)
     assert nominal["ms"] == pytest.approx(reported.ms, rel=1e-3)  # grids differ: 20000 log points here
     assert nominal["max_ks"] == pytest.approx(reported.max_ks, rel=1e-3)
-    drawn = [sampled_pi_loop_margins(plant, kp, ki) for plant in draw_plants(result.design, robust, 4, seed=1)]
+    training = draw_plants(result.design, robust, 4, seed=1) + box_corners(result.design, robust)
+    drawn = [sampled_pi_loop_margins(plant, kp, ki) for plant in training]
     assert all(m["stable"] for m in drawn)
     assert max(m["ms"] for m in drawn) == pytest.approx(after["ms"], rel=1e-3)
     assert max(m["ms"] for m in drawn) <= 2.0 * 1.001
