@@ -704,6 +704,47 @@ def export_fmu(scenario: str | Path | Scenario, output: str | Path, *, case: str
                   platforms=select_platforms(loaded, list(platforms), fmi))
 
 
+def run_ssp(package: str | Path, *, parameter_set: str | None = None, stop_time: float | None = None,
+            step_size: float | None = None, out: str | Path | None = None, loop: str = "native") -> RunResult:
+    """Co-simulate an SSP 1.0 package: ``tcpa-fmi run SYSTEM.ssp`` (:mod:`tcpa_fmi.orchestration.ssp_in`).
+
+    Parameters
+    ----------
+    package : str or Path
+        The ``.ssp`` file (its FMUs inside it, unpacked into a private temporary folder).
+    parameter_set : str, optional
+        On each element with a parameter set of this name, apply only its bindings of that set
+        (``--parameter-set``; default: every binding).
+    stop_time : float, optional
+        [s], default: the package's ``DefaultExperiment``.
+    step_size : float, optional
+        Communication step [s], default: the one ``export-ssp`` wrote (SSP 1.0 has none).
+    out : str or Path, optional
+        Results root: writes ``out/<system name>/<case>.csv`` (and ``metrics.json`` for a package
+        ``export-ssp`` wrote).  Default: nothing is written.
+    loop : {"native", "python"}
+        The master's loop.
+
+    Returns
+    -------
+    RunResult
+        One case; its metrics only for a package ``export-ssp`` wrote; no claims.
+
+    Raises
+    ------
+    SspError
+        A malformed package (naming the archive entry and the element), no stop time or step size.
+    FmuFileError
+        An archive entry that would land outside the unpacking folder.
+    """
+    from tcpa_fmi.orchestration.ssp_in import run_ssp as run_package
+
+    scenario, case, result, metrics, files = run_package(package, out, parameter_set=parameter_set,
+                                                         stop_time=stop_time, step_size=step_size, loop=loop)
+    out_dir = files[0].parent if files else None
+    return RunResult(scenario, {case.name: result}, {case.name: metrics} if metrics else {}, [], out_dir, files)
+
+
 @dataclass(frozen=True)
 class ExportedSsp:
     """What :func:`export_ssp` wrote: ``path``, the package of ``case`` of ``scenario``."""

@@ -9,8 +9,10 @@ The package (a zip, ``.ssp``) holds
     its ``ssc:`` type), the connections, and the start values of the case
     (:meth:`~tcpa_fmi.orchestration.master.Master.start_values`: preset, scenario, case)
     as an inline ``ssv:ParameterSet`` in the component's ``ssd:ParameterBindings``;
-    ``ssd:DefaultExperiment`` carries the scenario's start and stop time, and the
-    description names the case and the communication step;
+    ``ssd:DefaultExperiment`` carries the scenario's start and stop time and, as its
+    annotation of type ``org.tcpa-fmi.experiment`` (SSP 1.0 has no communication step),
+    the step, the scenario and case names and the metrics, which ``tcpa-fmi run
+    PACKAGE.ssp`` reads (:mod:`tcpa_fmi.orchestration.ssp_in`);
 ``resources/<Fmu>.fmu``
     every FMU the scenario names, copied unchanged.
 
@@ -42,6 +44,7 @@ from tcpa_fmi.orchestration.master import Master
 from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario, find_case
+from tcpa_fmi.orchestration.ssp_in import ANNOTATION_TYPE, TCPA_NS
 from tcpa_fmi.errors import TcpaFmiError
 
 logger = logging.getLogger(__name__)
@@ -54,7 +57,7 @@ NS = {
 SSD_NAME = "SystemStructure.ssd"
 FMU_MIME = "application/x-fmu-sharedlibrary"
 
-for _prefix, _uri in NS.items():
+for _prefix, _uri in {**NS, "tcpa": TCPA_NS}.items():
     ET.register_namespace(_prefix, _uri)
 
 
@@ -144,7 +147,16 @@ def system_structure(scenario: Scenario, case: Case, start_values: dict[str, dic
             ET.SubElement(table, _q("ssd", "Connection"), {
                 "startElement": start_element, "startConnector": start_connector,
                 "endElement": end_element, "endConnector": end_connector})
-    ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(scenario.stop_time)})
+    experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {
+        "startTime": repr(float(scenario.start_time)), "stopTime": repr(float(scenario.stop_time))})
+    annotation = ET.SubElement(ET.SubElement(experiment, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                               {"type": ANNOTATION_TYPE})
+    tcpa = ET.SubElement(annotation, f"{{{TCPA_NS}}}Experiment", {
+        "stepSize": repr(float(scenario.step_size)), "scenario": scenario.id, "case": case.name})
+    for m in scenario.metrics:
+        ET.SubElement(tcpa, f"{{{TCPA_NS}}}Metric", {
+            "name": m.name, "kind": m.kind, "output": m.output, "reference": m.reference,
+            "windowStart": repr(float(m.window[0])), "windowStop": repr(float(m.window[1]))})
     ET.indent(root)
     return ET.ElementTree(root)
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from tcpa_fmi.errors import TcpaFmiError
 from tcpa_fmi.locations import RESULTS
 from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir, add_presets_and_sets, sets_and_presets
 from tcpa_fmi.orchestration.master import LOOPS
@@ -19,9 +20,18 @@ if TYPE_CHECKING:
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="co-simulate one scenario")
-    p.add_argument("scenario", help="scenario id (see `tcpa-fmi list`) or path of a scenario .toml")
+    p.add_argument("scenario", help="scenario id (see `tcpa-fmi list`), path of a scenario .toml, or an SSP 1.0 "
+                                    "package (.ssp)")
     add_common(p)
     add_presets_and_sets(p)
+    ssp = p.add_argument_group("SSP packages (.ssp)")
+    ssp.add_argument("--parameter-set", default=None, metavar="NAME",
+                     help="on each element with a parameter set of this name, apply only its bindings of that set "
+                          "(default: every binding)")
+    ssp.add_argument("--stop-time", type=float, default=None, metavar="T",
+                     help="stop time [s] (default: the package's DefaultExperiment)")
+    ssp.add_argument("--step-size", type=float, default=None, metavar="H",
+                     help="communication step [s] (SSP 1.0 has none; default: the one export-ssp wrote)")
     paced = p.add_argument_group("real-time pacing")
     paced.add_argument("--realtime", action="store_true",
                        help="pace the C loop to the wall clock (absolute deadlines) and print each case's lateness")
@@ -60,6 +70,12 @@ def execute(args: argparse.Namespace) -> int:
     from tcpa_fmi.orchestration import api
     from tcpa_fmi.orchestration.scenario import load_scenario
 
+    ssp_options = {"parameter_set": args.parameter_set, "stop_time": args.stop_time, "step_size": args.step_size}
+    if args.scenario.lower().endswith(".ssp"):
+        return execute_ssp(args, ssp_options)
+    given = [f"--{k.replace('_', '-')}" for k, v in ssp_options.items() if v is not None]
+    if given:
+        raise SspOptionError(f"{' '.join(given)}: only for an SSP package (.ssp), not {args.scenario!r}")
     scenario = load_scenario(args.scenario)
     if args.realtime or args.rtf is not None or args.realtime_priority:
         return execute_realtime(args, scenario)
@@ -70,6 +86,26 @@ def execute(args: argparse.Namespace) -> int:
     console = Console()
     print_claims([result], console)
     console.print(f"results in {result.out_dir}, report {result.files[-1]}")
+    return 0
+
+
+class SspOptionError(TcpaFmiError, ValueError):
+    """``--parameter-set``, ``--stop-time`` or ``--step-size`` given for a scenario that is no SSP package."""
+
+
+def execute_ssp(args: argparse.Namespace, ssp_options: dict) -> int:
+    """``tcpa-fmi run SYSTEM.ssp``: :func:`tcpa_fmi.orchestration.api.run_ssp`."""
+    from tcpa_fmi.orchestration import api
+
+    if args.overrides or args.presets:
+        raise SspOptionError(f"{args.scenario}: --set and --preset do not apply to an SSP package (its parameter "
+                             "sets do: --parameter-set)")
+    result = api.run_ssp(args.scenario, out=args.out, loop=args.loop, **ssp_options)
+    console = Console()
+    for case, values in result.metrics.items():
+        console.print(f"{result.scenario.id}: {case}: " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items()))
+    console.print(f"{result.scenario.id}: {len(result.scenario.components)} components, "
+                  f"{len(result.scenario.connections)} connections; results in {result.out_dir}")
     return 0
 
 
