@@ -252,8 +252,9 @@ def claim_single_instance(fmu: FmuInterface, holder: str) -> None:
         token = fmu.description.guid
         if token in _ONCE_HELD:
             raise FmuInterfaceError(
-                f"{holder}: {fmu.label} can be instantiated only once per process (canBeInstantiatedOnlyOncePerProcess) "
-                f"and {_ONCE_HELD[token]} holds its instance; run one instance per process (process workers)")
+                f"{holder}: {fmu.label} can be instantiated only once per process "
+                f"(canBeInstantiatedOnlyOncePerProcess) and {_ONCE_HELD[token]} holds its instance; run one "
+                f"instance per process (process workers)")
         _ONCE_HELD[token] = holder
 
 
