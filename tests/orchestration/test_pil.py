@@ -1,7 +1,7 @@
 """``tcpa-fmi pil``: one component on QEMU's emulated board, the rest on the host, frames over the board's UART.
 
 All marked slow (QEMU). Horizons are shortened to keep the tests short: 2 s of ch3_2_step (2001 points; the
-6 % step at 1 s, the controller saturated at 100 % and back) and 1 s of ch3_3_dob (no event before 45 s).
+6 % step at 1 s, the controller saturated at 100 % and back) and 5.5 s of ch3_3_dob (its step at 5 s moves the observer's d_hat; no event before 45 s).
 
 - PIL results equal ``tcpa_fmi.run``'s CSV rows bit for bit (plant.y, controller.u and every recorded column),
   the PI-AW case on the Cortex-M7 and a PI+DOB case on the Cortex-M4F;
@@ -68,15 +68,15 @@ def test_pil_dob_on_the_m4f_equals_run_bit_for_bit_through_the_cli(native_fmu_di
     qemu_or_skip()
     rows = run_rows("ch3_3_dob", DOB_CASE, tmp_path / "run", native_fmu_dir)
     code = main(["pil", "ch3_3_dob", "--component", "controller", "--target", "cortex-m4f", "--case", DOB_CASE,
-                 "--stop-time", "1.0", "--out", str(tmp_path / "pil"), "--fmu-dir", str(native_fmu_dir)])
+                 "--stop-time", "5.5", "--out", str(tmp_path / "pil"), "--fmu-dir", str(native_fmu_dir)])
     printed = capsys.readouterr().out
     assert code == 0, printed
-    assert f"| {DOB_CASE} | 1001 |" in printed and "median" in printed
+    assert f"| {DOB_CASE} | 5501 |" in printed and "median" in printed
     ours = (tmp_path / "pil" / "ch3_3_dob" / f"{DOB_CASE}.csv").read_text().splitlines()
     theirs = (tmp_path / "run" / "ch3_3_dob" / f"{DOB_CASE}.csv").read_text().splitlines()
-    assert ours == theirs[:1002], "the PIL CSV is not run's first 1001 rows, byte for byte"
+    assert ours == theirs[:5502], "the PIL CSV is not run's first 5501 rows, byte for byte"
     assert not (tmp_path / "pil" / "ch3_3_dob" / "metrics.json").exists(), "metrics of a shortened horizon"
-    assert any(float(r[rows[0].index("controller.d_hat")]) != 0.0 for r in rows[1:1002]), "the observer slept"
+    assert any(float(r[rows[0].index("controller.d_hat")]) != 0.0 for r in rows[1:5502]), "the observer slept"
 
 
 def fault(native_fmu_dir, tmp_path, **options):
