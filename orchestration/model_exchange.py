@@ -40,7 +40,6 @@ from tcpa_fmi.orchestration.errors import ScenarioError
 
 logger = logging.getLogger(__name__)
 
-INTERFACES = ("cs", "me")
 METHODS = ("rk4", "euler", "cvode")
 FIXED_STEP_METHODS = ("rk4", "euler")
 DEFAULT_METHOD = "rk4"
@@ -75,69 +74,89 @@ class Solver:
         return self.rtol if self.rtol is not None else DEFAULT_RTOL
 
 
-def parse_interface(path: Path, name: str, entry: dict) -> tuple[str | None, Solver | None]:
-    """``interface`` and ``solver`` of the scenario component ``name`` (its TOML table ``entry``).
-
-    Returns
-    -------
-    interface : {"cs", "me"} or None
-        None: the default (CS where the FMU has it, else ME), resolved when the FMU is loaded.
-    solver : Solver or None
-        None when the table gives none (the defaults apply to an ME component).
+def parse_solver(path: Path, name: str, table: Any, interface: str | None) -> Solver | None:
+    """The ``solver`` table of the scenario component ``name`` (None when it gives none: the defaults).
 
     Raises
     ------
     ScenarioError
         Naming the file, the field and the value.
     """
-    prefix = f"components.{name}"
-    interface = entry.get("interface")
-    if interface is not None and interface not in INTERFACES:
-        raise ScenarioError(path, f"{prefix}.interface", interface, f"must be one of {', '.join(INTERFACES)}")
-    table = entry.get("solver")
+    prefix = f"components.{name}.solver"
     if table is None:
-        return interface, None
+        return None
     if interface == "cs":
-        raise ScenarioError(path, f"{prefix}.solver", table, 'a solver is for interface = "me" only')
+        raise ScenarioError(path, prefix, table, 'a solver is for interface = "me" only')
     if not isinstance(table, dict):
-        raise ScenarioError(path, f"{prefix}.solver", table, "must be a table { method = ..., step = ..., rtol = ... }")
+        raise ScenarioError(path, prefix, table, "must be a table { method = ..., step = ..., rtol = ... }")
     for key in table:
         if key not in ("method", "step", "rtol"):
-            raise ScenarioError(path, f"{prefix}.solver.{key}", table[key],
-                                "unknown field (allowed here: method, step, rtol)")
+            raise ScenarioError(path, f"{prefix}.{key}", table[key], "unknown field (allowed here: method, step, rtol)")
     method = table.get("method", DEFAULT_METHOD)
     if method not in METHODS:
-        raise ScenarioError(path, f"{prefix}.solver.method", method, f"must be one of {', '.join(METHODS)}")
+        raise ScenarioError(path, f"{prefix}.method", method, f"must be one of {', '.join(METHODS)}")
     numbers = {}
     for key in ("step", "rtol"):
         value = table.get(key)
         if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                   or not math.isfinite(value) or value <= 0):
-            raise ScenarioError(path, f"{prefix}.solver.{key}", value, "must be a positive number")
+            raise ScenarioError(path, f"{prefix}.{key}", value, "must be a positive number")
         numbers[key] = None if value is None else float(value)
     if numbers["rtol"] is not None and method != "cvode":
-        raise ScenarioError(path, f"{prefix}.solver.rtol", numbers["rtol"],
+        raise ScenarioError(path, f"{prefix}.rtol", numbers["rtol"],
                             f"rtol is CVODE's; method {method!r} is fixed-step (give step)")
-    return interface, Solver(method, numbers["step"], numbers["rtol"])
+    return Solver(method, numbers["step"], numbers["rtol"])
 
 
-def resolve_interface(interface: str | None, description: Any, path: Path, name: str) -> str:
-    """The interface a component runs: the one asked for, if the FMU has it; by default CS, else ME.
+def me_components(scenario: Any, interfaces: dict[str, Any], choose) -> dict[str, Solver]:
+    """Component name -> its :class:`Solver`, for the components of ``scenario`` that run model exchange.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    interfaces : dict
+        Component name -> its FMU's ``FmuInterface`` (:mod:`tcpa_fmi.orchestration.fmu_interface`).
+    choose : callable
+        ``choose(interface, asked, where) -> "cs" | "me"`` (``fmu_interface.choose_interface``).
 
     Raises
     ------
     ScenarioError
-        If the FMU lacks the interface asked for.
+        For a solver on a co-simulation component, or an FMI 3.0 FMU in model exchange.
     """
-    has = {"cs": description.coSimulation is not None, "me": description.modelExchange is not None}
-    if interface is None:
-        return "cs" if has["cs"] else "me"
-    if not has[interface]:
-        other = [i for i in INTERFACES if has[i]]
-        raise ScenarioError(path, f"components.{name}.interface", interface,
-                            f"the FMU has no {'co-simulation' if interface == 'cs' else 'model-exchange'} "
-                            f"interface (it has: {', '.join(other) or 'none'})")
-    return interface
+    out = {}
+    for name, component in scenario.components.items():
+        interface = interfaces[name]
+        chosen = choose(interface, component.interface, f"components.{name}")
+        if chosen != "me":
+            if component.solver is not None:
+                raise ScenarioError(scenario.path, f"components.{name}.solver", component.solver.method,
+                                    f"{interface.label} runs co-simulation (it has it; interface = \"me\" to "
+                                    f"integrate it here)")
+            continue
+        if interface.fmi_version != 2:
+            raise ScenarioError(scenario.path, f"components.{name}.interface", "me",
+                                f"{interface.label} is an FMI {interface.fmi_version} FMU: model exchange runs FMI 2.0 "
+                                f"FMUs (use its co-simulation interface)")
+        out[name] = component.solver if component.solver is not None else Solver()
+    return out
+
+
+def needs_python_loop(scenario: Any, solvers: dict[str, Solver]) -> bool:
+    """Whether a scenario asked to run in the C loop must run in the Python loop: a CVODE component (its
+    steps are FMPy's CVODE wrapper).  Logs one warning saying so."""
+    cvode = [name for name, solver in solvers.items() if solver.method == "cvode"]
+    if cvode:
+        logger.warning("%s: components %s use solver method \"cvode\", which runs in the Python loop: the scenario "
+                       "runs there (rk4 and euler run in the C loop)", scenario.id, ", ".join(cvode))
+    return bool(cvode)
+
+
+def log_state_events(slaves) -> None:
+    """Log the state events the C stepper of each model-exchange slave among ``slaves`` recorded."""
+    for slave in slaves:
+        if isinstance(slave, MeSlave):
+            slave.log_state_events()
 
 
 # ---- the C side: me_step.h mirrored ------------------------------------------------------------------------
@@ -155,6 +174,7 @@ class MeState(ctypes.Structure):
         ("method", ctypes.c_int), ("step", ctypes.c_double),
         ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t),
         ("x", ctypes.c_void_p), ("work", ctypes.c_void_p), ("z", ctypes.c_void_p), ("z_new", ctypes.c_void_p),
+        ("has_inputs", ctypes.c_int), ("time", ctypes.c_double),
         ("in_event_mode", ctypes.c_int), ("pending", ctypes.c_int), ("terminated", ctypes.c_int),
         ("next_defined", ctypes.c_int), ("next_time", ctypes.c_double),
         ("n_events", ctypes.c_size_t), ("event_times", ctypes.c_double * MAX_LOGGED_EVENTS),
@@ -204,6 +224,8 @@ class MeSlave:
     def __init__(self, model: Any, description: Any, solver: Solver, step_size: float, name: str,
                  library: ctypes.CDLL | None = None):
         self.model, self.description, self.solver, self.name = model, description, solver, name
+        self._initialized = False
+        self.has_inputs = int(any(v.causality == "input" for v in description.modelVariables))
         self.nx = description.numberOfContinuousStates
         self.nz = description.numberOfEventIndicators
         self.step_size = step_size
@@ -226,6 +248,9 @@ class MeSlave:
                 setattr(s, field, _address(getattr(raw, function)))
             s.method, s.step = _METHOD_CODES[solver.method], solver.fixed_step(step_size)
             s.nx, s.nz = self.nx, self.nz
+            s.has_inputs = self.has_inputs
+            library.me_due_events.argtypes, library.me_due_events.restype = [ctypes.c_void_p], ctypes.c_int
+            self._due_events = lambda: library.me_due_events(ctypes.addressof(s))
             self._buffers = [(ctypes.c_double * max(n, 1))() for n in (self.nx, 8 * self.nx + self.nz, self.nz, self.nz)]
             s.x, s.work, s.z, s.z_new = (ctypes.addressof(b) for b in self._buffers)
             self.stepper = None
@@ -236,7 +261,8 @@ class MeSlave:
         else:
             self.state = None
             self.stepper = PythonStepper(self)
-            self.dll = SimpleNamespace(fmi2GetReal=raw.fmi2GetReal, fmi2SetReal=raw.fmi2SetReal,
+            self._due_events = self.stepper.due_events
+            self.dll = SimpleNamespace(fmi2GetReal=raw.fmi2GetReal, fmi2SetReal=self.stepper.set_real,
                                        fmi2DoStep=self.stepper.do_step)
             self.component = model.component
 
@@ -252,25 +278,44 @@ class MeSlave:
     # -- the master's lifecycle calls ---------------------------------------------------------------------
 
     def reset(self):
+        self._initialized = False
         self._flags(in_event_mode=0, pending=0, terminated=0, next_defined=0, next_time=0.0)
         if self.stepper is not None:
             self.stepper.restart()
         return self.model.reset()
 
+    def setupExperiment(self, tolerance=None, startTime=0.0, stopTime=None):
+        self._flags(time=float(startTime))
+        return self.model.setupExperiment(tolerance=tolerance, startTime=startTime, stopTime=stopTime)
+
     def exitInitializationMode(self):
         status = self.model.exitInitializationMode()
-        # ME: event mode now; the first step runs the initial event iteration with the inputs set at t0
+        self._initialized = True
+        # ME: event mode now; the initial event iteration runs with the inputs the loop sets at t0
         self._flags(in_event_mode=1, pending=1, terminated=0, next_defined=0)
         if self.stepper is not None:
             self.stepper.restart()
+        if not self.has_inputs:
+            self._check(self._due_events(), "the initial event iteration")
         return status
 
+    def _check(self, status: int, what: str) -> None:
+        if status > 1:
+            from fmpy.fmi1 import FMICallException
+
+            raise FMICallException(function=f"{self.name}: {what}", status=status)
+
     def _event_set(self, setter: str, vr, values):
+        if not self._initialized:  # a start value
+            return getattr(self.model, setter)(vr, values)
         if not self._flag("in_event_mode"):
             self.model.enterEventMode()
             self._flags(in_event_mode=1)
         self._flags(pending=1)
-        return getattr(self.model, setter)(vr, values)
+        status = getattr(self.model, setter)(vr, values)
+        if not self.has_inputs:  # no SetReal of inputs comes at this point to run the iteration
+            self._check(self._due_events(), "the event iteration after a scenario event")
+        return status
 
     def setReal(self, vr, values):
         return self._event_set("setReal", vr, values)
@@ -327,10 +372,23 @@ class PythonStepper:
         self._dx = np.zeros(max(self.nx, 1))
         self._px = self._dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self.in_event_mode = self.pending = self.terminated = self.next_defined = 0
-        self.next_time = 0.0
+        self.next_time = self.time = 0.0
         self.cvode = None
         self._last_inputs: bytes | None = None
         self._info = None
+
+    def due_events(self) -> int:
+        """me_step.c's me_due_events."""
+        if self.pending or self.in_event_mode or (self.next_defined and self.next_time <= self.time + 1e-9 * self.h_fixed):
+            return self._event_iteration(self.time)
+        return 0
+
+    def set_real(self, component, vr, n, values) -> int:
+        """me_step.c's me_set_real: the inputs set, then the events due at this point."""
+        worst = self.raw.fmi2SetReal(self.c, vr, n, values)
+        if worst > 1 or self.terminated:
+            return worst
+        return max(worst, self.due_events())
 
     def restart(self) -> None:
         self.cvode = None
@@ -442,7 +500,7 @@ class PythonStepper:
             status = self._cvode_step(t, t_end, eps)
         else:
             status = self._fixed_steps(t, t_end, eps)
-        return max(worst, status)
+        return self._end_step(t_end, eps, max(worst, status))
 
     def _target(self, tc: float, t_end: float, eps: float) -> tuple[float, bool]:
         if self.next_defined and tc < self.next_time < t_end - eps:
@@ -526,6 +584,12 @@ class PythonStepper:
                     if status > 1:
                         return worst
         self.x[:] = x
+        return worst
+
+    def _end_step(self, t_end: float, eps: float, worst: int) -> int:
+        self.time = t_end
+        if worst <= 1 and not self.slave.has_inputs and self.next_defined and self.next_time <= t_end + eps:
+            worst = max(worst, self._event_iteration(t_end))
         return worst
 
     def _bisect(self, t0: float, x0: np.ndarray, t1: float, x1: np.ndarray) -> tuple[int, float, np.ndarray]:

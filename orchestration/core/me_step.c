@@ -12,9 +12,23 @@ int me_get_real(void *me, const unsigned int vr[], size_t n, double values[]) {
     return m->get_real(m->component, vr, n, values);
 }
 
+static int event_iteration(MeState *m, double t);
+
+static int due(const MeState *m, double t, double eps) {
+    return m->pending || m->in_event_mode || (m->next_defined && m->next_time <= t + eps);
+}
+
+int me_due_events(void *me) {
+    MeState *m = (MeState *)me;
+    return due(m, m->time, 1e-9 * m->step) ? event_iteration(m, m->time) : 0;
+}
+
 int me_set_real(void *me, const unsigned int vr[], size_t n, const double values[]) {
     MeState *m = (MeState *)me;
-    return m->set_real(m->component, vr, n, values);
+    int worst = m->set_real(m->component, vr, n, values), status;
+    if (FAILED(worst) || m->terminated) return worst;
+    status = me_due_events(me);
+    return status > worst ? status : worst;
 }
 
 /* dx = f(t, x) */
@@ -146,7 +160,7 @@ int me_do_step(void *me, double t, double h, int no_set_state_prior) {
     int worst = 0;
     (void)no_set_state_prior;
     if (m->terminated) return 2;
-    if (m->pending || m->in_event_mode || (m->next_defined && m->next_time <= t + eps)) KEEP(event_iteration(m, t));
+    if (due(m, t, eps)) KEEP(event_iteration(m, t));
     if (nx) KEEP(m->get_states(m->component, m->x, nx));
     KEEP(indicators(m, m->z));
     memcpy(x, m->x, nx * sizeof(double));
@@ -201,5 +215,7 @@ int me_do_step(void *me, double t, double h, int no_set_state_prior) {
         }
     }
     memcpy(m->x, x, nx * sizeof(double));
+    m->time = t_end;
+    if (!m->has_inputs && m->next_defined && m->next_time <= t_end + eps) KEEP(event_iteration(m, t_end));
     return worst;
 }

@@ -7,9 +7,11 @@
  * method (MeMethod) of at most `step`, equal within each event-free stretch, landing exactly on t + h
  * and on each time event (nextEventTime); an event indicator that changes sign over a step is located by
  * bisection on the method's step from the step's start to ME_BISECTION_TOLERANCE and handled there;
- * fmi2CompletedIntegratorStep follows each accepted step.  The event iteration runs at the start of a
- * step when `pending` (set after initialization and by the master when it set a value in event mode) or
- * a time event is due.  The Python loop's stepper (orchestration/model_exchange.py) is the same
+ * fmi2CompletedIntegratorStep follows each accepted step.  An event due at a communication point t_k
+ * (`pending`: after initialization, or a value the master set in event mode; or a time event reached) is
+ * iterated at t_k after the inputs of t_k are set (in me_set_real, before the loop reads the feedthrough
+ * outputs), or, for a component without inputs, at the end of the step that reaches t_k: a discrete
+ * block samples the inputs of t_k and its outputs at t_k are those of that sample, as in a CS step.  The Python loop's stepper (orchestration/model_exchange.py) is the same
  * algorithm in the same floating-point order.
  */
 #ifndef TCPA_ME_STEP_H
@@ -49,6 +51,8 @@ typedef struct {
     double *x;                      /* nx: the state */
     double *work;                   /* 8 nx + nz */
     double *z, *z_new;              /* nz each */
+    int has_inputs;                 /* the loop sets inputs at every point (me_set_real) */
+    double time;                    /* [s] the instance's time: the end of the last step */
     int in_event_mode, pending, terminated;
     int next_defined;
     double next_time;               /* [s] the next time event, if next_defined */
@@ -58,6 +62,8 @@ typedef struct {
 
 COSIM_API int me_get_real(void *me, const unsigned int vr[], size_t n, double values[]);
 COSIM_API int me_set_real(void *me, const unsigned int vr[], size_t n, const double values[]);
+/* The event iteration at the instance's time now if one is due (pending, or a time event reached). */
+COSIM_API int me_due_events(void *me);
 COSIM_API int me_do_step(void *me, double t, double h, int no_set_state_prior);
 
 #endif
