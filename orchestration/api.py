@@ -48,7 +48,7 @@ class RunResult:
     Attributes
     ----------
     scenario : Scenario
-        The scenario as run (``set=`` and ``presets=`` applied to its relative events).
+        The scenario as run (``presets=`` in its components, ``set=`` its ``overrides``).
     results : dict of str to numpy.ndarray
         Case name -> structured array with ``time`` [s] and ``component.variable`` fields, as
         :func:`fmpy.simulate_fmu` returns.
@@ -187,7 +187,7 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
     """
     from tcpa_fmi.orchestration.errors import ScenarioError
     from tcpa_fmi.orchestration.report import write_report
-    from tcpa_fmi.orchestration.scenario import resolve_scaled_events
+    from tcpa_fmi.orchestration.start_values import with_options
 
     loaded = _scenario(scenario)
     overrides, chosen = _options(set, presets)
@@ -202,10 +202,10 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
         folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
         done = run_fra_scenario(loaded, folder, Path(out), on_point=on_case, loop=loop)
     else:
-        loaded = resolve_scaled_events(loaded, chosen, overrides)  # relative events follow the run's plant
         warn_mismatch(loaded, chosen, overrides)
+        loaded = with_options(loaded, chosen, overrides)
         folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
-        done = run_and_identify(loaded, folder, None if out is None else Path(out), overrides, chosen, loop,
+        done = run_and_identify(loaded, folder, None if out is None else Path(out), None, None, loop,
                                 on_case, cases, keep_results=True)
     files: list[Path] = []
     if out is not None:
@@ -265,7 +265,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     ScenarioError
         As for :func:`run`.
     """
-    from tcpa_fmi.orchestration.scenario_settings import scenario_with
+    from tcpa_fmi.orchestration.start_values import with_options
     from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_varies, run_serial, run_sweep
 
     if scheduler and workers is not None:
@@ -276,9 +276,13 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     loaded = _scenario(scenario)
     overrides, chosen = _options(set, presets)
     warn_mismatch(loaded, chosen, overrides)
-    loaded = scenario_with(loaded, chosen, overrides)
+    loaded = with_options(loaded, chosen, overrides)
+    varies = parse_varies(list(vary))
+    for drawn in varies:
+        if drawn.target in loaded.overrides:  # --set is above the case, a drawn value is the case's
+            raise SweepOptionError("--vary", drawn.text, f"--set {drawn.target} fixes the value the sweep draws")
     folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
-    spec = SweepSpec(loaded, parse_varies(list(vary)), samples, seed, tuple(cases))
+    spec = SweepSpec(loaded, varies, samples, seed, tuple(cases))
     executor = run_serial if workers == 1 and scheduler is None else on_dask(scheduler, workers, worker_log_level)
     return run_sweep(spec, folder, Path(out), executor, resume, progress=progress, csv=csv)
 
@@ -693,12 +697,12 @@ def export_fmu(scenario: str | Path | Scenario, output: str | Path, *, case: str
     from tcpa_fmi.locations import default_fmu_dir
     from tcpa_fmi.orchestration.export_fmu import export_fmu as export
     from tcpa_fmi.orchestration.export_fmu.export import select_platforms
-    from tcpa_fmi.orchestration.scenario_settings import scenario_with
+    from tcpa_fmi.orchestration.start_values import with_options
 
     loaded = _scenario(scenario)
     overrides, chosen = _options(set, presets)
     warn_mismatch(loaded, chosen, overrides)
-    loaded = scenario_with(loaded, chosen, overrides)
+    loaded = with_options(loaded, chosen, overrides)
     folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     return export(loaded, case, folder, Path(output), fmi_version=fmi, inputs=list(inputs),
                   platforms=select_platforms(loaded, list(platforms), fmi))
@@ -755,14 +759,20 @@ class ExportedSsp:
 
 
 def export_ssp(scenario: str | Path | Scenario, output: str | Path, *, case: str | None = None,
+               set: Mapping[str, Any] | None = None, presets: Mapping[str, str | Path] | None = None,
                flavor: str = "native", fmu_dir: str | Path | None = None) -> ExportedSsp:
     """One case of a scenario as an SSP 1.0 package: ``tcpa-fmi export-ssp``.
 
-    ``fmu_dir`` as for :func:`run`, but nothing is built.
+    ``set``, ``presets`` (the design-mismatch warning too) and ``fmu_dir`` as for :func:`run`, but nothing is
+    built; the package's parameter bindings are the start values ``run`` sets.
     """
     from tcpa_fmi.orchestration.ssp import export_ssp as export, find_case
+    from tcpa_fmi.orchestration.start_values import with_options
 
     loaded = _scenario(scenario)
+    overrides, presets_chosen = _options(set, presets)
+    warn_mismatch(loaded, presets_chosen, overrides)
+    loaded = with_options(loaded, presets_chosen, overrides)
     chosen = find_case(loaded, case)
     return ExportedSsp(loaded, chosen, export(loaded, chosen, _flavor_dir(fmu_dir, flavor), Path(output)))
 

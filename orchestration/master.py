@@ -62,13 +62,14 @@ from tcpa_fmi.orchestration.native_loop import BoundPlan, NativeSegments, load_l
 from tcpa_fmi.orchestration.overrides import check_overrides
 from tcpa_fmi.orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
 from tcpa_fmi.orchestration.scenario import Case, Scenario, check_interfaces
+from tcpa_fmi.orchestration.start_values import PRESET_FILE, Resolved, StartValues, interface_from_description, \
+    with_options
 
 logger = logging.getLogger(__name__)
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 LOOPS = ("native", "python")
 """Implementations of the hot loop (``Master(loop=...)``, ``--loop``)."""
-_PRESET_FILE = ("resources", "parameters.toml")
 
 
 @dataclass
@@ -106,7 +107,8 @@ class Master:
         Folder holding ``<Name>.fmu`` for every FMU the scenario names.
     overrides : dict, optional
         ``"component.variable" -> value`` applied after presets, scenario and case
-        values (the CLI's ``--set``).
+        values (the CLI's ``--set``), added to the scenario's own
+        (:func:`tcpa_fmi.orchestration.start_values.with_options`).
     presets : dict, optional
         ``component -> preset`` replacing the scenario's preset of that component
         (the CLI's ``--preset``).
@@ -131,11 +133,8 @@ class Master:
             raise ValueError(f"loop = {loop!r}: must be one of {', '.join(LOOPS)}")
         self.loop = loop
         self._native = load_library() if loop == "native" else None
-        self.scenario = scenario
+        self.scenario = scenario = with_options(scenario, presets, overrides)
         self.fmu_dir = Path(fmu_dir)
-        self.overrides = dict(overrides or {})
-        self.presets = {name: c.preset for name, c in scenario.components.items()}
-        self.presets.update(presets or {})
         fmus = {c.fmu for c in scenario.components.values()}
         missing = [f"components.{name}.fmu = {c.fmu!r}" for name, c in scenario.components.items()
                    if not (self.fmu_dir / f"{c.fmu}.fmu").is_file()]
@@ -145,12 +144,11 @@ class Master:
                 f"{scenario.path}: {'; '.join(missing)}: no such FMU in {self.fmu_dir} "
                 f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
         interfaces = interfaces_of(self.fmu_dir, fmus)
-        check_overrides(scenario, interfaces, self.overrides)
+        check_overrides(scenario, interfaces, scenario.overrides)
         problems = check_interfaces(scenario, interfaces)
         if problems:
             raise ScenarioError(scenario.path, "interfaces", len(problems), "; ".join(problems))
         self._callbacks = self._make_callbacks()
-        self._preset_values: dict[tuple[str, str], dict[str, Any]] = {}
         self._time: np.ndarray | None = None
         self._bound: tuple[Any, BoundPlan, Callable[..., Any]] | None = None
         self._instances: dict[str, _Instance] = {}
@@ -161,6 +159,9 @@ class Master:
         for name, component in scenario.components.items():
             self._instances[name] = self._instantiate(name, component.fmu)
         descriptions = self._descriptions()
+        self.start = StartValues(scenario, {name: interface_from_description(i.description, i.preset_table)
+                                            for name, i in self._instances.items()})
+        """The resolver of the cases' start values and events."""
         self.columns = recorded_signals(scenario, descriptions)
         self.order = signal_flow_order(scenario, descriptions)
 
@@ -211,31 +212,18 @@ class Master:
             raise SimulationError(f"{instance.name} ({what}) failed: {exc} FMU log: {log}") from exc
 
     def start_values(self, case: Case) -> dict[str, dict[str, Any]]:
-        """Values set before initialisation, per component: preset, scenario, case, overrides."""
-        from tcpa_fmi.presets import load_preset
+        """Values set before initialisation, per component: preset, scenario, case, overrides
+        (:meth:`resolve`)."""
+        return self.start.resolve(case).values
 
-        values: dict[str, dict[str, Any]] = {}
-        for name, component in self.scenario.components.items():
-            instance = self._instances[name]
-            chosen: dict[str, Any] = {}
-            preset = self.presets.get(name)
-            if preset is not None and instance.preset_table is not None:
-                key = (preset, instance.preset_table)
-                if key not in self._preset_values:  # read once: a sweep asks for every run
-                    table = load_preset(preset, instance.preset_table)
-                    self._preset_values[key] = {k: v for k, v in table.items() if k in instance.variables
-                                                and instance.variables[k].causality == "parameter"}
-                chosen.update(self._preset_values[key])
-            chosen.update(component.parameters)
-            values[name] = chosen
-        for key, value in list(case.settings.items()) + list(self.overrides.items()):
-            component, variable = key.split(".")
-            values[component][variable] = value
-        return values
+    def resolve(self, case: Case) -> Resolved:
+        """The start values (with where each came from) and the events of ``case``
+        (:meth:`tcpa_fmi.orchestration.start_values.StartValues.resolve`)."""
+        return self.start.resolve(case)
 
     def plan(self, case: Case) -> LoopPlan:
         """The plan of ``case`` (:func:`tcpa_fmi.orchestration.plan.make_plan`) on these FMUs."""
-        return make_plan(self.scenario, case, self.start_values(case), self._descriptions())
+        return make_plan(self.scenario, case, self.start.resolve(case), self._descriptions())
 
     def run_case(self, case: Case, stop_time: float | None = None) -> np.ndarray:
         """Co-simulate one case from t0 = the scenario's ``start_time`` to ``stop_time`` (default: the scenario's).
@@ -392,7 +380,7 @@ def _set(fmu: FMU2Slave, settings: tuple[Setting, ...] | list[Setting]) -> None:
 
 def _preset_table(unzipdir: Path) -> str | None:
     """The preset table an FMU built by tcpa-fmi reads (the one table of its parameters.toml)."""
-    path = unzipdir.joinpath(*_PRESET_FILE)
+    path = unzipdir.joinpath(*PRESET_FILE)
     if not path.is_file():
         return None
     with path.open("rb") as file:

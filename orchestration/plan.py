@@ -19,9 +19,10 @@ which compiles it into its library as the C data of ``loop_plan.c`` for the same
 - the scenario's events as (communication point k, component, value), grouped
   and ordered as the master applies them; time is ``start_time + k h``.  A
   relative event value (``{ scale = f }``, :attr:`tcpa_fmi.orchestration.scenario.Event.scales`)
-  is f times the case's own start value of the variable (``start_values``: the
-  preset, the scenario, the case's settings, a sweep sample's drawn value,
-  ``--set``), so a sweep that draws a0 scales each drawn a0, not the nominal one.
+  is f times the case's own start value of the variable (the resolver's
+  :class:`~tcpa_fmi.orchestration.start_values.Resolved` events: the preset, the
+  scenario, the case's settings, a sweep sample's drawn value, ``--set``), so a
+  sweep that draws a0 scales each drawn a0, not the nominal one.
 
 ``--input component.variable`` (``inputs``, loop FMU only) makes a component
 input an input of the loop FMU: its connection, if any, is removed.
@@ -50,6 +51,7 @@ from typing import Any, Sequence
 
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.scenario import Case, Event, Scenario
+from tcpa_fmi.orchestration.start_values import Resolved
 
 logger = logging.getLogger(__name__)
 
@@ -255,7 +257,7 @@ def recorded_signals(scenario: Scenario, descriptions: dict[str, Any]) -> list[s
     return unique
 
 
-def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, Any]],
+def make_plan(scenario: Scenario, case: Case, resolved: Resolved,
               descriptions: dict[str, Any], inputs: Sequence[str] = ()) -> LoopPlan:
     """The plan of one case.
 
@@ -263,8 +265,9 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
     ----------
     scenario : Scenario
     case : Case
-    start_values : dict
-        Component -> {variable -> value} (:meth:`Master.start_values` of the case).
+    resolved : Resolved
+        The case's start values and events
+        (:meth:`tcpa_fmi.orchestration.start_values.StartValues.resolve`).
     descriptions : dict
         Component -> FMPy ``ModelDescription`` of its FMU.
     inputs : sequence of str
@@ -288,7 +291,7 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
                                     f"component {owner} would be left out: its outputs only feed "
                                     f"--input {', '.join(i for i in inputs if i != signal)}")
     for i, event in enumerate(scenario.events):
-        for key in event.values:
+        for key in event.targets:
             if key in inputs:
                 raise ScenarioError(scenario.path, f"events[{i}].set", key,
                                     f"scenario {scenario.id}: the event at t = {event.time:g} s sets {key}, which "
@@ -334,7 +337,7 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
             variable = _split(signal)[1]
             if _split(signal)[0] == name and all(p.variable != variable for p in ports):
                 ports.append(Port(variable, table[variable].valueReference, input_slot[signal]))
-        starts = tuple(_setting(table[variable], value) for variable, value in start_values[name].items())
+        starts = tuple(_setting(table[variable], value) for variable, value in resolved.values[name].items())
         components.append(PlanComponent(
             name=name, fmu=scenario.components[name].fmu, starts=starts,
             state=tuple(Port(v, table[v].valueReference, slot[f"{name}.{v}"]) for v in state),
@@ -351,7 +354,7 @@ def make_plan(scenario: Scenario, case: Case, start_values: dict[str, dict[str, 
                      _describe(scenario, signal, variables),
                      start=float(variables[_split(signal)[0]][_split(signal)[1]].start or 0.0))
         for signal in inputs)
-    events, dropped_events = _events(scenario, kept, variables, start_values)
+    events, dropped_events = _events(scenario, resolved.events, kept, variables)
     if dropped:
         logger.info("%s: left out %s (outputs only feed --input %s)", scenario.id, ", ".join(dropped),
                     ", ".join(inputs))
@@ -380,30 +383,15 @@ def event_point(scenario: Scenario, time: float) -> int:
     return math.ceil((time - scenario.start_time) / scenario.step_size - 1e-9)
 
 
-def _event_values(event: Event, start_values: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """``event``'s values, each relative one (``{ scale = f }``) f times the case's start value of its variable.
-
-    A variable the case sets no start value for keeps the value the scenario resolved against its preset.
-    """
-    values = dict(event.values)
-    for key, factor in event.scales.items():
-        component, variable = _split(key)
-        start = start_values.get(component, {}).get(variable)
-        if isinstance(start, (int, float)) and not isinstance(start, bool):
-            values[key] = factor * float(start)
-    return values
-
-
-def _events(scenario: Scenario, kept: list[str], variables: dict[str, dict[str, Any]],
-            start_values: dict[str, dict[str, Any]]):
-    """Events as the master applies them: per point k (:func:`event_point`), values of one point merged
-    (a later event wins), then per component in order of first appearance, one call per value; relative
-    values resolved against ``start_values`` (:func:`_event_values`)."""
+def _events(scenario: Scenario, resolved: tuple[Event, ...], kept: list[str], variables: dict[str, dict[str, Any]]):
+    """Events (``resolved``: absolute values) as the master applies them: per point k (:func:`event_point`),
+    values of one point merged (a later event wins), then per component in order of first appearance, one
+    call per value."""
     merged: dict[int, dict[str, Any]] = {}
     times: dict[int, float] = {}
-    for event in scenario.events:
+    for event in resolved:
         k = event_point(scenario, event.time)
-        merged.setdefault(k, {}).update(_event_values(event, start_values))
+        merged.setdefault(k, {}).update(event.values)
         times.setdefault(k, event.time)
     events, dropped = [], []
     for k in sorted(merged):

@@ -20,7 +20,7 @@ in the spirit of FMPy's container-FMU configuration::
 
     [[events]]                  # set tunable parameters at a time
     time = 45.0
-    set = { "plant.a0" = 0.3248 }   # or { scale = 2.32 }: 2.32 times the start value (see resolve_scaled_events)
+    set = { "plant.a0" = 0.3248 }   # or { scale = 2.32 }: 2.32 times the case's start value (start_values.py)
 
     [axes.controller]           # cases: the product of all axes
     PI = { "controller.anti_windup" = false }
@@ -83,9 +83,15 @@ class Event:
 
     time: float
     values: dict[str, Any]
+    """The absolute values."""
     scales: dict[str, float] = field(default_factory=dict)
-    """``"component.variable" -> factor`` of the entries written ``{ scale = factor }``: their ``values``
-    are factor times the start value (:func:`resolve_scaled_events`)."""
+    """``"component.variable" -> factor`` of the entries written ``{ scale = factor }``: factor times the
+    case's start value of the variable (:meth:`tcpa_fmi.orchestration.start_values.StartValues.resolve`)."""
+
+    @property
+    def targets(self) -> list[str]:
+        """Every ``component.variable`` the event sets: the absolute ones, then the relative ones."""
+        return [*self.values, *self.scales]
 
 
 @dataclass(frozen=True)
@@ -196,6 +202,9 @@ class Scenario:
     identify: IdentifySpec | None = None
     start_time: float = 0.0
     """t0 [s]: the communication points are t0 + k step_size, k = 0 .. (stop_time - t0) / step_size."""
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """``"component.variable" -> value`` over presets, parameters and cases (``--set``;
+    :func:`tcpa_fmi.orchestration.start_values.with_options`)."""
 
     def cases(self) -> list[Case]:
         """All cases: the Cartesian product of the axes (one case if there are none)."""
@@ -333,7 +342,7 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
         for key in values:
             _signal(r, "set", key, components)
         events.append(Event(time, dict(values)))
-    events = [_relative(top.sub(f"events[{i}].set", e.values), e, components) for i, e in enumerate(events)]
+    events = [_relative(top.sub(f"events[{i}].set", e.values), e) for i, e in enumerate(events)]
 
     axes: dict[str, dict[str, dict[str, Any]]] = {}
     for name, entry in top.get("axes", dict, {}).items():
@@ -467,8 +476,9 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
     )
 
 
-def _relative(reader: _Reader, event: Event, components: dict[str, Component]) -> Event:
-    """``event`` with its ``{ scale = f }`` entries resolved against the scenario's own start values."""
+def _relative(reader: _Reader, event: Event) -> Event:
+    """``event`` with its ``{ scale = f }`` entries moved to :attr:`Event.scales` (resolved per case, against
+    the case's own start value: :mod:`tcpa_fmi.orchestration.start_values`)."""
     scales = {}
     for key, value in event.values.items():
         if isinstance(value, dict):
@@ -478,73 +488,7 @@ def _relative(reader: _Reader, event: Event, components: dict[str, Component]) -
             scales[key] = float(value["scale"])
     if not scales:
         return event
-    values = {k: v for k, v in event.values.items() if k not in scales}
-    for key, factor in scales.items():
-        component, variable = key.split(".")
-        values[key] = factor * _start_value(reader.path, f"{reader.prefix}{key}", components[component], variable)
-    return Event(event.time, values, scales)
-
-
-def _start_value(path, field_name: str, component: Component, variable: str, preset: str | None = None,
-                 overrides: dict[str, Any] | None = None) -> float:
-    """The start value of ``component.variable`` as the master sets it: ``overrides``, parameters, preset."""
-    from tcpa_fmi.errors import PresetError
-    from tcpa_fmi.presets import _read
-
-    key = f"{component.name}.{variable}"
-    preset = preset if preset is not None else component.preset
-    if overrides and key in overrides:
-        start = overrides[key]
-    elif variable in component.parameters:
-        start = component.parameters[variable]
-    else:
-        try:
-            _, data = _read(preset) if preset is not None else ("", {})
-        except PresetError as exc:
-            raise ScenarioError(path, field_name, preset, str(exc)) from exc
-        holders = [t for t in data.values() if isinstance(t, dict) and variable in t]
-        if len(holders) != 1:
-            raise ScenarioError(path, field_name, preset, f"a relative event needs one start value of {variable}: "
-                                f"{len(holders)} tables of the preset hold it")
-        entry = holders[0][variable]
-        start = entry["value"] if isinstance(entry, dict) else entry
-    if isinstance(start, bool) or not isinstance(start, (int, float)):
-        raise ScenarioError(path, field_name, start, "the start value of a relative event must be a number")
-    return float(start)
-
-
-def resolve_scaled_events(scenario: Scenario, presets: dict[str, str] | None = None,
-                          overrides: dict[str, Any] | None = None) -> Scenario:
-    """The scenario with every ``{ scale = f }`` event value set to f times the parameter's start value.
-
-    A relative event models a relative change (ch3_3_dob's cooling: a0 x 0.3248/0.1399), so it must follow
-    the plant a run actually has.  The start value is taken as the master takes it: ``overrides``
-    (``--set``), else the component's ``parameters``, else its preset (``presets`` replacing the
-    scenario's, ``--preset``): the one table of the preset that holds the variable.  A parameter that an
-    axis sets is refused (its start value differs between cases).
-
-    Raises
-    ------
-    ScenarioError
-        If the start value cannot be found or an axis sets the parameter.
-    """
-    from dataclasses import replace
-
-    chosen = {name: c.preset for name, c in scenario.components.items()}
-    chosen.update(presets or {})
-    events = []
-    for i, event in enumerate(scenario.events):
-        values = dict(event.values)
-        for key, factor in event.scales.items():
-            component, variable = key.split(".")
-            field_name = f"events[{i}].set.{key}"
-            if any(key in settings for variants in scenario.axes.values() for settings in variants.values()):
-                raise ScenarioError(scenario.path, field_name, {"scale": factor},
-                                    "a relative event needs one start value, but an axis sets this parameter")
-            values[key] = factor * _start_value(scenario.path, field_name, scenario.components[component], variable,
-                                                chosen.get(component), overrides)
-        events.append(replace(event, values=values))
-    return replace(scenario, events=tuple(events))
+    return Event(event.time, {k: v for k, v in event.values.items() if k not in scales}, scales)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -638,7 +582,7 @@ def check_interfaces(scenario: Scenario, interfaces: dict[str, dict[str, tuple[s
     for signal in scenario.record:
         var("record", signal, ("output", "local"))
     for i, event in enumerate(scenario.events):
-        for key in event.values:
+        for key in event.targets:
             var(f"events[{i}].set", key, ("parameter", "input"))
     for axis, variants in scenario.axes.items():
         for label, settings in variants.items():

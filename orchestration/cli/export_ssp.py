@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir
+from tcpa_fmi.orchestration.cli.options import add_flavor, add_fmu_dir, add_presets_and_sets, sets_and_presets
 
 
 def register(sub) -> None:
@@ -16,6 +16,7 @@ def register(sub) -> None:
     p.add_argument("scenario", help="scenario id (see `tcpa-fmi list`) or path of a scenario .toml")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.ssp", help="package to write")
     p.add_argument("--case", default=None, help="case name (default: the scenario's first case)")
+    add_presets_and_sets(p)
     add_fmu_dir(p)
     add_flavor(p)
     p.set_defaults(execute=execute)
@@ -24,6 +25,7 @@ def register(sub) -> None:
 def execute(args: argparse.Namespace) -> int:
     from tcpa_fmi.orchestration import api
 
-    done = api.export_ssp(args.scenario, args.output, case=args.case, flavor=args.flavor, fmu_dir=args.fmu_dir)
+    done = api.export_ssp(args.scenario, args.output, case=args.case, flavor=args.flavor, fmu_dir=args.fmu_dir,
+                          **sets_and_presets(args))
     Console().print(f"{done.scenario.id}, case {done.case.name}: {done.path}")
     return 0

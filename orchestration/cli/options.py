@@ -27,7 +27,7 @@ def add_fmu_dir(parser: argparse.ArgumentParser, help: str = "built FMUs") -> No
 
 
 def add_presets_and_sets(parser: argparse.ArgumentParser) -> None:
-    """``--set`` and ``--preset`` (``run``, ``sweep``, ``export-fmu``)."""
+    """``--set`` and ``--preset`` (``run``, ``sweep``, ``export-fmu``, ``export-ssp``)."""
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                         help="override a parameter of every case, over presets and case settings (repeatable)")
     parser.add_argument("--preset", dest="presets", action="append", default=[], metavar="[COMPONENT=]PRESET",

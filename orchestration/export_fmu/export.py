@@ -166,7 +166,7 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
     chosen = find_case(scenario, case)
     fmu_dir = Path(fmu_dir)
     with Master(scenario, fmu_dir) as master:
-        start_values = master.start_values(chosen)
+        resolved = master.resolve(chosen)  # the start values and events run would use
     files = _component_fmus(scenario, fmu_dir if fmi_version == 2 else fmi3_dir(fmu_dir), fmi_version)
     by_fmu = {fmu: read_model_description(str(file)) for fmu, file in files.items()}
     for fmu, md in by_fmu.items():
@@ -175,7 +175,7 @@ def export_fmu(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
                                 f"is FMI {md.fmiVersion}{'' if md.coSimulation else ' without co-simulation'}; "
                                 f"the FMI {fmi_version}.0 loop FMU needs FMI {fmi_version}.0 co-simulation FMUs")
         check_name(md.coSimulation.modelIdentifier, files[fmu], "modelIdentifier")  # names its embedded binaries
-    plan = make_plan(scenario, chosen, start_values, {name: by_fmu[c.fmu] for name, c in scenario.components.items()},
+    plan = make_plan(scenario, chosen, resolved, {name: by_fmu[c.fmu] for name, c in scenario.components.items()},
                      inputs)
     used = list(dict.fromkeys(c.fmu for c in plan.components))
     embedded = {fmu: EmbeddedFmu(fmi_version, by_fmu[fmu].coSimulation.modelIdentifier,

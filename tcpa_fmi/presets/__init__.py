@@ -104,6 +104,3 @@ def preset_sources(name_or_path: str | Path, table: str) -> dict[str, str]:
         key: entry.get("source", "") if isinstance(entry, dict) else ""
         for key, entry in data[table].items()
     }
-
-
-_read = read_preset  # until the scenario module reads presets through the resolver

@@ -10,8 +10,9 @@ import pytest
 from tcpa_fmi.orchestration.cli import main
 from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
 from tcpa_fmi.orchestration.errors import ScenarioError
-from tcpa_fmi.orchestration.scenario import load_scenario, parse_scenario, resolve_scaled_events
-from tcpa_fmi.orchestration.scenario_settings import scenario_with
+from tcpa_fmi.orchestration.errors import OverrideError
+from tcpa_fmi.orchestration.scenario import load_scenario, parse_scenario
+from tcpa_fmi.orchestration.start_values import StartValues, interfaces_from_tables, with_options
 from tcpa_fmi.orchestration.sweeps import SweepSpec, parse_varies, run_serial, run_sweep
 from tcpa_fmi.presets import load_preset
 
@@ -158,16 +159,23 @@ def test_run_sweep_and_export_fmu_print_the_pid2dof_warning_once(tmp_path, capsy
     assert not (tmp_path / "out").exists()
 
 
+def _cooling(scenario):
+    """The resolved values of the first event of ``scenario``'s first case."""
+    resolver = StartValues(scenario, interfaces_from_tables(scenario))
+    return resolver.resolve(scenario.cases()[0]).events[0].values
+
+
 def test_the_cooling_change_is_relative():
-    thesis = load_scenario("ch3_3_dob").events[0].values
-    assert thesis == {"plant.a0": 0.3248, "plant.b0": 0.07245}  # exactly ch3_3_forced: the reference stays valid
+    scenario = load_scenario("ch3_3_dob")
+    assert scenario.events[0].values == {} and set(scenario.events[0].scales) == {"plant.a0", "plant.b0"}
+    assert _cooling(scenario) == {"plant.a0": 0.3248, "plant.b0": 0.07245}  # exactly ch3_3_forced
 
 
 def test_the_cooling_change_follows_the_users_plant(own):
-    event = resolve_scaled_events(load_scenario("ch3_3_dob"), {"plant": own}).events[0].values
+    event = _cooling(with_options(load_scenario("ch3_3_dob"), {"plant": own}))
     assert event["plant.a0"] == pytest.approx(0.6 * 0.3248 / 0.1399, rel=1e-12)
     assert event["plant.b0"] == pytest.approx(0.35 * 0.07245 / 0.09062, rel=1e-12)
-    overridden = resolve_scaled_events(load_scenario("ch3_3_dob"), overrides={"plant.a0": 1.0}).events[0].values
+    overridden = _cooling(with_options(load_scenario("ch3_3_dob"), overrides={"plant.a0": 1.0}))
     assert overridden["plant.a0"] == pytest.approx(0.3248 / 0.1399, rel=1e-12)
 
 
@@ -219,18 +227,22 @@ def test_a_malformed_relative_event_names_the_field(tmp_path):
         load_scenario(path)
 
 
-def test_preset_and_set_for_sweep_and_export_keep_case_settings_over_presets(own, tmp_path):
+def test_preset_and_set_keep_case_settings_over_presets(own, tmp_path):
     ctrl = tmp_path / "ctrl.toml"
     ctrl.write_text("[pi]\nKp = 10.0\nKi = 6.0\nanti_windup = false\n")
-    scenario = scenario_with(load_scenario("ch3_2_step"), {"plant": own, "controller": str(ctrl)},
-                             {"controller.Kp": 12.0})
+    scenario = with_options(load_scenario("ch3_2_step"), {"plant": own, "controller": str(ctrl)},
+                            {"controller.Kp": 12.0})
     assert scenario.components["plant"].preset == own
     assert scenario.components["controller"].preset == str(ctrl)
-    assert scenario.components["controller"].parameters["Kp"] == 12.0
-    cases = {c.name: c.settings for c in scenario.cases()}
-    assert cases["controller-PI-AW_amplitude-1"]["controller.anti_windup"] is True  # the case still applies
-    assert "controller.Kp" not in cases["controller-PI-AW_amplitude-1"]
-    literal = scenario_with(load_scenario("ch3_2_step"), overrides={"controller.Ki": 5.0})
-    assert {c.settings.get("controller.Ki") for c in literal.cases()} == {None, 5.0}  # --set beats the case's 1600
+    assert scenario.overrides == {"controller.Kp": 12.0}
+    resolver = StartValues(scenario, interfaces_from_tables(scenario))
+    cases = {c.name: resolver.resolve(c).values["controller"] for c in scenario.cases()}
+    assert cases["controller-PI-AW_amplitude-1"]["anti_windup"] is True  # the case still applies over the preset
+    assert {values["Kp"] for values in cases.values()} == {12.0}  # --set over everything
+    literal = with_options(load_scenario("ch3_2_step"), overrides={"controller.Ki": 5.0})
+    resolver = StartValues(literal, interfaces_from_tables(literal))
+    assert {resolver.resolve(c).values["controller"]["Ki"] for c in literal.cases()} == {5.0}  # over the case's
     with pytest.raises(ScenarioError, match="unknown component"):
-        scenario_with(load_scenario("ch3_2_step"), {"nope": own})
+        with_options(load_scenario("ch3_2_step"), {"nope": own})
+    with pytest.raises(OverrideError, match="unknown component 'nope'"):
+        with_options(load_scenario("ch3_2_step"), overrides={"nope.Kp": 1.0})

@@ -17,7 +17,7 @@ from tcpa_fmi.orchestration.controller_design.mismatch import mismatch_warnings
 from tcpa_fmi.orchestration.export_fmu.export import host_folder
 from tcpa_fmi.orchestration.master import Master
 from tcpa_fmi.orchestration.scenario import find_case, load_scenario
-from tcpa_fmi.orchestration.scenario_settings import scenario_with
+from tcpa_fmi.orchestration.start_values import with_options
 from tcpa_fmi.presets import load_preset
 from tests.orchestration.test_export_fmu import _drive
 
@@ -76,7 +76,7 @@ def test_record_to_tuned_pi_aw_to_servo_fmu_that_fmpy_runs_as_the_run_does(desig
     md = read_model_description(str(servo))
     assert [v.name for v in md.modelVariables if v.causality == "input"] == ["controller.r"]
     outputs = [u.variable.name for u in md.outputs]
-    scenario = scenario_with(load_scenario("ch3_2_step"), {"plant": str(plant), "controller": str(ctrl)})
+    scenario = with_options(load_scenario("ch3_2_step"), {"plant": str(plant), "controller": str(ctrl)})
     with Master(scenario, design_fmus) as master:
         run = master.run_case(find_case(scenario, case))
     rows = _drive(servo, {"controller.r": run["reference.r"]}, outputs, 0.001, len(run) - 1, 2)

@@ -51,7 +51,7 @@ def shortened(scenario: Scenario) -> Scenario:
         shorter = {k: min(v, SHORT_TIMES[k]) for k, v in reference.parameters.items() if k in SHORT_TIMES}
         components["reference"] = dataclasses.replace(reference, parameters={**reference.parameters, **shorter})
     return dataclasses.replace(scenario, components=components,
-                               events=tuple(Event(EVENT_TIME, e.values) for e in scenario.events))
+                               events=tuple(dataclasses.replace(e, time=EVENT_TIME) for e in scenario.events))
 
 
 def run(scenario: Scenario, fmu_dir: Path, loop: str, overrides=None, case: int = -1) -> np.ndarray:
@@ -92,7 +92,8 @@ def test_events_take_effect_at_their_step(flavor_dirs):
 def test_two_events_in_one_step_both_apply(loop, flavor_dirs):
     scenario = shortened(load_scenario("ch3_3_dob"))
     (event,) = scenario.events
-    split = dataclasses.replace(scenario, events=tuple(Event(EVENT_TIME, {k: v}) for k, v in event.values.items()))
+    split = dataclasses.replace(scenario, events=tuple(Event(EVENT_TIME, {k: v}) for k, v in event.values.items())
+                                + tuple(Event(EVENT_TIME, {}, {k: f}) for k, f in event.scales.items()))
     assert len(split.events) == 2
     assert np.array_equal(run(split, flavor_dirs["native"], loop), run(scenario, flavor_dirs["native"], loop))
 
