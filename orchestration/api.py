@@ -92,12 +92,29 @@ def _flavor_dir(fmu_dir: Path | None, flavor: str) -> Path:
     return flavor_dir(Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), flavor)
 
 
-def _ensure_built(scenario: Scenario, flavor: str, fmu_dir: Path | None) -> Path:
-    """The FMU folder of ``flavor``; from the default build folder, the scenario's missing FMUs are built first."""
+def _fmi_dir(fmu_dir: Path | None, flavor: str, fmi: int) -> Path:
+    """The folder of this project's FMUs of ``flavor`` and FMI version ``fmi`` (3: the native FMI 3.0 FMUs in
+    the build folder's ``fmi3/``)."""
+    from tcpa_fmi.locations import default_fmu_dir, fmi3_dir
+    from tcpa_fmi.orchestration.builds import BuildOptionError
+
+    if fmi not in (2, 3):
+        raise BuildOptionError(f"fmi = {fmi!r}: must be 2 or 3")
+    if fmi == 2:
+        return _flavor_dir(fmu_dir, flavor)
+    if flavor != "native":
+        raise BuildOptionError(f"--fmi 3 with --flavor {flavor}: the FMI 3.0 FMUs are native only")
+    return fmi3_dir(Path(fmu_dir) if fmu_dir is not None else default_fmu_dir())
+
+
+def _ensure_built(scenario: Scenario, flavor: str, fmu_dir: Path | None, fmi: int = 2) -> Path:
+    """The FMU folder of ``flavor`` and ``fmi``; from the default build folder, the scenario's missing FMUs are
+    built first (an FMU file the scenario names is its own)."""
+    folder = _fmi_dir(fmu_dir, flavor, fmi)
     if fmu_dir is None:
-        for name in sorted({c.fmu for c in scenario.components.values()}):
-            fmu_path(name, 2, flavor)
-    return _flavor_dir(fmu_dir, flavor)
+        for name in sorted({c.fmu for c in scenario.components.values() if c.file is None}):
+            fmu_path(name, fmi, flavor)
+    return folder
 
 
 def _options(set: Mapping[str, Any] | None, presets: Mapping[str, str | Path] | None) -> tuple[dict, dict]:
@@ -144,7 +161,7 @@ def run_and_identify(scenario: Scenario, fmu_dir: Path, out: Path | None, overri
 def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
         set: Mapping[str, Any] | None = None, presets: Mapping[str, str | Path] | None = None,
         flavor: str = "native", out: str | Path | None = None, fmu_dir: str | Path | None = None,
-        loop: str = "native", on_case: Callable[[Any], None] | None = None) -> RunResult:
+        loop: str = "native", on_case: Callable[[Any], None] | None = None, fmi: int = 2) -> RunResult:
     """Co-simulate a scenario's cases with FMPy: ``tcpa-fmi run``.
 
     Parameters
@@ -170,6 +187,10 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
         The master's loop: compiled C or the Python reference (bit-identical results).
     on_case : callable, optional
         Called after each case (an FRA: after each frequency point), for progress reporting.
+    fmi : {2, 3}
+        FMI version of this project's FMUs (``--fmi``): 3 runs the native FMI 3.0 FMUs of the build folder's
+        ``fmi3/`` (the same results as FMI 2.0 within 1e-12 of each signal's range).  An FMU file the scenario
+        names runs in its own version either way.
 
     Returns
     -------
@@ -199,12 +220,12 @@ def run(scenario: str | Path | Scenario, *, cases: Sequence[str] | None = None,
                                                                "give out= (tcpa-fmi run writes them to --out)")
         if overrides or chosen:
             raise ScenarioError(loaded.path, "fra", loaded.id, "--set and --preset do not apply to an FRA")
-        folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
+        folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir), fmi)
         done = run_fra_scenario(loaded, folder, Path(out), on_point=on_case, loop=loop)
     else:
         warn_mismatch(loaded, chosen, overrides)
         loaded = with_options(loaded, chosen, overrides)
-        folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
+        folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir), fmi)
         done = run_and_identify(loaded, folder, None if out is None else Path(out), None, None, loop,
                                 on_case, cases, keep_results=True)
     files: list[Path] = []
@@ -220,7 +241,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
           presets: Mapping[str, str | Path] | None = None, flavor: str = "native", out: str | Path = "results",
           workers: int | None = None, scheduler: str | None = None, resume: bool = False,
           fmu_dir: str | Path | None = None, progress: Callable[[int, int], None] | None = None,
-          worker_log_level: int | None = None, csv: bool | None = None) -> SweepResult:
+          worker_log_level: int | None = None, csv: bool | None = None, fmi: int = 2) -> SweepResult:
     """A Monte Carlo robustness sweep: ``tcpa-fmi sweep``; writes ``out/<id>-sweep/``.
 
     Parameters
@@ -236,7 +257,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
         Sample ``i`` depends on (seed, i) only, whatever the workers.
     cases : sequence of str
         Cases to run (default: all).
-    set, presets, flavor, fmu_dir
+    set, presets, flavor, fmu_dir, fmi
         As for :func:`run` (the design-mismatch warning too).
     out : str or Path
         Results root (default ``results``).
@@ -281,7 +302,7 @@ def sweep(scenario: str | Path | Scenario, vary: Sequence[str], samples: int, *,
     for drawn in varies:
         if drawn.target in loaded.overrides:  # --set is above the case, a drawn value is the case's
             raise SweepOptionError("--vary", drawn.text, f"--set {drawn.target} fixes the value the sweep draws")
-    folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir))
+    folder = _ensure_built(loaded, flavor, None if fmu_dir is None else Path(fmu_dir), fmi)
     spec = SweepSpec(loaded, varies, samples, seed, tuple(cases))
     executor = run_serial if workers == 1 and scheduler is None else on_dask(scheduler, workers, worker_log_level)
     return run_sweep(spec, folder, Path(out), executor, resume, progress=progress, csv=csv)
@@ -620,6 +641,7 @@ def run_scenarios(scenarios: Sequence[Scenario], fmu_dir: Path, out: Path, loop:
 
 
 def reproduce(out: str | Path = "results", *, fmu_dir: str | Path | None = None, flavor: str = "native",
+              fmi: int = 2,
               loop: str = "native", only: Sequence[str] | None = None, jobs: int | None = None, build: bool = True,
               on_built: Callable[[Path], None] | None = None, on_progress: Callable[[int], None] | None = None,
               before_wait: Callable[[], None] | None = None) -> Reproduction:
@@ -637,8 +659,10 @@ def reproduce(out: str | Path = "results", *, fmu_dir: str | Path | None = None,
         Scenario ids (default: all).
     jobs : int, optional
         Worker processes (default: the cores).
+    fmi : {2, 3}
+        FMI version of the FMUs (``--fmi``, as for :func:`run`).
     build : bool
-        Build every FMU first (both flavors, FMI 2.0).
+        Build every FMU first (both flavors, FMI 2.0; with ``fmi=3`` the native FMI 3.0 ones).
     on_built, on_progress, before_wait : callable, optional
         Progress reporting: each built FMU; ``n`` more cases done; the runs about to start.
     """
@@ -653,10 +677,11 @@ def reproduce(out: str | Path = "results", *, fmu_dir: str | Path | None = None,
     start = time.perf_counter()
     dest = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     scenarios = [load_scenario(name) for name in (only or available_scenarios())]
-    folder = _flavor_dir(dest, flavor)
+    folder = _fmi_dir(dest, flavor, fmi)
     build_seconds = None
     if build:
-        builds.build_all(dest, on_built=on_built)
+        builds.build_all(dest, on_built=on_built, fmi_versions=(fmi,) if fmi == 3 else (2,),
+                         flavors=("native",) if fmi == 3 else builds.FLAVORS)
         build_seconds = time.perf_counter() - start
     if loop == "native":
         from tcpa_fmi.orchestration.native_loop import build_library

@@ -45,8 +45,9 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi2 import (
+    FMU2Model,
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
@@ -54,9 +55,19 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy import calloc, free
+from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 from fmpy.logging import addLoggerProxy
 
 from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from tcpa_fmi.orchestration.fmu_interface import (
+    FmuInterface,
+    choose_interface,
+    claim_single_instance,
+    instantiation_folder,
+    open_interface,
+    release_single_instance,
+)
+from tcpa_fmi.orchestration.model_exchange import MeSlave, log_state_events, me_components, needs_python_loop
 from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
 from tcpa_fmi.orchestration.overrides import check_overrides
@@ -68,6 +79,7 @@ from tcpa_fmi.orchestration.start_values import PRESET_FILE, Resolved, StartValu
 logger = logging.getLogger(__name__)
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+_FMI3_CALLS = {"fmi2GetReal": "fmi3GetFloat64", "fmi2SetReal": "fmi3SetFloat64", "fmi2DoStep": "fmi3DoStep"}
 LOOPS = ("native", "python")
 """Implementations of the hot loop (``Master(loop=...)``, ``--loop``)."""
 
@@ -77,23 +89,73 @@ class _Instance:
     """One instantiated FMU with its interface tables."""
 
     name: str
-    fmu: FMU2Slave
+    fmu: Any
+    """FMPy's ``FMU2Slave`` or ``FMU3Slave``."""
     description: Any
     """FMPy's ModelDescription."""
     variables: dict[str, Any]
     unzipdir: str
     preset_table: str | None
     messages: list[str]
+    interface: FmuInterface | None = None
+    log: Any = None
+    """The FMI 3.0 log callback (kept alive while the instance lives)."""
+
+    @property
+    def fmi_version(self) -> int:
+        return 3 if isinstance(self.fmu, FMU3Slave) else 2
+
+
+def fmu_file(component: Any, fmu_dir: Path) -> Path:
+    """The FMU file of a component: its ``fmu`` path, or ``<fmu_dir>/<fmu>.fmu`` for one of this project's."""
+    return component.file if component.file is not None else Path(fmu_dir) / f"{component.fmu}.fmu"
 
 
 def interfaces_of(fmu_dir: Path, names: set[str]) -> dict[str, dict[str, tuple[str, str]]]:
-    """{FMU name -> {variable -> (causality, type)}} for the built FMUs among ``names``."""
+    """{FMU name -> {variable -> (causality, type)}} for the built FMUs among ``names`` (an FMU file's path is
+    its own name)."""
+    from tcpa_fmi.orchestration.scenario import is_fmu_file
+
     out = {}
     for name in names:
-        path = fmu_dir / f"{name}.fmu"
+        path = Path(name) if is_fmu_file(name) else fmu_dir / f"{name}.fmu"
         if path.is_file():
             md = read_model_description(str(path))
             out[name] = {v.name: (v.causality, v.type) for v in md.modelVariables}
+    return out
+
+
+def component_interfaces(scenario: Scenario, fmu_dir: Path) -> dict[str, FmuInterface]:
+    """Component name -> the :class:`~tcpa_fmi.orchestration.fmu_interface.FmuInterface` of its FMU.
+
+    The one place a scenario's FMUs are opened (each file once): the master's checks and instances, and the
+    start-value resolver (:meth:`FmuInterface.parameters`: name -> variable with causality, variability, type,
+    unit and value reference) read it.
+
+    Raises
+    ------
+    MissingFmuError
+        If one of this project's FMUs is not in ``fmu_dir``.
+    FmuInterfaceError
+        If an FMU file cannot be used (naming the scenario file, the field and the FMU).
+    """
+    missing = [f"components.{name}.fmu = {c.fmu!r}" for name, c in scenario.components.items()
+               if c.file is None and not fmu_file(c, fmu_dir).is_file()]
+    if missing:
+        built = sorted(p.stem for p in Path(fmu_dir).glob("*.fmu"))
+        raise MissingFmuError(
+            f"{scenario.path}: {'; '.join(missing)}: no such FMU in {fmu_dir} "
+            f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
+    opened: dict[tuple[Path, str | None], FmuInterface] = {}
+    out = {}
+    for name, component in scenario.components.items():
+        path = fmu_file(component, fmu_dir)
+        key = (path, component.interface)
+        if key not in opened:
+            where = f"{scenario.path}: components.{name}.fmu = {component.written or component.fmu!r}"
+            label = path.name if component.file is not None else component.fmu
+            opened[key] = open_interface(path, label, component.file is None, component.interface, where)
+        out[name] = opened[key]
     return out
 
 
@@ -135,17 +197,15 @@ class Master:
         self._native = load_library() if loop == "native" else None
         self.scenario = scenario = with_options(scenario, presets, overrides)
         self.fmu_dir = Path(fmu_dir)
-        fmus = {c.fmu for c in scenario.components.values()}
-        missing = [f"components.{name}.fmu = {c.fmu!r}" for name, c in scenario.components.items()
-                   if not (self.fmu_dir / f"{c.fmu}.fmu").is_file()]
-        if missing:
-            built = sorted(p.stem for p in self.fmu_dir.glob("*.fmu"))
-            raise MissingFmuError(
-                f"{scenario.path}: {'; '.join(missing)}: no such FMU in {self.fmu_dir} "
-                f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
-        interfaces = interfaces_of(self.fmu_dir, fmus)
-        check_overrides(scenario, interfaces, scenario.overrides)
-        problems = check_interfaces(scenario, interfaces)
+        self.interfaces = component_interfaces(scenario, self.fmu_dir)
+        """Component name -> the interface of its FMU (:func:`component_interfaces`)."""
+        self._me = me_components(scenario, self.interfaces, choose_interface)
+        """Component name -> its solver, for the components run through model exchange."""
+        if self._native is not None and needs_python_loop(scenario, self._me):
+            self._native, self.loop = None, "python"
+        check_overrides(scenario, {c.fmu: {v.name: (v.causality, v.type) for v in self.interfaces[n].variables.values()}
+                                   for n, c in scenario.components.items()}, scenario.overrides)
+        problems = check_interfaces(scenario, self.interfaces)
         if problems:
             raise ScenarioError(scenario.path, "interfaces", len(problems), "; ".join(problems))
         self._callbacks = self._make_callbacks()
@@ -156,8 +216,13 @@ class Master:
         self._initialised: set[str] = set()
         self._failed: set[str] = set()
         """Instances that returned fmi2Error or fmi2Fatal: only fmi2Reset or fmi2FreeInstance may follow."""
-        for name, component in scenario.components.items():
-            self._instances[name] = self._instantiate(name, component.fmu)
+        self._claimed: list[FmuInterface] = []
+        try:
+            for name in scenario.components:
+                self._instances[name] = self._instantiate(name, self.interfaces[name])
+        except BaseException:
+            self.close()
+            raise
         descriptions = self._descriptions()
         self.start = StartValues(scenario, {name: interface_from_description(i.description, i.preset_table)
                                             for name, i in self._instances.items()})
@@ -183,19 +248,57 @@ class Master:
         addLoggerProxy(ctypes.byref(callbacks))
         return callbacks
 
-    def _instantiate(self, name: str, fmu_name: str) -> _Instance:
-        path = self.fmu_dir / f"{fmu_name}.fmu"
-        md = read_model_description(str(path))
-        check_name(md.coSimulation.modelIdentifier, path, "modelIdentifier")  # names the binary loaded
-        unzipdir = extract(str(path))
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    def _instantiate(self, name: str, interface: FmuInterface) -> _Instance:
+        """Unpack the component's FMU into a private folder of its own and instantiate its co-simulation
+        interface (FMI 2.0 or 3.0); an FMU that can be instantiated only once per process is claimed first."""
+        path, md = interface.path, interface.description
+        me = self._me.get(name)
+        identifier = (md.modelExchange if me is not None else md.coSimulation).modelIdentifier
+        check_name(identifier, path, "modelIdentifier")  # names the binary loaded
+        if interface.once_per_process:
+            claim_single_instance(interface, f"{self.scenario.path}: components.{name}")
+            self._claimed.append(interface)
+        unzipdir = instantiation_folder(interface)
+        slave = FMU2Model if me is not None else FMU3Slave if interface.fmi_version == 3 else FMU2Slave
+        fmu = slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=identifier, instanceName=name)
         instance = _Instance(name, fmu, md, {v.name: v for v in md.modelVariables}, unzipdir,
-                             _preset_table(Path(unzipdir)), [])
+                             _preset_table(Path(unzipdir)) if interface.own else None, [], interface)
         self._instances[name] = instance
-        self._call(instance, "instantiate", lambda: fmu.instantiate(callbacks=self._callbacks, loggingOn=True))
+        if interface.fmi_version == 3:
+            instance.log = fmi3LogMessageCallback(self._fmi3_logger(instance))
+            self._call(instance, "instantiate", lambda: fmu.instantiate(loggingOn=True, logMessage=instance.log))
+        else:
+            self._call(instance, "instantiate", lambda: fmu.instantiate(callbacks=self._callbacks, loggingOn=True))
+        if me is not None:  # stepped by the loop as a CS slave (model_exchange.MeSlave)
+            instance.fmu = MeSlave(fmu, md, me, self.scenario.step_size, name, self._native)
         self._fresh.add(name)
         return instance
+
+    def _fmi3_logger(self, instance: _Instance) -> Callable[..., None]:
+        """The FMI 3.0 log callback of one instance (FMI 3.0 passes no instance name: one callback each)."""
+        def log(env, status, category, message):
+            text = message.decode(errors="replace") if message else ""
+            level = logging.ERROR if status >= 3 else logging.WARNING if status >= 1 else logging.DEBUG
+            logger.log(level, "[%s] %s", instance.name, text)
+            if status >= 1:
+                instance.messages.append(f"[{_STATUS[status]}] {text}")
+
+        return log
+
+    def _renew(self, instance: _Instance) -> None:
+        """Free ``instance`` and instantiate its FMU anew (where ``reset`` failed between runs)."""
+        logger.info("%s: reset failed; freeing the instance and instantiating it anew", instance.name)
+        self._free(instance)
+        self._instances[instance.name] = self._instantiate(instance.name, instance.interface)
+
+    def _free(self, instance: _Instance) -> None:
+        try:
+            instance.fmu.freeInstance()
+        finally:
+            shutil.rmtree(instance.unzipdir, ignore_errors=True)
+            if instance.interface is not None and instance.interface in self._claimed:
+                self._claimed.remove(instance.interface)
+                release_single_instance(instance.interface)
 
     def _descriptions(self) -> dict[str, Any]:
         return {name: instance.description for name, instance in self._instances.items()}
@@ -275,15 +378,22 @@ class Master:
         for entry in plan.components:
             instance = self._instances[entry.name]
             instance.messages.clear()
-            fmu = instance.fmu
             if entry.name not in self._fresh:
-                self._call(instance, "reset", fmu.reset)
+                self._reset_or_renew(instance)
+                instance = self._instances[entry.name]
+            fmu = instance.fmu
             self._failed.discard(entry.name)
             self._fresh.discard(entry.name)
             self._initialised.discard(entry.name)
-            self._call(instance, "setupExperiment", lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
-            self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
-            self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
+            if instance.fmi_version == 3:
+                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
+                self._call(instance, "enterInitializationMode",
+                           lambda: fmu.enterInitializationMode(startTime=t0, stopTime=stop_time))
+            else:
+                self._call(instance, "setupExperiment",
+                           lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
+                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
+                self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
             self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
             self._initialised.add(entry.name)
 
@@ -294,14 +404,16 @@ class Master:
         begin = 0
         for end in sorted(k for k in events if 0 <= k <= n_steps) + [n_steps + 1]:
             failure = segment(begin, end, n_steps, rows)
+            log_state_events(instance.fmu for instance in self._instances.values())
             if failure is not None:
                 name = plan.components[failure.component].name
                 instance = self._instances[name]
                 if failure.status >= 3:
                     self._failed.add(name)
                 log = "; ".join(instance.messages[-5:]) or "no message logged"
+                call = _FMI3_CALLS.get(failure.call, failure.call) if instance.fmi_version == 3 else failure.call
                 raise SimulationError(
-                    f"case {plan.case}: {name} {failure.call} failed at t = {t0 + failure.k * h:g} s with status "
+                    f"case {plan.case}: {name} {call} failed at t = {t0 + failure.k * h:g} s with status "
                     f"{_STATUS[failure.status]}. FMU log: {log}")
             if end <= n_steps:
                 self._apply_events(plan, events[end])
@@ -317,7 +429,8 @@ class Master:
         layout = (tuple((e.name, e.state, e.inputs, e.feedthrough) for e in plan.components),
                   tuple(o.slot for o in plan.outputs), plan.n_slots, plan.start_time, plan.step_size)
         if self._bound is None or self._bound[0] != layout:
-            bound = BoundPlan(plan, [self._instances[entry.name].fmu for entry in plan.components])
+            bound = BoundPlan(plan, [self._instances[entry.name].fmu for entry in plan.components],
+                              [self._instances[entry.name].fmi_version for entry in plan.components])
             segment = (functools.partial(python_segment, bound) if self._native is None
                        else NativeSegments(self._native, bound))
             self._bound = (layout, bound, segment)
@@ -331,12 +444,25 @@ class Master:
         SimulationError
             If an FMU refuses the reset (after ``fmi2Fatal`` it is unusable).
         """
-        for name, instance in self._instances.items():
+        for name in list(self._instances):
             if name not in self._fresh:
-                self._call(instance, "reset", instance.fmu.reset)
+                self._reset_or_renew(self._instances[name])
                 self._fresh.add(name)
             self._initialised.discard(name)
             self._failed.discard(name)
+
+    def _reset_or_renew(self, instance: _Instance) -> None:
+        """``reset`` the instance; where the FMU refuses after a run, free it and instantiate it anew."""
+        try:
+            self._call(instance, "reset", instance.fmu.reset)
+        except SimulationError as exc:
+            if instance.interface is None:
+                raise
+            logger.debug("%s", exc)
+            self._failed.discard(instance.name)
+            self._initialised.discard(instance.name)
+            self._bound = None  # it holds the freed instance
+            self._renew(instance)
 
     def _apply_events(self, plan: LoopPlan, events: list[PlanEvent]) -> None:
         """The values due at one point, a component's values together (:func:`_set`)."""
@@ -357,8 +483,13 @@ class Master:
                     instance.fmu.terminate()
                 except Exception as exc:  # closing frees every instance, whatever one of them answers
                     logger.warning("%s: fmi2Terminate failed: %s", name, exc)
-            instance.fmu.freeInstance()
-            shutil.rmtree(instance.unzipdir, ignore_errors=True)
+            try:
+                self._free(instance)
+            except Exception as exc:  # closing frees every instance, whatever one of them answers
+                logger.warning("%s: freeInstance failed: %s", name, exc)
+        for interface in self._claimed:
+            release_single_instance(interface)
+        self._claimed.clear()
         self._instances.clear()
         self._bound = None  # it holds the freed instances
 
@@ -369,10 +500,14 @@ class Master:
         self.close()
 
 
-def _set(fmu: FMU2Slave, settings: tuple[Setting, ...] | list[Setting]) -> None:
+def _set(fmu: Any, settings: tuple[Setting, ...] | list[Setting]) -> None:
     """Set the values in their order, each run of consecutive values of one type with one call of its setter
-    (``fmi2SetReal`` of an array sets its values in order: the same as one call per value)."""
-    setters = {"R": fmu.setReal, "I": fmu.setInteger, "B": fmu.setBoolean, "S": fmu.setString}
+    (``fmi2SetReal`` of an array sets its values in order: the same as one call per value); FMI 2.0 or 3.0."""
+    if isinstance(fmu, FMU3Slave):
+        setters = {"R": fmu.setFloat64, "F": fmu.setFloat32, "I": fmu.setInt32, "B": fmu.setBoolean,
+                   "S": fmu.setString}
+    else:
+        setters = {"R": fmu.setReal, "I": fmu.setInteger, "B": fmu.setBoolean, "S": fmu.setString}
     for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
         group = list(group)
         setters[type_]([setting.vr for setting in group], [setting.value for setting in group])

@@ -56,7 +56,7 @@ from tcpa_fmi.orchestration.start_values import Resolved
 logger = logging.getLogger(__name__)
 
 TYPE_CODES = {"Real": "R", "Float64": "R", "Integer": "I", "Int32": "I", "Enumeration": "I", "Boolean": "B",
-              "String": "S"}
+              "String": "S", "Float32": "F"}
 """Code (in :class:`Setting` and the loop FMU's ``loop_plan.c``) of each FMI 2.0 / FMI 3.0 variable type the
 components use."""
 
@@ -74,7 +74,7 @@ class Setting:
 
     variable: str
     type: str
-    """Type code: R, I, B or S (:data:`TYPE_CODES`)."""
+    """Type code: R, I, B, S or F (Float32, FMI 3.0) (:data:`TYPE_CODES`)."""
     vr: int
     value: Any
 
@@ -206,13 +206,20 @@ def dropped_components(scenario: Scenario, inputs: Sequence[str]) -> list[str]:
 def _depends_on_inputs(var: Any, dependencies: dict[str, Any]) -> bool:
     """An output with no direct input dependency is read before the flow; anything else after its inputs."""
     deps = dependencies.get(var.name)
-    return var.causality != "output" or deps is None or len(deps) > 0
+    return var.causality != "output" or deps is None or any(d.causality == "input" for d in deps)
 
 
-def _tables(descriptions: dict[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
-    """Component -> {variable name -> FMPy variable}, component -> {output name -> its dependencies}."""
+def _tables(scenario: Scenario, descriptions: dict[str, Any]) -> tuple[dict[str, dict[str, Any]],
+                                                                       dict[str, dict[str, Any]]]:
+    """Component -> {variable name -> FMPy variable}, component -> {output name -> its dependencies}.
+
+    An output that declares no dependencies depends on every input (the standard's default); a component
+    with ``feedthrough = false`` has outputs that depend on no input (the user asserts it)."""
     variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
     dependencies = {name: {u.variable.name: u.dependencies for u in md.outputs} for name, md in descriptions.items()}
+    for name, component in scenario.components.items():
+        if component.feedthrough is False and name in dependencies:
+            dependencies[name] = {output: [] for output in dependencies[name]}
     return variables, dependencies
 
 
@@ -226,7 +233,7 @@ def signal_flow_order(scenario: Scenario, descriptions: dict[str, Any]) -> list[
     ScenarioError
         If feedthrough connections form a cycle (an algebraic loop).
     """
-    variables, dependencies = _tables(descriptions)
+    variables, dependencies = _tables(scenario, descriptions)
     names = list(scenario.components)
     before: dict[str, set[str]] = {n: set() for n in names}
     for source, target in scenario.connections:
@@ -237,15 +244,34 @@ def signal_flow_order(scenario: Scenario, descriptions: dict[str, Any]) -> list[
     while len(order) < len(names):
         ready = [n for n in names if n not in order and before[n] <= set(order)]
         if not ready:
-            raise ScenarioError(scenario.path, "connections", [n for n in names if n not in order],
-                                "algebraic loop: these components feed each other through direct feedthrough")
+            left = [n for n in names if n not in order]
+            raise ScenarioError(scenario.path, "connections", left, _loop_message(scenario, left, variables,
+                                                                                   dependencies))
         order.extend(ready)
     return order
 
 
+def _loop_message(scenario: Scenario, left: list[str], variables, dependencies) -> str:
+    """The algebraic loop among the components ``left``: its feedthrough connections and the way out."""
+    links, undeclared = [], []
+    for i, (source, target) in enumerate(scenario.connections):
+        (src, variable), dst = _split(source), _split(target)[0]
+        if src in left and dst in left and src != dst and _depends_on_inputs(variables[src][variable],
+                                                                              dependencies[src]):
+            links.append(f"connections[{i}] {source} -> {target}")
+            if dependencies[src].get(variable) is None and src not in undeclared:
+                undeclared.append(src)
+    text = f"algebraic loop: {', '.join(left)} feed each other through direct feedthrough ({'; '.join(links)})"
+    if undeclared:
+        text += (f"; {', '.join(undeclared)} declare(s) no output dependencies, so each output counts as depending "
+                 f"on every input: declare the outputs' dependencies in the FMU's modelDescription.xml, or set "
+                 f"feedthrough = false on the component if its outputs depend on no input")
+    return text
+
+
 def recorded_signals(scenario: Scenario, descriptions: dict[str, Any]) -> list[str]:
     """The Real signals a run records, each once: connected sources, ``record``, metrics, figure panels."""
-    variables, _ = _tables(descriptions)
+    variables, _ = _tables(scenario, descriptions)
     signals = [src for src, _ in scenario.connections] + list(scenario.record)
     signals += [sig for m in scenario.metrics for sig in (m.output, m.reference)]
     signals += [sig for f in scenario.figures for p in f.panels for sig in p.signals]
@@ -280,7 +306,7 @@ def make_plan(scenario: Scenario, case: Case, resolved: Resolved,
     ScenarioError
         If an event sets a variable that an input replaces.
     """
-    variables, dependencies = _tables(descriptions)
+    variables, dependencies = _tables(scenario, descriptions)
     order, columns = signal_flow_order(scenario, descriptions), recorded_signals(scenario, descriptions)
     inputs = check_inputs(scenario, variables, inputs)
     dropped = dropped_components(scenario, inputs)
@@ -368,7 +394,7 @@ def _setting(var: Any, value: Any) -> Setting:
     code = TYPE_CODES.get(var.type)
     if code is None:
         raise ValueError(f"variable {var.name} has type {var.type}, which the loop FMU cannot set")
-    convert = {"R": float, "I": int, "B": bool, "S": str}[code]
+    convert = {"R": float, "I": int, "B": bool, "S": str, "F": float}[code]
     return Setting(var.name, code, var.valueReference, convert(value))
 
 

@@ -48,6 +48,13 @@ in the spirit of FMPy's container-FMU configuration::
 :func:`load_scenario` checks the structure and raises :class:`ScenarioError`
 naming the file, field and value; :func:`check_interfaces` checks names
 against the FMUs' model descriptions.
+
+A component names one of this project's FMUs (``fmu = "TcpaPlant"``) or any FMU file (``fmu = "plant/X.fmu"``,
+a value ending in ``.fmu``: relative to the scenario file's folder, or absolute; FMI 2.0 or 3.0), whose own
+``modelDescription.xml`` is then its interface (:mod:`tcpa_fmi.orchestration.fmu_interface`).  Presets apply
+only to this project's FMUs.  ``interface = "cs" | "me"`` picks the FMU's interface (default: co-simulation
+where it has it); ``feedthrough = false`` asserts that no output of the FMU depends directly on its inputs
+(the way out of an algebraic loop closed through an FMU that declares no output dependencies).
 """
 
 from __future__ import annotations
@@ -73,8 +80,28 @@ class Component:
 
     name: str
     fmu: str
+    """One of this project's FMUs by name (``TcpaPlant``), or the absolute path of an FMU file (``.../X.fmu``)."""
     preset: str | None = None
     parameters: dict[str, Any] = field(default_factory=dict)
+    interface: str | None = None
+    """``cs`` (co-simulation) or ``me`` (model exchange); None: co-simulation where the FMU has it."""
+    solver: Any = None
+    """A model-exchange component's :class:`tcpa_fmi.orchestration.model_exchange.Solver`; None: its defaults."""
+    written: str | None = None
+    """The ``fmu`` value as the scenario file writes it (for messages), if it names a file."""
+    feedthrough: bool | None = None
+    """False: the user asserts that no output of the FMU depends directly on its inputs (whatever its model
+    description declares); None: as declared."""
+
+    @property
+    def file(self) -> Path | None:
+        """The FMU file a component names by path; None for one of this project's FMUs."""
+        return Path(self.fmu) if is_fmu_file(self.fmu) else None
+
+
+def is_fmu_file(value: str) -> bool:
+    """Whether a component's ``fmu`` names an FMU file (a value ending in ``.fmu``) rather than an own FMU."""
+    return value.lower().endswith(".fmu")
 
 
 @dataclass(frozen=True)
@@ -287,6 +314,33 @@ def _window(reader: _Reader, key: str, value: Any, stop_time: float) -> tuple[fl
     return start, stop
 
 
+def _component(r: _Reader, path: Path, name: str) -> Component:
+    """``[components.<name>]``: ``fmu`` an own FMU's name or an FMU file (relative to the scenario's folder)."""
+    fmu = written = r.get("fmu", str)
+    preset = r.get("preset", str, None)
+    if is_fmu_file(fmu):
+        file = Path(fmu).expanduser()
+        if not file.is_absolute():
+            file = Path(path).parent / file
+        if not file.is_file():
+            raise r.error("fmu", fmu, f"no such FMU file ({file})")
+        if preset is not None:
+            raise r.error("preset", preset, "presets apply only to this project's FMUs (named without .fmu); set "
+                                            "a foreign FMU's values with parameters = { ... }")
+        fmu = str(file.resolve())
+    else:
+        check_name(fmu, path, f"components.{name}.fmu")
+    interface = r.get("interface", str, None)
+    if interface is not None and interface not in ("cs", "me"):
+        raise r.error("interface", interface, "must be 'cs' (co-simulation) or 'me' (model exchange)")
+    from tcpa_fmi.orchestration.model_exchange import parse_solver
+
+    return Component(name=name, fmu=fmu, preset=preset, parameters=dict(r.get("parameters", dict, {})),
+                     interface=interface, solver=parse_solver(path, name, r.data.get("solver"), interface),
+                     feedthrough=r.get("feedthrough", bool, None),
+                     written=written if is_fmu_file(written) else None)
+
+
 def parse_scenario(path: Path, data: dict) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML ``data`` read from ``path``."""
     top = _Reader(path, data)
@@ -312,12 +366,8 @@ def parse_scenario(path: Path, data: dict) -> Scenario:
             raise top.error(f"components.{name}", entry, "must be a table")
         check_name(name, path, "components")
         r = top.sub(f"components.{name}", entry)
-        r.only(("fmu", "preset", "parameters"))
-        components[name] = Component(
-            name=name, fmu=check_name(r.get("fmu", str), path, f"components.{name}.fmu"),
-            preset=r.get("preset", str, None),
-            parameters=dict(r.get("parameters", dict, {})),
-        )
+        r.only(("fmu", "preset", "parameters", "interface", "solver", "feedthrough"))
+        components[name] = _component(r, path, name)
 
     connections = []
     for i, pair in enumerate(top.get("connections", list, [])):
@@ -541,14 +591,25 @@ def available_scenarios() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def check_interfaces(scenario: Scenario, interfaces: dict[str, dict[str, tuple[str, str]]]) -> list[str]:
-    """Problems with the names a scenario uses, given each FMU's variables.
+def _owner(signal: str) -> str:
+    return signal.split(".")[0]
+
+
+def check_interfaces(scenario: Scenario, interfaces: dict[str, Any]) -> list[str]:
+    """Problems with the names a scenario uses, given each component's FMU interface.
+
+    Every variable a field names must exist (else the closest names the FMU has are suggested), have the
+    causality the field needs (connections: output to input; ``record`` and metrics: output or local;
+    ``parameters`` and axes: parameter; events: a tunable parameter or an input), and a supported kind
+    (:meth:`tcpa_fmi.orchestration.fmu_interface.FmuInterface.unsupported`).  A connection joins two Float64
+    (FMI 2.0 Real) variables of one declared unit (or undeclared on either end) where an end is a foreign FMU
+    (this project's Reference is a generic source whose unit is a label: it drives a plant's voltage too).
 
     Parameters
     ----------
     scenario : Scenario
     interfaces : dict
-        FMU name -> {variable name -> (causality, type)}.
+        Component name -> :class:`tcpa_fmi.orchestration.fmu_interface.FmuInterface` of its FMU.
 
     Returns
     -------
@@ -557,33 +618,59 @@ def check_interfaces(scenario: Scenario, interfaces: dict[str, dict[str, tuple[s
     """
     problems = []
 
-    def var(field_name: str, signal: str, causalities: tuple[str, ...]) -> None:
+    def var(field_name: str, signal: str, causalities: tuple[str, ...]):
         component, variable = signal.split(".")
-        fmu = scenario.components[component].fmu
-        table = interfaces.get(fmu, {})
-        if variable not in table:
-            problems.append(f"{scenario.path}: {field_name} = {signal!r}: FMU {fmu} has no variable {variable!r}")
-        elif table[variable][0] not in causalities:
-            problems.append(f"{scenario.path}: {field_name} = {signal!r}: {variable} is a {table[variable][0]}, "
-                            f"expected {' or '.join(causalities)}")
+        fmu = interfaces[component]
+        if variable not in fmu.variables:
+            close = fmu.closest(variable, causalities) or fmu.closest(variable)
+            hint = f" (closest: {', '.join(close)})" if close else ""
+            problems.append(f"{scenario.path}: {field_name} = {signal!r}: {fmu.label} has no variable "
+                            f"{variable!r}{hint}")
+            return None
+        found = fmu.variables[variable]
+        if found.causality not in causalities:
+            close = [n for n in fmu.closest(variable, causalities)]
+            hint = f" (of those: {', '.join(close)})" if close else ""
+            problems.append(f"{scenario.path}: {field_name} = {signal!r}: {variable} is a {found.causality}, "
+                            f"expected {' or '.join(causalities)}{hint}")
+            return None
+        reason = fmu.unsupported(variable)
+        if reason:
+            problems.append(f"{scenario.path}: {field_name} = {signal!r}: {reason}")
+            return None
+        return found
 
     for name, component in scenario.components.items():
-        if component.fmu not in interfaces:
-            problems.append(f"{scenario.path}: components.{name}.fmu = {component.fmu!r}: unknown FMU "
-                            f"(known: {', '.join(sorted(interfaces))})")
+        if name not in interfaces:
+            problems.append(f"{scenario.path}: components.{name}.fmu = {component.fmu!r}: unknown FMU")
             continue
         for key in component.parameters:
             var(f"components.{name}.parameters", f"{name}.{key}", ("parameter",))
     if problems:
         return problems
     for i, (source, target) in enumerate(scenario.connections):
-        var(f"connections[{i}]", source, ("output",))
-        var(f"connections[{i}]", target, ("input",))
+        out, into = var(f"connections[{i}]", source, ("output",)), var(f"connections[{i}]", target, ("input",))
+        if out is None or into is None:
+            continue
+        ends = f"{scenario.path}: connections[{i}] = [{source!r}, {target!r}]"
+        if out.kind != into.kind:
+            problems.append(f"{ends}: {source} is a {out.type} ({out.kind}), {target} a {into.type} ({into.kind}): "
+                            f"a connection joins variables of one type")
+        elif out.kind != "Float64":
+            problems.append(f"{ends}: both ends are {out.kind}; the master connects Float64 (FMI 2.0 Real) "
+                            f"variables only")
+        elif out.unit and into.unit and out.unit != into.unit and not (interfaces[_owner(source)].own
+                                                                       and interfaces[_owner(target)].own):
+            problems.append(f"{ends}: {source} is in [{out.unit}], {target} in [{into.unit}]: a connection joins "
+                            f"variables of one unit")
     for signal in scenario.record:
         var("record", signal, ("output", "local"))
     for i, event in enumerate(scenario.events):
         for key in event.targets:
-            var(f"events[{i}].set", key, ("parameter", "input"))
+            found = var(f"events[{i}].set", key, ("parameter", "input"))
+            if found is not None and found.causality == "parameter" and found.variability != "tunable":
+                problems.append(f"{scenario.path}: events[{i}].set = {key!r}: {found.name} is a {found.variability} "
+                                f"parameter; an event sets only tunable parameters and inputs")
     for axis, variants in scenario.axes.items():
         for label, settings in variants.items():
             for key in settings:

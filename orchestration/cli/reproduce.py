@@ -71,7 +71,8 @@ def execute(args: argparse.Namespace) -> int:
     task = progress.add_task("co-simulating" if args.jobs <= 1 else f"scenarios in {args.jobs} processes",
                              total=total)
     try:
-        done = api.reproduce(args.out, fmu_dir=args.fmu_dir, flavor=args.flavor, loop=args.loop, only=args.only,
+        done = api.reproduce(args.out, fmu_dir=args.fmu_dir, flavor=args.flavor, fmi=args.fmi, loop=args.loop,
+                             only=args.only,
                              jobs=args.jobs, build=not args.no_build,
                              on_built=lambda path: console.print(f"built {path}"),
                              on_progress=lambda n: progress.advance(task, n), before_wait=progress.start)

@@ -43,10 +43,13 @@ def register(sub) -> None:
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
-    """``--out``, ``--fmu-dir``, ``--flavor`` and ``--loop`` (``run``, ``reproduce``)."""
+    """``--out``, ``--fmu-dir``, ``--flavor``, ``--fmi`` and ``--loop`` (``run``, ``reproduce``)."""
     p.add_argument("--out", type=Path, default=RESULTS, help="results folder (default: %(default)s)")
     add_fmu_dir(p)
     add_flavor(p)
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version of this project's FMUs: 3 runs the native FMI 3.0 FMUs (--fmu-dir/fmi3); an "
+                        "FMU file a scenario names runs in its own version (default: %(default)s)")
     p.add_argument("--loop", choices=LOOPS, default="native",
                    help="master loop: compiled C (built with zig cc on first use) or the Python reference "
                         "loop; the results are bit-identical (default: %(default)s)")
@@ -82,7 +85,7 @@ def execute(args: argparse.Namespace) -> int:
     with progress_bar() as progress:
         task = progress.add_task(scenario.id, total=api.progress_total([scenario]))
         result = api.run(scenario, flavor=args.flavor, out=args.out, fmu_dir=args.fmu_dir, loop=args.loop,
-                         on_case=lambda case: progress.advance(task), **sets_and_presets(args))
+                         fmi=args.fmi, on_case=lambda case: progress.advance(task), **sets_and_presets(args))
     console = Console()
     print_claims([result], console)
     console.print(f"results in {result.out_dir}, report {result.files[-1]}")

@@ -40,6 +40,9 @@ def register(sub) -> None:
                    help="write samples.csv beside samples.parquet (default: for sweeps of up to 10,000 runs)")
     add_fmu_dir(p)
     add_flavor(p)
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version of this project's FMUs: 3 runs the native FMI 3.0 FMUs (--fmu-dir/fmi3); an "
+                        "FMU file a scenario names runs in its own version (default: %(default)s)")
     add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
@@ -83,7 +86,7 @@ def execute(args: argparse.Namespace) -> int:
         result = api.sweep(args.scenario, args.vary, args.samples, seed=args.seed, cases=args.cases,
                            flavor=args.flavor, out=args.out, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, fmu_dir=args.fmu_dir, progress=show, worker_log_level=quiet,
-                           csv=args.csv, **sets_and_presets(args))
+                           csv=args.csv, fmi=args.fmi, **sets_and_presets(args))
     finally:
         progress.stop()
     elapsed = time.perf_counter() - started

@@ -91,23 +91,6 @@ def _coefficients(design: ControllerDesign, plant: dict[str, float]) -> tuple[li
     return num, [1.0] + [values[f"a{i}"] for i in reversed(range(n))]
 
 
-def draw_plants(design: ControllerDesign, robust: tuple[str, ...], samples: int, seed: int) -> list[dict[str, float]]:
-    """``samples`` plants drawn as ``tcpa-fmi sweep`` draws them (sample i from the i-th child seed)."""
-    varies = tuple(parse_vary(text) for text in robust)
-    for v in varies:
-        if v.component != "plant" or v.parameter not in design.plant.values or v.parameter == "order":
-            raise SweepOptionError("--robust", v.text, f"must vary a coefficient of the plant "
-                                                       f"({', '.join(k for k in design.plant.values if k != 'order')})")
-    nominal = {v.target: float(design.plant.values[v.parameter]) for v in varies}
-    plants = []
-    for index in range(samples):
-        sample = draw_sample(varies, seed, index)
-        plants.append({v.parameter: v.value(d, nominal[v.target]) for v, d in zip(varies, sample.draws)})
-    return plants
-
-
-
-
 def _varies(design: ControllerDesign, robust: tuple[str, ...]) -> tuple[Vary, ...]:
     """The ``--robust`` distributions, each checked to vary a coefficient of the design's TcpaPlant."""
     if design.kind == "pid2dof":

@@ -174,7 +174,7 @@ def interface_header(name: str, interface, starts: dict[str, Any], storage: int)
              f"#define TCPA_{n}_TS {c_double(ts)}", "",
              "/* the return codes of init and step */",
              *[f"#define TCPA_{n}_{code} {i} /* {text} */" for i, (code, text) in enumerate(ERROR_CODES)], "",
-             f"/* The instance: its storage is the caller's (static or on the stack), nothing is allocated. */",
+             "/* The instance: its storage is the caller's (static or on the stack), nothing is allocated. */",
              "typedef struct {",
              "    union {",
              "        double align_double;",
@@ -183,16 +183,16 @@ def interface_header(name: str, interface, starts: dict[str, Any], storage: int)
              f"        unsigned char bytes[{storage}];",
              "    } storage;",
              f"}} tcpa_{n};", "",
-             f"/* The parameters baked in, checked as the FMU checks them; state at rest at t = 0.  0 = OK. */",
+             "/* The parameters baked in, checked as the FMU checks them; state at rest at t = 0.  0 = OK. */",
              f"int tcpa_{n}_init(tcpa_{n} *c);",
              f"/* The outputs at the current sample t_k from the state and in[] (TCPA_{n}_N_INPUTS values), into out[]",
              " * (TCPA_{0}_N_OUTPUTS values), the state not advanced; 0 = OK. */".format(n),
              f"int tcpa_{n}_outputs(tcpa_{n} *c, const double *in, double *out);",
              f"/* One sample: the outputs at t_k into out[], then the state to t_k + TCPA_{n}_TS with in[] held; 0 = OK. */",
              f"int tcpa_{n}_step(tcpa_{n} *c, const double *in, double *out);",
-             f"/* Back to the state after init (t = 0). */",
+             "/* Back to the state after init (t = 0). */",
              f"void tcpa_{n}_reset(tcpa_{n} *c);",
-             f"/* The static message of the last failure: the first problem's text (its format, the values not",
+             "/* The static message of the last failure: the first problem's text (its format, the values not",
              " * formatted), or the return code's. */",
              f"const char *tcpa_{n}_message(const tcpa_{n} *c);", "",
              "#endif", ""]
@@ -356,7 +356,7 @@ def readme(name: str, interface, starts: dict[str, Any], preset: str | Path, tar
              "| | index | name | description |", "|---|---|---|---|",
              *[f"| in | {i} | {v.name} | {v.full_description} |" for i, v in enumerate(inputs)],
              *[f"| out | {i} | {v.name} | {v.full_description} |" for i, v in enumerate(outputs)], "",
-             f"Return codes: " + ", ".join(f"{i} {text}" for i, (_, text) in enumerate(ERROR_CODES)) + ". "
+             "Return codes: " + ", ".join(f"{i} {text}" for i, (_, text) in enumerate(ERROR_CODES)) + ". "
              f"A failure's static message: `tcpa_{name}_message` (the first problem's text as written in model.c, "
              "its values not formatted: nothing is formatted without a C library).", "",
              "## Parameters (baked in)", "", "| parameter | value | source |", "|---|---|---|",

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import binascii
 import logging
-import os
 import shutil
 import socket
 import struct

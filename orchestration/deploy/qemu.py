@@ -12,7 +12,6 @@ import struct
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Any, Mapping
 
 from tcpa_fmi.errors import EXIT_FAILED, TcpaFmiError
 from tcpa_fmi.orchestration.deploy.package import deploy

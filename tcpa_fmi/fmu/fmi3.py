@@ -28,7 +28,7 @@ The runtime serves both from outside the table (see ``fmi3_runtime.c``).
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from typing import Any, Sequence
+from typing import Sequence
 
 import tcpa_fmi
 from tcpa_fmi.fmu.model_description import insert_unit_definitions

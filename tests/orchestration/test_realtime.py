@@ -14,7 +14,6 @@ import ctypes
 import time
 
 import numpy as np
-import pytest
 
 CASE = "controller-PI-AW_amplitude-6"
 

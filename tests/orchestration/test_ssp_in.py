@@ -23,7 +23,7 @@ from tcpa_fmi.orchestration.cli import main
 from tcpa_fmi.orchestration.scenario import load_scenario
 from tcpa_fmi.orchestration.ssp import export_ssp
 from tcpa_fmi.orchestration.ssp_in import SspError, open_ssp
-from tests.fmus.foreign.build import C0, GAIN
+from tests.fmus.foreign.build import GAIN
 
 CASE = "controller-PI-AW_amplitude-6"
 STOP = 4.0
