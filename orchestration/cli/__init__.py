@@ -56,7 +56,7 @@ class _WarningPrinter(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         from rich.console import Console
 
-        Console(stderr=True).print(f"[yellow]warning[/yellow]: {record.getMessage()}", highlight=False)
+        Console(stderr=True).print(f"[yellow]warning[/yellow]: {record.getMessage()}", highlight=False, soft_wrap=True)
 
 
 @contextmanager

@@ -152,12 +152,14 @@ def test_bad_override_exits_2(small, fmu_dir, tmp_path, capsys):
 @pytest.mark.parametrize("option, words", [
     ("controller.Kp=abc", "--set controller.Kp=abc: 'abc' is not a Real (PiController.Kp)"),
     ("controller.anti_windup=2", "--set controller.anti_windup=2.0: 2.0 is not a Boolean (PiController.anti_windup)"),
-    ("nosuch.Kp=1", "--set nosuch.Kp=1.0: unknown component 'nosuch' (have: reference, controller, plant)"),
+    ("nosuch.Kp=1", "--set nosuch.Kp=1.0: unknown component 'nosuch' of scenario small ("),
 ], ids=["text_for_a_real", "number_for_a_boolean", "unknown_component"])
 def test_bad_set_exits_2_naming_the_option_and_the_value(small, fmu_dir, tmp_path, capsys, option, words):
     assert run_cli(small, fmu_dir, tmp_path, "--set", option) == 2
     err = capsys.readouterr().err
     assert f"tcpa-fmi: error: {words}" in err
+    if option.startswith("nosuch."):
+        assert "small.toml; have: reference, controller, plant)" in err
     assert "interfaces" not in err and "Traceback" not in err
     assert not list(tmp_path.rglob("*.csv"))
 

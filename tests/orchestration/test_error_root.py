@@ -19,7 +19,8 @@ REPO = Path(__file__).resolve().parents[2]
 PACKAGES = {"tcpa_fmi": REPO / "tcpa_fmi", "tcpa_fmi.orchestration": REPO / "orchestration"}
 
 FAILED = {"SimulationError", "NativeLoopBuildError", "InfeasibleTargetError", "CompilerError", "SrivcError",
-          "DeployBuildError", "EmulatorError", "ImageBuildError"}
+          "DeployBuildError", "EmulatorError", "ImageBuildError", "PilError", "BoardTimeoutError", "BadFrameError",
+          "TargetResetError", "BoardClosedError", "RealtimeError"}
 """The errors of work that failed (exit 1); every other one is bad input (exit 2)."""
 
 
@@ -74,6 +75,10 @@ def _instance(cls: type) -> TcpaFmiError:
         from types import SimpleNamespace
 
         return cls([SimpleNamespace(name="overshoot_pct", target=5.0, measured=7.25, note="")], None)
+    from tcpa_fmi.orchestration.ssp_in import SspError
+
+    if issubclass(cls, SspError):
+        return cls("system.ssp", "SystemStructure.ssd", "ssd:Connector[2]", "kind = 'sideways' is not a kind")
     return cls("some.toml: field = 1.5: is wrong")
 
 
