@@ -46,6 +46,7 @@ from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Scenario, find_case
 from tcpa_fmi.orchestration.ssp_in import ANNOTATION_TYPE, TCPA_NS
 from tcpa_fmi.errors import TcpaFmiError
+from tcpa_fmi.fmu.reproducible import write_zip
 
 logger = logging.getLogger(__name__)
 
@@ -204,11 +205,11 @@ def export_ssp(scenario: Scenario, case: Case | str | None, fmu_dir: Path, path:
     buffer = io.BytesIO()
     tree.write(buffer, encoding="UTF-8", xml_declaration=True)
     path = Path(path)
+    entries = {SSD_NAME: buffer.getvalue()}
+    entries |= {f"resources/{fmu}.fmu": (fmu_dir / f"{fmu}.fmu").read_bytes()
+                for fmu in {c.fmu for c in scenario.components.values()}}
     with atomic_path(path) as tmp:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr(SSD_NAME, buffer.getvalue())
-            for fmu in sorted({c.fmu for c in scenario.components.values()}):
-                zf.write(fmu_dir / f"{fmu}.fmu", f"resources/{fmu}.fmu")
+        write_zip(entries, tmp)  # reproducible: the same case and FMUs give the same bytes
     logger.info("wrote %s (%s, case %s)", path, scenario.id, chosen.name)
     return path
 
