@@ -17,7 +17,11 @@ The commands as Python functions are attributes of this package, loaded on first
 - :func:`sweep` -- a Monte Carlo robustness sweep;
 - :func:`design` -- design, tune and verify a controller (``tcpa-fmi design``);
 - :func:`identify` -- a Hammerstein plant from a pulse-response CSV;
-- :func:`fmu_path` and :func:`build` -- a built FMU (built on first use), or a build.
+- :func:`fmu_path` and :func:`build` -- a built FMU (built on first use), or a build;
+- :func:`validate`, :func:`references`, :func:`reproduce`, :func:`export_fmu`, :func:`export_ssp`,
+  :func:`run_ssp` -- the other commands; :func:`validate_fmu_file` checks any FMU against a reference;
+- :func:`deploy`, :func:`pil`, :func:`run_realtime` -- a controller on a microcontroller, processor in the
+  loop on an emulated board, a run paced to the wall clock.
 
 >>> import tcpa_fmi
 >>> result = tcpa_fmi.run("ch3_2_step", cases=["controller-PI-AW_amplitude-6"])   # doctest: +SKIP
@@ -30,17 +34,20 @@ SUBMODULES = ("bounds", "controllers", "errors", "fmu", "identification", "locat
               "orchestration", "presets", "signals", "synthesis")
 """What ``tcpa_fmi.<name>`` loads on first access, without an import statement."""
 
-API = ("RunResult", "build", "design", "fmu_path", "identify", "run", "sweep")
-"""The commands as functions (:mod:`tcpa_fmi.orchestration.api`), loaded on first access."""
+API = {name: "api" for name in ("RunResult", "build", "design", "export_fmu", "export_ssp", "fmu_path", "identify",
+                                  "references", "reproduce", "run", "run_ssp", "sweep", "validate")}
+API |= {"deploy": "deploy.package", "pil": "deploy.pil", "run_realtime": "native_loop.realtime",
+        "validate_fmu_file": "fmu_check"}
+"""The commands as functions (name -> its module under :mod:`tcpa_fmi.orchestration`), loaded on first access."""
 
-__all__ = list(API)
+__all__ = sorted(API)
 
 
 def __getattr__(name: str):
     import importlib
 
     if name in API:
-        return getattr(importlib.import_module(f"{__name__}.orchestration.api"), name)
+        return getattr(importlib.import_module(f"{__name__}.orchestration.{API[name]}"), name)
     if name in SUBMODULES:
         return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

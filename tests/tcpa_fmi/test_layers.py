@@ -40,7 +40,7 @@ def test_import_tcpa_fmi_loads_neither_the_orchestration_nor_fmpy_nor_numpy():
 
 
 def test_the_commands_are_attributes_of_the_package_loaded_on_first_use():
-    code = ("import tcpa_fmi; names = tcpa_fmi.API; "
-            "print(sorted(getattr(tcpa_fmi, n).__module__ for n in names) == ['tcpa_fmi.orchestration.api'] * len(names))")
+    code = ("import tcpa_fmi; print(all(getattr(tcpa_fmi, n).__module__ == f'tcpa_fmi.orchestration.{m}' "
+            "for n, m in tcpa_fmi.API.items()))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=REPO)
     assert out.stdout.strip() == "True"
