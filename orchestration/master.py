@@ -270,7 +270,8 @@ class Master:
         else:
             self._call(instance, "instantiate", lambda: fmu.instantiate(callbacks=self._callbacks, loggingOn=True))
         if me is not None:  # stepped by the loop as a CS slave (model_exchange.MeSlave)
-            instance.fmu = MeSlave(fmu, md, me, self.scenario.step_size, name, self._native)
+            instance.fmu = MeSlave(fmu, md, me, self.scenario.step_size, name, self._native,
+                                   feedthrough=self.scenario.components[name].feedthrough is not False)
         self._fresh.add(name)
         return instance
 

@@ -174,7 +174,7 @@ class MeState(ctypes.Structure):
         ("method", ctypes.c_int), ("step", ctypes.c_double),
         ("nx", ctypes.c_size_t), ("nz", ctypes.c_size_t),
         ("x", ctypes.c_void_p), ("work", ctypes.c_void_p), ("z", ctypes.c_void_p), ("z_new", ctypes.c_void_p),
-        ("has_inputs", ctypes.c_int), ("time", ctypes.c_double),
+        ("feedthrough", ctypes.c_int), ("time", ctypes.c_double),
         ("in_event_mode", ctypes.c_int), ("pending", ctypes.c_int), ("terminated", ctypes.c_int),
         ("next_defined", ctypes.c_int), ("next_time", ctypes.c_double),
         ("n_events", ctypes.c_size_t), ("event_times", ctypes.c_double * MAX_LOGGED_EVENTS),
@@ -191,6 +191,16 @@ def _declare(library: ctypes.CDLL) -> None:
         function.restype = ctypes.c_int
     library.me_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
     library.me_do_step.restype = ctypes.c_int
+
+
+def _has_feedthrough(description: Any) -> bool:
+    """Whether an output of the FMU depends directly on an input (one that declares no ``dependencies``
+    depends on every input, the standard's default), as ``plan._depends_on_inputs`` reads it: the loop
+    reads such an output after it sets the component's inputs, and the others before."""
+    if not any(v.causality == "input" for v in description.modelVariables):
+        return False
+    return any(u.dependencies is None or any(d.causality == "input" for d in u.dependencies)
+               for u in description.outputs)
 
 
 def _address(function) -> int:
@@ -219,13 +229,15 @@ class MeSlave:
         The scenario's component name (for the log).
     library : ctypes.CDLL, optional
         The loop library (``orchestration/native_loop``), for the C loop.
+    feedthrough : bool, optional
+        False when the scenario component says ``feedthrough = false`` (its outputs depend on no input).
     """
 
     def __init__(self, model: Any, description: Any, solver: Solver, step_size: float, name: str,
-                 library: ctypes.CDLL | None = None):
+                 library: ctypes.CDLL | None = None, feedthrough: bool = True):
         self.model, self.description, self.solver, self.name = model, description, solver, name
         self._initialized = False
-        self.has_inputs = int(any(v.causality == "input" for v in description.modelVariables))
+        self.feedthrough = int(feedthrough and _has_feedthrough(description))
         self.nx = description.numberOfContinuousStates
         self.nz = description.numberOfEventIndicators
         self.step_size = step_size
@@ -248,7 +260,7 @@ class MeSlave:
                 setattr(s, field, _address(getattr(raw, function)))
             s.method, s.step = _METHOD_CODES[solver.method], solver.fixed_step(step_size)
             s.nx, s.nz = self.nx, self.nz
-            s.has_inputs = self.has_inputs
+            s.feedthrough = self.feedthrough
             library.me_due_events.argtypes, library.me_due_events.restype = [ctypes.c_void_p], ctypes.c_int
             self._due_events = lambda: library.me_due_events(ctypes.addressof(s))
             self._buffers = [(ctypes.c_double * max(n, 1))() for n in (self.nx, 8 * self.nx + self.nz, self.nz, self.nz)]
@@ -295,7 +307,7 @@ class MeSlave:
         self._flags(in_event_mode=1, pending=1, terminated=0, next_defined=0)
         if self.stepper is not None:
             self.stepper.restart()
-        if not self.has_inputs:
+        if not self.feedthrough:  # the loop reads its outputs before it sets its inputs: iterate now
             self._check(self._due_events(), "the initial event iteration")
         return status
 
@@ -313,7 +325,7 @@ class MeSlave:
             self._flags(in_event_mode=1)
         self._flags(pending=1)
         status = getattr(self.model, setter)(vr, values)
-        if not self.has_inputs:  # no SetReal of inputs comes at this point to run the iteration
+        if not self.feedthrough:  # the loop reads its outputs before its SetReal of inputs at this point
             self._check(self._due_events(), "the event iteration after a scenario event")
         return status
 
@@ -588,7 +600,7 @@ class PythonStepper:
 
     def _end_step(self, t_end: float, eps: float, worst: int) -> int:
         self.time = t_end
-        if worst <= 1 and not self.slave.has_inputs and self.next_defined and self.next_time <= t_end + eps:
+        if worst <= 1 and not self.slave.feedthrough and self.next_defined and self.next_time <= t_end + eps:
             worst = max(worst, self._event_iteration(t_end))
         return worst
 

@@ -216,6 +216,6 @@ int me_do_step(void *me, double t, double h, int no_set_state_prior) {
     }
     memcpy(m->x, x, nx * sizeof(double));
     m->time = t_end;
-    if (!m->has_inputs && m->next_defined && m->next_time <= t_end + eps) KEEP(event_iteration(m, t_end));
+    if (!m->feedthrough && m->next_defined && m->next_time <= t_end + eps) KEEP(event_iteration(m, t_end));
     return worst;
 }

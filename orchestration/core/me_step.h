@@ -9,10 +9,14 @@
  * bisection on the method's step from the step's start to ME_BISECTION_TOLERANCE and handled there;
  * fmi2CompletedIntegratorStep follows each accepted step.  An event due at a communication point t_k
  * (`pending`: after initialization, or a value the master set in event mode; or a time event reached) is
- * iterated at t_k after the inputs of t_k are set (in me_set_real, before the loop reads the feedthrough
- * outputs), or, for a component without inputs, at the end of the step that reaches t_k: a discrete
- * block samples the inputs of t_k and its outputs at t_k are those of that sample, as in a CS step.  The Python loop's stepper (orchestration/model_exchange.py) is the same
- * algorithm in the same floating-point order.
+ * iterated at t_k when the loop next looks at the component: for a component with a direct-feedthrough
+ * output (`feedthrough`), after the inputs of t_k are set (in me_set_real, before the loop reads the
+ * feedthrough outputs), so that a discrete block samples the inputs of t_k and its outputs at t_k are
+ * those of that sample, as in a CS step; for a component whose outputs all depend on no input (a plant:
+ * the loop reads them at t_k before it sets its inputs), at the end of the step that reaches t_k, with
+ * the inputs held, as its CS step ends there (a sampled sensor's sample at t_k is in its outputs at t_k).
+ * The Python loop's stepper (orchestration/model_exchange.py) is the same algorithm in the same
+ * floating-point order.
  */
 #ifndef TCPA_ME_STEP_H
 #define TCPA_ME_STEP_H
@@ -51,7 +55,7 @@ typedef struct {
     double *x;                      /* nx: the state */
     double *work;                   /* 8 nx + nz */
     double *z, *z_new;              /* nz each */
-    int has_inputs;                 /* the loop sets inputs at every point (me_set_real) */
+    int feedthrough;                /* an output depends on an input: events at t_k wait for its inputs */
     double time;                    /* [s] the instance's time: the end of the last step */
     int in_event_mode, pending, terminated;
     int next_defined;
