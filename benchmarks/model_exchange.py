@@ -35,8 +35,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from tests.fmus.foreign.build import build_foreign_fmu  # noqa: E402
-from tests.fmus.foreign.closed_form import held_response  # noqa: E402
+from tests.fmus.foreign.build import build_foreign_fmu
+from tests.fmus.foreign.closed_form import held_response
 
 TARGET = 20.0
 """CVODE's wall over RK4's that the issue asks for at least."""
@@ -81,7 +81,6 @@ def main() -> None:
     args = parser.parse_args()
 
     import fmpy
-
     from tcpa_fmi.orchestration.master import Master
     from tcpa_fmi.orchestration.scenario import parse_scenario
 
