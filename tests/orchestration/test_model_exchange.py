@@ -3,8 +3,8 @@
 Bounds as measured (this machine, horizons of 2 s): every own FMU of the shipped scenarios in ME with
 RK4 at step 1e-4 (TcpaLabPlant at its CS RK4 sub-step) reproduces its CS run within 1e-9 of each signal's range
 (measured: discrete blocks and sources bit for bit, the plants up to 6.2e-12), except the outputs of a discrete
-block that depend on no input, one sample late in ME (STATE_OUTPUT_LAG, strict xfail); ForeignPlant in ME against its closed form within 1e-12 of range
-(measured 5e-14); its contact event within 1e-6 s of the closed-form crossing (measured 1e-10 s with RK4).
+block that depend on no input, one sample late in ME (STATE_OUTPUT_LAG, strict xfail); ForeignPlant in ME
+against its closed form within 1e-12 of range (measured 5e-14); its contact event within 1e-6 s of the closed-form crossing (measured 1e-10 s with RK4).
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.master import Master
-from tcpa_fmi.models import lab_plant
 from tcpa_fmi.orchestration.scenario import parse_scenario
+
+from tcpa_fmi.models import lab_plant
 from tests.fmus.foreign.build import build_foreign_fmu
 from tests.fmus.foreign.closed_form import crossing_time, held_response
 
