@@ -122,3 +122,46 @@ def case_metrics(scenario: Scenario, result: np.ndarray) -> dict[str, float]:
 def metrics_entry(case: Case, metrics: dict[str, float]) -> dict[str, Any]:
     """One element of metrics.json: the case, its axis labels, and its metrics."""
     return {"case": case.name, **case.labels, "metrics": metrics}
+
+
+def write_scenario_results(scenario: Scenario, cases: list[Case], results: dict[str, np.ndarray], out: Path,
+                           whole_horizon: bool = True, figures: bool = True) -> tuple[Path, list[Path]]:
+    """Write the results of ``cases`` as ``tcpa-fmi run`` lays them out: ``out/<id>/<case>.csv``, then (over
+    the whole horizon only: the metrics' windows need it) ``metrics.json`` and the figures.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    cases : list of Case
+        The cases run, in order; ``results`` holds each one's array by case name.
+    results : dict of str to numpy.ndarray
+        Case name -> the structured array of its run (``time`` [s] and ``component.variable`` fields).
+    out : Path
+        Results root; every path written is checked to stay inside it.
+    whole_horizon : bool
+        Whether the runs covered the scenario's whole horizon (else only the CSVs are written).
+    figures : bool
+        Draw the figures.
+
+    Returns
+    -------
+    (Path, list of Path)
+        The scenario's folder and the files written.
+    """
+    from tcpa_fmi.orchestration.names import inside
+
+    target = inside(Path(out), Path(out) / scenario.id)
+    files = []
+    for case in cases:
+        path = inside(target, target / f"{case.name}.csv")
+        write_case_csv(path, results[case.name])
+        files.append(path)
+    if whole_horizon:
+        write_json(target / "metrics.json", [metrics_entry(case, case_metrics(scenario, results[case.name]))
+                                             for case in cases])
+        files.append(target / "metrics.json")
+        if figures:
+            from tcpa_fmi.orchestration.plots import plot_scenario
+
+            files += plot_scenario(scenario, results, cases, target)
+    return target, files

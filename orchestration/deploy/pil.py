@@ -449,7 +449,7 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
         The board failed (see the module).
     """
     from tcpa_fmi.orchestration import api
-    from tcpa_fmi.orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
+    from tcpa_fmi.orchestration.results import write_scenario_results
     from tcpa_fmi.orchestration.runner import select_cases
 
     loaded = api._scenario(scenario)
@@ -504,18 +504,7 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
     files: list[Path] = []
     target_dir = None
     if out is not None:
-        from tcpa_fmi.orchestration.names import inside
-        from tcpa_fmi.orchestration.plots import plot_scenario
-
-        target_dir = inside(Path(out), Path(out) / loaded.id)
-        for c in done:
-            path = inside(target_dir, target_dir / f"{c.case}.csv")
-            write_case_csv(path, c.result)
-            files.append(path)
-        if stop_time is None or stop_time == loaded.stop_time:  # the metrics' windows need the whole horizon
-            entries = [metrics_entry(case, case_metrics(loaded, c.result)) for case, c in zip(chosen, done)]
-            write_json(target_dir / "metrics.json", entries)
-            files.append(target_dir / "metrics.json")
-            if figures:
-                files += plot_scenario(loaded, {c.case: c.result for c in done}, chosen, target_dir)
+        target_dir, files = write_scenario_results(
+            loaded, chosen, {c.case: c.result for c in done}, Path(out),
+            whole_horizon=stop_time is None or stop_time == loaded.stop_time, figures=figures)
     return PilRun(loaded, target, component, done, target_dir, files)

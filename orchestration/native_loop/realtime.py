@@ -218,8 +218,7 @@ def run_realtime(scenario, *, cases: Sequence[str] | None = None, set: Mapping[s
         No pacing on this platform.
     """
     from tcpa_fmi.orchestration import api
-    from tcpa_fmi.orchestration.names import inside
-    from tcpa_fmi.orchestration.results import case_metrics, metrics_entry, write_case_csv, write_json
+    from tcpa_fmi.orchestration.results import write_scenario_results
     from tcpa_fmi.orchestration.runner import select_cases
 
     if not (isinstance(rtf, (int, float)) and np.isfinite(rtf) and rtf > 0):
@@ -251,19 +250,9 @@ def run_realtime(scenario, *, cases: Sequence[str] | None = None, set: Mapping[s
     files: list[Path] = []
     target = None
     if out is not None:
-        target = inside(Path(out), Path(out) / loaded.id)
-        for c in done:
-            path = inside(target, target / f"{c.case}.csv")
-            write_case_csv(path, c.result)
-            files.append(path)
-        if stop_time is None or stop_time == loaded.stop_time:  # the metrics' windows need the whole horizon
-            write_json(target / "metrics.json", [metrics_entry(case, case_metrics(loaded, c.result))
-                                                 for case, c in zip(selected, done)])
-            files.append(target / "metrics.json")
-            if figures:
-                from tcpa_fmi.orchestration.plots import plot_scenario
-
-                files += plot_scenario(loaded, {c.case: c.result for c in done}, selected, target)
+        target, files = write_scenario_results(
+            loaded, selected, {c.case: c.result for c in done}, Path(out),
+            whole_horizon=stop_time is None or stop_time == loaded.stop_time, figures=figures)
     return RealtimeRun(loaded, float(rtf), got, done, target, files)
 
 
