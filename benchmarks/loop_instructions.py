@@ -19,7 +19,12 @@ so its Master, loop and FMUs are used) and the ratio is printed.
 
 Needs valgrind and callgrind_annotate (about a minute per checkout).
 
+With ``--plant foreign`` it compares TcpaPlant with ForeignPlant (``tests/fmus/foreign``, the same exact ZOH
+written as a stranger would) in ch3_2_step: by wall time per step, FMUs included, outside valgrind (valgrind
+3.19 stops in the loop library's host build on instructions it does not decode; ``--steps`` at most 10000).
+
 Run:  python benchmarks/loop_instructions.py [--steps N] [--fmu-dir DIR] [--baseline DIR] [--keep DIR]
+      python benchmarks/loop_instructions.py --plant foreign --steps 5000
 """
 
 from __future__ import annotations
@@ -50,23 +55,26 @@ from checkouts import orchestration
 Master, load_scenario = orchestration("master").Master, orchestration("scenario").load_scenario
 
 fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
-scenario = load_scenario("ch3_2_step")
+scenario = load_scenario(sys.argv[4] if len(sys.argv) > 4 else "ch3_2_step")
 case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
 master = Master(scenario, fmu_dir, loop="native")
 result = master.run_case(case, steps * 0.001)
 master.close()
-print(Path(orchestration().__file__).resolve().parent.parent, len(result["plant.y"]))
+print(Path(orchestration().__file__).resolve().parent.parent, len(result))
 """
 
 
-def child_command(checkout: Path, fmu_dir: Path, steps: int) -> list[str]:
+def child_command(checkout: Path, fmu_dir: Path, steps: int, scenario: Path | None = None) -> list[str]:
+    """The child's command line: ``scenario`` (a file) in place of ch3_2_step."""
     python, _ = environment(checkout)
-    return [python, "-c", CHILD, str(fmu_dir), str(steps), str(Path(__file__).resolve().parent)]
+    return [python, "-c", CHILD, str(fmu_dir), str(steps), str(Path(__file__).resolve().parent),
+            *([str(scenario)] if scenario is not None else [])]
 
 
 def run_child(checkout: Path, command: list[str]) -> str:
     """Run ``command`` with the imports resolving to ``checkout``; its last line of output (checked)."""
     _, env = environment(checkout)
+    env = {**env, **VALGRIND_SAFE}
     result = subprocess.run(command, env=env, cwd=checkout, capture_output=True, text=True)
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(command[:3])} ... failed in {checkout}:\n{result.stderr[-3000:]}")
@@ -75,6 +83,14 @@ def run_child(checkout: Path, command: list[str]) -> str:
     if imported.resolve() != checkout.resolve():
         raise RuntimeError(f"the run in {checkout} imported orchestration from {imported}")
     return line
+
+
+VALGRIND_SAFE = {
+    "NPY_DISABLE_CPU_FEATURES": "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR",
+    "OPENBLAS_CORETYPE": "Haswell",
+}
+"""The child's environment: NumPy's and OpenBLAS's runtime dispatch kept off AVX-512, whose EVEX and kmov
+instructions valgrind 3.19 does not decode (it stops the child with SIGILL)."""
 
 
 TOTALS = re.compile(r"^\s*([\d,]+)\s+\(100\.0%\)\s+PROGRAM TOTALS", re.MULTILINE)
@@ -112,6 +128,79 @@ def instructions_per_step(checkout: Path, fmu_dir: Path, steps: int, keep: Path 
     return one, two, (two - one) / steps
 
 
+WALL_CHILD = """
+import sys, time
+from pathlib import Path
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
+
+fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
+scenario = load_scenario(sys.argv[3] if len(sys.argv) > 3 else "ch3_2_step")
+case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
+with Master(scenario, fmu_dir, loop="native") as master:
+    walls = {}
+    for n in (steps, 2 * steps):
+        rows = len(master.run_case(case, n * 0.001))
+        if rows != n + 1:
+            sys.exit(f"{n} steps asked, {rows - 1} run: 2 --steps must fit in the scenario's stop time")
+        best = float("inf")
+        for _ in range(7):
+            start = time.perf_counter()
+            master.run_case(case, n * 0.001)
+            best = min(best, time.perf_counter() - start)
+        walls[n] = best
+print((walls[2 * steps] - walls[steps]) / steps)
+"""
+"""Wall time of one more communication step [s] (best of 7 runs of N and of 2N steps, their difference / N):
+the C loop with the FMUs' functions in it, for where valgrind cannot run the loop library."""
+
+
+def foreign_scenario(folder: Path) -> Path:
+    """A copy of ch3_2_step in ``folder`` whose plant is ForeignPlant (tests/fmus/foreign, built here) under its
+    own names (voltage, position): the same arithmetic as TcpaPlant with preset ch3_2."""
+    sys.path.insert(0, str(REPO))
+    from tests.fmus.foreign.build import build_foreign_fmu
+
+    from tcpa_fmi.orchestration.scenario import load_scenario
+
+    build_foreign_fmu(folder / "plant", 2)
+    text = load_scenario("ch3_2_step").path.read_text(encoding="utf-8")
+    text = text.replace('fmu = "TcpaPlant"\npreset = "ch3_2"', 'fmu = "plant/ForeignPlant.fmu"')
+    for own, foreign in {"plant.y": "plant.position", "plant.v": "plant.voltage"}.items():
+        text = text.replace(f'"{own}"', f'"{foreign}"')
+    path = folder / "ch3_2_foreign.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def wall_per_step(fmu_dir: Path, steps: int, scenario: Path | None) -> float:
+    """:data:`WALL_CHILD`'s wall per step [s] in a fresh child of this tree."""
+    command = [sys.executable, "-c", WALL_CHILD, str(fmu_dir), str(steps), *([str(scenario)] if scenario else [])]
+    return float(run_plain(command).strip().splitlines()[-1])
+
+
+def run_plain(command: list[str]) -> str:
+    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"{' '.join(command[:2])} ... failed:\n{result.stderr[-3000:]}")
+    return result.stdout
+
+
+def compare_plants(fmu_dir: Path, steps: int) -> None:
+    """``--plant foreign``: ch3_2_step with TcpaPlant against the same with ForeignPlant, per step, C loop."""
+    with tempfile.TemporaryDirectory() as tmp:
+        scenario = foreign_scenario(Path(tmp))
+        own = wall_per_step(fmu_dir, steps, None)
+        foreign = wall_per_step(fmu_dir, steps, scenario)
+    print(f"ch3_2_step, PI-AW, 6 % step, C loop + native FMUs, TcpaPlant vs ForeignPlant (FMI 2.0 CS, same exact ZOH): "
+          f"wall per communication step (best of 7 runs of {steps} and {2 * steps} steps, difference / {steps}); "
+          f"method: wall time, FMUs' functions included (valgrind 3.19 stops in the loop library, whose host build "
+          f"uses instructions it does not decode; perf has no instruction counter here)")
+    print(f"  TcpaPlant    {own * 1e9:8.1f} ns per step")
+    print(f"  ForeignPlant {foreign * 1e9:8.1f} ns per step")
+    print(f"  ratio foreign / own: {foreign / own:.2f}x (target <= 1.2x)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=100_000, help="communication steps of the run")
@@ -120,7 +209,12 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, help="another checkout measured the same way (its fmus/build)")
     parser.add_argument("--baseline-fmu-dir", type=Path, help="its native FMUs (default: BASELINE/fmus/build)")
     parser.add_argument("--keep", type=Path, help="folder to keep the callgrind profiles and annotations in")
+    parser.add_argument("--plant", choices=("own", "foreign"), default="own",
+                        help="foreign: TcpaPlant against ForeignPlant (tests/fmus/foreign), wall per step")
     args = parser.parse_args()
+    if args.plant == "foreign":
+        compare_plants(args.fmu_dir, args.steps)
+        return
     if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
         sys.exit("valgrind and callgrind_annotate are needed (apt-get install valgrind)")
     trees = [("this tree", REPO, args.fmu_dir)]
