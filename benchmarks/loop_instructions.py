@@ -159,9 +159,9 @@ def foreign_scenario(folder: Path) -> Path:
     """A copy of ch3_2_step in ``folder`` whose plant is ForeignPlant (tests/fmus/foreign, built here) under its
     own names (voltage, position): the same arithmetic as TcpaPlant with preset ch3_2."""
     sys.path.insert(0, str(REPO))
-    from tests.fmus.foreign.build import build_foreign_fmu
-
     from tcpa_fmi.orchestration.scenario import load_scenario
+
+    from tests.fmus.foreign.build import build_foreign_fmu
 
     build_foreign_fmu(folder / "plant", 2)
     text = load_scenario("ch3_2_step").path.read_text(encoding="utf-8")
@@ -180,7 +180,7 @@ def wall_per_step(fmu_dir: Path, steps: int, scenario: Path | None) -> float:
 
 
 def run_plain(command: list[str]) -> str:
-    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise RuntimeError(f"{' '.join(command[:2])} ... failed:\n{result.stderr[-3000:]}")
     return result.stdout
@@ -227,7 +227,7 @@ def main() -> None:
     for label, checkout, fmu_dir in trees:
         one, two, per_step[label] = instructions_per_step(checkout, fmu_dir, args.steps, args.keep,
                                                           label.replace(" ", "_"))
-        print(f"  {label:<10} {str(checkout):<24} {one:>14,} {two:>14,} instructions  "
+        print(f"  {label:<10} {checkout!s:<24} {one:>14,} {two:>14,} instructions  "
               f"{per_step[label]:>9,.1f} per step")
     if args.baseline:
         print(f"  ratio {per_step['baseline'] / per_step['this tree']:.2f}x fewer instructions per step")
