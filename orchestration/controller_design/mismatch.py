@@ -77,16 +77,18 @@ def _pair_of(scenario: Scenario, controller: str) -> tuple[dict[str, str], str] 
 
 
 def _values(scenario: Scenario, name: str, preset: str | None, overrides: dict[str, Any]) -> dict[str, Any]:
-    """The start values the master sets on component ``name``: FMU defaults, preset, parameters, ``--set``."""
+    """The start values the master sets on component ``name`` before any case: the FMU's defaults (its
+    default preset), then what the one resolver gives (preset, parameters, ``--set``)."""
     from tcpa_fmi.fmu.interfaces import load
+    from tcpa_fmi.orchestration.scenario import Case
+    from tcpa_fmi.orchestration.start_values import StartValues, interfaces_from_tables, with_options
 
-    component = scenario.components[name]
-    default, table = load(component.fmu).preset
+    default, table = load(scenario.components[name].fmu).preset
     values: dict[str, Any] = dict(load_preset(default, table))
-    if preset is not None:
-        values.update(load_preset(preset, table))
-    values.update(component.parameters)
-    values.update({k.split(".")[1]: v for k, v in overrides.items() if k.split(".")[0] == name})
+    own = {k: v for k, v in overrides.items() if k.partition(".")[0] == name}
+    scenario = with_options(scenario, {name: preset} if preset is not None else None, own)
+    before_any_case = Case(name="", labels={}, settings={})
+    values.update(StartValues(scenario, interfaces_from_tables(scenario)).resolve(before_any_case).values[name])
     return values
 
 
