@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from tcpa_fmi.locations import RESULTS
-from tcpa_fmi.orchestration.cli.options import add_fmu_dir
+from tcpa_fmi.orchestration.cli.options import add_fmu_dir, add_presets_and_sets, sets_and_presets
 
 
 def register(sub) -> None:
@@ -24,6 +24,7 @@ def register(sub) -> None:
     p.add_argument("--timeout", type=float, default=5.0,
                    help="[s] the board's answer to each frame must come within it (default: %(default)s)")
     add_fmu_dir(p, help="the host's built native FMUs")
+    add_presets_and_sets(p)
     p.set_defaults(execute=execute)
 
 
@@ -31,7 +32,7 @@ def execute(args: argparse.Namespace) -> int:
     from tcpa_fmi.orchestration.deploy.pil import pil
 
     done = pil(args.scenario, args.component, args.target, cases=args.cases, out=args.out, fmu_dir=args.fmu_dir,
-               stop_time=args.stop_time, timeout=args.timeout)
+               stop_time=args.stop_time, timeout=args.timeout, **sets_and_presets(args))
     print(f"{done.scenario.id}: {done.component} on {args.target}; round trip per step [ms]:")
     print("| case | steps | median | p99 | max | steps/s |")
     print("|---|---|---|---|---|---|")

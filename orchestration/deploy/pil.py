@@ -33,7 +33,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -414,7 +414,8 @@ class PilRun:
 
 def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = None,
         out: str | Path | None = None, fmu_dir: str | Path | None = None, stop_time: float | None = None,
-        timeout: float = 5.0, defines: tuple[str, ...] = (), after_step=None, figures: bool = True) -> PilRun:
+        timeout: float = 5.0, defines: tuple[str, ...] = (), after_step=None, figures: bool = True,
+        set: Mapping[str, Any] | None = None, presets: Mapping[str, str | Path] | None = None) -> PilRun:
     """Run a scenario with ``component`` on ``target``'s emulated board and the others on the host.
 
     Parameters
@@ -440,6 +441,9 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
         Extra ``-D`` flags of the board's image (the tests' fault builds: ``-DPIL_STALL_AT=k``, ...).
     after_step : callable, optional
         Called with k after each point's step (the tests kill the emulator from it).
+    set, presets : dict, optional
+        ``--set`` and ``--preset`` as for :func:`tcpa_fmi.run`: the board's parameters and the host's start
+        values come from the one resolver (a designed controller's preset puts that controller on the board).
 
     Raises
     ------
@@ -452,7 +456,10 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
     from tcpa_fmi.orchestration.results import write_scenario_results
     from tcpa_fmi.orchestration.runner import select_cases
 
-    loaded = api._scenario(scenario)
+    from tcpa_fmi.orchestration.start_values import with_options
+
+    overrides, chosen_presets = api._options(set, presets)
+    loaded = with_options(api._scenario(scenario), chosen_presets, overrides)
     if target not in TARGETS or target == "host":
         raise PilRequestError(f"--target {target!r}: one of cortex-m7, cortex-m4f")
     if component not in loaded.components:

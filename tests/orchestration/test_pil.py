@@ -140,3 +140,35 @@ def test_pil_refuses_bad_requests(tmp_path, capsys):
                  "--out", str(tmp_path / "o")]) == 2
     assert "--stop-time" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_walk_through_from_a_bench_record_to_the_designed_controller_on_the_board(native_fmu_dir, tmp_path,
+                                                                                   monkeypatch, capsys):
+    """docs/rig.md's walk-through: a pulse record of an actuator that is no thesis preset, identified, its PI-AW
+    designed, deployed for the M7 and run in the loop on the board: the CSV equals ``run``'s rows with the same
+    presets byte for byte."""
+    import runpy
+
+    from tcpa_fmi.orchestration.cli import main
+
+    qemu_or_skip()
+    monkeypatch.chdir(tmp_path)
+    record = runpy.run_path(str(Path(__file__).resolve().parents[2] / "docs" / "own_actuator_record.py"))
+    record["record"]("bench.csv")
+    case = "controller-PI-AW_amplitude-1"
+    presets = ["--preset", "plant=plant.toml", "--preset", "controller=ctrl.toml"]
+    for argv in (["identify", "bench.csv", "--order", "1", "--out", "plant.toml"],
+                 ["design", "plant.toml", "--controller", "pi-aw", "-o", "ctrl.toml"],
+                 ["deploy", "ctrl.toml", "--target", "cortex-m7", "-o", "ctrl_m7"],
+                 ["run", "ch3_2_step", *presets, "--out", "run", "--fmu-dir", str(native_fmu_dir)],
+                 ["pil", "ch3_2_step", "--target", "cortex-m7", "--case", case, *presets, "--stop-time", "2",
+                  "--out", "pil", "--fmu-dir", str(native_fmu_dir)]):
+        assert main(argv) == 0, (argv, capsys.readouterr())
+    assert (tmp_path / "ctrl_m7" / "model.c").is_file()
+    ours = (tmp_path / "pil" / "ch3_2_step" / f"{case}.csv").read_text().splitlines()
+    theirs = (tmp_path / "run" / "ch3_2_step" / f"{case}.csv").read_text().splitlines()
+    assert len(ours) == 2002 and ours == theirs[:2002]
+    thesis = (Path(__file__).resolve().parents[2] / "orchestration" / "reference_results" / "ch3_2_step"
+              / f"{case}.csv").read_text().splitlines()
+    assert ours[1:2002] != thesis[1:2002], "the designed controller on the board is the thesis's"
