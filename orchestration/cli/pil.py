@@ -25,6 +25,10 @@ def register(sub) -> None:
                    help="[s] the board's answer to each frame must come within it (default: %(default)s)")
     add_fmu_dir(p, help="the host's built native FMUs")
     add_presets_and_sets(p)
+    p.add_argument("--realtime", action="store_true",
+                   help="pace the loop to the wall clock on absolute deadlines and report each point's lateness")
+    p.add_argument("--rtf", type=float, default=1.0, metavar="F",
+                   help="with --realtime: simulated seconds per wall second (default: %(default)s)")
     p.set_defaults(execute=execute)
 
 
@@ -32,7 +36,8 @@ def execute(args: argparse.Namespace) -> int:
     from tcpa_fmi.orchestration.deploy.pil import pil
 
     done = pil(args.scenario, args.component, args.target, cases=args.cases, out=args.out, fmu_dir=args.fmu_dir,
-               stop_time=args.stop_time, timeout=args.timeout, **sets_and_presets(args))
+               stop_time=args.stop_time, timeout=args.timeout, realtime=args.realtime, rtf=args.rtf,
+               **sets_and_presets(args))
     print(f"{done.scenario.id}: {done.component} on {args.target}; round trip per step [ms]:")
     print("| case | steps | median | p99 | max | steps/s |")
     print("|---|---|---|---|---|---|")
@@ -40,5 +45,13 @@ def execute(args: argparse.Namespace) -> int:
         t = c.round_trips
         print(f"| {c.case} | {t['steps']} | {1e3 * t['median']:.3f} | {1e3 * t['p99']:.3f} | {1e3 * t['max']:.3f} "
               f"| {c.steps_per_second:.0f} |")
+    if args.realtime:
+        print(f"paced at rtf {args.rtf:g}; lateness of each point's start [ms]:")
+        print("| case | points | p50 | p99 | max | overruns (> 1 step) |")
+        print("|---|---|---|---|---|---|")
+        for c in done.cases:
+            late = c.lateness
+            print(f"| {c.case} | {late['points']} | {1e3 * late['p50']:.3f} | {1e3 * late['p99']:.3f} "
+                  f"| {1e3 * late['max']:.3f} | {late['overruns']} |")
     print(f"results in {done.out_dir}")
     return 0

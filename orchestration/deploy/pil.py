@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import binascii
 import logging
+import math
 import shutil
 import socket
 import struct
@@ -349,6 +350,31 @@ class BoardProxy:
         return 0
 
 
+class Pacer:
+    """``pil --realtime``: each point starts on its absolute wall-clock deadline, epoch + k h / rtf (no drift),
+    and its lateness is recorded; the epoch is the end of point 0 less one period (point 0 starts the run).
+
+    Called at the end of point k (the board proxy's ``after_step``), it sleeps until point k + 1's deadline.
+    """
+
+    def __init__(self, step: float, rtf: float, then=None):
+        self.period_ns = step / rtf * 1e9
+        self.then = then
+        self.epoch: int | None = None
+        self.lateness_ns: list[int] = [0]
+
+    def __call__(self, k: int) -> None:
+        if self.then is not None:
+            self.then(k)
+        now = time.monotonic_ns()
+        if self.epoch is None:
+            self.epoch = now - round(self.period_ns)
+        deadline = self.epoch + round((k + 1) * self.period_ns)
+        if now < deadline:
+            time.sleep((deadline - now) * 1e-9)
+        self.lateness_ns.append(max(0, time.monotonic_ns() - deadline))
+
+
 def board_parameters(entry, description) -> dict[str, Any]:
     """The component's parameter values of the case (its plan's start values of the parameters)."""
     causality = {v.valueReference: v.causality for v in description.modelVariables}
@@ -398,6 +424,9 @@ class PilCase:
     round_trips: dict[str, float]
     steps_per_second: float
     """Points per second of wall time of the whole loop (host FMUs, frames, the emulated board)."""
+    lateness: dict[str, float] | None = None
+    """With ``realtime``: the lateness of the points' starts (:func:`~tcpa_fmi.orchestration.native_loop.
+    realtime.lateness_summary`: points, p50, p99, max [s], overruns beyond one period)."""
 
 
 @dataclass(frozen=True)
@@ -415,7 +444,8 @@ class PilRun:
 def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = None,
         out: str | Path | None = None, fmu_dir: str | Path | None = None, stop_time: float | None = None,
         timeout: float = 5.0, defines: tuple[str, ...] = (), after_step=None, figures: bool = True,
-        set: Mapping[str, Any] | None = None, presets: Mapping[str, str | Path] | None = None) -> PilRun:
+        set: Mapping[str, Any] | None = None, presets: Mapping[str, str | Path] | None = None,
+        realtime: bool = False, rtf: float = 1.0) -> PilRun:
     """Run a scenario with ``component`` on ``target``'s emulated board and the others on the host.
 
     Parameters
@@ -444,6 +474,11 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
     set, presets : dict, optional
         ``--set`` and ``--preset`` as for :func:`tcpa_fmi.run`: the board's parameters and the host's start
         values come from the one resolver (a designed controller's preset puts that controller on the board).
+    realtime : bool
+        Pace the loop to the wall clock on absolute deadlines (:class:`Pacer`), the rig's rehearsal, and report
+        each case's lateness.
+    rtf : float
+        With ``realtime``: simulated seconds per wall second (> 0).
 
     Raises
     ------
@@ -469,6 +504,8 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
     if fmu not in DEPLOYABLE:
         raise PilRequestError(f"{loaded.path}: components.{component}.fmu = {fmu!r} cannot be deployed "
                               f"(one of {', '.join(DEPLOYABLE)})")
+    if realtime and not (isinstance(rtf, (int, float)) and math.isfinite(rtf) and rtf > 0):
+        raise PilRequestError(f"--rtf {rtf!r}: must be a positive number (simulated seconds per wall second)")
     if stop_time is not None and not loaded.start_time < stop_time <= loaded.stop_time:
         raise PilRequestError(f"--stop-time {stop_time!r}: must lie in ({loaded.start_time:g}, "
                               f"{loaded.stop_time:g}] s")
@@ -499,13 +536,20 @@ def pil(scenario, component: str, target: str, *, cases: Sequence[str] | None = 
             label = f"{loaded.id} case {case.name} on {target}"
             board = Board(images[key], target, timeout, label).start()
             try:
-                master.proxy = BoardProxy(board, entry, description, loaded.start_time, loaded.step_size, after_step)
+                pacer = Pacer(loaded.step_size, rtf, after_step) if realtime else None
+                master.proxy = BoardProxy(board, entry, description, loaded.start_time, loaded.step_size,
+                                          pacer if realtime else after_step)
                 begin = time.perf_counter()
                 result = master.run_case(case, stop_time)
                 wall = time.perf_counter() - begin
             finally:
                 board.close()
-            done.append(PilCase(case.name, result, board.trips.summary(), (len(result) - 1) / wall))
+            lateness = None
+            if pacer is not None:
+                from tcpa_fmi.orchestration.native_loop.realtime import lateness_summary
+
+                lateness = lateness_summary(np.asarray(pacer.lateness_ns[:len(result)]), pacer.period_ns)
+            done.append(PilCase(case.name, result, board.trips.summary(), (len(result) - 1) / wall, lateness))
             logger.info("%s: %d points, round trip median %.1f us", label, len(result) - 1,
                         1e6 * done[-1].round_trips["median"])
     files: list[Path] = []

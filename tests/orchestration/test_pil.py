@@ -172,3 +172,21 @@ def test_walk_through_from_a_bench_record_to_the_designed_controller_on_the_boar
     thesis = (Path(__file__).resolve().parents[2] / "orchestration" / "reference_results" / "ch3_2_step"
               / f"{case}.csv").read_text().splitlines()
     assert ours[1:2002] != thesis[1:2002], "the designed controller on the board is the thesis's"
+
+
+@pytest.mark.slow
+def test_pil_realtime_paces_the_board_loop_and_reports_its_lateness(native_fmu_dir, tmp_path):
+    """``pil --realtime`` (the rig's rehearsal): 0.5 s of ch3_2_step at rtf 0.25 take 2 s of wall time within
+    2 %, the lateness of every point is reported, and the results stay run's bit for bit."""
+    from tcpa_fmi.orchestration.deploy.pil import pil
+
+    qemu_or_skip()
+    rows = run_rows("ch3_2_step", PI_CASE, tmp_path / "run", native_fmu_dir)
+    done = pil("ch3_2_step", "controller", "cortex-m7", cases=[PI_CASE], fmu_dir=native_fmu_dir, stop_time=0.5,
+               realtime=True, rtf=0.25)
+    case = done.cases[0]
+    assert_bit_for_bit(case.result, rows)
+    wall = (len(case.result) - 1) / case.steps_per_second
+    assert abs(wall - 2.0) < 0.02 * 2.0, wall
+    late = case.lateness
+    assert late["points"] == 501 and 0.0 <= late["p50"] <= late["p99"] <= late["max"]
