@@ -159,7 +159,7 @@ def test_walk_through_from_a_bench_record_to_the_designed_controller_on_the_boar
     case = "controller-PI-AW_amplitude-1"
     presets = ["--preset", "plant=plant.toml", "--preset", "controller=ctrl.toml"]
     for argv in (["identify", "bench.csv", "--order", "1", "--out", "plant.toml"],
-                 ["design", "plant.toml", "--controller", "pi-aw", "-o", "ctrl.toml"],
+                 ["design", "plant.toml", "--controller", "pi-aw", "-o", "ctrl.toml", "--fmu-dir", str(native_fmu_dir)],
                  ["deploy", "ctrl.toml", "--target", "cortex-m7", "-o", "ctrl_m7"],
                  ["run", "ch3_2_step", *presets, "--out", "run", "--fmu-dir", str(native_fmu_dir)],
                  ["pil", "ch3_2_step", "--target", "cortex-m7", "--case", case, *presets, "--stop-time", "2",
