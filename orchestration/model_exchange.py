@@ -452,6 +452,11 @@ class PythonStepper:
     def _indicators(self, z: np.ndarray) -> int:
         return self.raw.fmi2GetEventIndicators(self.c, self._pointer(z), self.nz) if self.nz else 0
 
+    def _event_at(self, t: float) -> int:
+        """The event iteration at ``t``, then the event indicators after it (into ``z``); the worst status."""
+        status = self._event_iteration(t)
+        return status if status > 1 else max(status, self._indicators(self.z))
+
     def _event_iteration(self, t: float) -> int:
         from fmpy.fmi2 import fmi2EventInfo
 
@@ -573,28 +578,20 @@ class PythonStepper:
                 if state_event or enter:
                     if state_event:
                         logger.info("%s: state event at t = %.12g s", self.slave.name, tc)
-                    status = self._event_iteration(tc)
+                    status = self._event_at(tc)
                     worst = max(worst, status)
                     if status > 1:
                         return worst
                     x = self.x.copy()
-                    status = self._indicators(self.z)
-                    worst = max(worst, status)
-                    if status > 1:
-                        return worst
                     break
                 self.z, self.z_new = self.z_new, self.z
             else:
                 if time_event:
-                    status = self._event_iteration(tc)
+                    status = self._event_at(tc)
                     worst = max(worst, status)
                     if status > 1:
                         return worst
                     x = self.x.copy()
-                    status = self._indicators(self.z)
-                    worst = max(worst, status)
-                    if status > 1:
-                        return worst
         self.x[:] = x
         return worst
 
