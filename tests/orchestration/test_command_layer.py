@@ -3,7 +3,6 @@ gives the same files, numbers, warnings and errors; nothing below the CLI import
 
 from __future__ import annotations
 
-import ast
 import json
 import logging
 import shutil
@@ -15,30 +14,20 @@ import pytest
 from tcpa_fmi.orchestration import api, cli
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.sweeps import SweepOptionError
+from tests.imports import imported_modules
 
 REPO = Path(__file__).resolve().parents[2]
 CLI_DIR = REPO / "orchestration" / "cli"
 BELOW_THE_CLI = sorted(p for folder in (REPO / "tcpa_fmi", REPO / "orchestration") for p in folder.rglob("*.py")
-                       if "__pycache__" not in p.parts and CLI_DIR not in p.parents)
+                       if "__pycache__" not in p.parts and CLI_DIR not in p.parents
+                       and p != REPO / "tcpa_fmi" / "__main__.py")  # ``python -m tcpa_fmi`` is the CLI
 SCENARIO = "ch3_2_step"
 CASE = "controller-PI-AW_amplitude-6"
 
 
-def _imported_modules(path: Path) -> set[str]:
-    names = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            names |= {alias.name for alias in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names |= {node.module} | {f"{node.module}.{alias.name}" for alias in node.names}
-    return names
-
-
 @pytest.mark.parametrize("path", BELOW_THE_CLI, ids=[p.relative_to(REPO).as_posix() for p in BELOW_THE_CLI])
 def test_no_module_below_the_cli_imports_from_it(path):
-    if path.relative_to(REPO).as_posix() == "tcpa_fmi/__main__.py":  # ``python -m tcpa_fmi`` is the CLI
-        pytest.skip("the console entry point")
-    assert sorted(m for m in _imported_modules(path) if m.startswith("tcpa_fmi.orchestration.cli")) == []
+    assert sorted(m for m in imported_modules(path) if m.startswith("tcpa_fmi.orchestration.cli")) == []
 
 
 def test_the_scan_sees_the_modules_it_guards():

@@ -3,12 +3,13 @@
 
 from __future__ import annotations
 
-import ast
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.imports import imported_modules
 
 REPO = Path(__file__).resolve().parents[2]
 FRONT_DOOR = ("__init__.py", "__main__.py")  # the lazy API and ``python -m tcpa_fmi`` name the orchestration
@@ -16,19 +17,9 @@ MODEL_LAYER = sorted(p for p in (REPO / "tcpa_fmi").rglob("*.py")
                      if "__pycache__" not in p.parts and p.relative_to(REPO / "tcpa_fmi").as_posix() not in FRONT_DOOR)
 
 
-def _imported_modules(path: Path) -> set[str]:
-    names = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            names |= {alias.name for alias in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names |= {node.module} | {f"{node.module}.{alias.name}" for alias in node.names}
-    return names
-
-
 @pytest.mark.parametrize("path", MODEL_LAYER, ids=[p.relative_to(REPO).as_posix() for p in MODEL_LAYER])
 def test_model_layer_module_imports_nothing_of_the_orchestration_layer(path):
-    assert sorted(m for m in _imported_modules(path)
+    assert sorted(m for m in imported_modules(path)
                   if m.startswith("tcpa_fmi.orchestration") or m.split(".")[0] == "orchestration") == []
 
 
