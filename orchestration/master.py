@@ -327,7 +327,10 @@ class Master:
 
     def plan(self, case: Case) -> LoopPlan:
         """The plan of ``case`` (:func:`tcpa_fmi.orchestration.plan.make_plan`) on these FMUs."""
-        return make_plan(self.scenario, case, self.start.resolve(case), self._descriptions())
+        waiting = [name for name, instance in self._instances.items()
+                   if isinstance(instance.fmu, MeSlave) and instance.fmu.feedthrough]
+        return make_plan(self.scenario, case, self.start.resolve(case), self._descriptions(),
+                         sampled_after_inputs=waiting)
 
     def run_case(self, case: Case, stop_time: float | None = None) -> np.ndarray:
         """Co-simulate one case from t0 = the scenario's ``start_time`` to ``stop_time`` (default: the scenario's).

@@ -47,7 +47,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Collection, Sequence
 
 from tcpa_fmi.orchestration.errors import ScenarioError
 from tcpa_fmi.orchestration.scenario import Case, Event, Scenario
@@ -284,7 +284,8 @@ def recorded_signals(scenario: Scenario, descriptions: dict[str, Any]) -> list[s
 
 
 def make_plan(scenario: Scenario, case: Case, resolved: Resolved,
-              descriptions: dict[str, Any], inputs: Sequence[str] = ()) -> LoopPlan:
+              descriptions: dict[str, Any], inputs: Sequence[str] = (),
+              sampled_after_inputs: Collection[str] = ()) -> LoopPlan:
     """The plan of one case.
 
     Parameters
@@ -298,6 +299,11 @@ def make_plan(scenario: Scenario, case: Case, resolved: Resolved,
         Component -> FMPy ``ModelDescription`` of its FMU.
     inputs : sequence of str
         ``component.variable`` inputs of components that become inputs of the loop FMU.
+    sampled_after_inputs : collection of str
+        The components whose event at a communication point t_k waits for their inputs of t_k (model
+        exchange with a feedthrough output: ``orchestration/core/me_step.h``).  Their outputs that depend on
+        no input and feed no connection (recorded only) are read after their inputs, as their feedthrough
+        outputs are: read before, they would still hold the sample of t_k - h.
 
     Raises
     ------
@@ -337,6 +343,9 @@ def make_plan(scenario: Scenario, case: Case, resolved: Resolved,
     split: dict[str, tuple[list[str], list[str]]] = {}
     for name in kept:
         state = [v for v in needed[name] if not _depends_on_inputs(variables[name][v], dependencies[name])]
+        if name in sampled_after_inputs:
+            sources = {_split(s)[1] for s, _ in connections if _split(s)[0] == name}
+            state = [v for v in state if v in sources]
         feedthrough = [v for v in needed[name] if v not in state]
         split[name] = (state, feedthrough)
     # in the order the point reads them: the state outputs of all the components, then their feedthrough outputs

@@ -2,9 +2,9 @@
 
 Bounds as measured (this machine, horizons of 2 s): every own FMU of the shipped scenarios in ME with
 RK4 at step 1e-4 (TcpaLabPlant at its CS RK4 sub-step) reproduces its CS run within 1e-9 of each signal's range
-(measured: discrete blocks and sources bit for bit, the plants up to 6.2e-12), except the outputs of a discrete
-block that depend on no input, one sample late in ME (STATE_OUTPUT_LAG, strict xfail); ForeignPlant in ME
-against its closed form within 1e-12 of range (measured 5e-14); its contact event within 1e-6 s of the closed-form crossing (measured 1e-10 s with RK4).
+(measured: discrete blocks and sources bit for bit or to 4.4e-16, their outputs that depend on no input
+included; the plants up to 6.2e-12); ForeignPlant in ME against its closed form within 1e-12 of range
+(measured 5e-14); its contact event within 1e-6 s of the closed-form crossing (measured 1e-10 s with RK4).
 """
 
 from __future__ import annotations
@@ -79,17 +79,6 @@ def _shipped_scenarios() -> list[str]:
     return names
 
 
-STATE_OUTPUT_LAG = pytest.mark.xfail(strict=True, reason=(
-    "a discrete block's outputs that depend on no input (ImcController.y_desired, Pid2Dof.y_ref) are one sample "
-    "late in ME: the loop reads them at t_k before it sets the block's inputs, so before the sample event at t_k "
-    "(which waits for those inputs), where the ME block still holds its outputs of the sample at t_k - Ts, while "
-    "its CS step has them from the state advanced at t_k - Ts; measured 7.0e-4 to 2.3e-3 (y_desired) and 8.8e-4 "
-    "(y_ref) of range; every other signal of these scenarios agrees within 6.2e-12 of range"))
-"""The own FMUs whose ME differs from their CS (the parameters of the test below it marks)."""
-
-LAGGING = {"ch3_4_lambda", "ch3_4_sine", "ch3_4_sine_lab", "ch3_4_step", "ch3_4_step_lab", "ch4_2_2dof"}
-
-
 def _me_solver(component: dict, step_size: float) -> dict:
     """RK4 at 1e-4 s; for TcpaLabPlant, whose CS step is RK4 itself (lab_plant.substeps sub-steps), not an
     exact ZOH, RK4 at its CS sub-step, where ME and CS are the same arithmetic (at 1e-4 against lab_ch3_3's
@@ -100,8 +89,7 @@ def _me_solver(component: dict, step_size: float) -> dict:
     return {"method": "rk4", "step": step_size / lab_plant.substeps(params, step_size)}
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=STATE_OUTPUT_LAG) if n in LAGGING else n
-                                  for n in _shipped_scenarios()])
+@pytest.mark.parametrize("name", _shipped_scenarios())
 def test_every_own_fmu_in_model_exchange_with_rk4_matches_its_co_simulation(native_fmu_dir, name):
     data = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
     stop = min(2.0, float(data["stop_time"]))
