@@ -55,7 +55,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy import calloc, free
-from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
+from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3LogMessageCallback
 from fmpy.logging import addLoggerProxy
 
 from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
@@ -103,7 +103,14 @@ class _Instance:
 
     @property
     def fmi_version(self) -> int:
+        if isinstance(self.fmu, MeSlave):
+            return self.fmu.fmi_version
         return 3 if isinstance(self.fmu, FMU3Slave) else 2
+
+    @property
+    def loop_version(self) -> int:
+        """The version of the calls the loop makes: a model-exchange slave's are FMI 2.0-shaped (MeSlave)."""
+        return 2 if isinstance(self.fmu, MeSlave) else self.fmi_version
 
 
 def fmu_file(component: Any, fmu_dir: Path) -> Path:
@@ -259,7 +266,10 @@ class Master:
             claim_single_instance(interface, f"{self.scenario.path}: components.{name}")
             self._claimed.append(interface)
         unzipdir = instantiation_folder(interface)
-        slave = FMU2Model if me is not None else FMU3Slave if interface.fmi_version == 3 else FMU2Slave
+        if me is not None:
+            slave = FMU3Model if interface.fmi_version == 3 else FMU2Model
+        else:
+            slave = FMU3Slave if interface.fmi_version == 3 else FMU2Slave
         fmu = slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=identifier, instanceName=name)
         instance = _Instance(name, fmu, md, {v.name: v for v in md.modelVariables}, unzipdir,
                              _preset_table(Path(unzipdir)) if interface.own else None, [], interface)
@@ -415,7 +425,7 @@ class Master:
                 if failure.status >= 3:
                     self._failed.add(name)
                 log = "; ".join(instance.messages[-5:]) or "no message logged"
-                call = _FMI3_CALLS.get(failure.call, failure.call) if instance.fmi_version == 3 else failure.call
+                call = _FMI3_CALLS.get(failure.call, failure.call) if instance.loop_version == 3 else failure.call
                 raise SimulationError(
                     f"case {plan.case}: {name} {call} failed at t = {t0 + failure.k * h:g} s with status "
                     f"{_STATUS[failure.status]}. FMU log: {log}")
@@ -434,7 +444,7 @@ class Master:
                   tuple(o.slot for o in plan.outputs), plan.n_slots, plan.start_time, plan.step_size)
         if self._bound is None or self._bound[0] != layout:
             bound = BoundPlan(plan, [self._instances[entry.name].fmu for entry in plan.components],
-                              [self._instances[entry.name].fmi_version for entry in plan.components])
+                              [self._instances[entry.name].loop_version for entry in plan.components])
             segment = (functools.partial(python_segment, bound) if self._native is None
                        else NativeSegments(self._native, bound))
             self._bound = (layout, bound, segment)
@@ -507,7 +517,7 @@ class Master:
 def _set(fmu: Any, settings: tuple[Setting, ...] | list[Setting]) -> None:
     """Set the values in their order, each run of consecutive values of one type with one call of its setter
     (``fmi2SetReal`` of an array sets its values in order: the same as one call per value); FMI 2.0 or 3.0."""
-    if isinstance(fmu, FMU3Slave):
+    if isinstance(fmu, FMU3Slave) or (isinstance(fmu, MeSlave) and fmu.fmi_version == 3):
         setters = {"R": fmu.setFloat64, "F": fmu.setFloat32, "I": fmu.setInt32, "B": fmu.setBoolean,
                    "S": fmu.setString}
     else:

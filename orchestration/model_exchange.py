@@ -1,4 +1,4 @@
-"""Model exchange: an FMI 2.0 ME instance integrated between communication points, driven like a CS slave.
+"""Model exchange: an FMI 2.0 or 3.0 ME instance integrated between communication points, driven like a CS slave.
 
 A scenario component with ``interface = "me"`` (default: CS where the FMU has it, else ME) is integrated
 from t_k to t_k + h with the inputs the loop set at t_k held, by ``solver = { method, step, rtol }``:
@@ -22,6 +22,10 @@ time event, at each state event, and when ``fmi2CompletedIntegratorStep`` asks f
 thus samples at its own Ts through time events, as it does inside a CS step.  ``terminateSimulation``
 ends the run: the step returns fmi2Discard, which the loop reports as a failed step.  Each state event
 is logged (INFO) with its time.
+
+An FMI 3.0 ME FMU runs the same algorithm through the FMI 3.0 calls of the same meaning
+(``fmi3UpdateDiscreteStates`` for ``fmi2NewDiscreteStates``, ``fmi3GetContinuousStateDerivatives``, the
+experiment's times given to ``fmi3EnterInitializationMode``), adapted to the FMI 2.0 shapes the steppers call.
 """
 
 from __future__ import annotations
@@ -122,7 +126,7 @@ def me_components(scenario: Any, interfaces: dict[str, Any], choose) -> dict[str
     Raises
     ------
     ScenarioError
-        For a solver on a co-simulation component, or an FMI 3.0 FMU in model exchange.
+        For a solver on a co-simulation component.
     """
     out = {}
     for name, component in scenario.components.items():
@@ -134,10 +138,6 @@ def me_components(scenario: Any, interfaces: dict[str, Any], choose) -> dict[str
                                     f"{interface.label} runs co-simulation (it has it; interface = \"me\" to "
                                     f"integrate it here)")
             continue
-        if interface.fmi_version != 2:
-            raise ScenarioError(scenario.path, f"components.{name}.interface", "me",
-                                f"{interface.label} is an FMI {interface.fmi_version} FMU: model exchange runs FMI 2.0 "
-                                f"FMUs (use its co-simulation interface)")
         out[name] = component.solver if component.solver is not None else Solver()
     return out
 
@@ -207,19 +207,116 @@ def _address(function) -> int:
     return ctypes.cast(function, ctypes.c_void_p).value
 
 
+class _MeFmi3(ctypes.Structure):
+    """``MeFmi3`` of ``orchestration/core/fmi3_calls.c``: an FMI 3.0 ME instance and its calls, behind the
+    stepper's FMI 2.0-shaped ones."""
+
+    _fields_ = [("instance", ctypes.c_void_p)] + [(name, ctypes.c_void_p) for name in (
+        "get_float64", "set_float64", "set_time", "set_continuous_states", "get_continuous_states",
+        "get_continuous_state_derivatives", "get_event_indicators", "completed_integrator_step", "enter_event_mode",
+        "update_discrete_states", "enter_continuous_time_mode")]
+
+
+_FMI3_FUNCTIONS = {
+    "get_float64": "fmi3GetFloat64", "set_float64": "fmi3SetFloat64", "set_time": "fmi3SetTime",
+    "set_continuous_states": "fmi3SetContinuousStates", "get_continuous_states": "fmi3GetContinuousStates",
+    "get_continuous_state_derivatives": "fmi3GetContinuousStateDerivatives",
+    "get_event_indicators": "fmi3GetEventIndicators", "completed_integrator_step": "fmi3CompletedIntegratorStep",
+    "enter_event_mode": "fmi3EnterEventMode", "update_discrete_states": "fmi3UpdateDiscreteStates",
+    "enter_continuous_time_mode": "fmi3EnterContinuousTimeMode"}
+"""The function of the FMU behind each field of :class:`_MeFmi3`."""
+
+_STEPPER_FIELDS = ("get_real", "set_real", "set_time", "set_states", "get_states", "get_derivatives",
+                   "get_indicators", "completed_step", "enter_event_mode", "new_discrete_states",
+                   "enter_continuous_mode")
+"""The function pointers of ``MeState`` (me_step.h), in their order."""
+
+_FMI2_FUNCTIONS = dict(zip(_STEPPER_FIELDS, (
+    "fmi2GetReal", "fmi2SetReal", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates",
+    "fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2CompletedIntegratorStep", "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode")))
+"""The FMI 2.0 function each ``MeState`` pointer is, for an FMI 2.0 instance."""
+
+
+class _Fmi2MeCalls:
+    """The stepper's calls (``MeState``'s shapes, me_step.h) on an FMI 2.0 instance: the FMU's own functions.
+
+    Every call takes the instance first and returns the fmi2Status; ``completed_step(instance, no_set_prior,
+    enter, terminate)`` writes the ``ctypes.c_int`` ``enter`` and ``terminate``, ``new_discrete_states(instance,
+    info)`` the :class:`fmpy.fmi2.fmi2EventInfo` ``info`` (me_step.h's MeEventInfo).
+    """
+
+    def __init__(self, raw: Any):
+        for field in ("get_real", "set_real", "set_time", "set_states", "get_states", "get_derivatives",
+                      "get_indicators", "enter_event_mode", "enter_continuous_mode"):
+            setattr(self, field, getattr(raw, _FMI2_FUNCTIONS[field]))
+        self._completed, self._new_discrete_states = raw.fmi2CompletedIntegratorStep, raw.fmi2NewDiscreteStates
+
+    def completed_step(self, instance, no_set_prior: int, enter: ctypes.c_int, terminate: ctypes.c_int) -> int:
+        return self._completed(instance, no_set_prior, ctypes.byref(enter), ctypes.byref(terminate))
+
+    def new_discrete_states(self, instance, info) -> int:
+        return self._new_discrete_states(instance, ctypes.byref(info))
+
+
+class _Fmi3MeCalls:
+    """The same calls on an FMI 3.0 instance: the ``me_fmi3_*`` adapters of ``fmi3_calls.c``, call for call.
+
+    ``fmi3GetFloat64``/``fmi3SetFloat64`` with as many values as value references, ``fmi3CompletedIntegratorStep``
+    with its fmi3Boolean out-arguments copied into ``enter`` and ``terminate``, ``fmi3UpdateDiscreteStates`` with
+    its six out-arguments copied into ``info``; the other calls have the FMI 2.0 shapes already.
+    """
+
+    def __init__(self, raw: Any):
+        self.set_time, self.set_states = raw.fmi3SetTime, raw.fmi3SetContinuousStates
+        self.get_states, self.get_derivatives = raw.fmi3GetContinuousStates, raw.fmi3GetContinuousStateDerivatives
+        self.get_indicators, self.enter_event_mode = raw.fmi3GetEventIndicators, raw.fmi3EnterEventMode
+        self.enter_continuous_mode = raw.fmi3EnterContinuousTimeMode
+        self._get, self._set = raw.fmi3GetFloat64, raw.fmi3SetFloat64
+        self._completed, self._update = raw.fmi3CompletedIntegratorStep, raw.fmi3UpdateDiscreteStates
+        self._bools = [ctypes.c_bool() for _ in range(5)]
+        self._next = ctypes.c_double()
+
+    def get_real(self, instance, vr, n, values) -> int:
+        return self._get(instance, vr, n, values, n)
+
+    def set_real(self, instance, vr, n, values) -> int:
+        return self._set(instance, vr, n, values, n)
+
+    def completed_step(self, instance, no_set_prior: int, enter: ctypes.c_int, terminate: ctypes.c_int) -> int:
+        enter_b, terminate_b = self._bools[0], self._bools[1]
+        enter_b.value = terminate_b.value = False
+        status = self._completed(instance, bool(no_set_prior), ctypes.byref(enter_b), ctypes.byref(terminate_b))
+        enter.value, terminate.value = int(enter_b.value), int(terminate_b.value)
+        return status
+
+    def new_discrete_states(self, instance, info) -> int:
+        for flag in self._bools:
+            flag.value = False
+        self._next.value = 0.0
+        status = self._update(instance, *(ctypes.byref(flag) for flag in self._bools), ctypes.byref(self._next))
+        needed, terminate, nominals, values, defined = (int(flag.value) for flag in self._bools)
+        info.newDiscreteStatesNeeded, info.terminateSimulation = needed, terminate
+        info.nominalsOfContinuousStatesChanged, info.valuesOfContinuousStatesChanged = nominals, values
+        info.nextEventTimeDefined, info.nextEventTime = defined, self._next.value
+        return status
+
+
 # ---- the slave -------------------------------------------------------------------------------------------
 
 class MeSlave:
-    """An FMPy ``FMU2Model`` presented to the master as a co-simulation slave.
+    """An FMPy ``FMU2Model`` or ``FMU3Model`` presented to the master as a co-simulation slave.
 
-    The master's lifecycle calls (reset, setupExperiment, initialization, setters, terminate, free) go to
-    the model; ``dll.fmi2GetReal/fmi2SetReal/fmi2DoStep`` and ``component`` are what the loop calls: the
-    C functions of ``me_step.c`` on an :class:`MeState` (``library`` given, the C loop), else Python
-    functions of a :class:`PythonStepper` (the Python loop).
+    The master's lifecycle calls (reset, setupExperiment or the FMI 3.0 enterInitializationMode, initialization,
+    setters, terminate, free) go to the model, in its FMI version; ``dll.fmi2GetReal/fmi2SetReal/fmi2DoStep``
+    and ``component`` are what the loop calls, FMI 2.0-shaped for both versions: the C functions of
+    ``me_step.c`` on an :class:`MeState` (``library`` given, the C loop), else Python functions of a
+    :class:`PythonStepper` (the Python loop).  The stepper reaches an FMI 2.0 model through its own functions
+    and an FMI 3.0 one through adapters to the same shapes (``fmi3_calls.c``, :class:`_Fmi3MeCalls`).
 
     Parameters
     ----------
-    model : fmpy.fmi2.FMU2Model
+    model : fmpy.fmi2.FMU2Model or fmpy.fmi3.FMU3Model
         Instantiated.
     description : fmpy.model_description.ModelDescription
     solver : Solver
@@ -242,22 +339,25 @@ class MeSlave:
         self.nz = description.numberOfEventIndicators
         self.step_size = step_size
         raw = model.dll
+        self.fmi_version = 3 if str(description.fmiVersion).startswith("3") else 2
+        """The FMU's FMI version (the master's lifecycle calls are of that version)."""
+        self.calls = _Fmi3MeCalls(raw) if self.fmi_version == 3 else _Fmi2MeCalls(raw)
         if library is not None:
             if solver.method not in FIXED_STEP_METHODS:
                 raise ValueError(f"{name}: method {solver.method!r} runs in the Python loop only")
             self.state = MeState()
             s = self.state
-            s.component = model.component
-            for field, function in (("get_real", "fmi2GetReal"), ("set_real", "fmi2SetReal"),
-                                    ("set_time", "fmi2SetTime"), ("set_states", "fmi2SetContinuousStates"),
-                                    ("get_states", "fmi2GetContinuousStates"),
-                                    ("get_derivatives", "fmi2GetDerivatives"),
-                                    ("get_indicators", "fmi2GetEventIndicators"),
-                                    ("completed_step", "fmi2CompletedIntegratorStep"),
-                                    ("enter_event_mode", "fmi2EnterEventMode"),
-                                    ("new_discrete_states", "fmi2NewDiscreteStates"),
-                                    ("enter_continuous_mode", "fmi2EnterContinuousTimeMode")):
-                setattr(s, field, _address(getattr(raw, function)))
+            if self.fmi_version == 3:  # the stepper calls fmi3_calls.c's adapters on an MeFmi3
+                self._fmi3 = _MeFmi3(instance=model.component,
+                                     **{field: _address(getattr(raw, function))
+                                        for field, function in _FMI3_FUNCTIONS.items()})
+                s.component = ctypes.addressof(self._fmi3)
+                for field in _STEPPER_FIELDS:
+                    setattr(s, field, _address(getattr(library, f"me_fmi3_{field}")))
+            else:
+                s.component = model.component
+                for field, function in _FMI2_FUNCTIONS.items():
+                    setattr(s, field, _address(getattr(raw, function)))
             s.method, s.step = _METHOD_CODES[solver.method], solver.fixed_step(step_size)
             s.nx, s.nz = self.nx, self.nz
             s.feedthrough = self.feedthrough
@@ -274,7 +374,7 @@ class MeSlave:
             self.state = None
             self.stepper = PythonStepper(self)
             self._due_events = self.stepper.due_events
-            self.dll = SimpleNamespace(fmi2GetReal=raw.fmi2GetReal, fmi2SetReal=self.stepper.set_real,
+            self.dll = SimpleNamespace(fmi2GetReal=self.calls.get_real, fmi2SetReal=self.stepper.set_real,
                                        fmi2DoStep=self.stepper.do_step)
             self.component = model.component
 
@@ -299,6 +399,13 @@ class MeSlave:
     def setupExperiment(self, tolerance=None, startTime=0.0, stopTime=None):
         self._flags(time=float(startTime))
         return self.model.setupExperiment(tolerance=tolerance, startTime=startTime, stopTime=stopTime)
+
+    def enterInitializationMode(self, tolerance=None, startTime=0.0, stopTime=None):
+        """FMI 2.0: the model's (its times came with setupExperiment); FMI 3.0: the experiment's times come here."""
+        if self.fmi_version == 2:
+            return self.model.enterInitializationMode()
+        self._flags(time=float(startTime))
+        return self.model.enterInitializationMode(tolerance=tolerance, startTime=startTime, stopTime=stopTime)
 
     def exitInitializationMode(self):
         status = self.model.exitInitializationMode()
@@ -334,6 +441,15 @@ class MeSlave:
 
     def setInteger(self, vr, values):
         return self._event_set("setInteger", vr, values)
+
+    def setFloat64(self, vr, values):
+        return self._event_set("setFloat64", vr, values)
+
+    def setFloat32(self, vr, values):
+        return self._event_set("setFloat32", vr, values)
+
+    def setInt32(self, vr, values):
+        return self._event_set("setInt32", vr, values)
 
     def setBoolean(self, vr, values):
         return self._event_set("setBoolean", vr, values)
@@ -374,7 +490,7 @@ class PythonStepper:
 
     def __init__(self, slave: MeSlave):
         self.slave = slave
-        self.model, self.raw, self.c = slave.model, slave.model.dll, slave.model.component
+        self.model, self.calls, self.c = slave.model, slave.calls, slave.model.component
         self.nx, self.nz = slave.nx, slave.nz
         self.method = slave.solver.method
         self.h_fixed = slave.solver.fixed_step(slave.step_size)
@@ -397,7 +513,7 @@ class PythonStepper:
 
     def set_real(self, component, vr, n, values) -> int:
         """me_step.c's me_set_real: the inputs set, then the events due at this point."""
-        worst = self.raw.fmi2SetReal(self.c, vr, n, values)
+        worst = self.calls.set_real(self.c, vr, n, values)
         if worst > 1 or self.terminated:
             return worst
         return max(worst, self.due_events())
@@ -412,15 +528,15 @@ class PythonStepper:
         return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
     def _derivatives(self, t: float, x: np.ndarray) -> tuple[int, np.ndarray]:
-        worst = self.raw.fmi2SetTime(self.c, t)
+        worst = self.calls.set_time(self.c, t)
         if worst > 1:
             return worst, x
-        status = self.raw.fmi2SetContinuousStates(self.c, self._pointer(x), self.nx)
+        status = self.calls.set_states(self.c, self._pointer(x), self.nx)
         worst = max(worst, status)
         if status > 1:
             return worst, x
         dx = np.empty(self.nx)
-        status = self.raw.fmi2GetDerivatives(self.c, self._pointer(dx), self.nx)
+        status = self.calls.get_derivatives(self.c, self._pointer(dx), self.nx)
         return max(worst, status), dx
 
     def _method_step(self, t: float, x: np.ndarray, dt: float) -> tuple[int, np.ndarray]:
@@ -444,13 +560,13 @@ class PythonStepper:
         return max(s1, s2, s3, s4), x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     def _set_point(self, t: float, x: np.ndarray) -> int:
-        worst = self.raw.fmi2SetTime(self.c, t)
+        worst = self.calls.set_time(self.c, t)
         if worst <= 1 and self.nx:
-            worst = max(worst, self.raw.fmi2SetContinuousStates(self.c, self._pointer(x), self.nx))
+            worst = max(worst, self.calls.set_states(self.c, self._pointer(x), self.nx))
         return worst
 
     def _indicators(self, z: np.ndarray) -> int:
-        return self.raw.fmi2GetEventIndicators(self.c, self._pointer(z), self.nz) if self.nz else 0
+        return self.calls.get_indicators(self.c, self._pointer(z), self.nz) if self.nz else 0
 
     def _event_at(self, t: float) -> int:
         """The event iteration at ``t``, then the event indicators after it (into ``z``); the worst status."""
@@ -460,38 +576,38 @@ class PythonStepper:
     def _event_iteration(self, t: float) -> int:
         from fmpy.fmi2 import fmi2EventInfo
 
-        worst = self.raw.fmi2SetTime(self.c, t)
+        worst = self.calls.set_time(self.c, t)
         if worst > 1:
             return worst
         if not self.in_event_mode:
-            worst = max(worst, self.raw.fmi2EnterEventMode(self.c))
+            worst = max(worst, self.calls.enter_event_mode(self.c))
             if worst > 1:
                 return worst
             self.in_event_mode = 1
         info = fmi2EventInfo()
         info.newDiscreteStatesNeeded = 1
         while info.newDiscreteStatesNeeded:
-            status = self.raw.fmi2NewDiscreteStates(self.c, ctypes.byref(info))
+            status = self.calls.new_discrete_states(self.c, info)
             worst = max(worst, status)
             if status > 1:
                 return worst
             if info.terminateSimulation:
                 self.terminated = 1
                 return 2
-        worst = max(worst, self.raw.fmi2EnterContinuousTimeMode(self.c))
+        worst = max(worst, self.calls.enter_continuous_mode(self.c))
         self.in_event_mode = 0
         self.pending = 0
         self.next_defined = int(bool(info.nextEventTimeDefined))
         self.next_time = float(info.nextEventTime)
         if self.nx:
-            worst = max(worst, self.raw.fmi2GetContinuousStates(self.c, self._pointer(self.x), self.nx))
+            worst = max(worst, self.calls.get_states(self.c, self._pointer(self.x), self.nx))
         if self.cvode is not None:
             self.cvode.reset(t)
         return worst
 
     def _completed(self) -> tuple[int, bool]:
         enter, terminate = ctypes.c_int(0), ctypes.c_int(0)
-        status = self.raw.fmi2CompletedIntegratorStep(self.c, 1, ctypes.byref(enter), ctypes.byref(terminate))
+        status = self.calls.completed_step(self.c, 1, enter, terminate)
         if terminate.value:
             self.terminated = 1
             return 2, False
@@ -510,7 +626,7 @@ class PythonStepper:
             if worst > 1:
                 return worst
         if self.nx:
-            status = self.raw.fmi2GetContinuousStates(self.c, self._pointer(self.x), self.nx)
+            status = self.calls.get_states(self.c, self._pointer(self.x), self.nx)
             if status > 1:
                 return status
         if self.method == "cvode":
@@ -532,7 +648,7 @@ class PythonStepper:
         while tc < t_end:
             target, time_event = self._target(tc, t_end, eps)
             if self.nx == 0 and self.nz == 0:
-                status = self.raw.fmi2SetTime(self.c, target)
+                status = self.calls.set_time(self.c, target)
                 worst = max(worst, status)
                 if status > 1:
                     return worst
