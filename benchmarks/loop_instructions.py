@@ -20,8 +20,12 @@ so its Master, loop and FMUs are used) and the ratio is printed.
 Needs valgrind and callgrind_annotate (about a minute per checkout).
 
 With ``--plant foreign`` it compares TcpaPlant with ForeignPlant (``tests/fmus/foreign``, the same exact ZOH
-written as a stranger would) in ch3_2_step: by wall time per step, FMUs included, outside valgrind (valgrind
-3.19 stops in the loop library's host build on instructions it does not decode; ``--steps`` at most 10000).
+written as a stranger would) in ch3_2_step: the C loop's *own* instructions per step, those executed in the
+loop library's code (the self cost of its source files' lines), not in the FMUs' functions, libc or libm.
+The loop library measured is compiled from the same C with the same flags for the baseline x86-64 CPU
+(``-target x86_64-linux-gnu -mcpu=baseline``, :data:`BASELINE_CPU`, a cache file of its own): valgrind 3.19
+does not decode every instruction of the host-CPU build.  The wall time per step of both (host build, FMUs
+included, best of 7) is printed beside.  ``--steps`` at most 10000 (twice it must fit in ch3_2_step's 20 s).
 
 Run:  python benchmarks/loop_instructions.py [--steps N] [--fmu-dir DIR] [--baseline DIR] [--keep DIR]
       python benchmarks/loop_instructions.py --plant foreign --steps 5000
@@ -30,6 +34,7 @@ Run:  python benchmarks/loop_instructions.py [--steps N] [--fmu-dir DIR] [--base
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -186,19 +191,82 @@ def run_plain(command: list[str]) -> str:
     return result.stdout
 
 
-def compare_plants(fmu_dir: Path, steps: int) -> None:
+BASELINE_CPU = ("-target", "x86_64-linux-gnu", "-mcpu=baseline")
+"""Extra zig cc flags of the loop library measured under callgrind (``--plant foreign``): the baseline x86-64
+CPU, whose instructions valgrind 3.19 decodes."""
+
+OWN_CHILD = """
+import sys
+from pathlib import Path
+import tcpa_fmi.orchestration.native_loop.build as build
+build.CFLAGS = build.CFLAGS + tuple(sys.argv[3].split())
+from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.scenario import load_scenario
+
+fmu_dir, steps = Path(sys.argv[1]), int(sys.argv[2])
+scenario = load_scenario(sys.argv[4] if len(sys.argv) > 4 else "ch3_2_step")
+case = next(c for c in scenario.cases() if c.labels == {"controller": "PI-AW", "amplitude": 6})
+with Master(scenario, fmu_dir, loop="native") as master:
+    rows = len(master.run_case(case, steps * 0.001))
+print(build.build_library(), rows)
+"""
+"""A run of ``steps`` steps on the loop library built with the extra flags ``argv[3]``; prints its path."""
+
+LINE = re.compile(r"^\s*([\d,]+)\s+\([\d.]+%\)\s+(\S+?):")
+
+
+def loop_own_instructions(fmu_dir: Path, steps: int, scenario: Path | None, keep: Path | None, label: str) -> int:
+    """Instructions executed in the loop library's own code (self cost of the lines of its C sources, under
+    ``orchestration/core``) in a run of ``steps`` steps, the library built for :data:`BASELINE_CPU`."""
+    core = (REPO / "orchestration" / "core").resolve()
+    command = [sys.executable, "-c", OWN_CHILD, str(fmu_dir), str(steps), " ".join(BASELINE_CPU),
+               *([str(scenario)] if scenario else [])]
+    run_plain(command[:3] + [command[3], "10", *command[5:]])  # outside valgrind: builds the library if need be
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "callgrind.out"
+        valgrind = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
+                    f"--toggle-collect={COLLECTED}"]
+        result = subprocess.run([*valgrind, *command], cwd=REPO, capture_output=True, text=True,
+                                env={**os.environ, **VALGRIND_SAFE})
+        if result.returncode != 0:
+            raise RuntimeError(f"callgrind run failed:\n{result.stderr[-3000:]}")
+        rows = int(result.stdout.split()[-1])
+        if rows != steps + 1:
+            raise RuntimeError(f"{rows} rows, expected {steps + 1}")
+        annotated = subprocess.run(["callgrind_annotate", "--auto=no", "--threshold=100", str(out)],
+                                   capture_output=True, text=True, check=True).stdout
+        if keep:
+            keep.mkdir(parents=True, exist_ok=True)
+            (keep / f"callgrind.{label}.{steps}.txt").write_text(annotated, encoding="utf-8")
+    own = sum(int(m.group(1).replace(",", "")) for m in map(LINE.match, annotated.splitlines())
+              if m and (REPO / m.group(2)).resolve().is_relative_to(core))  # callgrind_annotate: relative to cwd
+    if own == 0:
+        raise RuntimeError(f"no instructions attributed to {core} in the callgrind annotation")
+    return own
+
+
+def compare_plants(fmu_dir: Path, steps: int, keep: Path | None) -> None:
     """``--plant foreign``: ch3_2_step with TcpaPlant against the same with ForeignPlant, per step, C loop."""
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        sys.exit("valgrind and callgrind_annotate are needed (apt-get install valgrind)")
     with tempfile.TemporaryDirectory() as tmp:
         scenario = foreign_scenario(Path(tmp))
-        own = wall_per_step(fmu_dir, steps, None)
-        foreign = wall_per_step(fmu_dir, steps, scenario)
-    print(f"ch3_2_step, PI-AW, 6 % step, C loop + native FMUs, TcpaPlant vs ForeignPlant (FMI 2.0 CS, same exact ZOH): "
-          f"wall per communication step (best of 7 runs of {steps} and {2 * steps} steps, difference / {steps}); "
-          f"method: wall time, FMUs' functions included (valgrind 3.19 stops in the loop library, whose host build "
-          f"uses instructions it does not decode; perf has no instruction counter here)")
-    print(f"  TcpaPlant    {own * 1e9:8.1f} ns per step")
-    print(f"  ForeignPlant {foreign * 1e9:8.1f} ns per step")
-    print(f"  ratio foreign / own: {foreign / own:.2f}x (target <= 1.2x)")
+        own, counts = {}, {}
+        for label, path in (("TcpaPlant", None), ("ForeignPlant", scenario)):
+            one = loop_own_instructions(fmu_dir, steps, path, keep, label)
+            two = loop_own_instructions(fmu_dir, 2 * steps, path, keep, label)
+            counts[label], own[label] = (one, two), (two - one) / steps
+        wall = {"TcpaPlant": wall_per_step(fmu_dir, steps, None), "ForeignPlant": wall_per_step(fmu_dir, steps, scenario)}
+    print(f"ch3_2_step, PI-AW, 6 % step, C loop + native FMUs, TcpaPlant vs ForeignPlant (FMI 2.0 CS, same exact "
+          f"ZOH): the loop library's own instructions (callgrind self cost of orchestration/core's lines; the "
+          f"library built for the baseline x86-64 CPU) in runs of {steps} and {2 * steps} steps, difference / "
+          f"{steps}; beside it the wall per step, FMUs included (host build, best of 7)")
+    for label in own:
+        one, two = counts[label]
+        print(f"  {label:<12} {one:>12,} {two:>12,} loop instructions  {own[label]:8.1f} per step   "
+              f"wall {wall[label] * 1e9:8.1f} ns per step")
+    print(f"  ratio foreign / own: {own['ForeignPlant'] / own['TcpaPlant']:.3f}x loop instructions per step "
+          f"(target <= 1.2x), {wall['ForeignPlant'] / wall['TcpaPlant']:.2f}x wall")
 
 
 def main() -> None:
@@ -210,10 +278,11 @@ def main() -> None:
     parser.add_argument("--baseline-fmu-dir", type=Path, help="its native FMUs (default: BASELINE/fmus/build)")
     parser.add_argument("--keep", type=Path, help="folder to keep the callgrind profiles and annotations in")
     parser.add_argument("--plant", choices=("own", "foreign"), default="own",
-                        help="foreign: TcpaPlant against ForeignPlant (tests/fmus/foreign), wall per step")
+                        help="foreign: TcpaPlant against ForeignPlant (tests/fmus/foreign): the loop's own "
+                             "instructions per step")
     args = parser.parse_args()
     if args.plant == "foreign":
-        compare_plants(args.fmu_dir, args.steps)
+        compare_plants(args.fmu_dir, args.steps, args.keep)
         return
     if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
         sys.exit("valgrind and callgrind_annotate are needed (apt-get install valgrind)")
