@@ -32,7 +32,7 @@ import threading
 import time
 import uuid
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
@@ -41,9 +41,9 @@ import numpy as np
 from distributed import WorkerPlugin
 
 from tcpa_fmi.orchestration.errors import SimulationError
-from tcpa_fmi.orchestration.master import Master
+from tcpa_fmi.orchestration.master import Master, fmu_file
 from tcpa_fmi.orchestration.plan import LoopPlan
-from tcpa_fmi.orchestration.scenario import Case, Scenario
+from tcpa_fmi.orchestration.scenario import Case, Scenario, is_fmu_file
 from tcpa_fmi.orchestration.sweeps.sampling import Sample, SweepOptionError
 from tcpa_fmi.metrics import Scratch, window_metrics
 
@@ -82,8 +82,27 @@ def fmu_hashes(fmus: dict[str, bytes]) -> dict[str, str]:
 
 
 def read_fmus(scenario: Scenario, fmu_dir: Path) -> dict[str, bytes]:
-    """The bytes of every FMU the scenario names, read from ``fmu_dir``."""
-    return {c.fmu: (Path(fmu_dir) / f"{c.fmu}.fmu").read_bytes() for c in scenario.components.values()}
+    """The bytes of every FMU the scenario names: an own FMU's from ``fmu_dir``, an FMU file's from its path
+    (keyed by that path), shipped to the workers, which need not see the client's files."""
+    return {c.fmu: fmu_file(c, fmu_dir).read_bytes() for c in scenario.components.values()}
+
+
+def _local_copy(folder: Path, name: str) -> Path:
+    """Where a worker writes FMU ``name`` of a job in its ``folder``: ``<name>.fmu`` for an own FMU; for an FMU
+    file, its own file name in a subfolder named by a hash of its client path (two files of one name stay
+    apart, and nothing of the client's path becomes a path on the worker)."""
+    if not is_fmu_file(name):
+        return folder / f"{name}.fmu"
+    return folder / "files" / hashlib.sha256(name.encode()).hexdigest()[:16] / Path(name).name
+
+
+def local_scenario(scenario: Scenario, folder: Path) -> Scenario:
+    """``scenario`` with each FMU-file component pointed at the worker's copy in ``folder``."""
+    if not any(c.file is not None for c in scenario.components.values()):
+        return scenario
+    components = {name: replace(c, fmu=str(_local_copy(folder, c.fmu))) if c.file is not None else c
+                  for name, c in scenario.components.items()}
+    return replace(scenario, components=components)
 
 
 @dataclass(frozen=True)
@@ -251,14 +270,16 @@ class MasterCache:
         the controller design's figures of merit (u and u_c)."""
         key = (job.key, threading.get_ident())
         if key not in self._masters:
-            self._masters[key] = Master(job.scenario, self._folder(job))
+            folder = self._folder(job)
+            self._masters[key] = Master(local_scenario(job.scenario, folder), folder)
         return self._masters[key]
 
     def runner(self, job: SweepJob) -> SampleRunner:
         """The calling thread's runner for ``job``, created on first use."""
         key = (job.key, threading.get_ident())
         if key not in self._runners:
-            self._runners[key] = SampleRunner(job.scenario, self._folder(job))
+            folder = self._folder(job)
+            self._runners[key] = SampleRunner(local_scenario(job.scenario, folder), folder)
         return self._runners[key]
 
     def recover(self, job: SweepJob) -> None:
@@ -284,7 +305,9 @@ class MasterCache:
             if job.key not in self._folders:
                 folder = Path(tempfile.mkdtemp(prefix="tcpa-fmi-sweep-"))
                 for name, data in job.fmus.items():
-                    (folder / f"{name}.fmu").write_bytes(data)
+                    target = _local_copy(folder, name)
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    target.write_bytes(data)
                 self._folders[job.key] = folder
             return self._folders[job.key]
 

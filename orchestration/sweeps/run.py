@@ -29,7 +29,7 @@ from typing import Any, Callable
 from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import SimulationError
-from tcpa_fmi.orchestration.master import interfaces_of
+from tcpa_fmi.orchestration.master import fmu_file, interfaces_of
 from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
@@ -170,7 +170,7 @@ def check_varies(spec: SweepSpec, fmu_dir: Path) -> dict[str, float | None]:
             elif vary.target in event.values:
                 logger.warning("--vary %s: the scenario sets %s to %r at t = %g s; the sampled value holds until then",
                                vary.text, vary.target, event.values[vary.target], event.time)
-        md = read_model_description(str(Path(fmu_dir) / f"{fmu}.fmu"))
+        md = read_model_description(str(fmu_file(scenario.components[vary.component], fmu_dir)))
         start = next(v.start for v in md.modelVariables if v.name == vary.parameter)
         defaults[vary.target] = None if start is None else float(start)
     return defaults

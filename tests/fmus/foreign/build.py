@@ -211,10 +211,13 @@ def model_description(fmi_version: int, stop_time: float = 5.0, step_size: float
 
 
 def compile_binary(fmi_version: int, folder: str, out: Path, contact_limit: float = CONTACT_LIMIT,
-                   halt_on_contact: bool = False, crash_after: float | None = None) -> Path:
+                   halt_on_contact: bool = False, crash_after: float | None = None,
+                   refuse_reset: bool = False) -> Path:
     """Compile ForeignPlant for the platform ``folder`` (e.g. ``linux64``) into ``out/<folder>/``, with these
     start values of ``contact_limit`` [%] and ``halt_on_contact``; with ``crash_after`` [s] (FMI 2.0 only) its
-    ``fmi2DoStep`` writes through a null pointer from that time on (an FMU that crashes its importer)."""
+    ``fmi2DoStep`` writes through a null pointer from that time on (an FMU that crashes its importer); with
+    ``refuse_reset`` (FMI 2.0 only) its ``fmi2Reset`` returns fmi2Error with a logged message, as FMUs that
+    do not implement reset do."""
     target, suffix = TARGETS[fmi_version][folder]
     binary = out / folder / f"{MODEL}{suffix}"
     binary.parent.mkdir(parents=True, exist_ok=True)
@@ -222,6 +225,8 @@ def compile_binary(fmi_version: int, folder: str, out: Path, contact_limit: floa
     starts = [f"-DFOREIGN_CONTACT_LIMIT={float(contact_limit)!r}", f"-DFOREIGN_HALT_ON_CONTACT={int(halt_on_contact)}"]
     if crash_after is not None:
         starts.append(f"-DFOREIGN_CRASH_AFTER={float(crash_after)!r}")
+    if refuse_reset:
+        starts.append("-DFOREIGN_REFUSE_RESET")
     result = zig_cc(target, [*FLAGS, *starts, "-I", str(fmi2_headers_dir()), "-I", str(HERE), "-o", str(binary.resolve()),
                              *(str(HERE / name) for name in SOURCES[fmi_version]), *extra])
     if result.returncode != 0:
@@ -235,7 +240,7 @@ def compile_binary(fmi_version: int, folder: str, out: Path, contact_limit: floa
 def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] | None = None,
                       name: str = MODEL, stop_time: float = 5.0, step_size: float = 0.001,
                       contact_limit: float = CONTACT_LIMIT, halt_on_contact: bool = False,
-                      crash_after: float | None = None) -> Path:
+                      crash_after: float | None = None, refuse_reset: bool = False) -> Path:
     """Build ``dest/<name>.fmu``: ForeignPlant for FMI ``fmi_version`` (2 or 3), ME and CS in one binary.
 
     Parameters
@@ -256,6 +261,8 @@ def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] |
         Start value of ``halt_on_contact`` (compiled in and declared).
     crash_after : float, optional
         A test build that crashes in ``fmi2DoStep`` from this time [s] on (see :func:`compile_binary`).
+    refuse_reset : bool
+        A test build whose ``fmi2Reset`` fails (see :func:`compile_binary`).
 
     Returns
     -------
@@ -270,7 +277,8 @@ def build_foreign_fmu(dest: Path, fmi_version: int, platforms: tuple[str, ...] |
         description = model_description(fmi_version, stop_time, step_size, contact_limit, halt_on_contact)
         entries = {"modelDescription.xml": description.encode("utf-8")}
         for folder in platforms:
-            binary = compile_binary(fmi_version, folder, binaries, contact_limit, halt_on_contact, crash_after)
+            binary = compile_binary(fmi_version, folder, binaries, contact_limit, halt_on_contact, crash_after,
+                                    refuse_reset)
             entries[f"binaries/{folder}/{binary.name}"] = binary.read_bytes()
         for source in SOURCES[fmi_version] + ("plant.h",):
             entries[f"sources/{source}"] = (HERE / source).read_bytes()

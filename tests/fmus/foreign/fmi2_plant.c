@@ -96,6 +96,10 @@ fmi2Status fmi2Terminate(fmi2Component comp) {
 fmi2Status fmi2Reset(fmi2Component comp) {
     Component *c = (Component *)comp;
     double t = c->plant.time;
+#ifdef FOREIGN_REFUSE_RESET /* a test build: an FMU that does not implement reset */
+    (void)t;
+    return fail(c, "fmi2Reset", "not supported: free the instance and instantiate it anew");
+#endif
     plant_defaults(&c->plant);
     c->plant.time = t;
     c->initialized = c->failed = 0;
