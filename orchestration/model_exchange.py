@@ -9,10 +9,13 @@ from t_k to t_k + h with the inputs the loop set at t_k held, by ``solver = { me
   method's own step from the step's start, to 1e-10 s, and handled just after the crossing.  In the C loop
   these run in ``orchestration/core/me_step.c``; in the Python loop in :class:`PythonStepper`, the same
   algorithm in the same floating-point order (the oracle for the C code).
-- ``"cvode"``: SUNDIALS CVODE (BDF, dense Newton, root finding on the event indicators) through FMPy's
-  :class:`fmpy.sundials.CVodeSolver`, relative tolerance ``rtol`` (default 1e-8), maximum step ``step``
-  (default: the communication step); it runs in the Python loop (a scenario with a CVODE component is run
-  there, with one warning, by the master).
+- ``"cvode"``: SUNDIALS CVODE (BDF, dense Newton, root finding on the event indicators), relative tolerance
+  ``rtol`` (default 1e-8), absolute tolerances ``rtol`` times the states' nominals, maximum step ``step``
+  (default: the communication step).  It is FMPy's SUNDIALS 7 (the binaries in ``fmpy/sundials/<platform>/``):
+  the C loop calls them from ``orchestration/core/me_cvode.c`` through the functions :func:`load_sundials`
+  resolves, the Python loop through :class:`fmpy.sundials.CVodeSolver`, with the same calls in the same order,
+  so both give the same numbers.  Where those libraries do not load, or are not of SUNDIALS 7, a scenario
+  with a CVODE component runs in the Python loop, with one warning (:func:`needs_python_loop`).
 
 Events: the event iteration (``fmi2NewDiscreteStates`` until no new one is needed) runs at the start of a
 step when the instance is still in event mode (after ``fmi2ExitInitializationMode``, so that the initial
@@ -56,7 +59,9 @@ BISECTION_TOLERANCE = 1e-10
 MAX_LOGGED_EVENTS = 64
 """State events a C step keeps for the log between two drains (``me_step.h``)."""
 
-_METHOD_CODES = {"euler": 0, "rk4": 1}
+_METHOD_CODES = {"euler": 0, "rk4": 1, "cvode": 2}
+SUNDIALS_MAJOR = 7
+"""The SUNDIALS major version whose prototypes ``me_cvode.h`` declares."""
 
 
 @dataclass(frozen=True)
@@ -143,13 +148,17 @@ def me_components(scenario: Any, interfaces: dict[str, Any], choose) -> dict[str
 
 
 def needs_python_loop(scenario: Any, solvers: dict[str, Solver]) -> bool:
-    """Whether a scenario asked to run in the C loop must run in the Python loop: a CVODE component (its
-    steps are FMPy's CVODE wrapper).  Logs one warning saying so."""
+    """Whether a scenario asked to run in the C loop must run in the Python loop: a CVODE component where
+    FMPy's SUNDIALS 7 libraries do not load for the C loop (:func:`load_sundials`).  Logs one warning saying so."""
     cvode = [name for name, solver in solvers.items() if solver.method == "cvode"]
-    if cvode:
-        logger.warning("%s: components %s use solver method \"cvode\", which runs in the Python loop: the scenario "
-                       "runs there (rk4 and euler run in the C loop)", scenario.id, ", ".join(cvode))
-    return bool(cvode)
+    if not cvode:
+        return False
+    functions, reason = load_sundials()
+    if functions is not None:
+        return False
+    logger.warning("%s: components %s use solver method \"cvode\", and %s: the scenario runs in the Python loop, "
+                   "with FMPy's CVODE wrapper (rk4 and euler run in the C loop)", scenario.id, ", ".join(cvode), reason)
+    return True
 
 
 def log_state_events(slaves) -> None:
@@ -178,7 +187,68 @@ class MeState(ctypes.Structure):
         ("in_event_mode", ctypes.c_int), ("pending", ctypes.c_int), ("terminated", ctypes.c_int),
         ("next_defined", ctypes.c_int), ("next_time", ctypes.c_double),
         ("n_events", ctypes.c_size_t), ("event_times", ctypes.c_double * MAX_LOGGED_EVENTS),
+        ("cvode", ctypes.c_void_p),
     ]
+
+
+_SUNDIALS_FUNCTIONS = (
+    ("SUNContext_Create", "core"), ("SUNContext_Free", "core"), ("N_VNew_Serial", "nvecserial"),
+    ("N_VDestroy", "core"), ("N_VGetArrayPointer", "core"), ("SUNDenseMatrix", "sunmatrixdense"),
+    ("SUNMatDestroy", "core"), ("SUNLinSol_Dense", "sunlinsoldense"), ("SUNLinSolFree", "core"),
+    ("CVodeCreate", "cvode"), ("CVodeInit", "cvode"), ("CVodeSVtolerances", "cvode"), ("CVodeRootInit", "cvode"),
+    ("CVodeSetLinearSolver", "cvode"), ("CVodeSetMaxStep", "cvode"), ("CVodeSetMaxNumSteps", "cvode"),
+    ("CVodeSetNoInactiveRootWarn", "cvode"), ("CVodeSetUserData", "cvode"), ("CVode", "cvode"),
+    ("CVodeGetRootInfo", "cvode"), ("CVodeReInit", "cvode"), ("CVodeFree", "cvode"))
+"""``MeSundials`` of me_cvode.h in its order, each function with the FMPy SUNDIALS library it is taken from
+(``fmpy.sundials.libraries.sundials_<library>``: the one FMPy's own wrapper calls it in)."""
+
+
+class MeSundials(ctypes.Structure):
+    """``MeSundials`` of ``orchestration/core/me_cvode.h``: SUNDIALS 7's functions, as addresses."""
+
+    _fields_ = [(name, ctypes.c_void_p) for name, _ in _SUNDIALS_FUNCTIONS]
+
+
+class MeCvode(ctypes.Structure):
+    """``MeCvode`` of ``orchestration/core/me_cvode.h``."""
+
+    _fields_ = [
+        ("sun", ctypes.c_void_p), ("get_nominals", ctypes.c_void_p), ("nominals_instance", ctypes.c_void_p),
+        ("rtol", ctypes.c_double), ("max_step", ctypes.c_double),
+        ("n_inputs", ctypes.c_size_t), ("input_vr", ctypes.c_void_p), ("inputs", ctypes.c_void_p),
+        ("roots", ctypes.c_void_p), ("have_inputs", ctypes.c_int), ("flag", ctypes.c_int),
+        ("flag_time", ctypes.c_double),
+        ("context", ctypes.c_void_p), ("mem", ctypes.c_void_p), ("y", ctypes.c_void_p), ("abstol", ctypes.c_void_p),
+        ("matrix", ctypes.c_void_p), ("solver", ctypes.c_void_p),
+    ]
+
+
+def load_sundials() -> tuple[MeSundials | None, str]:
+    """FMPy's SUNDIALS functions for the C loop's CVODE, or None and the reason they are not available.
+
+    The libraries are those FMPy loads (``fmpy.sundials.libraries``: ``sundials_core`` first, then the serial
+    vector, the dense matrix and linear solver, CVODE); they are used only if ``SUNDIALSGetVersionNumber``
+    reports major version :data:`SUNDIALS_MAJOR`, the version whose prototypes ``me_cvode.h`` declares.
+    """
+    try:
+        from fmpy.sundials import libraries
+    except Exception as exc:  # noqa: BLE001 (OSError of a library, FMPy's bare Exception of its version check)
+        return None, f"FMPy's SUNDIALS libraries do not load ({type(exc).__name__}: {exc})"
+    try:
+        get_version = libraries.sundials_core.SUNDIALSGetVersionNumber
+        addresses = {name: _address(getattr(getattr(libraries, f"sundials_{library}"), name))
+                     for name, library in _SUNDIALS_FUNCTIONS}
+    except AttributeError as exc:
+        return None, f"FMPy's SUNDIALS libraries lack a function the C loop calls ({exc})"
+    version = ctypes.CFUNCTYPE(ctypes.c_int, *[ctypes.POINTER(ctypes.c_int)] * 3, ctypes.c_char_p,
+                               ctypes.c_int)(_address(get_version))
+    major, minor, patch, label = ctypes.c_int(), ctypes.c_int(), ctypes.c_int(), ctypes.create_string_buffer(16)
+    if version(ctypes.byref(major), ctypes.byref(minor), ctypes.byref(patch), label, len(label)) != 0:
+        return None, "FMPy's SUNDIALSGetVersionNumber failed"
+    if major.value != SUNDIALS_MAJOR:
+        return None, (f"FMPy's SUNDIALS is version {major.value}.{minor.value}.{patch.value}, not "
+                      f"{SUNDIALS_MAJOR}.x (the C loop's prototypes)")
+    return MeSundials(**addresses), ""
 
 
 def _declare(library: ctypes.CDLL) -> None:
@@ -201,6 +271,13 @@ def _has_feedthrough(description: Any) -> bool:
         return False
     return any(u.dependencies is None or any(d.causality == "input" for d in u.dependencies)
                for u in description.outputs)
+
+
+def _real_inputs(description: Any) -> list[int]:
+    """The value references of the FMU's real (FMI 2.0 Real, FMI 3.0 Float64) inputs: CVODE is re-initialized
+    where their held values change."""
+    return [v.valueReference for v in description.modelVariables
+            if v.causality == "input" and v.type in ("Real", "Float64")]
 
 
 def _address(function) -> int:
@@ -342,9 +419,8 @@ class MeSlave:
         self.fmi_version = 3 if str(description.fmiVersion).startswith("3") else 2
         """The FMU's FMI version (the master's lifecycle calls are of that version)."""
         self.calls = _Fmi3MeCalls(raw) if self.fmi_version == 3 else _Fmi2MeCalls(raw)
+        self._free_cvode = lambda: None
         if library is not None:
-            if solver.method not in FIXED_STEP_METHODS:
-                raise ValueError(f"{name}: method {solver.method!r} runs in the Python loop only")
             self.state = MeState()
             s = self.state
             if self.fmi_version == 3:  # the stepper calls fmi3_calls.c's adapters on an MeFmi3
@@ -361,6 +437,8 @@ class MeSlave:
             s.method, s.step = _METHOD_CODES[solver.method], solver.fixed_step(step_size)
             s.nx, s.nz = self.nx, self.nz
             s.feedthrough = self.feedthrough
+            if solver.method == "cvode":
+                self._attach_cvode(library, raw)
             library.me_due_events.argtypes, library.me_due_events.restype = [ctypes.c_void_p], ctypes.c_int
             self._due_events = lambda: library.me_due_events(ctypes.addressof(s))
             self._buffers = [(ctypes.c_double * max(n, 1))() for n in (self.nx, 8 * self.nx + self.nz, self.nz, self.nz)]
@@ -378,6 +456,26 @@ class MeSlave:
                                        fmi2DoStep=self.stepper.do_step)
             self.component = model.component
 
+    def _attach_cvode(self, library: ctypes.CDLL, raw: Any) -> None:
+        """The C loop's CVODE of this component (``MeCvode``, me_cvode.h): FMPy's SUNDIALS functions, the
+        tolerances and maximum step of :class:`fmpy.sundials.CVodeSolver` in the Python loop, the inputs whose
+        change re-initializes it, its buffers.  SUNDIALS' objects are made at its first step of a run."""
+        functions, reason = load_sundials()
+        if functions is None:
+            raise ValueError(f"{self.name}: solver method 'cvode' cannot run in the C loop: {reason}")
+        inputs = _real_inputs(self.description)
+        self._cvode_buffers = (functions, (ctypes.c_uint * max(len(inputs), 1))(*inputs),
+                               (ctypes.c_double * max(2 * len(inputs), 1))(), (ctypes.c_int * max(self.nz, 1))())
+        nominals = f"fmi{self.fmi_version}GetNominalsOfContinuousStates"
+        self.cvode = MeCvode(sun=ctypes.addressof(functions), get_nominals=_address(getattr(raw, nominals)),
+                             nominals_instance=self.model.component, rtol=self.solver.relative_tolerance,
+                             max_step=self.solver.step or self.step_size, n_inputs=len(inputs),
+                             **dict(zip(("input_vr", "inputs", "roots"),
+                                        (ctypes.addressof(b) for b in self._cvode_buffers[1:]))))
+        self.state.cvode = ctypes.addressof(self.cvode)
+        library.me_cvode_free.argtypes, library.me_cvode_free.restype = [ctypes.c_void_p], None
+        self._free_cvode = lambda: library.me_cvode_free(ctypes.addressof(self.state))
+
     # the flags both steppers read
     def _flags(self, **values: Any) -> None:
         target = self.state if self.state is not None else self.stepper
@@ -394,6 +492,7 @@ class MeSlave:
         self._flags(in_event_mode=0, pending=0, terminated=0, next_defined=0, next_time=0.0)
         if self.stepper is not None:
             self.stepper.restart()
+        self._free_cvode()
         return self.model.reset()
 
     def setupExperiment(self, tolerance=None, startTime=0.0, stopTime=None):
@@ -414,6 +513,7 @@ class MeSlave:
         self._flags(in_event_mode=1, pending=1, terminated=0, next_defined=0)
         if self.stepper is not None:
             self.stepper.restart()
+        self._free_cvode()
         if not self.feedthrough:  # the loop reads its outputs before it sets its inputs: iterate now
             self._check(self._due_events(), "the initial event iteration")
         return status
@@ -457,12 +557,21 @@ class MeSlave:
     def setString(self, vr, values):
         return self._event_set("setString", vr, values)
 
+    def freeInstance(self):
+        self._free_cvode()  # SUNDIALS' objects of the C loop's CVODE, before the instance they call
+        return self.model.freeInstance()
+
     def __getattr__(self, attribute: str) -> Any:
         # setupExperiment, enterInitializationMode, getReal, terminate, freeInstance, ...: the model's own
         return getattr(self.model, attribute)
 
     def log_state_events(self) -> None:
-        """Log (INFO) the state events the C stepper recorded since the last call, with their times."""
+        """Log (INFO) the state events the C stepper recorded since the last call, with their times; and (ERROR)
+        a CVODE failure, with CVODE's return flag."""
+        if self.state is not None and self.state.cvode and self.cvode.flag:
+            logger.error("%s: CVODE step at t = %g s failed: CVODE returned %d", self.name, self.cvode.flag_time,
+                         self.cvode.flag)
+            self.cvode.flag = 0
         if self.state is None or not self.state.n_events:
             return
         n = self.state.n_events
@@ -779,7 +888,9 @@ class PythonStepper:
 
     def _inputs_snapshot(self) -> bytes:
         """The values of the FMU's inputs now (a change means a jump of the held inputs at this point)."""
-        inputs = [v for v in self.slave.description.modelVariables if v.causality == "input" and v.type == "Real"]
+        inputs = _real_inputs(self.slave.description)
         if not inputs:
             return b""
-        return bytes(np.array(self.model.getReal([v.valueReference for v in inputs])).tobytes())
+        values = (ctypes.c_double * len(inputs))()
+        self.calls.get_real(self.c, (ctypes.c_uint * len(inputs))(*inputs), len(inputs), values)
+        return bytes(values)

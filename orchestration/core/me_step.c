@@ -1,6 +1,8 @@
 /* Model exchange in the C loop (see me_step.h). */
 #include "me_step.h"
 
+#include "me_cvode.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -107,6 +109,7 @@ static int event_iteration(MeState *m, double t) {
     m->next_defined = info.nextEventTimeDefined ? 1 : 0;
     m->next_time = info.nextEventTime;
     if (m->nx) KEEP(m->get_states(m->component, m->x, m->nx));
+    if (m->cvode != NULL && m->cvode->mem != NULL) KEEP(me_cvode_reinit(m, t));
     return worst;
 }
 
@@ -149,19 +152,14 @@ static void log_event(MeState *m, double t) {
     m->n_events++;
 }
 
-int me_do_step(void *me, double t, double h, int no_set_state_prior) {
-    MeState *m = (MeState *)me;
-    const double t_end = t + h, eps = 1e-9 * h;
+/* The fixed-step methods from t to t_end (PythonStepper._fixed_steps). */
+static int fixed_steps(MeState *m, double t, double t_end, double eps) {
     const size_t nx = m->nx;
     /* the work buffer (me_step.h): k1..k4 and the stage state of method_step, then the step's end state x1,
      * the state x at tc, the bisection's trial state xm (nx each) and its probe indicators (nz) */
     double *const x1 = m->work + 5 * nx, *const x = x1 + nx, *const xm = x + nx, *const probe = xm + nx;
     double tc;
     int worst = 0;
-    (void)no_set_state_prior;
-    if (m->terminated) return 2;
-    if (due(m, t, eps)) KEEP(event_iteration(m, t));
-    if (nx) KEEP(m->get_states(m->component, m->x, nx));
     KEEP(indicators(m, m->z));
     memcpy(x, m->x, nx * sizeof(double));
     tc = t;
@@ -215,6 +213,45 @@ int me_do_step(void *me, double t, double h, int no_set_state_prior) {
         }
     }
     memcpy(m->x, x, nx * sizeof(double));
+    return worst;
+}
+
+/* CVODE from t to t_end (PythonStepper._cvode_step): made at its first step, re-initialized where the held
+ * inputs changed; CVode to each time event and to t_end, each return followed by fmi2SetTime and
+ * fmi2CompletedIntegratorStep, the event iteration at a root (a state event, logged), at a time event
+ * reached and where the FMU asks for it (event_iteration re-initializes CVODE there). */
+static int cvode_steps(MeState *m, double t, double t_end, double eps) {
+    MeCvode *c = m->cvode;
+    double tc = t;
+    int worst = 0, changed;
+    if (c == NULL) return 3;
+    KEEP(me_cvode_inputs_changed(m, &changed));
+    if (c->mem == NULL) KEEP(me_cvode_start(m, t));
+    else if (changed) KEEP(me_cvode_reinit(m, t));
+    while (tc < t_end) {
+        const int time_event = m->next_defined && tc < m->next_time && m->next_time < t_end - eps;
+        const double target = time_event ? m->next_time : t_end;
+        int root, enter;
+        double t_ret;
+        KEEP(me_cvode_advance(m, target, &root, &t_ret));
+        KEEP(m->set_time(m->component, t_ret));
+        tc = root ? t_ret : target;
+        KEEP(completed(m, &enter));
+        if (root) log_event(m, tc);
+        if (root || enter || (time_event && tc == target)) KEEP(event_iteration(m, tc));
+    }
+    return worst;
+}
+
+int me_do_step(void *me, double t, double h, int no_set_state_prior) {
+    MeState *m = (MeState *)me;
+    const double t_end = t + h, eps = 1e-9 * h;
+    int worst = 0;
+    (void)no_set_state_prior;
+    if (m->terminated) return 2;
+    if (due(m, t, eps)) KEEP(event_iteration(m, t));
+    if (m->nx) KEEP(m->get_states(m->component, m->x, m->nx));
+    KEEP(m->method == ME_CVODE ? cvode_steps(m, t, t_end, eps) : fixed_steps(m, t, t_end, eps));
     m->time = t_end;
     if (!m->feedthrough && m->next_defined && m->next_time <= t_end + eps) KEEP(event_iteration(m, t_end));
     return worst;

@@ -7,7 +7,11 @@
  * method (MeMethod) of at most `step`, equal within each event-free stretch, landing exactly on t + h
  * and on each time event (nextEventTime); an event indicator that changes sign over a step is located by
  * bisection on the method's step from the step's start to ME_BISECTION_TOLERANCE and handled there;
- * fmi2CompletedIntegratorStep follows each accepted step.  An event due at a communication point t_k
+ * fmi2CompletedIntegratorStep follows each accepted step.  With ME_CVODE the step is SUNDIALS CVODE's
+ * (me_cvode.h), to each time event and to t + h by CVode's own steps, a state event located by its root
+ * finding on the event indicators, the event iteration after each event, fmi2CompletedIntegratorStep after
+ * each CVode return, CVODE re-initialized after every event iteration and where the held inputs changed
+ * (the right-hand side jumps there).  An event due at a communication point t_k
  * (`pending`: after initialization, or a value the master set in event mode; or a time event reached) is
  * iterated at t_k when the loop next looks at the component: for a component with a direct-feedthrough
  * output (`feedthrough`), after the inputs of t_k are set (in me_set_real, before the loop reads the
@@ -28,7 +32,9 @@
 #define ME_MAX_LOGGED_EVENTS 64
 #define ME_BISECTION_TOLERANCE 1e-10
 
-enum { ME_EULER = 0, ME_RK4 = 1 };
+enum { ME_EULER = 0, ME_RK4 = 1, ME_CVODE = 2 };
+
+struct MeCvode;                     /* me_cvode.h */
 
 typedef struct {
     int newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
@@ -49,8 +55,8 @@ typedef struct {
     int (*enter_event_mode)(void *);
     int (*new_discrete_states)(void *, MeEventInfo *);
     int (*enter_continuous_mode)(void *);
-    int method;                     /* ME_EULER, ME_RK4 */
-    double step;                    /* [s] the largest integration step */
+    int method;                     /* ME_EULER, ME_RK4, ME_CVODE */
+    double step;                    /* [s] the integration step (ME_CVODE: the scale of the time tolerances) */
     size_t nx, nz;
     double *x;                      /* nx: the state */
     double *work;                   /* 8 nx + nz */
@@ -62,6 +68,7 @@ typedef struct {
     double next_time;               /* [s] the next time event, if next_defined */
     size_t n_events;                /* state events since the master last read event_times */
     double event_times[ME_MAX_LOGGED_EVENTS];
+    struct MeCvode *cvode;          /* ME_CVODE: its solver (me_cvode.h); NULL otherwise */
 } MeState;
 
 COSIM_API int me_get_real(void *me, const unsigned int vr[], size_t n, double values[]);

@@ -121,7 +121,11 @@ def test_python_loop_is_the_oracle_of_the_c_loop_bit_for_bit(native_fmu_dir):
             np.testing.assert_array_equal(rows[column], python[case][column], err_msg=f"{case} {column}")
 
 
-def test_cvode_in_the_c_loop_runs_in_the_python_loop_with_one_warning(native_fmu_dir, caplog):
+def test_cvode_in_the_c_loop_runs_in_the_python_loop_with_one_warning(native_fmu_dir, caplog, monkeypatch):
+    """Where FMPy's SUNDIALS 7 does not load for the C loop (simulated), CVODE runs in the Python loop."""
+    from tcpa_fmi.orchestration import model_exchange
+
+    monkeypatch.setattr(model_exchange, "load_sundials", lambda: (None, "no SUNDIALS here (simulated)"))
     scenario = _scenario("ch3_2_step", 0.2, {"plant": {"method": "cvode"}})
     with caplog.at_level(logging.WARNING):
         with Master(scenario, native_fmu_dir, loop="native") as master:
