@@ -1,11 +1,13 @@
-"""Model exchange: RK4 in the C loop against FMPy's CVODE on the same FMU, horizon and closed form.
+"""Model exchange: RK4 and CVODE in the C loop against FMPy's CVODE on the same FMU, horizon and closed form.
 
 ForeignPlant (``tests/fmus/foreign``, an FMU not made by tcpa-fmi) runs alone in model exchange with its
 ``voltage`` held at ``--voltage`` from t = 0 over ``--stop-time`` seconds, sampled every ``--step-size``
-seconds, twice:
+seconds, three times:
 
 - tcpa-fmi: a one-component scenario (``interface = "me"``, ``solver = { method = "rk4", step = ... }``)
   through :class:`tcpa_fmi.orchestration.master.Master` with ``loop="native"`` (the C loop integrates);
+- tcpa-fmi: the same with ``solver = { method = "cvode", rtol = ... }`` (the C loop calls FMPy's SUNDIALS 7
+  CVODE, ``orchestration/core/me_cvode.c``);
 - FMPy: ``fmpy.simulate_fmu(..., fmi_type="ModelExchange", solver="CVode", relative_tolerance=...)`` with the
   same output interval.
 
@@ -42,8 +44,8 @@ TARGET = 20.0
 """CVODE's wall over RK4's that the issue asks for at least."""
 
 
-def scenario_text(fmu: Path, stop_time: float, step_size: float, rk4_step: float, voltage: float) -> str:
-    """A scenario of ForeignPlant alone in model exchange, integrated by RK4 at ``rk4_step`` [s]."""
+def scenario_text(fmu: Path, stop_time: float, step_size: float, solver: str, voltage: float) -> str:
+    """A scenario of ForeignPlant alone in model exchange, integrated by ``solver`` (a TOML inline table)."""
     return f"""
 id = "foreign_me_benchmark"
 stop_time = {stop_time!r}
@@ -55,7 +57,7 @@ set = {{ "plant.voltage" = {voltage!r} }}
 [components.plant]
 fmu = "{fmu}"
 interface = "me"
-solver = {{ method = "rk4", step = {rk4_step!r} }}
+solver = {solver}
 """
 
 
@@ -87,10 +89,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         fmu = build_foreign_fmu(folder / "fmu", 2, stop_time=args.stop_time, step_size=args.step_size)
-        path = folder / "foreign_me_benchmark.toml"
-        text = scenario_text(fmu, args.stop_time, args.step_size, args.rk4_step, args.voltage)
-        path.write_text(text, encoding="utf-8")
-        scenario = parse_scenario(path, tomllib.loads(text))
+        scenarios = {}
+        for method, solver in (("rk4", f'{{ method = "rk4", step = {args.rk4_step!r} }}'),
+                               ("cvode", f'{{ method = "cvode", rtol = {args.rtol!r} }}')):
+            path = folder / f"foreign_me_benchmark_{method}.toml"
+            text = scenario_text(fmu, args.stop_time, args.step_size, solver, args.voltage)
+            path.write_text(text, encoding="utf-8")
+            scenarios[method] = parse_scenario(path, tomllib.loads(text))
+        scenario = scenarios["rk4"]
         case = scenario.cases()[0]
 
         unzipped = folder / "unzipped"
@@ -110,12 +116,18 @@ def main() -> None:
 
         with Master(scenario, REPO / "fmus" / "build", loop="native") as master:
             rk4, rk4_wall = best_wall(lambda: master.run_case(case), args.repeats)
+        with Master(scenarios["cvode"], REPO / "fmus" / "build", loop="native") as master:
+            if master.loop != "native":
+                raise SystemExit("FMPy's SUNDIALS 7 does not load for the C loop: no CVODE-in-the-C-loop line")
+            c_cvode, c_cvode_wall = best_wall(lambda: master.run_case(scenarios["cvode"].cases()[0]), args.repeats)
         cvode, cvode_wall = best_wall(lambda: theirs(unzipped), args.repeats)
         _, rk4_whole = best_wall(ours_whole, args.repeats)
         _, cvode_whole = best_wall(lambda: theirs(fmu), args.repeats)
 
     rk4_error = float(np.max(np.abs(rk4["plant.position"] - held_response(rk4["time"], [0.0], [args.voltage]))))
     cvode_error = float(np.max(np.abs(cvode["position"] - held_response(cvode["time"], [0.0], [args.voltage]))))
+    c_cvode_error = float(np.max(np.abs(c_cvode["plant.position"]
+                                        - held_response(c_cvode["time"], [0.0], [args.voltage]))))
     ratio = cvode_wall / rk4_wall
     span = float(np.ptp(held_response(rk4["time"], [0.0], [args.voltage])))
     print(f"ForeignPlant (FMI 2.0) in model exchange, voltage {args.voltage:g} V from t = 0, {args.stop_time:g} s "
@@ -124,12 +136,16 @@ def main() -> None:
           f"{args.repeats} calls; one run each")
     print(f"  tcpa-fmi C loop, RK4 step {args.rk4_step:g} s:     wall {rk4_wall * 1e3:9.2f} ms   "
           f"max error {rk4_error:.3e} %")
+    print(f"  tcpa-fmi C loop, CVODE rtol {args.rtol:g}:   wall {c_cvode_wall * 1e3:9.2f} ms   "
+          f"max error {c_cvode_error:.3e} %")
     print(f"  fmpy.simulate_fmu, CVode rtol {args.rtol:g}: wall {cvode_wall * 1e3:9.2f} ms   "
           f"max error {cvode_error:.3e} %")
     print(f"  RK4 error <= CVODE error: {'yes' if rk4_error <= cvode_error else 'NO'} "
           f"({rk4_error:.3e} vs {cvode_error:.3e} %)")
     print(f"  CVODE wall / RK4 wall: {ratio:.1f}x (target >= {TARGET:g}x: "
           f"{'met' if ratio >= TARGET and rk4_error <= cvode_error else 'NOT met'})")
+    print(f"  fmpy CVode wall / C-loop CVODE wall: {cvode_wall / c_cvode_wall:.1f}x (the same SUNDIALS 7 CVODE, "
+          f"its right-hand side and root function called from C rather than from Python)")
     print(f"  whole calls from the .fmu file (unpacking, loading the binary, instantiation and freeing included): "
           f"tcpa-fmi {rk4_whole * 1e3:.2f} ms, fmpy {cvode_whole * 1e3:.2f} ms, ratio {cvode_whole / rk4_whole:.1f}x")
 
