@@ -102,9 +102,8 @@ class FmuInterface:
 
     @property
     def once_per_process(self) -> bool:
-        """The FMU's ``canBeInstantiatedOnlyOncePerProcess`` (of its co-simulation interface)."""
-        cs = self.description.coSimulation
-        return bool(cs is not None and getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False))
+        """The FMU's ``canBeInstantiatedOnlyOncePerProcess`` (of either interface)."""
+        return once_per_process(self.description)
 
     def closest(self, name: str, causalities: tuple[str, ...] = ()) -> list[str]:
         """Up to three names of the FMU closest to ``name`` (of the given causalities, if any)."""
@@ -131,6 +130,13 @@ class FmuInterface:
                 deps = unknown.dependencies
                 return None if deps is None else tuple(d.name for d in deps)
         return None
+
+
+def once_per_process(description: Any) -> bool:
+    """Whether an FMU's FMPy ``ModelDescription`` says ``canBeInstantiatedOnlyOncePerProcess`` on either of
+    its interfaces."""
+    return any(bool(getattr(interface, "canBeInstantiatedOnlyOncePerProcess", False))
+               for interface in (description.coSimulation, description.modelExchange) if interface is not None)
 
 
 def _unit(variable: Any) -> str | None:
