@@ -4,8 +4,9 @@
 Bounds as measured (this machine, FMPy 0.3.32, SUNDIALS 7): the C loop's CVODE gives the Python loop's numbers
 bit for bit (the same library through the same calls in the same order), for ch3_2_step with every component in
 ME and for ForeignPlant's contact; ForeignPlant's contact is located by CVODE's root finding within 1e-6 s of the
-closed-form crossing; the controller's sample time events land exactly on their times: the ME controller with
-CVODE gives its CS outputs bit for bit.
+closed-form crossing (measured 3.8e-12 s); the controller's sample time events land exactly on their times: the ME
+controller with CVODE gives its CS outputs bit for bit; an FMI 3.0 FMU's CVODE in the C loop gives its FMI 2.0
+build's numbers bit for bit.
 """
 
 from __future__ import annotations
@@ -112,3 +113,16 @@ def test_cvode_locates_the_contact_state_event_by_root_finding(native_fmu_dir, t
     other = next(iter(_run(_foreign_scenario(fmu, tmp_path, CVODE), native_fmu_dir,
                            "python" if loop == "native" else "native").values()))
     np.testing.assert_array_equal(rows["plant.position"], other["plant.position"])
+
+
+def test_cvode_in_the_c_loop_runs_fmi3_as_fmi2_bit_for_bit(native_fmu_dir, foreign_fmus, tmp_path):
+    """ForeignPlant FMI 3.0 in ME with CVODE in the C loop (its calls through fmi3_calls.c's adapters, its
+    nominals through fmi3GetNominalsOfContinuousStates) equals its FMI 2.0 build's run."""
+    rows = {}
+    for version in (2, 3):
+        folder = tmp_path / f"fmi{version}"
+        folder.mkdir()
+        scenario = _foreign_scenario(foreign_fmus[version], folder, CVODE)
+        assert _loop_of(scenario, native_fmu_dir) == "native"
+        rows[version] = next(iter(_run(scenario, native_fmu_dir, "native").values()))
+    np.testing.assert_array_equal(rows[3]["plant.position"], rows[2]["plant.position"])

@@ -104,8 +104,9 @@ def test_every_own_fmu_in_model_exchange_with_rk4_matches_its_co_simulation(nati
 @pytest.mark.parametrize("solver, bound", [({"method": "euler", "step": 1e-4}, 1e-2),
                                            ({"method": "cvode", "rtol": 1e-8}, 1e-3)])
 def test_plant_in_model_exchange_with_euler_and_cvode_within_the_solver_error(native_fmu_dir, solver, bound):
-    """ch3_2_step's plant through Euler (first order: measured 4e-3 of v's range over 20 s) and CVODE (measured
-    2e-4): bounds at those errors' order, against the exact-ZOH CS plant."""
+    """ch3_2_step's plant through Euler (first order: measured 4e-3 of v's range over 20 s) and CVODE in the C loop
+    (measured 4.2e-5 of controller.v's range over 2 s): bounds at those errors' order, against the exact-ZOH CS
+    plant."""
     cs = _run(_scenario("ch3_2_step", 2.0, {}), native_fmu_dir)
     me = _run(_scenario("ch3_2_step", 2.0, {"plant": solver}), native_fmu_dir)
     worst = _worst(cs, me)
