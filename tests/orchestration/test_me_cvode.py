@@ -6,7 +6,7 @@ bit for bit (the same library through the same calls in the same order), for ch3
 ME and for ForeignPlant's contact; ForeignPlant's contact is located by CVODE's root finding within 1e-6 s of the
 closed-form crossing (measured 3.8e-12 s); the controller's sample time events land exactly on their times: the ME
 controller with CVODE gives its CS outputs bit for bit; an FMI 3.0 FMU's CVODE in the C loop gives its FMI 2.0
-build's numbers bit for bit.
+build's numbers bit for bit; a CVODE failure fails the step in both loops, logged with CVODE's time.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import re
 import numpy as np
 import pytest
 from tcpa_fmi.orchestration import model_exchange
+from tcpa_fmi.orchestration.errors import SimulationError
 from tcpa_fmi.orchestration.master import Master
 
 from tests.fmus.foreign.build import build_foreign_fmu
@@ -126,3 +127,16 @@ def test_cvode_in_the_c_loop_runs_fmi3_as_fmi2_bit_for_bit(native_fmu_dir, forei
         assert _loop_of(scenario, native_fmu_dir) == "native"
         rows[version] = next(iter(_run(scenario, native_fmu_dir, "native").values()))
     np.testing.assert_array_equal(rows[3]["plant.position"], rows[2]["plant.position"])
+
+
+@pytest.mark.parametrize("loop", ["native", "python"])
+def test_a_cvode_failure_fails_the_step_and_is_logged_with_its_time(native_fmu_dir, caplog, loop):
+    """A maximum step of 1e-9 s: CVODE's 100000 steps per call end at t = 1e-4 s short of the first communication
+    point (CV_TOO_MUCH_WORK); the step fails with fmi2Error and the log names CVODE's failure and its time."""
+    scenario = _scenario("ch3_2_step", 0.003, {"plant": {"method": "cvode", "step": 1e-9}})
+    with (caplog.at_level(logging.ERROR, logger="tcpa_fmi.orchestration.model_exchange"),
+          pytest.raises(SimulationError, match="plant fmi2DoStep failed at t = 0 s with status error")):
+        _run(scenario, native_fmu_dir, loop)
+    assert any(re.search(r"plant: CVODE step .*failed", r.getMessage()) for r in caplog.records)
+    if loop == "native":
+        assert any("CVODE returned -1" in r.getMessage() and "t = 0.0001 s" in r.getMessage() for r in caplog.records)
