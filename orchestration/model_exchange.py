@@ -854,8 +854,9 @@ class PythonStepper:
         model = self.model
         inputs = self._inputs_snapshot()
         if self.cvode is None:
+            derivatives = model.getContinuousStateDerivatives if self.slave.fmi_version == 3 else model.getDerivatives
             self.cvode = CVodeSolver(nx=self.nx, nz=self.nz, get_x=model.getContinuousStates,
-                                     set_x=model.setContinuousStates, get_dx=model.getDerivatives,
+                                     set_x=model.setContinuousStates, get_dx=derivatives,
                                      get_z=model.getEventIndicators, get_nominals=model.getNominalsOfContinuousStates,
                                      set_time=model.setTime, input=_NoInput(), startTime=t,
                                      maxStep=self.slave.solver.step or self.slave.step_size,

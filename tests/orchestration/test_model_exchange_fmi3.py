@@ -79,6 +79,19 @@ def test_foreign_plant_fmi3_in_model_exchange_equals_its_fmi2_build_bit_for_bit(
 
 
 @pytest.mark.parametrize("loop", LOOPS)
+def test_foreign_plant_fmi3_with_cvode_equals_its_fmi2_build_bit_for_bit(foreign_fmus, tmp_path, loop):
+    """The same with CVODE (rtol 1e-8): SUNDIALS calls the FMU through the same adapters (the C loop) or FMPy's
+    FMU3Model (the Python loop)."""
+    results = {}
+    for version in (2, 3):
+        folder = tmp_path / f"fmi{version}"
+        folder.mkdir()
+        results[version] = _run(_foreign_scenario(foreign_fmus[version], folder, {"method": "cvode"}), folder, loop,
+                                version=version)
+    _assert_bit_for_bit(results[2], results[3])
+
+
+@pytest.mark.parametrize("loop", LOOPS)
 def test_foreign_plant_fmi3_contact_event_lands_on_the_closed_form_crossing(tmp_path, caplog, loop):
     """ForeignPlant FMI 3.0's contact at 5 % (about 1.7 s for 10 V), located by its event indicator through
     fmi3GetEventIndicators: within 1e-6 s of the closed form, logged once, handled by fmi3UpdateDiscreteStates."""
