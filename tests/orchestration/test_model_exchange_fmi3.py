@@ -4,10 +4,10 @@ The steppers (``orchestration/core/me_step.c`` and :class:`~tcpa_fmi.orchestrati
 are version-free; an FMI 3.0 instance is reached through adapters of its calls to the FMI 2.0 shapes
 (``fmi3_calls.c``, ``model_exchange._Fmi3MeCalls``).  Both builds of an FMU come from one model source, so the
 results must agree.  Bounds as measured (this machine, RK4 at step 1e-4): ForeignPlant FMI 3.0 in ME equals its
-FMI 2.0 build in ME bit for bit in both loops, and its closed form within 1e-12 of range; its contact event lands
-within 1e-6 s of the closed-form crossing (measured 9.4e-11 s, both loops); every own FMU of the scenarios of
-``test_fmi3_runs`` in ME with ``--fmi 3`` equals ``--fmi 2`` within the 1e-12 of range of issue 26 (measured: bit
-for bit, 0.0, over their first 2 s); the C loop equals the Python loop bit for bit.
+FMI 2.0 build in ME bit for bit in both loops (with CVODE too), and its closed form within 1e-12 of range; its
+contact event lands within 1e-6 s of the closed-form crossing (measured 9.4e-11 s, both loops); every own FMU of
+the scenarios of ``test_fmi3_runs`` in ME with ``--fmi 3`` equals ``--fmi 2`` within the 1e-12 of range of issue
+26 (measured: bit for bit, 0.0, over their first 2 s); the C loop equals the Python loop bit for bit.
 """
 
 from __future__ import annotations
