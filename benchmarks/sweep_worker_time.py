@@ -64,7 +64,7 @@ def install_timers() -> None:
         wall, cpu, loop = time.perf_counter(), time.thread_time(), times["loop"]
         result = run_batch_with(cache, job, batch)
         times["batches"].append((wall, time.perf_counter(), time.thread_time() - cpu, times["loop"] - loop,
-                                 len(batch.runs) * len(job.cases)))
+                                 len(batch) * len(job.cases)))
         return result
 
     execution.run_batch_with = timed_batch

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import logging
 import os
 import shutil
@@ -31,16 +32,18 @@ import tempfile
 import threading
 import time
 import uuid
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
+from fmpy import read_model_description
 from distributed import WorkerPlugin
 
 from tcpa_fmi.orchestration.errors import SimulationError
+from tcpa_fmi.orchestration.fmu_interface import once_per_process
 from tcpa_fmi.orchestration.master import Master, fmu_file
 from tcpa_fmi.orchestration.plan import LoopPlan
 from tcpa_fmi.orchestration.scenario import Case, Scenario, is_fmu_file
@@ -66,6 +69,12 @@ class SweepJob:
     scenario: Scenario
     cases: tuple[Case, ...]
     fmus: dict[str, bytes] = field(repr=False)
+
+    @cached_property
+    def single_instance(self) -> bool:
+        """Whether an FMU of the job may be instantiated only once per process: the threads of a worker
+        then share one runner, one batch at a time (:meth:`MasterCache.exclusive`)."""
+        return any(once_per_process(read_model_description(io.BytesIO(data))) for data in self.fmus.values())
 
     @cached_property
     def key(self) -> str:
@@ -113,12 +122,65 @@ class SampleRun:
     values: dict[str, dict[str, float]]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Batch:
-    """Batch ``index``: consecutive samples, the unit of work and of the files under ``parts/``."""
+    """Batch ``index``: consecutive samples, the unit of work and of the files under ``parts/``.
+
+    Held as a few arrays, not as an object per sample: a batch's task message is small to pickle, and what
+    dask keeps of the messages it sent (its logs of recent messages, up to
+    ``distributed.admin.low-level-log-length`` of them, in the scheduler and the client) stays small
+    however many samples a batch holds.
+
+    Attributes
+    ----------
+    index : int
+    samples : numpy.ndarray
+        int64, (n,): the samples' indices.
+    seeds : numpy.ndarray
+        uint64, (n,): each sample's own seed (:func:`~tcpa_fmi.orchestration.sweeps.sampling.sample_seed`).
+    draws : numpy.ndarray
+        float64, (n, targets): each sample's draws, in ``--vary`` order.
+    values : numpy.ndarray
+        float64, (n, cases, targets): the value of each varied parameter in each case of each sample.
+    targets : tuple of str
+        The varied parameters (``component.parameter``), in ``--vary`` order.
+    cases : tuple of str
+        The names of the cases each sample runs, in order.
+    """
 
     index: int
-    runs: tuple[SampleRun, ...]
+    samples: np.ndarray
+    seeds: np.ndarray
+    draws: np.ndarray
+    values: np.ndarray
+    targets: tuple[str, ...]
+    cases: tuple[str, ...]
+
+    @classmethod
+    def of(cls, index: int, runs: Sequence[SampleRun], cases: Sequence[Case], targets: Sequence[str]) -> "Batch":
+        """Batch ``index`` of ``runs``, each with a value of every target in every case."""
+        n = len(runs)
+        return cls(index, np.array([r.sample.index for r in runs], dtype=np.int64).reshape(n),
+                   np.array([r.sample.seed for r in runs], dtype=np.uint64).reshape(n),
+                   np.array([r.sample.draws for r in runs], dtype=np.float64).reshape(n, len(targets)),
+                   np.array([[[r.values[c.name][t] for t in targets] for c in cases] for r in runs],
+                            dtype=np.float64).reshape(n, len(cases), len(targets)),
+                   tuple(targets), tuple(c.name for c in cases))
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def case_values(self, run: int, case: int) -> dict[str, float]:
+        """``target -> value`` of case number ``case`` of run ``run``."""
+        return dict(zip(self.targets, self.values[run, case].tolist()))
+
+    @property
+    def runs(self) -> tuple[SampleRun, ...]:
+        """The batch as one :class:`SampleRun` per sample."""
+        return tuple(SampleRun(Sample(i, seed, tuple(draws)),
+                               {name: self.case_values(r, c) for c, name in enumerate(self.cases)})
+                     for r, (i, seed, draws) in enumerate(zip(self.samples.tolist(), self.seeds.tolist(),
+                                                              self.draws.tolist())))
 
 
 def result_row(sample: Sample, case: Case, values: dict[str, float], metrics: dict[str, float],
@@ -262,13 +324,26 @@ class MasterCache:
         self._runners: dict[tuple[str, int], SampleRunner] = {}
         self._masters: dict[tuple[str, int], Master] = {}
         self._folders: dict[str, Path] = {}
+        self._exclusive: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
+
+    def _key(self, job: SweepJob) -> tuple[str, int]:
+        """(job, thread): one runner per thread, or per process for a job of :attr:`SweepJob.single_instance`."""
+        return job.key, 0 if job.single_instance else threading.get_ident()
+
+    def exclusive(self, job: SweepJob) -> Any:
+        """A context in which the calling thread runs ``job``'s batch: the job's lock where its runner is shared by
+        the threads (:attr:`SweepJob.single_instance`), else nothing to wait for."""
+        if not job.single_instance:
+            return nullcontext()
+        with self._lock:
+            return self._exclusive.setdefault(job.key, threading.Lock())
 
     def master(self, job: SweepJob) -> Master:
         """The calling thread's Master of ``job``'s whole scenario (its ``record`` kept, which a sweep's
         runner leaves out), created on first use: for a caller reading more than the metrics' signals, such as
         the controller design's figures of merit (u and u_c)."""
-        key = (job.key, threading.get_ident())
+        key = self._key(job)
         if key not in self._masters:
             folder = self._folder(job)
             self._masters[key] = Master(local_scenario(job.scenario, folder), folder)
@@ -276,7 +351,7 @@ class MasterCache:
 
     def runner(self, job: SweepJob) -> SampleRunner:
         """The calling thread's runner for ``job``, created on first use."""
-        key = (job.key, threading.get_ident())
+        key = self._key(job)
         if key not in self._runners:
             folder = self._folder(job)
             self._runners[key] = SampleRunner(local_scenario(job.scenario, folder), folder)
@@ -285,7 +360,7 @@ class MasterCache:
     def recover(self, job: SweepJob) -> None:
         """After a failed run: reset the calling thread's runner for ``job`` out of the error state, or, if an
         FMU refuses the reset, close it (the next run loads a fresh one)."""
-        runner = self._runners.get((job.key, threading.get_ident()))
+        runner = self._runners.get(self._key(job))
         if runner is None:
             return
         try:
@@ -296,7 +371,7 @@ class MasterCache:
 
     def discard(self, job: SweepJob) -> None:
         """Close the calling thread's runner for ``job``."""
-        runner = self._runners.pop((job.key, threading.get_ident()), None)
+        runner = self._runners.pop(self._key(job), None)
         if runner is not None:
             runner.close()
 
@@ -355,18 +430,19 @@ def run_batch_with(cache: MasterCache, job: SweepJob, batch: Batch) -> BatchResu
 
     A failed run resets the FMUs out of their error state for the next one (:meth:`MasterCache.recover`).
     """
-    metrics = np.full((len(batch.runs) * len(job.cases), len(job.scenario.metrics)), np.nan)
+    metrics = np.full((len(batch) * len(job.cases), len(job.scenario.metrics)), np.nan)
     errors = {}
     n = 0
-    for run in batch.runs:
-        for case in job.cases:
-            try:
-                metrics[n] = cache.runner(job).run(case, run.values[case.name])
-            except SimulationError as exc:
-                logger.info("sample %d, case %s failed: %s", run.sample.index, case.name, exc)
-                cache.recover(job)
-                errors[n] = str(exc)
-            n += 1
+    with cache.exclusive(job):
+        for r in range(len(batch)):
+            for c, case in enumerate(job.cases):
+                try:
+                    metrics[n] = cache.runner(job).run(case, batch.case_values(r, c))
+                except SimulationError as exc:
+                    logger.info("sample %d, case %s failed: %s", batch.samples[r], case.name, exc)
+                    cache.recover(job)
+                    errors[n] = str(exc)
+                n += 1
     return BatchResult(batch.index, metrics, errors)
 
 

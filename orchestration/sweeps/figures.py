@@ -10,8 +10,6 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-import pyarrow.compute as pc
-import pyarrow.parquet as pq
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -19,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from tcpa_fmi.orchestration.names import inside  # noqa: E402
 from tcpa_fmi.orchestration.results import atomic_path  # noqa: E402
 from tcpa_fmi.orchestration.scenario import Case, Scenario  # noqa: E402
+from tcpa_fmi.orchestration.sweeps.store import SampleColumns  # noqa: E402
 from tcpa_fmi.orchestration.sweeps.sampling import Vary  # noqa: E402
 
 MAX_LEGEND = 12
@@ -26,12 +25,12 @@ MAX_POINTS = 20000
 """Runs of a case a scatter shows at most (every k-th of them)."""
 
 
-def _finite(table, case: str, metric: str, target: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(sampled value, metric) of the successful runs of ``case`` with both finite."""
-    mask = pc.and_(pc.equal(table.column("case"), case), pc.equal(table.column("error"), ""))
-    y = pc.filter(table.column(metric), mask).to_numpy(zero_copy_only=False).astype(float)
-    x = (pc.filter(table.column(target), mask).to_numpy(zero_copy_only=False).astype(float) if target
-         else np.zeros_like(y))
+def _finite(columns: SampleColumns, case: str, y: np.ndarray, x: np.ndarray | None = None) -> tuple[np.ndarray,
+                                                                                                    np.ndarray]:
+    """(sampled value, metric) of the successful runs of ``case`` with both finite (``x`` None: zeros)."""
+    mask = columns.succeeded(case)
+    y = y[mask]
+    x = x[mask] if x is not None else np.zeros_like(y)
     keep = np.isfinite(x) & np.isfinite(y)
     return x[keep], y[keep]
 
@@ -51,12 +50,13 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
     """Write ``distribution_<metric>.png`` (one box per case) and ``<target>_vs_metrics.png`` of the runs in
     ``samples`` (``samples.parquet``); return the paths."""
     metrics = [m.name for m in scenario.metrics]
-    rows = pq.read_table(samples, columns=["case", "error", *metrics, *(v.target for v in varies)])
     names = [c.name for c in cases]
+    columns = SampleColumns(samples, names)
     shown = [" ".join(str(v) for v in c.labels.values()) or c.name for c in cases]  # "PI-AW 6"
     written = []
     for metric in metrics:
-        data = [_finite(rows, name, metric)[1] for name in names]
+        values = columns.column(metric)
+        data = [_finite(columns, name, values)[1] for name in names]
         if not any(len(d) for d in data):
             continue
         fig, ax = plt.subplots(figsize=(max(5.0, 1.0 + 0.6 * len(names)), 4.2))
@@ -68,14 +68,16 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
         ax.set_xlabel(", ".join(scenario.axes) or "case")
         ax.set_title(f"{scenario.id}: {metric} over {max(len(d) for d in data)} samples", fontsize=10)
         written.append(_save(fig, folder, f"distribution_{metric}.png"))
-    columns = 2 if len(metrics) > 1 else 1
-    grid_rows = math.ceil(len(metrics) / columns)
+    grid_columns = 2 if len(metrics) > 1 else 1
+    grid_rows = math.ceil(len(metrics) / grid_columns)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for vary in varies:
-        fig, axes = plt.subplots(grid_rows, columns, squeeze=False, figsize=(9, 2.4 * grid_rows + 0.6))
+        fig, axes = plt.subplots(grid_rows, grid_columns, squeeze=False, figsize=(9, 2.4 * grid_rows + 0.6))
+        drawn = columns.column(vary.target)
         for ax, metric in zip(axes.flat, metrics):
+            values = columns.column(metric)
             for i, (name, label) in enumerate(zip(names, shown)):
-                x, y = _finite(rows, name, metric, vary.target)
+                x, y = _finite(columns, name, values, drawn)
                 every = max(1, math.ceil(len(x) / MAX_POINTS))
                 x, y = x[::every], y[::every]
                 ax.scatter(x, y, s=6, color=colours[i % len(colours)],

@@ -36,7 +36,7 @@ from tcpa_fmi.orchestration.scenario import Case, Scenario
 from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SampleRun, SampleRunner, SweepJob,
                                                      dask_client, fmu_hashes, read_fmus, run_distributed)
 from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
-from tcpa_fmi.orchestration.sweeps.store import SAMPLES, Layout, SweepStore, table_rows
+from tcpa_fmi.orchestration.sweeps.store import SAMPLES, Layout, SweepStore, read_parquet, table_rows
 from tcpa_fmi.orchestration.sweeps.summary import summarize_parts, summary_markdown, write_samples_csv_from_parquet
 
 logger = logging.getLogger(__name__)
@@ -93,10 +93,9 @@ class SweepResult:
     @cached_property
     def rows(self) -> list[dict[str, Any]]:
         """Every row of ``samples.parquet`` as a dict (sample, seed, case, labels, values, metrics, error), read
-        when first asked for: a large sweep is better read column by column (``pyarrow.parquet.read_table``)."""
-        import pyarrow.parquet as pq
-
-        return list(table_rows(pq.read_table(self.samples), self.layout))
+        when first asked for: a large sweep is better read column by column
+        (``pyarrow.parquet.ParquetFile(path).read(columns=[...])``)."""
+        return list(table_rows(read_parquet(self.samples), self.layout))
 
 
 BATCH_SECONDS = 0.5
@@ -239,7 +238,7 @@ class PlannedBatches(Sequence):
             sample = draw_sample(self.spec.varies, self.spec.seed, n)
             runs.append(SampleRun(sample, {c.name: case_values(self.spec.varies, sample, self.nominal[c.name])
                                            for c in self.cases}))
-        return Batch(index, tuple(runs))
+        return Batch.of(index, runs, self.cases, [v.target for v in self.spec.varies])
 
     def samples_in(self, index: int) -> int:
         """Samples in batch ``index``."""
@@ -310,8 +309,8 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
 
     def on_batch(batch: Batch, result: BatchResult) -> None:
         nonlocal finished
-        store.write_batch(batch.index, layout.table(list(batch.runs), result.metrics, result.errors))
-        finished += len(batch.runs)
+        store.write_batch(batch.index, layout.table(batch, result.metrics, result.errors))
+        finished += len(batch)
         if progress is not None:
             progress(finished, spec.samples)
 

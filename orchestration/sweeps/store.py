@@ -36,6 +36,7 @@ from typing import Any, Iterator
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from tcpa_fmi.orchestration.results import atomic_path, write_json
@@ -47,8 +48,63 @@ logger = logging.getLogger(__name__)
 CONFIG = "sweep.json"
 PARTS = "parts"
 SAMPLES = "samples.parquet"
-ROW_GROUP = 65536
-"""Rows per row group of ``samples.parquet`` (the parts' rows gathered up to this many)."""
+ROW_GROUP = 16384
+"""Rows per row group of ``samples.parquet`` (the parts' rows gathered up to this many).  The Parquet writer's
+resident memory grows with the row group (measured: about 25 MB at 16,384 rows of a sweep of two targets and
+six metrics, 60 MB at 65,536), and this one stays the same for any size of sweep; readers take any row group
+size."""
+
+
+def read_parquet(path: Path, columns: list[str] | None = None) -> pa.Table:
+    """The table (or ``columns``) of one Parquet file.
+
+    Read through :class:`pyarrow.parquet.ParquetFile`, not ``pyarrow.parquet.read_table``: the latter goes
+    through pyarrow's dataset layer, whose libraries add about 60 MB to the client's resident memory on
+    first use, for nothing a single file needs.
+    """
+    with pq.ParquetFile(path) as file:
+        return file.read(columns=columns)
+
+
+class SampleColumns:
+    """The columns of ``samples.parquet`` as NumPy arrays, read one at a time when asked for.
+
+    Each row's case (its number in ``cases``) and whether its run succeeded are read first, a row group at a
+    time, and kept as two small arrays; a metric or sampled value is then read as one float64 column (null
+    as NaN).  Holding one column of float64 at a time, not the table's strings, keeps the client's memory
+    near 9 bytes a run for the summary and the figures.
+
+    Parameters
+    ----------
+    path : Path
+        ``samples.parquet``.
+    cases : sequence of str
+        The sweep's case names.
+    """
+
+    def __init__(self, path: Path, cases: list[str] | tuple[str, ...]):
+        self.path = Path(path)
+        self.cases = tuple(cases)
+        known = pa.array(self.cases, pa.string())
+        codes, ok = [], []
+        with pq.ParquetFile(self.path) as file:
+            for group in range(file.num_row_groups):
+                table = file.read_row_group(group, columns=["case", "error"])
+                codes.append(pc.index_in(table.column("case"), value_set=known).to_numpy(zero_copy_only=False))
+                ok.append(pc.equal(table.column("error"), "").to_numpy(zero_copy_only=False))
+        self.case = np.concatenate(codes).astype(np.int64) if codes else np.empty(0, np.int64)
+        """Each row's case number in :attr:`cases`."""
+        self.ok = np.concatenate(ok).astype(bool) if ok else np.empty(0, bool)
+        """Whether each row's run succeeded (its ``error`` is empty)."""
+
+    def column(self, name: str) -> np.ndarray:
+        """Column ``name`` (a float column: a metric or a sampled value) as float64, null as NaN."""
+        with pq.ParquetFile(self.path) as file:
+            return file.read(columns=[name]).column(0).to_numpy(zero_copy_only=False).astype(np.float64)
+
+    def succeeded(self, case: str) -> np.ndarray:
+        """The mask of the successful runs of ``case``."""
+        return self.ok & (self.case == self.cases.index(case))
 
 
 def _cell(value: Any) -> str:
@@ -88,23 +144,24 @@ class Layout:
                           *((a, self.labels[a].type) for a in self.axes), *((t, pa.float64()) for t in self.targets),
                           *((m, pa.float64()) for m in self.metrics), ("error", pa.string())])
 
-    def table(self, runs: list, metrics: np.ndarray, errors: dict[int, str]) -> pa.Table:
-        """The rows of a batch: ``runs`` (its :class:`~tcpa_fmi.orchestration.sweeps.execution.SampleRun`), each
-        running every case, with the batch's metrics (one row per run) and errors (run number -> message)."""
+    def table(self, batch, metrics: np.ndarray, errors: dict[int, str]) -> pa.Table:
+        """The rows of a :class:`~tcpa_fmi.orchestration.sweeps.execution.Batch`, each sample running every
+        case, with the batch's metrics (one row per run) and errors (run number -> message)."""
         n_cases = len(self.cases)
-        n = len(runs) * n_cases
+        n = len(batch) * n_cases
         failed = np.zeros(n, dtype=bool)
         failed[list(errors)] = True
         message = [""] * n
         for i, text in errors.items():
             message[i] = text
-        columns = [pa.array(np.repeat([r.sample.index for r in runs], n_cases).astype(np.int64)),
-                   pa.array(np.repeat(np.array([r.sample.seed for r in runs], dtype=np.uint64), n_cases)),
-                   pa.array([c.name for c in self.cases] * len(runs), pa.string())]
-        take = pa.array(np.tile(np.arange(n_cases), len(runs)))
+        columns = [pa.array(np.repeat(batch.samples.astype(np.int64), n_cases)),
+                   pa.array(np.repeat(batch.seeds.astype(np.uint64), n_cases)),
+                   pa.array([c.name for c in self.cases] * len(batch), pa.string())]
+        take = pa.array(np.tile(np.arange(n_cases), len(batch)))
         columns += [self.labels[a].take(take) for a in self.axes]
-        columns += [pa.array(np.array([r.values[c.name][t] for r in runs for c in self.cases], dtype=np.float64))
-                    for t in self.targets]
+        order = [batch.targets.index(t) for t in self.targets]  # the batch's values as (run, target)
+        values = batch.values.reshape(n, len(batch.targets))
+        columns += [pa.array(np.ascontiguousarray(values[:, j])) for j in order]
         columns += [pa.array(np.ascontiguousarray(metrics[:, j]), mask=failed) for j in range(len(self.metrics))]
         columns.append(pa.array(message, pa.string()))
         return pa.Table.from_arrays(columns, schema=self.schema)
@@ -189,7 +246,8 @@ class SweepStore:
             pq.write_table(table, tmp)
 
     def read_batch(self, index: int) -> pa.Table:
-        return pq.read_table(self.part(index))
+        """The rows of completed batch ``index``."""
+        return read_parquet(self.part(index))
 
     def compact(self, batches: int, schema: pa.Schema) -> Path:
         """Copy parts ``0 .. batches - 1``, in order, into ``samples.parquet`` (written atomically); its path.

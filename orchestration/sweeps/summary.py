@@ -31,7 +31,7 @@ from tcpa_fmi.orchestration.claims import evaluate_claim
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Claim, Scenario
 from tcpa_fmi.orchestration.sweeps.sampling import Vary
-from tcpa_fmi.orchestration.sweeps.store import Layout, _cell, table_rows
+from tcpa_fmi.orchestration.sweeps.store import Layout, SampleColumns, _cell, table_rows
 
 STATISTICS = ("mean", "std", "min", "p5", "p50", "p95", "max")
 
@@ -147,13 +147,13 @@ def summarize_parts(scenario: Scenario, cases: list[Case], varies: tuple[Vary, .
                          for r in rows if r["error"]][:20 - len(failures)]
             if scenario.claims:
                 claims.add(rows)
-    columns = pq.read_table(samples, columns=["case", "error", *layout.metrics])
-    ok = pc.equal(columns.column("error"), "")
-    metrics = {}
-    for case in cases:
-        mask = pc.and_(ok, pc.equal(columns.column("case"), case.name))
-        metrics[case.name] = {name: statistics(pc.filter(columns.column(name), mask).to_numpy(zero_copy_only=False))
-                              for name in layout.metrics}
+    columns = SampleColumns(samples, [c.name for c in cases])
+    masks = {case.name: columns.succeeded(case.name) for case in cases}
+    metrics: dict[str, dict[str, Any]] = {case.name: {} for case in cases}
+    for name in layout.metrics:  # one column in memory at a time
+        values = columns.column(name)
+        for case in cases:
+            metrics[case.name][name] = statistics(values[masks[case.name]])
     return {
         "scenario": scenario.id,
         "samples": config["samples"],

@@ -18,6 +18,7 @@ from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, 
 from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
 from tcpa_fmi.orchestration.sweeps.run import batch_size, nominal_values, plan_batches, selected_cases
 from tcpa_fmi.orchestration.sweeps.store import SweepStore
+from tcpa_fmi.orchestration.sweeps.summary import summarize
 from tcpa_fmi.orchestration.sweeps.sampling import draw_sample
 
 
@@ -154,6 +155,24 @@ def test_batching_does_not_change_the_samples(scenario_file):
     assert runs(1) == runs(3) == runs(7)
 
 
+def test_a_batch_is_a_few_arrays_whatever_its_samples(scenario_file):
+    """dask keeps its last messages to each worker (distributed.admin.low-level-log-length): a batch holding a
+    Python object per sample kept every batch of a sweep in the client's memory."""
+    import pickle
+
+    spec = spec_of(scenario_file, samples=2000)
+    cases = spec.scenario.cases()
+    nominal = {c.name: {"plant.b0": 94.44, "controller.Kp": 80.0} for c in cases}
+    batch = plan_batches(spec, cases, nominal, 2000)[0]
+    values_per_sample = 1 + 1 + len(VARY) + len(cases) * len(VARY)  # index, seed, draws, each case's values
+    assert len(pickle.dumps(batch)) < 8 * values_per_sample * 2000 + 4096
+    assert all(array.dtype != object for array in (batch.samples, batch.seeds, batch.draws, batch.values))
+    sample = draw_sample(spec.varies, spec.seed, 1234)
+    run = batch.runs[1234]
+    assert run.sample == sample and run.values == {
+        c.name: {"plant.b0": sample.draws[0] * 94.44, "controller.Kp": sample.draws[1]} for c in cases}
+
+
 @pytest.mark.parametrize("samples, sample_seconds, size", [
     (200, 0.12, 4),      # about half a second of runs per batch
     (200, 5.0, 1),       # a sample longer than a batch: one per batch
@@ -202,7 +221,7 @@ def test_options_that_do_not_fit_the_scenario_are_named(fmu_root, scenario_file,
             run_sweep(spec, fmu_root / "python", tmp_path, executor=run_serial)
 
 
-def test_failed_sample_is_recorded_with_the_fmu_message(serial):
+def test_failed_sample_is_recorded_with_the_fmu_message(serial, scenario_file):
     rows = serial.rows
     assert len(rows) == 6 * 2 and [r["sample"] for r in rows] == [i // 2 for i in range(12)]
     failed = [r for r in rows if r["error"]]
@@ -222,6 +241,11 @@ def test_failed_sample_is_recorded_with_the_fmu_message(serial):
     assert claim["evaluated"] == 6 - summary["failed_samples"] and claim["fraction"] == claim["holds"] / claim["evaluated"]
     stats = summary["metrics"]["controller-PI-AW"]["overshoot_pct"]
     assert stats["n"] == claim["evaluated"] and stats["min"] <= stats["p5"] <= stats["p50"] <= stats["p95"] <= stats["max"]
+    # the statistics read column by column from samples.parquet are those of the rows in memory
+    spec = spec_of(scenario_file)
+    config = json.loads((serial.out_dir / "sweep.json").read_text())
+    in_memory = summarize(spec.scenario, list(serial.layout.cases), spec.varies, config, rows)
+    assert summary["metrics"] == json.loads(json.dumps(in_memory["metrics"]))
     csv_lines = (serial.out_dir / "samples.csv").read_text().splitlines()
     assert csv_lines[0] == ("sample,seed,case,controller,plant.b0,controller.Kp,overshoot_pct,rmse,rise_time_s,"
                             "settling_time_s,max_error,error")
