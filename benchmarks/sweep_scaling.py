@@ -6,9 +6,13 @@ Each size runs in its own process (its peak memory is its own), which starts a
 LocalCluster of 2 one-thread workers, times every batch task and every C loop
 call in the workers (thread CPU time, as :mod:`sweep_worker_time` does) and runs
 ``run_sweep`` to its outputs (``samples.parquet``, ``samples.csv`` up to 10^4 runs,
-the summary and figures).  The reference, measured before and after the sweeps:
+the summary and figures).  The reference, measured right before each size:
 two processes started together, each running the case for ``--loop-steps``
-steps on the native loop (FMUs loaded, after a warm-up); their steps/s summed.
+steps on the native loop (FMUs loaded, after a warm-up); their steps/s summed,
+the best of :data:`REPEATS` repeats (on a shared machine a single measurement
+drifts by a third between two sizes).  Each worker runs the first samples of
+the first batch when it loads the job (start-up), so the cost per run is that
+of every batch at every size.
 
 Printed per size, with the load average at its start: the wall time (total:
 cluster start, planning, simulation, outputs; of which the simulation), the
@@ -86,8 +90,13 @@ def scenario_file(folder: Path) -> Path:
     return path
 
 
-def c_loop(fmu_dir: str, scenario: str, loop_steps: int, barrier, results) -> None:
-    """One reference process: the case for ``loop_steps`` steps on the native loop; put its steps/s."""
+REPEATS = 3
+"""Timed repeats of the two C loops before each size; the best is the baseline."""
+
+
+def c_loop(fmu_dir: str, scenario: str, loop_steps: int, repeats: int, barrier, results) -> None:
+    """One reference process: the case for ``loop_steps`` steps on the native loop, ``repeats`` times, each
+    started with the other process's (a barrier); put (repeat, steps/s of wall, steps/s of CPU) of each."""
     from tcpa_fmi.orchestration.master import Master
     from tcpa_fmi.orchestration.scenario import load_scenario
 
@@ -95,24 +104,29 @@ def c_loop(fmu_dir: str, scenario: str, loop_steps: int, barrier, results) -> No
     case = loaded.cases()[0]
     with Master(loaded, Path(fmu_dir)) as master:
         master.run_arrays(case, loaded.start_time + 20000 * loaded.step_size)  # warm-up
-        barrier.wait()
-        began, cpu = time.perf_counter(), time.thread_time()
-        master.run_arrays(case, loaded.start_time + loop_steps * loaded.step_size)
-        results.put((loop_steps / (time.perf_counter() - began), loop_steps / (time.thread_time() - cpu)))
+        for repeat in range(repeats):
+            barrier.wait()
+            began, cpu = time.perf_counter(), time.thread_time()
+            master.run_arrays(case, loaded.start_time + loop_steps * loaded.step_size)
+            results.put((repeat, loop_steps / (time.perf_counter() - began), loop_steps / (time.thread_time() - cpu)))
 
 
-def two_c_loops(fmu_dir: Path, scenario: Path, loop_steps: int) -> tuple[float, float]:
-    """Steps/s of :func:`c_loop` in two concurrent processes, summed: per wall second and per CPU second."""
+def two_c_loops(fmu_dir: Path, scenario: Path, loop_steps: int, repeats: int = REPEATS) -> tuple[float, float]:
+    """Steps/s of :func:`c_loop` in two concurrent processes, summed, the best of ``repeats``: per wall second
+    and per CPU second (the best of each)."""
     context = multiprocessing.get_context("spawn")
     barrier, results = context.Barrier(WORKERS), context.Queue()
-    processes = [context.Process(target=c_loop, args=(str(fmu_dir), str(scenario), loop_steps, barrier, results))
+    processes = [context.Process(target=c_loop, args=(str(fmu_dir), str(scenario), loop_steps, repeats, barrier,
+                                                      results))
                  for _ in range(WORKERS)]
     for p in processes:
         p.start()
-    rates = [results.get(timeout=600) for _ in processes]
+    rates = [results.get(timeout=600) for _ in range(repeats * WORKERS)]
     for p in processes:
         p.join()
-    return sum(r[0] for r in rates), sum(r[1] for r in rates)
+    wall = [sum(r[1] for r in rates if r[0] == i) for i in range(repeats)]
+    cpu = [sum(r[2] for r in rates if r[0] == i) for i in range(repeats)]
+    return max(wall), max(cpu)
 
 
 def worker_state() -> dict:
@@ -176,24 +190,22 @@ def main() -> None:
         scenario = scenario_file(Path(tmp))
         print(f"{os.cpu_count()} cores; LocalCluster of {WORKERS}; {scenario.stem}: {STEPS} steps a run, "
               f"--vary {' --vary '.join(VARY)}")
-        load = os.getloadavg()[0]
-        before, before_cpu = two_c_loops(args.fmu_dir, scenario, args.loop_steps)
-        print(f"two C loops before: {before / 1e6:.2f} M steps/s wall, {before_cpu / 1e6:.2f} M steps/s of CPU "
-              f"(load average {load:.2f})")
+        print(f"baseline: two C loops of {args.loop_steps} steps started together, the best of {REPEATS} repeats, "
+              "measured right before each size")
         rows = []
         for n in sizes:
+            load = os.getloadavg()[0]
+            loops, loops_cpu = two_c_loops(args.fmu_dir, scenario, args.loop_steps)
+            print(f"  before {n} samples: {loops / 1e6:.2f} M steps/s wall, {loops_cpu / 1e6:.2f} M steps/s of CPU "
+                  f"(load average {load:.2f})")
             out = subprocess.run([sys.executable, __file__, "--one", str(n), "--fmu-dir", str(args.fmu_dir),
                                   "--scenario", str(scenario)], capture_output=True, text=True, check=True)
-            rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
-        load = os.getloadavg()[0]
-        after, after_cpu = two_c_loops(args.fmu_dir, scenario, args.loop_steps)
-        print(f"two C loops after: {after / 1e6:.2f} M steps/s wall, {after_cpu / 1e6:.2f} M steps/s of CPU "
-              f"(load average {load:.2f})")
-    loops = (before + after) / 2
-    one_loop_run = STEPS / ((before_cpu + after_cpu) / 2 / WORKERS)  # [s] of CPU of a run in one C loop
+            rows.append({**json.loads(out.stdout.strip().splitlines()[-1]), "loops": loops, "loops_cpu": loops_cpu})
     print(f"\n{'samples':>8} {'load':>6} {'total s':>8} {'sim s':>7} {'start s':>7} {'CPU/run ms':>10} "
           f"{'loop %':>6} {'client MB':>9} {'workers MB':>13} {'margin':>7} {'sim':>6} {'total':>6} csv")
     for r in rows:
+        loops = r["loops"]
+        one_loop_run = STEPS / (r["loops_cpu"] / WORKERS)  # [s] of CPU of a run in one C loop
         print(f"{r['samples']:>8} {r['load']:>6.2f} {r['total']:>8.2f} {r['simulate']:>7.2f} {r['start_up']:>7.2f} "
               f"{r['cpu_per_run'] * 1e3:>10.3f} {100 * r['loop_per_run'] / r['cpu_per_run']:>5.1f}% "
               f"{r['client_mb']:>9.0f} {'/'.join(f'{m:.0f}' for m in r['worker_mb']):>13} "

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import io
+import itertools
 import logging
 import os
 import shutil
@@ -169,6 +170,11 @@ class Batch:
 
     def __len__(self) -> int:
         return len(self.samples)
+
+    def head(self, n: int) -> "Batch":
+        """The batch of this one's first ``n`` samples (same index)."""
+        return Batch(self.index, self.samples[:n], self.seeds[:n], self.draws[:n], self.values[:n], self.targets,
+                     self.cases)
 
     def case_values(self, run: int, case: int) -> dict[str, float]:
         """``target -> value`` of case number ``case`` of run ``run``."""
@@ -534,15 +540,25 @@ def run_serial(job: SweepJob, batches: Sequence[Batch], on_batch: OnBatch) -> No
         cache.close()
 
 
-def load_on_worker(job: SweepJob, plugin: str) -> None:
-    """Task function: load ``job``'s FMUs into the worker's cache (what its first batch would do)."""
+WARM_UP_SAMPLES = 8
+"""Samples of the first batch each worker runs when it loads a job (their results discarded)."""
+
+
+def load_on_worker(job: SweepJob, plugin: str, warm_up: Batch | None = None) -> None:
+    """Task function: load ``job``'s FMUs into the worker's cache (what its first batch would do) and run the
+    samples of ``warm_up``, discarding their results: what a runner does once (each case's plan template, the
+    presets read, the buffers, the interpreter's first passes over the code of a run) is then start-up, not
+    part of the first batch."""
     from distributed import get_worker
 
     try:
         cache = get_worker().plugins[plugin].cache
     except KeyError:
         raise RuntimeError(f"worker plugin {plugin!r} is not registered on this worker") from None
-    cache.runner(job)
+    with cache.exclusive(job):
+        cache.runner(job)
+    if warm_up is not None:
+        run_batch_with(cache, job, warm_up)
 
 
 @dataclass(frozen=True)
@@ -584,7 +600,11 @@ def run_distributed(client, job: SweepJob, batches: Sequence[Batch], on_batch: O
         client.register_plugin(PauseProfiler(), name=f"{plugin}-pause-profiler")
         shared = client.scatter(job, broadcast=True, hash=False)
         workers = list(client.scheduler_info()["workers"])
-        loads = [client.submit(load_on_worker, shared, plugin, key=f"{plugin}-load-{i}", workers=[address],
+        queue = iter(batches)
+        first = next(queue)
+        queue = itertools.chain([first], queue)
+        warm_up = first.head(WARM_UP_SAMPLES)
+        loads = [client.submit(load_on_worker, shared, plugin, warm_up, key=f"{plugin}-load-{i}", workers=[address],
                                allow_other_workers=True, pure=False)  # a worker lost meanwhile: another loads it
                  for i, address in enumerate(workers)]
         wait(loads)
@@ -593,7 +613,6 @@ def run_distributed(client, job: SweepJob, batches: Sequence[Batch], on_batch: O
                 load.result()  # raises the worker's exception (a job it cannot load)
         loaded = time.perf_counter()
         ahead = max(4, IN_FLIGHT_PER_WORKER * len(workers))
-        queue = iter(batches)
 
         def submit_next() -> Any:
             batch = next(queue, None)
