@@ -69,6 +69,24 @@ def test_an_fmu_instantiable_once_per_process_sweeps_on_two_workers_as_in_one_pr
     assert (swept["two"].out_dir / "samples.csv").read_bytes() == (swept["one"].out_dir / "samples.csv").read_bytes()
 
 
+def test_an_fmu_instantiable_once_per_process_sweeps_on_a_worker_of_two_threads_in_one_instance(
+        design_fmus, foreign_fmus, tmp_path):
+    """A ``dask worker`` runs as many threads as its machine has cores; the threads share the one instance
+    (one batch at a time), and the rows equal the one-process sweep's."""
+    from distributed import LocalCluster
+
+    once = load_scenario(foreign_scenario(tmp_path / "once", _once_per_process_copy(foreign_fmus[2], tmp_path / "f")))
+    plain = load_scenario(foreign_scenario(tmp_path / "plain", foreign_fmus[2]))
+    case = once.cases()[0].name
+    alone = api.sweep(plain, ["plant.gain=pct:10"], 8, cases=[case], workers=1, fmu_dir=design_fmus,
+                      out=tmp_path / "alone")
+    with LocalCluster(n_workers=1, threads_per_worker=2, dashboard_address=None) as cluster:
+        threaded = api.sweep(once, ["plant.gain=pct:10"], 8, cases=[case], scheduler=cluster.scheduler_address,
+                             fmu_dir=design_fmus, out=tmp_path / "threads")
+    assert threaded.summary["failed_runs"] == 0
+    assert (threaded.out_dir / "samples.csv").read_bytes() == (alone.out_dir / "samples.csv").read_bytes()
+
+
 def test_an_fmu_whose_reset_fails_is_freed_and_instantiated_anew_between_runs(design_fmus, tmp_path, caplog):
     fmu = build_foreign_fmu(tmp_path / "refusing", 2, refuse_reset=True)
     scenario = load_scenario(foreign_scenario(tmp_path / "scenario", fmu))
