@@ -49,13 +49,30 @@ from fmpy import read_model_description
 from fmpy.fmi2 import (
     FMU2Model,
     FMU2Slave,
+    fmi2Boolean,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2False,
+    fmi2Integer,
+    fmi2Real,
+    fmi2String,
+    fmi2True,
+    fmi2ValueReference,
 )
 from fmpy import calloc, free
-from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3LogMessageCallback
+from fmpy.fmi3 import (
+    FMU3Model,
+    FMU3Slave,
+    fmi3Boolean,
+    fmi3Float32,
+    fmi3Float64,
+    fmi3Int32,
+    fmi3LogMessageCallback,
+    fmi3String,
+    fmi3ValueReference,
+)
 from fmpy.logging import addLoggerProxy
 
 from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
@@ -218,6 +235,8 @@ class Master:
         self._callbacks = self._make_callbacks()
         self._time: np.ndarray | None = None
         self._bound: tuple[Any, BoundPlan, Callable[..., Any]] | None = None
+        self._starts: dict[str, _Starts] = {}
+        """Component name -> its last run's start values in their call arrays (:meth:`_starts_of`)."""
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
         self._initialised: set[str] = set()
@@ -320,10 +339,15 @@ class Master:
         try:
             return fn()
         except Exception as exc:
-            if getattr(exc, "status", 0) >= 3:  # FMPy's FMICallException: fmi2Error or fmi2Fatal
-                self._failed.add(instance.name)
-            log = "; ".join(instance.messages[-5:]) or "no message logged"
-            raise SimulationError(f"{instance.name} ({what}) failed: {exc} FMU log: {log}") from exc
+            raise self._failure(instance, what, exc) from exc
+
+    def _failure(self, instance: _Instance, what: str, exc: Exception) -> SimulationError:
+        """The error of the call ``what`` on ``instance`` that raised ``exc``, with the FMU's last messages; an
+        instance that returned fmi2Error or fmi2Fatal is marked failed."""
+        if getattr(exc, "status", 0) >= 3:  # FMPy's FMICallException: fmi2Error or fmi2Fatal
+            self._failed.add(instance.name)
+        log = "; ".join(instance.messages[-5:]) or "no message logged"
+        return SimulationError(f"{instance.name} ({what}) failed: {exc} FMU log: {log}")
 
     def start_values(self, case: Case) -> dict[str, dict[str, Any]]:
         """Values set before initialisation, per component: preset, scenario, case, overrides
@@ -399,7 +423,9 @@ class Master:
             self._failed.discard(entry.name)
             self._fresh.discard(entry.name)
             self._initialised.discard(entry.name)
-            if instance.fmi_version == 3:
+            if isinstance(fmu, (FMU2Slave, FMU3Slave)):
+                self._initialise(instance, self._starts_of(entry.name, fmu, entry.starts), t0, stop_time)
+            elif instance.fmi_version == 3:
                 self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
                 self._call(instance, "enterInitializationMode",
                            lambda: fmu.enterInitializationMode(startTime=t0, stopTime=stop_time))
@@ -408,7 +434,8 @@ class Master:
                            lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
                 self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
                 self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
-            self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
+            if not isinstance(fmu, (FMU2Slave, FMU3Slave)):
+                self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
             self._initialised.add(entry.name)
 
         bound, segment = self._segments(plan)
@@ -436,6 +463,40 @@ class Master:
             self._time = t0 + np.arange(n_steps + 1) * h
             self._time.flags.writeable = False
         return self._time, rows
+
+    def _starts_of(self, name: str, fmu: Any, starts: tuple[Setting, ...]) -> "_Starts":
+        """The start values ``starts`` of component ``name`` in their call arrays: those of its last run with
+        the values that differ refilled, or new ones where the variables, their order or the instance differ."""
+        kept = self._starts.get(name)
+        if kept is None or kept.fmu is not fmu or not kept.update(starts):
+            kept = self._starts[name] = _Starts(fmu, starts)
+        return kept
+
+    def _initialise(self, instance: _Instance, starts: "_Starts", t0: float, stop_time: float) -> None:
+        """Initialise a co-simulation instance: the calls of FMPy's ``setupExperiment``, :func:`_set`,
+        ``enterInitializationMode`` and ``exitInitializationMode`` (FMI 2.0; FMI 3.0 sets the start values first
+        and passes the times to ``enterInitializationMode``), made on FMPy's FMI functions directly."""
+        fmu = instance.fmu
+        component = fmu.component
+        what = "set start values"
+        try:
+            if isinstance(fmu, FMU3Slave):
+                starts.set()
+                what = "enterInitializationMode"
+                fmu.fmi3EnterInitializationMode(component, fmi3Boolean(False), 0.0, t0, fmi3Boolean(True), stop_time)
+                what = "exitInitializationMode"
+                fmu.fmi3ExitInitializationMode(component)
+            else:
+                what = "setupExperiment"
+                fmu.fmi2SetupExperiment(component, fmi2False, 0.0, t0, fmi2True, stop_time)
+                what = "set start values"
+                starts.set()
+                what = "enterInitializationMode"
+                fmu.fmi2EnterInitializationMode(component)
+                what = "exitInitializationMode"
+                fmu.fmi2ExitInitializationMode(component)
+        except Exception as exc:
+            raise self._failure(instance, what, exc) from exc
 
     def _segments(self, plan: LoopPlan) -> tuple[BoundPlan, Callable[..., Any]]:
         """The plan bound to the FMUs and its segment runner, kept for the next plan of the same layout
@@ -506,6 +567,7 @@ class Master:
         self._claimed.clear()
         self._instances.clear()
         self._bound = None  # it holds the freed instances
+        self._starts.clear()
 
     def __enter__(self) -> "Master":
         return self
@@ -525,6 +587,89 @@ def _set(fmu: Any, settings: tuple[Setting, ...] | list[Setting]) -> None:
     for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
         group = list(group)
         setters[type_]([setting.vr for setting in group], [setting.value for setting in group])
+
+
+_ARRAYS = {
+    2: {"R": (fmi2Real, "fmi2SetReal"), "I": (fmi2Integer, "fmi2SetInteger"), "B": (fmi2Boolean, "fmi2SetBoolean"),
+        "S": (fmi2String, "fmi2SetString")},
+    3: {"R": (fmi3Float64, "fmi3SetFloat64"), "F": (fmi3Float32, "fmi3SetFloat32"), "I": (fmi3Int32, "fmi3SetInt32"),
+        "B": (fmi3Boolean, "fmi3SetBoolean"), "S": (fmi3String, "fmi3SetString")},
+}
+"""FMI version -> type code -> (ctypes type of a value, FMPy's FMI function setting values of the type)."""
+
+
+class _Starts:
+    """One co-simulation instance's start values as the calls :func:`_set` makes, their arrays built once.
+
+    Each run of consecutive values of one type is one call of its setter (``fmi2SetReal``, ``fmi3SetFloat64``,
+    ...) with a value-reference array and a value array, made on FMPy's FMI function (which raises FMPy's
+    ``FMICallException`` on a status above warning, as FMPy's ``setReal`` does).  :meth:`update` refills the
+    values a new tuple of the same variables changes, so a sweep's run refills only its sampled values.
+
+    Parameters
+    ----------
+    fmu : FMU2Slave or FMU3Slave
+    settings : tuple of Setting
+    """
+
+    def __init__(self, fmu: Any, settings: tuple[Setting, ...]):
+        self.fmu = fmu
+        self.settings = settings
+        self.variables = [(setting.type, setting.vr) for setting in settings]
+        version = 3 if isinstance(fmu, FMU3Slave) else 2
+        vr_type = fmi3ValueReference if version == 3 else fmi2ValueReference
+        self._calls: list[tuple[Callable[..., int], Any, int, Any]] = []
+        self._slots: list[tuple[Any, int, bool]] = []
+        """Per setting: (its value array, index in it, whether the value is a string to encode)."""
+        for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
+            group = list(group)
+            value_type, function = _ARRAYS[version][type_]
+            values = (value_type * len(group))(*(_value(type_, setting.value) for setting in group))
+            vrs = (vr_type * len(group))(*(setting.vr for setting in group))
+            self._calls.append((getattr(fmu, function), vrs, len(group), values))
+            self._slots.extend((values, i, type_ == "S") for i in range(len(group)))
+        self._fmi3 = version == 3
+
+    def update(self, settings: tuple[Setting, ...]) -> bool:
+        """Take the values of ``settings``; False (nothing changed) if its variables are not these, in this
+        order."""
+        if settings is self.settings:
+            return True
+        if len(settings) != len(self.settings):
+            return False
+        changed = []
+        for i, (old, new) in enumerate(zip(self.settings, settings)):
+            if new is not old:
+                if (new.type, new.vr) != self.variables[i]:
+                    return False
+                changed.append(i)
+        for i in changed:
+            values, j, text = self._slots[i]
+            value = settings[i].value
+            values[j] = value.encode("utf-8") if text and value is not None else value
+        self.settings = settings
+        return True
+
+    def set(self) -> None:
+        """Set the values on the instance, in their order.
+
+        Raises
+        ------
+        fmpy.fmi1.FMICallException
+            If the FMU returns a status above warning.
+        """
+        component = self.fmu.component
+        if self._fmi3:
+            for function, vrs, n, values in self._calls:
+                function(component, vrs, n, values, n)
+        else:
+            for function, vrs, n, values in self._calls:
+                function(component, vrs, n, values)
+
+
+def _value(type_: str, value: Any) -> Any:
+    """A setting's value as its ctypes array takes it (a string as UTF-8 bytes, as FMPy's ``setString``)."""
+    return value.encode("utf-8") if type_ == "S" and value is not None else value
 
 
 def _preset_table(unzipdir: Path) -> str | None:
