@@ -19,8 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -60,6 +59,20 @@ class Scratch:
         return buffer[:n]
 
 
+class _lazy:
+    """A property computed on first use and then kept in the instance (``functools.cached_property`` without
+    its lock, which Python 3.11 takes on every first use: a tenth of a short run's metrics)."""
+
+    def __init__(self, compute: Callable[[Any], Any]):
+        self.compute, self.name, self.__doc__ = compute, compute.__name__, compute.__doc__
+
+    def __get__(self, instance: Any, owner: type | None = None) -> Any:
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.compute(instance)
+        return value
+
+
 class Window:
     """The signals of one evaluation window and what the metrics share, each computed on first use.
 
@@ -83,29 +96,29 @@ class Window:
             return None
         return self._scratch.array(name, len(self.r))
 
-    @cached_property
+    @_lazy
     def step(self) -> Step:
         """The step of the reference (see the module docstring)."""
         r = self.r
         k = _first_true(lambda part: r[part] != r[0], len(r))  # the first change; 0 when r is constant
         return Step(start=float(self.t[k]), base=float(self.y[k]), target=float(r[-1]))
 
-    @cached_property
+    @_lazy
     def after(self) -> int:
         """Index of the first sample at or after the step start: ``t[after:]`` are those with t >= start."""
         return int(np.searchsorted(self.t, self.step.start, "left"))
 
-    @cached_property
+    @_lazy
     def error(self) -> np.ndarray:
         """The tracking error r - y."""
         return np.subtract(self.r, self.y, out=self._out("error"))
 
-    @cached_property
+    @_lazy
     def abs_error(self) -> np.ndarray:
         """|r - y| (= |y - r|)."""
         return np.abs(self.error, out=self._out("abs_error"))
 
-    @cached_property
+    @_lazy
     def squared_error(self) -> np.ndarray:
         """(r - y)^2."""
         return np.square(self.error, out=self._out("squared_error"))
@@ -118,29 +131,33 @@ def find_step(t: np.ndarray, y: np.ndarray, r: np.ndarray) -> Step:
 
 def _overshoot_pct(w: Window) -> float:
     step = w.step
-    if step.height == 0:
+    height = step.target - step.base
+    if height == 0:
         return math.nan
     after = w.y[w.after:]
-    peak = after.max() if step.height > 0 else after.min()
-    return max(0.0, (peak - step.target) / step.height * 100.0)
+    peak = np.maximum.reduce(after) if height > 0 else np.minimum.reduce(after)
+    return max(0.0, (peak - step.target) / height * 100.0)
 
 
 def _rmse(w: Window) -> float:
-    return float(np.sqrt(np.mean(w.squared_error)))
+    squared = w.squared_error
+    # numpy.mean's own reduction and division (its float64 sum over the float64 count)
+    return math.sqrt(np.add.reduce(squared) / np.intp(len(squared)))
 
 
 def _max_error(w: Window) -> float:
-    return float(np.max(w.abs_error))
+    return float(np.maximum.reduce(w.abs_error))
 
 
 def _rise_time_s(w: Window) -> float:
     step = w.step
-    if step.height == 0:
+    height = step.target - step.base
+    if height == 0:
         return math.nan
     t, y = w.t[w.after:], w.y[w.after:]
     size = PREFIX
     while True:  # on a growing prefix: 90 % reached in it, both first crossings are in it
-        progress = (y[:size] - step.base) / step.height
+        progress = (y[:size] - step.base) / height
         t10 = _first_crossing(t[:size], progress, 0.1)
         t90 = _first_crossing(t[:size], progress, 0.9)
         if not math.isnan(t90) or size >= len(y):
@@ -150,23 +167,25 @@ def _rise_time_s(w: Window) -> float:
 
 def _settling_time_s(w: Window, band: float = 0.1) -> float:
     step = w.step
-    if step.height == 0:
+    height = step.target - step.base
+    if height == 0:
         return math.nan
-    outside = w.abs_error[w.after:] > band * abs(step.height)
-    if not outside.any():
+    outside = w.abs_error[w.after:] > band * abs(height)
+    from_end = int(outside[::-1].argmax())  # 0 also when nothing is outside
+    if not outside[len(outside) - 1 - from_end]:
         return 0.0
-    last = w.after + len(outside) - 1 - int(np.argmax(outside[::-1]))
+    last = w.after + len(outside) - 1 - from_end
     if last == len(w.t) - 1:
         return math.nan
     return float(w.t[last + 1] - step.start)
 
 
 def _minimum(w: Window) -> float:
-    return float(np.min(w.y))
+    return float(np.minimum.reduce(w.y))
 
 
 def _maximum(w: Window) -> float:
-    return float(np.max(w.y))
+    return float(np.maximum.reduce(w.y))
 
 
 def _steady_state_error(w: Window) -> float:
@@ -228,7 +247,7 @@ def _first_true(condition: Callable[[slice], np.ndarray], n: int) -> int:
     size = PREFIX
     while True:
         found = condition(slice(0, size))
-        k = int(np.argmax(found))
+        k = int(found.argmax())
         if found[k]:
             return k
         if size >= n:
@@ -239,7 +258,7 @@ def _first_true(condition: Callable[[slice], np.ndarray], n: int) -> int:
 def _first_crossing(t: np.ndarray, x: np.ndarray, level: float) -> float:
     """Time the rising signal x first reaches ``level``, linearly interpolated between samples."""
     above = x >= level
-    k = int(np.argmax(above))
+    k = int(above.argmax())
     if not above[k]:
         return math.nan
     if k == 0:
