@@ -62,6 +62,7 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import (
     FMU3Model,
     FMU3Slave,
@@ -478,23 +479,25 @@ class Master:
         and passes the times to ``enterInitializationMode``), made on FMPy's FMI functions directly."""
         fmu = instance.fmu
         component = fmu.component
+        call = starts.call
         what = "set start values"
         try:
-            if isinstance(fmu, FMU3Slave):
+            if starts.fmi3:
                 starts.set()
                 what = "enterInitializationMode"
-                fmu.fmi3EnterInitializationMode(component, fmi3Boolean(False), 0.0, t0, fmi3Boolean(True), stop_time)
+                call("fmi3EnterInitializationMode", component, fmi3Boolean(False), 0.0, t0, fmi3Boolean(True),
+                     stop_time)
                 what = "exitInitializationMode"
-                fmu.fmi3ExitInitializationMode(component)
+                call("fmi3ExitInitializationMode", component)
             else:
                 what = "setupExperiment"
-                fmu.fmi2SetupExperiment(component, fmi2False, 0.0, t0, fmi2True, stop_time)
+                call("fmi2SetupExperiment", component, fmi2False, 0.0, t0, fmi2True, stop_time)
                 what = "set start values"
                 starts.set()
                 what = "enterInitializationMode"
-                fmu.fmi2EnterInitializationMode(component)
+                call("fmi2EnterInitializationMode", component)
                 what = "exitInitializationMode"
-                fmu.fmi2ExitInitializationMode(component)
+                call("fmi2ExitInitializationMode", component)
         except Exception as exc:
             raise self._failure(instance, what, exc) from exc
 
@@ -589,6 +592,9 @@ def _set(fmu: Any, settings: tuple[Setting, ...] | list[Setting]) -> None:
         setters[type_]([setting.vr for setting in group], [setting.value for setting in group])
 
 
+_WARNING = 1
+"""fmi2Warning (fmi3Warning): FMPy raises on a status above it."""
+
 _ARRAYS = {
     2: {"R": (fmi2Real, "fmi2SetReal"), "I": (fmi2Integer, "fmi2SetInteger"), "B": (fmi2Boolean, "fmi2SetBoolean"),
         "S": (fmi2String, "fmi2SetString")},
@@ -602,9 +608,11 @@ class _Starts:
     """One co-simulation instance's start values as the calls :func:`_set` makes, their arrays built once.
 
     Each run of consecutive values of one type is one call of its setter (``fmi2SetReal``, ``fmi3SetFloat64``,
-    ...) with a value-reference array and a value array, made on FMPy's FMI function (which raises FMPy's
-    ``FMICallException`` on a status above warning, as FMPy's ``setReal`` does).  :meth:`update` refills the
-    values a new tuple of the same variables changes, so a sweep's run refills only its sampled values.
+    ...) with a value-reference array and a value array.  :meth:`call` makes a call on the FMI function FMPy
+    loaded (the one FMPy's ``setReal`` calls) and raises FMPy's ``FMICallException`` on a status above warning
+    as FMPy does; where the instance has FMPy's ``fmiCallLogger`` set, the call goes through FMPy's method
+    (which logs it).  :meth:`update` refills the values a new tuple of the same variables changes, so a
+    sweep's run refills only its sampled values.
 
     Parameters
     ----------
@@ -618,7 +626,7 @@ class _Starts:
         self.variables = [(setting.type, setting.vr) for setting in settings]
         version = 3 if isinstance(fmu, FMU3Slave) else 2
         vr_type = fmi3ValueReference if version == 3 else fmi2ValueReference
-        self._calls: list[tuple[Callable[..., int], Any, int, Any]] = []
+        self._calls: list[tuple[str, Any, int, Any]] = []
         self._slots: list[tuple[Any, int, bool]] = []
         """Per setting: (its value array, index in it, whether the value is a string to encode)."""
         for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
@@ -626,9 +634,29 @@ class _Starts:
             value_type, function = _ARRAYS[version][type_]
             values = (value_type * len(group))(*(_value(type_, setting.value) for setting in group))
             vrs = (vr_type * len(group))(*(setting.vr for setting in group))
-            self._calls.append((getattr(fmu, function), vrs, len(group), values))
+            self._calls.append((function, vrs, len(group), values))
             self._slots.extend((values, i, type_ == "S") for i in range(len(group)))
-        self._fmi3 = version == 3
+        self.fmi3 = version == 3
+        self._functions: dict[str, Callable[..., Any]] = {}
+
+    def call(self, function: str, *args: Any) -> Any:
+        """Call the FMI function ``function`` (``"fmi2SetReal"``, ...) of the instance with ``args``.
+
+        Raises
+        ------
+        fmpy.fmi1.FMICallException
+            If it returns a status above warning.
+        """
+        fmu = self.fmu
+        if fmu.fmiCallLogger is not None:
+            return getattr(fmu, function)(*args)
+        c_function = self._functions.get(function)
+        if c_function is None:
+            c_function = self._functions[function] = getattr(fmu.dll, function)  # FMPy's, its argtypes set
+        status = c_function(*args)
+        if status > _WARNING:
+            raise FMICallException(function=function, status=status)
+        return status
 
     def update(self, settings: tuple[Setting, ...]) -> bool:
         """Take the values of ``settings``; False (nothing changed) if its variables are not these, in this
@@ -659,12 +687,12 @@ class _Starts:
             If the FMU returns a status above warning.
         """
         component = self.fmu.component
-        if self._fmi3:
+        if self.fmi3:
             for function, vrs, n, values in self._calls:
-                function(component, vrs, n, values, n)
+                self.call(function, component, vrs, n, values, n)
         else:
             for function, vrs, n, values in self._calls:
-                function(component, vrs, n, values)
+                self.call(function, component, vrs, n, values)
 
 
 def _value(type_: str, value: Any) -> Any:
