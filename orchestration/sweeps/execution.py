@@ -208,6 +208,14 @@ class _Template:
 
     plan: LoopPlan
     places: dict[str, tuple[int, int]]
+    by_component: dict[int, tuple[tuple[str, int], ...]] = field(default_factory=dict)
+    """Component index -> the (target, start index) of its varied start values."""
+
+
+def _replaced(instance: Any, **changes: Any) -> Any:
+    """:func:`dataclasses.replace` of a dataclass whose fields are all ``__init__`` fields and in its
+    ``__dict__`` (one constructor call, without replace's per-field lookups: a sample's plan makes several)."""
+    return type(instance)(**{**instance.__dict__, **changes})
 
 
 class SampleRunner:
@@ -257,13 +265,13 @@ class SampleRunner:
             template = self._template(case, values)
             self._templates[case.name] = template
         components = list(template.plan.components)
-        for target, value in values.items():
-            c, i = template.places[target]
+        for c, varied in template.by_component.items():
             entry = components[c]
             starts = list(entry.starts)
-            starts[i] = dataclasses.replace(starts[i], value=float(value))
-            components[c] = dataclasses.replace(entry, starts=tuple(starts))
-        return dataclasses.replace(template.plan, components=tuple(components))
+            for target, i in varied:
+                starts[i] = _replaced(starts[i], value=float(values[target]))
+            components[c] = _replaced(entry, starts=tuple(starts))
+        return _replaced(template.plan, components=tuple(components))
 
     def _template(self, case: Case, values: dict[str, float]) -> _Template:
         plan = self._recording(self.master.plan(Case(case.name, case.labels, {**case.settings, **values})))
@@ -275,7 +283,10 @@ class SampleRunner:
             if plan.components[c].starts[i].type != "R":
                 raise SweepOptionError("--vary", target, "is not a Real parameter")
             places[target] = (c, i)
-        return _Template(plan, places)
+        by_component: dict[int, list[tuple[str, int]]] = {}
+        for target, (c, i) in places.items():
+            by_component.setdefault(c, []).append((target, i))
+        return _Template(plan, places, {c: tuple(varied) for c, varied in by_component.items()})
 
     def _recording(self, plan: LoopPlan) -> LoopPlan:
         """``plan`` recording the metrics' signals only, in :attr:`_signals` order."""
@@ -297,14 +308,18 @@ class SampleRunner:
         time, rows = self.master.run_plan(self.plan(case, values), rows=self._rows)
         if self._windows is None:  # every run has the same time grid
             half = s.step_size / 2
-            # the window as a slice of the sorted time: the samples of results.case_metrics' mask
-            self._windows = [slice(int(np.searchsorted(time, start - half, "left")),
-                                   int(np.searchsorted(time, stop + half, "right")))
-                             for (_, _, (start, stop)), _, _ in self._groups]
-        columns = {name: rows[:, j] for j, name in enumerate(self._signals)}
+            column = {name: j for j, name in enumerate(self._signals)}
+            # each group: its window as a slice of the sorted time (the samples of results.case_metrics' mask),
+            # the columns of its output and reference, where its values go (a slice where they are contiguous)
+            self._windows = [(slice(int(np.searchsorted(time, start - half, "left")),
+                                    int(np.searchsorted(time, stop + half, "right"))),
+                              column[output], column[reference],
+                              slice(places[0], places[-1] + 1) if places == list(range(places[0], places[-1] + 1))
+                              else places, kinds)
+                             for (output, reference, (start, stop)), places, kinds in self._groups]
         out = np.empty(len(self._names))
-        for ((output, reference, _), places, kinds), window in zip(self._groups, self._windows):
-            out[places] = window_metrics(kinds, time[window], columns[output][window], columns[reference][window],
+        for window, j_output, j_reference, places, kinds in self._windows:
+            out[places] = window_metrics(kinds, time[window], rows[window, j_output], rows[window, j_reference],
                                          self._scratch)
         return out
 
