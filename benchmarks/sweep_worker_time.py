@@ -44,14 +44,17 @@ WORKERS = 2
 
 
 def install_timers() -> None:
-    """In a worker: time every batch and every C loop call (thread CPU); once per process."""
+    """In a worker: time every batch and every C loop call (thread CPU); once per process.  The samples a
+    worker runs when it loads a job (:func:`~tcpa_fmi.orchestration.sweeps.execution.load_on_worker`: start-up)
+    are timed into ``"warm_up"``, the batches into ``"batches"``."""
     import tcpa_fmi.orchestration.native_loop as native_loop
     import tcpa_fmi.orchestration.sweeps.execution as execution
 
     if hasattr(execution, "_worker_times"):
         return
-    times = execution._worker_times = {"batches": [], "loop": 0.0}
+    times = execution._worker_times = {"batches": [], "warm_up": [], "loop": 0.0, "loading": False}
     run_batch_with, call = execution.run_batch_with, native_loop.NativeSegments.__call__
+    load_on_worker = execution.load_on_worker
 
     def timed_call(self, *args):
         began = time.thread_time()
@@ -63,11 +66,19 @@ def install_timers() -> None:
     def timed_batch(cache, job, batch):
         wall, cpu, loop = time.perf_counter(), time.thread_time(), times["loop"]
         result = run_batch_with(cache, job, batch)
-        times["batches"].append((wall, time.perf_counter(), time.thread_time() - cpu, times["loop"] - loop,
-                                 len(batch) * len(job.cases)))
+        times["warm_up" if times["loading"] else "batches"].append(
+            (wall, time.perf_counter(), time.thread_time() - cpu, times["loop"] - loop, len(batch) * len(job.cases)))
         return result
 
+    def timed_load(*args):
+        times["loading"] = True
+        try:
+            return load_on_worker(*args)
+        finally:
+            times["loading"] = False
+
     execution.run_batch_with = timed_batch
+    execution.load_on_worker = timed_load
     native_loop.NativeSegments.__call__ = timed_call
 
 

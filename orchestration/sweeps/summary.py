@@ -19,7 +19,7 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import pyarrow as pa
@@ -27,7 +27,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from scipy.stats import binomtest
 
-from tcpa_fmi.orchestration.claims import evaluate_claim
+from tcpa_fmi.orchestration.claims import claim_cases, claim_holds
 from tcpa_fmi.orchestration.results import atomic_path
 from tcpa_fmi.orchestration.scenario import Case, Claim, Scenario
 from tcpa_fmi.orchestration.sweeps.sampling import Vary
@@ -60,12 +60,22 @@ def needed_cases(claim: Claim, cases: list[Case]) -> list[str]:
     return names
 
 
-def claim_fractions(scenario: Scenario, cases: list[Case], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per thesis claim: in how many samples it still holds, of how many it could be evaluated on."""
-    by_sample: dict[int, dict[str, dict[str, Any]]] = {}
-    for row in rows:
-        by_sample.setdefault(row["sample"], {})[row["case"]] = row
-    swept = {c.name for c in cases}
+def claim_fractions(scenario: Scenario, cases: list[Case], metric: Callable[[str], np.ndarray],
+                    failed: np.ndarray) -> list[dict[str, Any]]:
+    """Per thesis claim: in how many samples it still holds, of how many it could be evaluated on.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    cases : list of Case
+        The sweep's cases, in order.
+    metric : callable
+        ``metric(name)``: the metric ``name`` of every sample (rows) in every case (columns, in ``cases``
+        order), NaN where a run has none.
+    failed : numpy.ndarray
+        bool, (samples, cases): the runs that failed.
+    """
+    swept = [c.name for c in cases]
     out = []
     for claim in scenario.claims:
         entry = {"thesis": claim.thesis, "metric": claim.metric, "check": claim.check, "where": claim.where,
@@ -82,17 +92,28 @@ def claim_fractions(scenario: Scenario, cases: list[Case], rows: list[dict[str, 
             continue
         if len(needed) < len(named):
             entry["note"] = f"on the {len(needed)} of its {len(named)} cases in the sweep"
-        for sample_rows in by_sample.values():
-            if any(sample_rows[n]["error"] for n in needed):
-                continue
-            entries = [{"case": n, **sample_rows[n]["labels"], "metrics": sample_rows[n]["metrics"]} for n in needed]
-            agrees = evaluate_claim(claim, entries).agrees
-            if agrees is not None:  # None: no pair of the sample's cases matches a ratio claim
-                entry["evaluated"] += 1
-                entry["holds"] += agrees
+        labels = {c.name: c.labels for c in cases}
+        selected, pairs = claim_cases(claim, [{"case": n, **labels[n]} for n in needed])
+        trend = claim.check in ("increasing", "decreasing")
+        # what evaluate_claim leaves not evaluated (no pair of the cases matches a ratio, a trend of one case)
+        if selected and not (trend and len(selected) < 2) and not (claim.check.startswith("ratio") and not pairs):
+            columns = [swept.index(n) for n in needed]
+            ran = ~np.any(failed[:, columns], axis=1)
+            holds = claim_holds(claim, metric(claim.metric)[np.ix_(ran, columns)], selected, pairs)
+            entry["evaluated"], entry["holds"] = int(ran.sum()), int(holds.sum())
         if entry["evaluated"]:
             entry["fraction"] = entry["holds"] / entry["evaluated"]
         out.append(entry)
+    return out
+
+
+def _by_sample(samples: np.ndarray, case_index: np.ndarray, values: np.ndarray, cases: int,
+               fill: Any) -> np.ndarray:
+    """``values`` of runs (run ``k`` is sample ``samples[k]`` in case number ``case_index[k]``) as (samples,
+    cases), the samples in ascending order; ``fill`` where a sample has no run of a case."""
+    ids, rows = np.unique(samples, return_inverse=True)
+    out = np.full((len(ids), cases), fill, dtype=np.asarray(values).dtype)
+    out[rows, case_index] = values
     return out
 
 
@@ -110,7 +131,38 @@ class ClaimCounts:
         self.entries: list[dict[str, Any]] | None = None
 
     def add(self, rows: list[dict[str, Any]]) -> None:
-        part = claim_fractions(self.scenario, self.cases, rows)
+        """Count the claims on ``rows`` (:func:`~tcpa_fmi.orchestration.sweeps.execution.result_row`, whole
+        samples)."""
+        index = {c.name: i for i, c in enumerate(self.cases)}
+        samples = np.array([r["sample"] for r in rows], dtype=np.int64)
+        case_index = np.array([index[r["case"]] for r in rows], dtype=np.int64)
+        failed = _by_sample(samples, case_index, np.array([bool(r["error"]) for r in rows], dtype=bool),
+                            len(self.cases), True)
+
+        def metric(name: str) -> np.ndarray:
+            values = np.array([r["metrics"].get(name, math.nan) for r in rows], dtype=float)
+            return _by_sample(samples, case_index, values, len(self.cases), math.nan)
+
+        self._add(claim_fractions(self.scenario, self.cases, metric, failed))
+
+    def add_table(self, table: pa.Table) -> None:
+        """Count the claims on a part of the sweep (a table of :class:`~tcpa_fmi.orchestration.sweeps.store.Layout`,
+        whole samples)."""
+        index = {c.name: i for i, c in enumerate(self.cases)}
+        samples = table.column("sample").to_numpy()
+        names = table.column("case").to_pylist()
+        case_index = np.array([index[n] for n in names], dtype=np.int64)
+        errors = pc.not_equal(table.column("error"), "").to_numpy(zero_copy_only=False)
+        failed = _by_sample(samples, case_index, errors, len(self.cases), True)
+
+        def metric(name: str) -> np.ndarray:
+            values = (table.column(name).to_numpy(zero_copy_only=False).astype(float)
+                      if name in table.column_names else np.full(table.num_rows, math.nan))
+            return _by_sample(samples, case_index, values, len(self.cases), math.nan)
+
+        self._add(claim_fractions(self.scenario, self.cases, metric, failed))
+
+    def _add(self, part: list[dict[str, Any]]) -> None:
         if self.entries is None:
             self.entries = part
             return
@@ -119,7 +171,9 @@ class ClaimCounts:
             total["evaluated"] += entry["evaluated"]
 
     def result(self) -> list[dict[str, Any]]:
-        entries = self.entries if self.entries is not None else claim_fractions(self.scenario, self.cases, [])
+        entries = self.entries if self.entries is not None else claim_fractions(
+            self.scenario, self.cases, lambda name: np.empty((0, len(self.cases))),
+            np.zeros((0, len(self.cases)), dtype=bool))
         for entry in entries:
             entry["fraction"] = entry["holds"] / entry["evaluated"] if entry["evaluated"] else None
             entry["ci95"] = clopper_pearson(entry["holds"], entry["evaluated"]) if entry["evaluated"] else None
@@ -141,12 +195,11 @@ def summarize_parts(scenario: Scenario, cases: list[Case], varies: tuple[Vary, .
         if bad:
             failed_runs += bad
             failed_samples += len(pc.unique(pc.filter(table.column("sample"), errors)))
-        if bad and len(failures) < 20 or scenario.claims:
-            rows = list(table_rows(table, layout))
+        if bad and len(failures) < 20:
             failures += [{"sample": r["sample"], "case": r["case"], "values": r["values"], "error": r["error"]}
-                         for r in rows if r["error"]][:20 - len(failures)]
-            if scenario.claims:
-                claims.add(rows)
+                         for r in table_rows(pc.filter(table, errors), layout)][:20 - len(failures)]
+        if scenario.claims:
+            claims.add_table(table)
     columns = SampleColumns(samples, [c.name for c in cases])
     masks = {case.name: columns.succeeded(case.name) for case in cases}
     metrics: dict[str, dict[str, Any]] = {case.name: {} for case in cases}

@@ -80,3 +80,20 @@ def test_the_api_reports_the_claims_a_subset_of_cases_cannot_evaluate(design_fmu
             assert c.status == "agrees", (c.claim.thesis, c.measured)
         else:
             assert c.status == "not evaluated" and c.agrees is None, (c.claim.thesis, c.measured)
+
+
+@pytest.mark.parametrize("claim, pi, aw, agrees", [
+    (RATIO, [20.0, 30.0, 40.0], [1.0, 2.0, 3.0], True),  # ratios 20, 15, 13.3 above 10
+    (RATIO, [20.0, 30.0, 40.0], [1.0, 0.0, 3.0], True),  # a zero denominator is an infinite ratio
+    (RATIO, [20.0, 30.0, 40.0], [1.0, 2.0, 5.0], False),  # 8 is not above 10
+    (RATIO, [20.0, float("nan"), 40.0], [1.0, 2.0, 3.0], False),  # NaN fails
+    (GROWS, [1.0, 1.0, 2.0], [0.0, 0.0, 0.0], True),  # never falls, ends higher
+    (GROWS, [1.0, 1.0, 1.0], [0.0, 0.0, 0.0], False),  # flat: does not end higher
+    (GROWS, [1.0, float("nan"), 2.0], [0.0, 0.0, 0.0], False),
+    (BELOW, [9.0, 9.0, 9.0], [0.1, 0.2, 0.24], True),
+    (BELOW, [9.0, 9.0, 9.0], [0.1, float("nan"), 0.2], False),
+], ids=["ratio above", "zero denominator", "one ratio below", "ratio nan", "grows", "flat", "trend nan", "below",
+        "below nan"])
+def test_a_claim_holds_by_its_check_on_hand_values(claim, pi, aw, agrees):
+    entries = [entry("PI", a + 1, v) for a, v in enumerate(pi)] + [entry("PI-AW", a + 1, v) for a, v in enumerate(aw)]
+    assert evaluate_claim(claim, entries).agrees is agrees
