@@ -26,6 +26,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import SimulationError
@@ -33,9 +34,9 @@ from tcpa_fmi.orchestration.master import fmu_file, interfaces_of
 from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
-from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SampleRun, SampleRunner, SweepJob,
+from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SampleRunner, SweepJob,
                                                      dask_client, fmu_hashes, read_fmus, run_distributed)
-from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, case_values, draw_sample
+from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, draw_samples
 from tcpa_fmi.orchestration.sweeps.store import SAMPLES, Layout, SweepStore, read_parquet, table_rows
 from tcpa_fmi.orchestration.sweeps.summary import summarize_parts, summary_markdown, write_samples_csv_from_parquet
 
@@ -233,12 +234,15 @@ class PlannedBatches(Sequence):
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
         index = self.indices[i]
-        runs = []
-        for n in range(index * self.size, min((index + 1) * self.size, self.spec.samples)):
-            sample = draw_sample(self.spec.varies, self.spec.seed, n)
-            runs.append(SampleRun(sample, {c.name: case_values(self.spec.varies, sample, self.nominal[c.name])
-                                           for c in self.cases}))
-        return Batch.of(index, runs, self.cases, [v.target for v in self.spec.varies])
+        varies = self.spec.varies
+        samples = range(index * self.size, min((index + 1) * self.size, self.spec.samples))
+        seeds, draws = draw_samples(varies, self.spec.seed, samples)
+        values = np.empty((len(samples), len(self.cases), len(varies)))
+        for c, case in enumerate(self.cases):
+            for t, vary in enumerate(varies):
+                values[:, c, t] = vary.value(draws[:, t], self.nominal[case.name].get(vary.target))
+        return Batch(index, np.arange(samples.start, samples.stop, dtype=np.int64), seeds, draws, values,
+                     tuple(v.target for v in varies), tuple(c.name for c in self.cases))
 
     def samples_in(self, index: int) -> int:
         """Samples in batch ``index``."""

@@ -145,11 +145,23 @@ def sample_seed(seed: int, index: int) -> int:
     return int(child.generate_state(1, np.uint64)[0])
 
 
+def draw_samples(varies: tuple[Vary, ...], seed: int, indices: range) -> tuple[np.ndarray, np.ndarray]:
+    """Samples ``indices`` of a sweep with ``seed`` as arrays: each sample's own seed (uint64, (n,)) and its
+    draws (float64, (n, varies), in ``--vary`` order); the same (seed, index) always gives the same draws."""
+    seeds = np.empty(len(indices), dtype=np.uint64)
+    draws = np.empty((len(indices), len(varies)))
+    for row, index in enumerate(indices):
+        own = sample_seed(seed, index)
+        rng = np.random.default_rng(own)
+        seeds[row] = own
+        draws[row] = [v.draw(rng) for v in varies]
+    return seeds, draws
+
+
 def draw_sample(varies: tuple[Vary, ...], seed: int, index: int) -> Sample:
-    """Sample ``index`` of a sweep with ``seed``; the same (seed, index) always gives the same draws."""
-    own = sample_seed(seed, index)
-    rng = np.random.default_rng(own)
-    return Sample(index, own, tuple(v.draw(rng) for v in varies))
+    """Sample ``index`` of a sweep with ``seed`` (:func:`draw_samples` of one)."""
+    seeds, draws = draw_samples(varies, seed, range(index, index + 1))
+    return Sample(index, int(seeds[0]), tuple(draws[0].tolist()))
 
 
 def case_values(varies: tuple[Vary, ...], sample: Sample, nominal: dict[str, float | None]) -> dict[str, float]:
