@@ -38,7 +38,6 @@ def _finite(columns: SampleColumns, case: str, y: np.ndarray, x: np.ndarray | No
 def _save(fig, folder: Path, name: str) -> Path:
     """Write ``fig`` as ``folder/name`` (a PNG inside ``folder``) and close it."""
     path = inside(folder, folder / name)
-    fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
@@ -59,10 +58,14 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
         data = [_finite(columns, name, values)[1] for name in names]
         if not any(len(d) for d in data):
             continue
-        fig, ax = plt.subplots(figsize=(max(5.0, 1.0 + 0.6 * len(names)), 4.2))
+        width, rotated = max(5.0, 1.0 + 0.6 * len(names)), len(names) > 6
+        fig, ax = plt.subplots(figsize=(width, 4.2))
+        # fixed margins [inch] (a tight layout would draw the figure once more to measure its labels)
+        fig.subplots_adjust(left=0.75 / width, right=1 - 0.15 / width, top=1 - 0.4 / 4.2,
+                            bottom=(1.3 if rotated else 0.55) / 4.2)
         ax.boxplot(data, flierprops={"markersize": 2})
-        ax.set_xticks(range(1, len(names) + 1), shown, rotation=30 if len(names) > 6 else 0, ha="right"
-                      if len(names) > 6 else "center", fontsize=7)
+        ax.set_xticks(range(1, len(names) + 1), shown, rotation=30 if rotated else 0, ha="right"
+                      if rotated else "center", fontsize=7)
         ax.set_ylabel(metric)
         ax.grid(True, axis="y", alpha=0.3)
         ax.set_xlabel(", ".join(scenario.axes) or "case")
@@ -72,7 +75,12 @@ def plot_sweep(scenario: Scenario, cases: list[Case], varies: tuple[Vary, ...], 
     grid_rows = math.ceil(len(metrics) / grid_columns)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for vary in varies:
-        fig, axes = plt.subplots(grid_rows, grid_columns, squeeze=False, figsize=(9, 2.4 * grid_rows + 0.6))
+        height = 2.4 * grid_rows + 0.6
+        fig, axes = plt.subplots(grid_rows, grid_columns, squeeze=False, figsize=(9, height))
+        gap = 0.7  # [inch] between rows: the x label above, the tick labels below
+        axes_height = (height - 0.95 - gap * (grid_rows - 1)) / grid_rows
+        fig.subplots_adjust(left=0.75 / 9, right=1 - 0.15 / 9, top=1 - 0.45 / height, bottom=0.5 / height,
+                            wspace=0.3, hspace=gap / axes_height)
         drawn = columns.column(vary.target)
         for ax, metric in zip(axes.flat, metrics):
             values = columns.column(metric)
