@@ -25,7 +25,6 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
-from scipy.stats import binomtest
 
 from tcpa_fmi.orchestration.claims import claim_cases, claim_holds
 from tcpa_fmi.orchestration.results import atomic_path
@@ -119,6 +118,10 @@ def _by_sample(samples: np.ndarray, case_index: np.ndarray, values: np.ndarray, 
 
 def clopper_pearson(holds: int, evaluated: int) -> list[float]:
     """Two-sided 95 % Clopper-Pearson interval [low, high] of the pass rate ``holds / evaluated``."""
+    # imported here: scipy.stats takes longer to import than the rest of a worker's modules, which import this
+    # package to run batches and never compute an interval
+    from scipy.stats import binomtest
+
     ci = binomtest(holds, evaluated).proportion_ci(confidence_level=0.95, method="exact")
     return [float(ci.low), float(ci.high)]
 
