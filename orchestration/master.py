@@ -45,7 +45,6 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-from fmpy import read_model_description
 from fmpy.fmi2 import (
     FMU2Model,
     FMU2Slave,
@@ -63,20 +62,22 @@ from fmpy.fmi3 import (
     fmi3Boolean,
     fmi3LogMessageCallback,
 )
+from fmpy.fmi1 import FMICallException
 from fmpy.logging import addLoggerProxy
 
-from tcpa_fmi.orchestration.errors import MissingFmuError, ScenarioError, SimulationError
+from tcpa_fmi.orchestration.errors import ScenarioError, SimulationError
+from tcpa_fmi.orchestration.fmu_files import component_interfaces
 from tcpa_fmi.orchestration.fmu_interface import (
     FmuInterface,
     choose_interface,
     claim_single_instance,
     instantiation_folder,
-    open_interface,
     release_single_instance,
 )
 from tcpa_fmi.orchestration.model_exchange import MeSlave, log_state_events, me_components, needs_python_loop
 from tcpa_fmi.orchestration.names import check_name
 from tcpa_fmi.orchestration.native_loop import BoundPlan, NativeSegments, load_library, python_segment
+from tcpa_fmi.orchestration.native_loop.start import NativeStart
 from tcpa_fmi.orchestration.overrides import check_overrides
 from tcpa_fmi.orchestration.plan import LoopPlan, PlanEvent, Setting, make_plan, recorded_signals, signal_flow_order
 from tcpa_fmi.orchestration.start_calls import StartCalls
@@ -88,6 +89,10 @@ logger = logging.getLogger(__name__)
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 _FMI3_CALLS = {"fmi2GetReal": "fmi3GetFloat64", "fmi2SetReal": "fmi3SetFloat64", "fmi2DoStep": "fmi3DoStep"}
+_START_CALLS = {"fmi2SetupExperiment": "setupExperiment", "set start values": "set start values",
+                "fmi2EnterInitializationMode": "enterInitializationMode",
+                "fmi2ExitInitializationMode": "exitInitializationMode", "fmi2Reset": "reset"}
+"""A call of ``cosim_start`` -> its name in the errors of :meth:`Master._initialise`."""
 LOOPS = ("native", "python")
 """Implementations of the hot loop (``Master(loop=...)``, ``--loop``)."""
 
@@ -119,59 +124,6 @@ class _Instance:
     def loop_version(self) -> int:
         """The version of the calls the loop makes: a model-exchange slave's are FMI 2.0-shaped (MeSlave)."""
         return 2 if isinstance(self.fmu, MeSlave) else self.fmi_version
-
-
-def fmu_file(component: Any, fmu_dir: Path) -> Path:
-    """The FMU file of a component: its ``fmu`` path, or ``<fmu_dir>/<fmu>.fmu`` for one of this project's."""
-    return component.file if component.file is not None else Path(fmu_dir) / f"{component.fmu}.fmu"
-
-
-def interfaces_of(fmu_dir: Path, names: set[str]) -> dict[str, dict[str, tuple[str, str]]]:
-    """{FMU name -> {variable -> (causality, type)}} for the built FMUs among ``names`` (an FMU file's path is
-    its own name)."""
-    from tcpa_fmi.orchestration.scenario import is_fmu_file
-
-    out = {}
-    for name in names:
-        path = Path(name) if is_fmu_file(name) else fmu_dir / f"{name}.fmu"
-        if path.is_file():
-            md = read_model_description(str(path))
-            out[name] = {v.name: (v.causality, v.type) for v in md.modelVariables}
-    return out
-
-
-def component_interfaces(scenario: Scenario, fmu_dir: Path) -> dict[str, FmuInterface]:
-    """Component name -> the :class:`~tcpa_fmi.orchestration.fmu_interface.FmuInterface` of its FMU.
-
-    The one place a scenario's FMUs are opened (each file once): the master's checks and instances, and the
-    start-value resolver (:meth:`FmuInterface.parameters`: name -> variable with causality, variability, type,
-    unit and value reference) read it.
-
-    Raises
-    ------
-    MissingFmuError
-        If one of this project's FMUs is not in ``fmu_dir``.
-    FmuInterfaceError
-        If an FMU file cannot be used (naming the scenario file, the field and the FMU).
-    """
-    missing = [f"components.{name}.fmu = {c.fmu!r}" for name, c in scenario.components.items()
-               if c.file is None and not fmu_file(c, fmu_dir).is_file()]
-    if missing:
-        built = sorted(p.stem for p in Path(fmu_dir).glob("*.fmu"))
-        raise MissingFmuError(
-            f"{scenario.path}: {'; '.join(missing)}: no such FMU in {fmu_dir} "
-            f"(built: {', '.join(built) or 'none'}; run `tcpa-fmi build`)")
-    opened: dict[tuple[Path, str | None], FmuInterface] = {}
-    out = {}
-    for name, component in scenario.components.items():
-        path = fmu_file(component, fmu_dir)
-        key = (path, component.interface)
-        if key not in opened:
-            where = f"{scenario.path}: components.{name}.fmu = {component.written or component.fmu!r}"
-            label = path.name if component.file is not None else component.fmu
-            opened[key] = open_interface(path, label, component.file is None, component.interface, where)
-        out[name] = opened[key]
-    return out
 
 
 class Master:
@@ -227,6 +179,8 @@ class Master:
         self._time: np.ndarray | None = None
         self._bound: tuple[Any, BoundPlan, Callable[..., Any]] | None = None
         self._starts: dict[str, StartCalls] = {}
+        self._start: NativeStart | None = None
+        """The C start of the last run's instances (:meth:`_start_native`)."""
         """Component name -> its last run's start values in their call arrays (:meth:`_starts_of`)."""
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
@@ -404,30 +358,12 @@ class Master:
         h, t0 = s.step_size, s.start_time
         stop_time = s.stop_time if stop_time is None else stop_time
         n_steps = int(round((stop_time - t0) / h))
-        for entry in plan.components:
-            instance = self._instances[entry.name]
-            instance.messages.clear()
-            if entry.name not in self._fresh:
-                self._reset_or_renew(instance)
-                instance = self._instances[entry.name]
-            fmu = instance.fmu
-            self._failed.discard(entry.name)
-            self._fresh.discard(entry.name)
-            self._initialised.discard(entry.name)
-            if isinstance(fmu, (FMU2Slave, FMU3Slave)):
-                self._initialise(instance, self._starts_of(entry.name, fmu, entry.starts), t0, stop_time)
-            elif instance.fmi_version == 3:
-                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
-                self._call(instance, "enterInitializationMode",
-                           lambda: fmu.enterInitializationMode(startTime=t0, stopTime=stop_time))
-            else:
-                self._call(instance, "setupExperiment",
-                           lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
-                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
-                self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
-            if not isinstance(fmu, (FMU2Slave, FMU3Slave)):
-                self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
-            self._initialised.add(entry.name)
+        if self._native is not None and all(type(self._instances[e.name].fmu) is FMU2Slave
+                                            and self._instances[e.name].fmu.fmiCallLogger is None
+                                            for e in plan.components):
+            self._start_native(plan, t0, stop_time)
+        else:
+            self._start_python(plan, t0, stop_time)
 
         bound, segment = self._segments(plan)
         if rows is None:
@@ -454,6 +390,67 @@ class Master:
             self._time = t0 + np.arange(n_steps + 1) * h
             self._time.flags.writeable = False
         return self._time, rows
+
+    def _start_python(self, plan: LoopPlan, t0: float, stop_time: float) -> None:
+        """Reset (unless fresh) and initialise every component of ``plan``, one FMI call at a time."""
+        for entry in plan.components:
+            instance = self._instances[entry.name]
+            instance.messages.clear()
+            if entry.name not in self._fresh:
+                self._reset_or_renew(instance)
+                instance = self._instances[entry.name]
+            fmu = instance.fmu
+            self._failed.discard(entry.name)
+            self._fresh.discard(entry.name)
+            self._initialised.discard(entry.name)
+            if isinstance(fmu, (FMU2Slave, FMU3Slave)):
+                self._initialise(instance, self._starts_of(entry.name, fmu, entry.starts), t0, stop_time)
+            elif instance.fmi_version == 3:
+                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
+                self._call(instance, "enterInitializationMode",
+                           lambda: fmu.enterInitializationMode(startTime=t0, stopTime=stop_time))
+            else:
+                self._call(instance, "setupExperiment",
+                           lambda: fmu.setupExperiment(startTime=t0, stopTime=stop_time))
+                self._call(instance, "set start values", lambda: _set(fmu, entry.starts))
+                self._call(instance, "enterInitializationMode", fmu.enterInitializationMode)
+            if not isinstance(fmu, (FMU2Slave, FMU3Slave)):
+                self._call(instance, "exitInitializationMode", fmu.exitInitializationMode)
+            self._initialised.add(entry.name)
+
+    def _start_native(self, plan: LoopPlan, t0: float, stop_time: float) -> None:
+        """:meth:`_start_python` of FMI 2.0 co-simulation instances in one C call (``cosim_start``, the same calls
+        in the same order; an instance whose reset fails is renewed, and the start goes on from it)."""
+        names = [entry.name for entry in plan.components]
+        for name in names:
+            self._instances[name].messages.clear()
+        first = 0
+        while True:
+            starts = [self._starts_of(e.name, self._instances[e.name].fmu, e.starts) for e in plan.components]
+            if self._start is None or not self._start.fits(starts):
+                self._start = NativeStart(self._native, starts)
+            failure = self._start([name not in self._fresh for name in names], t0, stop_time, first)
+            done = names[first:] if failure is None else names[first:failure.instance]
+            self._fresh.difference_update(done)
+            self._failed.difference_update(done)
+            self._initialised.update(done)
+            if failure is None:
+                return
+            instance = self._instances[names[failure.instance]]
+            exc = FMICallException(function=failure.function, status=failure.status)
+            if failure.call == "fmi2Reset" and instance.interface is not None:  # as _reset_or_renew
+                logger.debug("%s", self._failure(instance, "reset", exc))
+                self._failed.discard(instance.name)
+                self._initialised.discard(instance.name)
+                self._bound = None  # it holds the freed instance
+                self._renew(instance)
+                first = failure.instance
+                continue
+            if failure.call != "fmi2Reset":
+                self._fresh.discard(instance.name)
+                self._failed.discard(instance.name)
+                self._initialised.discard(instance.name)
+            raise self._failure(instance, _START_CALLS[failure.call], exc)
 
     def _starts_of(self, name: str, fmu: Any, starts: tuple[Setting, ...]) -> StartCalls:
         """The start values ``starts`` of component ``name`` in their call arrays: those of its last run with

@@ -39,7 +39,7 @@ def check_overrides(scenario: Scenario, interfaces: dict[str, dict[str, tuple[st
     ----------
     scenario : Scenario
     interfaces : dict
-        ``{FMU name -> {variable -> (causality, type)}}`` (:func:`tcpa_fmi.orchestration.master.interfaces_of`).
+        ``{FMU name -> {variable -> (causality, type)}}`` (:func:`tcpa_fmi.orchestration.fmu_files.interfaces_of`).
     overrides : dict
         ``"component.variable" -> value``.
 

@@ -50,7 +50,8 @@ class StartCalls:
         self.variables = [(setting.type, setting.vr) for setting in settings]
         version = 3 if isinstance(fmu, FMU3Slave) else 2
         vr_type = fmi3ValueReference if version == 3 else fmi2ValueReference
-        self._calls: list[tuple[str, Any, int, Any]] = []
+        self.calls: list[tuple[str, Any, int, Any]] = []
+        """The setter calls, in order: (FMI function name, value-reference array, count, value array)."""
         self._slots: list[tuple[Any, int, bool]] = []
         """Per setting: (its value array, index in it, whether the value is a string to encode)."""
         for type_, group in itertools.groupby(settings, key=lambda setting: setting.type):
@@ -58,7 +59,7 @@ class StartCalls:
             value_type, function = _ARRAYS[version][type_]
             values = (value_type * len(group))(*(_value(type_, setting.value) for setting in group))
             vrs = (vr_type * len(group))(*(setting.vr for setting in group))
-            self._calls.append((function, vrs, len(group), values))
+            self.calls.append((function, vrs, len(group), values))
             self._slots.extend((values, i, type_ == "S") for i in range(len(group)))
         self.fmi3 = version == 3
         self._functions: dict[str, Callable[..., Any]] = {}
@@ -112,10 +113,10 @@ class StartCalls:
         """
         component = self.fmu.component
         if self.fmi3:
-            for function, vrs, n, values in self._calls:
+            for function, vrs, n, values in self.calls:
                 self.call(function, component, vrs, n, values, n)
         else:
-            for function, vrs, n, values in self._calls:
+            for function, vrs, n, values in self.calls:
                 self.call(function, component, vrs, n, values)
 
 

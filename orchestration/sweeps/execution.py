@@ -45,7 +45,8 @@ from distributed import WorkerPlugin
 
 from tcpa_fmi.orchestration.errors import SimulationError
 from tcpa_fmi.orchestration.fmu_interface import once_per_process
-from tcpa_fmi.orchestration.master import Master, fmu_file
+from tcpa_fmi.orchestration.fmu_files import fmu_file
+from tcpa_fmi.orchestration.master import Master
 from tcpa_fmi.orchestration.plan import LoopPlan
 from tcpa_fmi.orchestration.scenario import Case, Scenario, is_fmu_file
 from tcpa_fmi.orchestration.sweeps.sampling import Sample, SweepOptionError

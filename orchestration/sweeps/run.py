@@ -30,7 +30,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from tcpa_fmi.orchestration.errors import SimulationError
-from tcpa_fmi.orchestration.master import fmu_file, interfaces_of
+from tcpa_fmi.orchestration.fmu_files import fmu_file, interfaces_of
 from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
