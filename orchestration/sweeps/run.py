@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib
 import logging
 import math
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -263,6 +265,26 @@ def sweep_config(spec: SweepSpec, cases: list[Case], fmus: dict[str, bytes], siz
             "cases": [c.name for c in cases], "batch_size": size, "fmus": fmu_hashes(fmus)}
 
 
+OUTPUT_MODULES = ("scipy.stats", "tcpa_fmi.orchestration.sweeps.figures")
+"""What :func:`write_outputs` imports beyond the workers' modules: the intervals' SciPy, the figures' matplotlib."""
+
+
+def import_meanwhile(modules: Sequence[str]) -> threading.Thread:
+    """Import ``modules`` in a thread of their own, started now: while the batches run, the client mostly waits
+    for them, and half a second of imports then does not delay the outputs.  A module that fails to import
+    is left to fail where it is imported next."""
+    def load() -> None:
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception as exc:  # the outputs' own import raises it, in the caller's thread
+                logger.debug("importing %s ahead failed: %s", name, exc)
+
+    thread = threading.Thread(target=load, name="tcpa-fmi-sweep-imports", daemon=True)
+    thread.start()
+    return thread
+
+
 def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor | None = None,
               resume: bool = False, progress: Callable[[int, int], None] | None = None,
               csv: bool | None = None) -> SweepResult:
@@ -321,7 +343,9 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
     if progress is not None:
         progress(finished, spec.samples)
     logger.info("%s: %d of %d batches to run", store.folder, len(pending), len(every))
+    imports = import_meanwhile(OUTPUT_MODULES)
     (executor or on_dask())(SweepJob(scenario, tuple(cases), fmus), pending, on_batch)
+    imports.join()
     write_csv = spec.samples * len(cases) <= CSV_MAX_RUNS if csv is None else csv
     return write_outputs(store, spec, cases, config, len(every), len(pending), layout, write_csv)
 

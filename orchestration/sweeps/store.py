@@ -60,10 +60,12 @@ def read_parquet(path: Path, columns: list[str] | None = None) -> pa.Table:
 
     Read through :class:`pyarrow.parquet.ParquetFile`, not ``pyarrow.parquet.read_table``: the latter goes
     through pyarrow's dataset layer, whose libraries add about 60 MB to the client's resident memory on
-    first use, for nothing a single file needs.
+    first use, for nothing a single file needs.  Read in the calling thread (``use_threads=False``): the
+    decoding threads' own heaps of pyarrow's allocator keep what they freed, which made the client's peak
+    memory grow with the sweep's size (by about 15 MB at 10^5 runs).
     """
     with pq.ParquetFile(path) as file:
-        return file.read(columns=columns)
+        return file.read(columns=columns, use_threads=False)
 
 
 class SampleColumns:
@@ -89,7 +91,7 @@ class SampleColumns:
         codes, ok = [], []
         with pq.ParquetFile(self.path) as file:
             for group in range(file.num_row_groups):
-                table = file.read_row_group(group, columns=["case", "error"])
+                table = file.read_row_group(group, columns=["case", "error"], use_threads=False)
                 codes.append(pc.index_in(table.column("case"), value_set=known).to_numpy(zero_copy_only=False))
                 ok.append(pc.equal(table.column("error"), "").to_numpy(zero_copy_only=False))
         self.case = np.concatenate(codes).astype(np.int64) if codes else np.empty(0, np.int64)
@@ -100,7 +102,7 @@ class SampleColumns:
     def column(self, name: str) -> np.ndarray:
         """Column ``name`` (a float column: a metric or a sampled value) as float64, null as NaN."""
         with pq.ParquetFile(self.path) as file:
-            return file.read(columns=[name]).column(0).to_numpy(zero_copy_only=False).astype(np.float64)
+            return file.read(columns=[name], use_threads=False).column(0).to_numpy(zero_copy_only=False).astype(np.float64)
 
     def succeeded(self, case: str) -> np.ndarray:
         """The mask of the successful runs of ``case``."""
