@@ -269,11 +269,15 @@ OUTPUT_MODULES = ("scipy.stats", "tcpa_fmi.orchestration.sweeps.figures")
 """What :func:`write_outputs` imports beyond the workers' modules: the intervals' SciPy, the figures' matplotlib."""
 
 
-def import_meanwhile(modules: Sequence[str]) -> threading.Thread:
-    """Import ``modules`` in a thread of their own, started now: while the batches run, the client mostly waits
-    for them, and half a second of imports then does not delay the outputs.  A module that fails to import
-    is left to fail where it is imported next."""
+def import_meanwhile(modules: Sequence[str], layout: Layout, cases: Sequence[Case]) -> threading.Thread:
+    """Make the client's first part (an empty one: the first ``pyarrow`` array imports pandas, where
+    installed) and import ``modules`` in a thread of their own, started now: while the cluster starts and the
+    batches run the client mostly waits, and the half second this takes then delays neither the first
+    batches' parts nor the outputs.  A module that fails to import is left to fail where it is imported next."""
     def load() -> None:
+        layout.table(Batch(-1, np.empty(0, np.int64), np.empty(0, np.uint64), np.empty((0, len(layout.targets))),
+                           np.empty((0, len(cases), len(layout.targets))), layout.targets,
+                           tuple(c.name for c in cases)), np.empty((0, len(layout.metrics))), {})
         for name in modules:
             try:
                 importlib.import_module(name)
@@ -343,7 +347,7 @@ def run_sweep(spec: SweepSpec, fmu_dir: Path, out_dir: Path, executor: Executor 
     if progress is not None:
         progress(finished, spec.samples)
     logger.info("%s: %d of %d batches to run", store.folder, len(pending), len(every))
-    imports = import_meanwhile(OUTPUT_MODULES)
+    imports = import_meanwhile(OUTPUT_MODULES, layout, cases)
     (executor or on_dask())(SweepJob(scenario, tuple(cases), fmus), pending, on_batch)
     imports.join()
     write_csv = spec.samples * len(cases) <= CSV_MAX_RUNS if csv is None else csv
