@@ -43,7 +43,7 @@ import psutil
 
 sys.path.insert(0, str(Path(__file__).parent))
 import sweep_worker_time
-from sweep_scaling import REPO, STEPS, VARY, WORKERS, scenario_file, two_c_loops
+from sweep_scaling import REPO, STEPS, VARY, WORKERS, efficiencies, print_spreads, scenario_file, two_c_loops
 
 BIN = Path(sys.executable).parent
 SEED = 0
@@ -335,21 +335,14 @@ def table(rows: list[dict], loops: float, one_loop_run: float) -> None:
           f"{'proc/run ms':>11} {'client MB':>9} {'workers MB':>11} {'growth MB':>11} {'margin':>6} {'sim':>6} "
           f"{'total':>6}")
     for r in rows:
+        margin, sim, total = efficiencies(r, loops, one_loop_run)
         print(f"{r['samples']:>8} {r['load']:>5.2f} {r['total']:>8.2f} {r['simulate']:>6.2f} "
               f"{r['cpu_per_run'] * 1e3:>10.3f} {100 * r['loop_per_run'] / r['cpu_per_run']:>5.1f}% "
               f"{r['process_cpu_per_run'] * 1e3:>11.3f} {r['client_mb']:>9.0f} "
               f"{'/'.join(f'{m:.0f}' for m in r['worker_mb']):>11} "
               f"{'/'.join(f'{m:+.0f}' for m in r['growth_mb']):>11} "
-              f"{100 * one_loop_run / r['cpu_per_run']:>5.1f}% "
-              f"{100 * r['samples'] * STEPS / r['simulate'] / loops:>5.1f}% "
-              f"{100 * r['samples'] * STEPS / r['total'] / loops:>5.1f}%")
-    cpu = [r["cpu_per_run"] for r in rows]
-    client = [r["client_mb"] for r in rows]
-    workers = [m for r in rows for m in r["worker_mb"]]
-    print(f"\ncost per run (worker thread CPU) spread {100 * (max(cpu) / min(cpu) - 1):.1f} % (target <= 10 %); "
-          f"client peak RSS spread {100 * (max(client) / min(client) - 1):.1f} %, "
-          f"worker peak RSS spread {100 * (max(workers) / min(workers) - 1):.1f} % (targets <= 20 %)")
-
+              f"{margin:>5.1f}% {sim:>5.1f}% {total:>5.1f}%")
+    print_spreads(rows)
 
 if __name__ == "__main__":
     main()

@@ -204,21 +204,31 @@ def main() -> None:
     print(f"\n{'samples':>8} {'load':>6} {'total s':>8} {'sim s':>7} {'start s':>7} {'CPU/run ms':>10} "
           f"{'loop %':>6} {'client MB':>9} {'workers MB':>13} {'margin':>7} {'sim':>6} {'total':>6} csv")
     for r in rows:
-        loops = r["loops"]
-        one_loop_run = STEPS / (r["loops_cpu"] / WORKERS)  # [s] of CPU of a run in one C loop
+        margin, sim, total = efficiencies(r, r["loops"], STEPS / (r["loops_cpu"] / WORKERS))
         print(f"{r['samples']:>8} {r['load']:>6.2f} {r['total']:>8.2f} {r['simulate']:>7.2f} {r['start_up']:>7.2f} "
               f"{r['cpu_per_run'] * 1e3:>10.3f} {100 * r['loop_per_run'] / r['cpu_per_run']:>5.1f}% "
               f"{r['client_mb']:>9.0f} {'/'.join(f'{m:.0f}' for m in r['worker_mb']):>13} "
-              f"{100 * one_loop_run / r['cpu_per_run']:>6.1f}% "
-              f"{100 * r['runs'] * STEPS / r['simulate'] / loops:>5.1f}% "
-              f"{100 * r['runs'] * STEPS / r['total'] / loops:>5.1f}% {'yes' if r['csv'] else 'no'}")
+              f"{margin:>6.1f}% {sim:>5.1f}% {total:>5.1f}% {'yes' if r['csv'] else 'no'}")
+    print_spreads(rows)
+
+
+def efficiencies(row: dict, loops: float, one_loop_run: float) -> tuple[float, float, float]:
+    """A size's margin, simulation and total efficiency [%] (the module docstring's), from its ``row`` (runs,
+    cpu_per_run, simulate, total), ``loops`` [steps/s] of the two C loops and ``one_loop_run`` [s] of CPU of a
+    run in one C loop."""
+    runs = row.get("runs", row["samples"])
+    return (100 * one_loop_run / row["cpu_per_run"], 100 * runs * STEPS / row["simulate"] / loops,
+            100 * runs * STEPS / row["total"] / loops)
+
+
+def print_spreads(rows: list[dict]) -> None:
+    """The spreads over the sizes of the cost per run and of the peak memory, beside their targets."""
     cpu = [r["cpu_per_run"] for r in rows]
     client = [r["client_mb"] for r in rows]
     workers = [m for r in rows for m in r["worker_mb"]]
     print(f"\ncost per run (worker thread CPU) spread {100 * (max(cpu) / min(cpu) - 1):.1f} % (target <= 10 %); "
           f"client peak RSS spread {100 * (max(client) / min(client) - 1):.1f} %, "
           f"worker peak RSS spread {100 * (max(workers) / min(workers) - 1):.1f} % (targets <= 20 %)")
-
 
 if __name__ == "__main__":
     main()
