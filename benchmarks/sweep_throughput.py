@@ -132,7 +132,7 @@ def run_split(fmu_dir: Path, samples: int = 3) -> tuple[float, float, int]:
     """Thread CPU time [s] per run of ``samples`` samples of every case (after one to warm up), and of the
     C loop in it; and the runs."""
     import tcpa_fmi.orchestration.native_loop as native_loop
-    from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+    from tcpa_fmi.orchestration.sweeps.runner import SampleRunner
     from tcpa_fmi.orchestration.sweeps.sampling import case_values, draw_sample
 
     scenario = load_scenario(SCENARIO)

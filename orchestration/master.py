@@ -294,6 +294,11 @@ class Master:
         log = "; ".join(instance.messages[-5:]) or "no message logged"
         return SimulationError(f"{instance.name} ({what}) failed: {exc} FMU log: {log}")
 
+    @property
+    def native_library(self) -> ctypes.CDLL | None:
+        """The C loop's library the master runs on, or None in the Python loop."""
+        return self._native
+
     def start_values(self, case: Case) -> dict[str, dict[str, Any]]:
         """Values set before initialisation, per component: preset, scenario, case, overrides
         (:meth:`resolve`)."""

@@ -37,9 +37,11 @@ SOURCE = CORE_DIR / "cosim.c"
 HEADER = CORE_DIR / "cosim.h"
 EXTRA_SOURCES = (CORE_DIR / "csv_rows.c", CORE_DIR / "csv_rows.h", CORE_DIR / "me_step.c", CORE_DIR / "me_step.h",
                  CORE_DIR / "me_cvode.c", CORE_DIR / "me_cvode.h", CORE_DIR / "fmi3_calls.c", CORE_DIR / "paced.c",
-                 CORE_DIR / "cosim_start.c", CORE_DIR / "cosim_start.h")
+                 CORE_DIR / "cosim_start.c", CORE_DIR / "cosim_start.h", CORE_DIR / "window_metrics.c",
+                 CORE_DIR / "window_metrics.h")
 """Compiled into the library beside the core (not into the loop FMU): a run's start (``cosim_start.c``:
-reset and initialisation, :mod:`tcpa_fmi.orchestration.native_loop.start`), the CSV writer of the results, the
+reset and initialisation, :mod:`tcpa_fmi.orchestration.native_loop.start`), a sweep's metrics of a run
+(``window_metrics.c``, :mod:`tcpa_fmi.orchestration.native_loop.window_metrics`), the CSV writer of the results, the
 model-exchange stepper (``me_step.c``, :mod:`tcpa_fmi.orchestration.model_exchange`) with its CVODE calls
 (``me_cvode.c``: SUNDIALS' functions reached through pointers the caller resolves from FMPy's SUNDIALS
 libraries, nothing of SUNDIALS compiled or linked here) and the FMI 3.0 adapters of

@@ -1,6 +1,7 @@
 """Monte Carlo robustness sweeps of a scenario on dask.distributed (``tcpa-fmi sweep``).
 
 - :mod:`~tcpa_fmi.orchestration.sweeps.sampling`: ``--vary`` distributions and reproducible per-sample draws;
+- :mod:`~tcpa_fmi.orchestration.sweeps.runner`: one thread's runs of samples to their metrics;
 - :mod:`~tcpa_fmi.orchestration.sweeps.execution`: batches of samples on workers that load each FMU once;
 - :mod:`~tcpa_fmi.orchestration.sweeps.store`: ``sweep.json`` and the completed batches, for ``--resume``;
 - :mod:`~tcpa_fmi.orchestration.sweeps.summary` and :mod:`~tcpa_fmi.orchestration.sweeps.figures`: the outputs;

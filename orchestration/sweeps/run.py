@@ -36,8 +36,9 @@ from tcpa_fmi.orchestration.fmu_files import fmu_file, interfaces_of
 from tcpa_fmi.orchestration.names import check_name, inside
 from tcpa_fmi.orchestration.results import atomic_path, write_json
 from tcpa_fmi.orchestration.scenario import Case, Scenario
-from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SampleRunner, SweepJob,
+from tcpa_fmi.orchestration.sweeps.execution import (Batch, BatchResult, OnBatch, SweepJob,
                                                      dask_client, fmu_hashes, read_fmus, run_distributed)
+from tcpa_fmi.orchestration.sweeps.runner import SampleRunner
 from tcpa_fmi.orchestration.sweeps.sampling import SweepOptionError, Vary, draw_samples
 from tcpa_fmi.orchestration.sweeps.store import SAMPLES, Layout, SweepStore, read_parquet, table_rows
 from tcpa_fmi.orchestration.sweeps.summary import summarize_parts, summary_markdown, write_samples_csv_from_parquet

@@ -58,7 +58,7 @@ def test_a_failed_instance_is_reset_for_the_next_run_and_only_the_others_are_ter
 
 def test_a_sweep_sample_that_fails_is_recovered_by_reset_and_never_terminated(design_fmus, caplog):
     """The sweep's runner (one per worker thread): a failing sample, reset, a good sample, close."""
-    from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+    from tcpa_fmi.orchestration.sweeps.runner import SampleRunner
 
     caplog.set_level(logging.DEBUG, logger="tcpa_fmi.orchestration.master")
     scenario = load_scenario("ch3_2_step")

@@ -15,7 +15,7 @@ import pytest
 
 from tcpa_fmi.orchestration.scenario import Case, load_scenario
 from tcpa_fmi.orchestration.sweeps import SweepOptionError, SweepSpec, on_dask, parse_vary, parse_varies, run_serial, run_sweep
-from tcpa_fmi.orchestration.sweeps.execution import SampleRunner
+from tcpa_fmi.orchestration.sweeps.runner import SampleRunner
 from tcpa_fmi.orchestration.sweeps.run import batch_size, nominal_values, plan_batches, selected_cases
 from tcpa_fmi.orchestration.sweeps.store import SweepStore
 from tcpa_fmi.orchestration.sweeps.summary import summarize
