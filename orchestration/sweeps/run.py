@@ -106,8 +106,12 @@ BATCH_SECONDS = 0.5
 """Run time [s] (CPU time) a batch aims at: long against a task's cost in the worker, scheduler and client (a few ms),
 short against the sweep (the last batch keeps one worker busy while the others idle; the work a lost worker
 takes with it)."""
-MIN_BATCHES = 16
-"""Batches a sweep is cut into at least (when it has that many samples), so that every worker stays busy."""
+MIN_BATCHES = 8
+"""Batches a sweep is cut into at least (when it has that many samples), so that every worker of a small
+cluster stays busy.  Not more: a batch costs its worker about half a millisecond of thread CPU besides its
+runs (its task handled between two batches takes the core's caches), which a short sweep's small batches pay
+per run (measured: 10^3 runs of 2,000 steps on 2 workers, 63-sample batches 5-9 % dearer a run than
+125-sample ones)."""
 
 
 def batch_size(samples: int, sample_seconds: float) -> int:
