@@ -179,9 +179,9 @@ class Master:
         self._time: np.ndarray | None = None
         self._bound: tuple[Any, BoundPlan, Callable[..., Any]] | None = None
         self._starts: dict[str, StartCalls] = {}
+        """Component name -> its last run's start values in their call arrays (:meth:`_starts_of`)."""
         self._start: NativeStart | None = None
         """The C start of the last run's instances (:meth:`_start_native`)."""
-        """Component name -> its last run's start values in their call arrays (:meth:`_starts_of`)."""
         self._instances: dict[str, _Instance] = {}
         self._fresh: set[str] = set()
         self._initialised: set[str] = set()
