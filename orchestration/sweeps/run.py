@@ -280,14 +280,14 @@ def import_meanwhile(modules: Sequence[str], layout: Layout, cases: Sequence[Cas
     batches run the client mostly waits, and the half second this takes then delays neither the first
     batches' parts nor the outputs.  A module that fails to import is left to fail where it is imported next."""
     def load() -> None:
-        layout.table(Batch(-1, np.empty(0, np.int64), np.empty(0, np.uint64), np.empty((0, len(layout.targets))),
-                           np.empty((0, len(cases), len(layout.targets))), layout.targets,
-                           tuple(c.name for c in cases)), np.empty((0, len(layout.metrics))), {})
-        for name in modules:
-            try:
+        try:  # whatever fails here fails again, with its error, where the sweep's own thread does it
+            layout.table(Batch(-1, np.empty(0, np.int64), np.empty(0, np.uint64), np.empty((0, len(layout.targets))),
+                               np.empty((0, len(cases), len(layout.targets))), layout.targets,
+                               tuple(c.name for c in cases)), np.empty((0, len(layout.metrics))), {})
+            for name in modules:
                 importlib.import_module(name)
-            except Exception as exc:  # the outputs' own import raises it, in the caller's thread
-                logger.debug("importing %s ahead failed: %s", name, exc)
+        except Exception as exc:
+            logger.debug("preparing the outputs ahead failed: %s", exc)
 
     thread = threading.Thread(target=load, name="tcpa-fmi-sweep-imports", daemon=True)
     thread.start()
