@@ -48,11 +48,12 @@ logger = logging.getLogger(__name__)
 CONFIG = "sweep.json"
 PARTS = "parts"
 SAMPLES = "samples.parquet"
-ROW_GROUP = 16384
+ROW_GROUP = 8192
 """Rows per row group of ``samples.parquet`` (the parts' rows gathered up to this many).  The Parquet writer's
-resident memory grows with the row group (measured: about 25 MB at 16,384 rows of a sweep of two targets and
-six metrics, 60 MB at 65,536), and this one stays the same for any size of sweep; readers take any row group
-size."""
+resident memory grows with the row group, and so does what a reader of one row group at a time holds (the
+summary, the figures); measured on a sweep of two targets and six metrics, the client's peak at 10^5 runs:
+324 MB at 16,384 rows, 304 MB at 8,192 (60 MB more at 65,536 than at 16,384).  It stays the same for any size
+of sweep; readers take any row group size."""
 
 
 def read_parquet(path: Path, columns: list[str] | None = None) -> pa.Table:
