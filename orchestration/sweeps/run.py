@@ -106,16 +106,19 @@ BATCH_SECONDS = 0.5
 """Run time [s] (CPU time) a batch aims at: long against a task's cost in the worker, scheduler and client (a few ms),
 short against the sweep (the last batch keeps one worker busy while the others idle; the work a lost worker
 takes with it)."""
-MIN_BATCHES = 8
-"""Batches a sweep is cut into at least (when it has that many samples), so that every worker of a small
-cluster stays busy.  Not more: a batch costs its worker about half a millisecond of thread CPU besides its
-runs (its task handled between two batches takes the core's caches), which a short sweep's small batches pay
-per run (measured: 10^3 runs of 2,000 steps on 2 workers, 63-sample batches 5-9 % dearer a run than
-125-sample ones)."""
+MIN_BATCHES = 16
+"""Batches a sweep is cut into at least (when its batches still hold :data:`MIN_BATCH_SECONDS` of runs), so
+that every worker stays busy."""
+MIN_BATCH_SECONDS = 0.05
+"""Run time [s] (CPU time) a batch holds at least, unless the whole sweep is shorter: a batch costs its worker
+0.5-1 ms of thread CPU besides its runs (its task handled between two batches takes the core's caches), which
+a short sweep's small batches would pay per run (measured: 10^3 runs of 2,000 steps on 2 workers, 63-sample
+batches 5-9 % dearer a run than 125-sample ones)."""
 
 
 def batch_size(samples: int, sample_seconds: float) -> int:
-    """Samples per batch: as many as run in :data:`BATCH_SECONDS`, at least 1, at most ``samples / MIN_BATCHES``.
+    """Samples per batch: as many as run in :data:`BATCH_SECONDS`, at most ``samples / MIN_BATCHES``, but as
+    many as run in :data:`MIN_BATCH_SECONDS` at least (and at least 1, at most ``samples``).
 
     Parameters
     ----------
@@ -123,8 +126,11 @@ def batch_size(samples: int, sample_seconds: float) -> int:
     sample_seconds : float
         Measured run time of one sample (every case) [s].
     """
-    by_time = math.floor(BATCH_SECONDS / sample_seconds) if sample_seconds > 0 else samples
-    return max(1, min(by_time, math.ceil(samples / MIN_BATCHES)))
+    if sample_seconds <= 0:
+        return max(1, math.ceil(samples / MIN_BATCHES))
+    by_time = math.floor(BATCH_SECONDS / sample_seconds)
+    at_least = math.ceil(MIN_BATCH_SECONDS / sample_seconds)
+    return max(1, min(samples, max(at_least, min(by_time, math.ceil(samples / MIN_BATCHES)))))
 
 
 def on_dask(scheduler: str | None = None, workers: int | None = None,

@@ -176,9 +176,13 @@ def test_a_batch_is_a_few_arrays_whatever_its_samples(scenario_file):
 @pytest.mark.parametrize("samples, sample_seconds, size", [
     (200, 0.12, 4),      # about half a second of runs per batch
     (200, 5.0, 1),       # a sample longer than a batch: one per batch
-    (1000, 0.001, 125),  # short runs: still at least 8 batches
-    (6, 0.01, 1),
-], ids=["by-time", "long-samples", "at-least-8-batches", "few-samples"])
+    (1000, 0.004, 63),   # still at least 16 batches
+    (1000, 0.00013, 385),  # short runs: but at least 50 ms of runs a batch (3 batches)
+    (6, 0.02, 3),        # a few samples: 50 ms a batch too
+    (6, 1.0, 1),
+    (10, 0.0, 1),        # no time measured: 16 batches or one sample each
+], ids=["by-time", "long-samples", "at-least-16-batches", "at-least-50-ms", "few-samples", "few-long-samples",
+        "untimed"])
 def test_batches_are_sized_from_the_measured_sample_time(samples, sample_seconds, size):
     assert batch_size(samples, sample_seconds) == size
 

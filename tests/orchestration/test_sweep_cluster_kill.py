@@ -29,7 +29,7 @@ from tests.orchestration.test_sweep_lost_worker import (
 pytestmark = pytest.mark.slow
 
 SAMPLES = 1000
-"""Samples of the two-case 2 s scenario: 2,000 runs of 2,000 steps, in 8 batches."""
+"""Samples of the two-case 2 s scenario: 2,000 runs of 2,000 steps, in batches of 50 ms of runs (about 6)."""
 SEED = 3
 BIN = Path(sys.executable).parent
 
