@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
+from tcpa_fmi.orchestration.native_loop import _address, _Failure
 from tcpa_fmi.orchestration.start_calls import StartCalls
 
 CALLS = ("fmi2Reset", "fmi2SetupExperiment", "set start values", "fmi2EnterInitializationMode",
@@ -39,13 +40,6 @@ class _Start(ctypes.Structure):
                 ("exit_initialization", ctypes.c_void_p), ("starts", ctypes.c_void_p), ("n_starts", ctypes.c_size_t)]
 
 
-class _Failure(ctypes.Structure):
-    """``CosimFailure`` of cosim.h."""
-
-    _fields_ = [("component", ctypes.c_size_t), ("call", ctypes.c_int), ("k", ctypes.c_longlong),
-                ("status", ctypes.c_int)]
-
-
 @dataclass(frozen=True)
 class StartFailure:
     """A call of a run's start that returned a status above fmi2Warning."""
@@ -58,10 +52,6 @@ class StartFailure:
     """The FMI function that failed (the setter, for ``"set start values"``)."""
     status: int
     """The fmi2Status returned."""
-
-
-def _address(function: Any) -> int:
-    return ctypes.cast(function, ctypes.c_void_p).value
 
 
 class NativeStart:

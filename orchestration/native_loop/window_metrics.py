@@ -14,12 +14,11 @@ from typing import Callable, Sequence
 import numpy as np
 
 from tcpa_fmi.metrics import Scratch, window_metrics
+from tcpa_fmi.orchestration.native_loop import _DOUBLE
 
 KINDS = {"overshoot_pct": 0, "rise_time_s": 1, "settling_time_s": 2, "max_error": 3, "minimum": 4, "maximum": 5,
          "steady_state_error": 6}
 """Metric name -> its ``METRIC_*`` code in window_metrics.h: the metrics computed in C."""
-
-_DOUBLE = ctypes.sizeof(ctypes.c_double)
 
 
 class NativeWindowMetrics:
@@ -78,8 +77,7 @@ class NativeWindowMetrics:
                 values[python] = window_metrics(kinds, t, y, r, scratch)
             return values
 
-        compute.arrays = (time, rows)  # what it reads: kept alive with it
-        return compute
+        return compute  # t, y and r are views: they keep time and rows alive with it
 
     def __call__(self, time: np.ndarray, rows: np.ndarray, window: slice, output: int, reference: int,
                  scratch: Scratch | None = None) -> np.ndarray:

@@ -287,9 +287,7 @@ def import_meanwhile(modules: Sequence[str], layout: Layout, cases: Sequence[Cas
     batches' parts nor the outputs.  A module that fails to import is left to fail where it is imported next."""
     def load() -> None:
         try:  # whatever fails here fails again, with its error, where the sweep's own thread does it
-            layout.table(Batch(-1, np.empty(0, np.int64), np.empty(0, np.uint64), np.empty((0, len(layout.targets))),
-                               np.empty((0, len(cases), len(layout.targets))), layout.targets,
-                               tuple(c.name for c in cases)), np.empty((0, len(layout.metrics))), {})
+            layout.table(Batch.of(-1, [], cases, layout.targets), np.empty((0, len(layout.metrics))), {})
             for name in modules:
                 importlib.import_module(name)
         except Exception as exc:
